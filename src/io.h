@@ -1,0 +1,29 @@
+// Stage 1: surface readers and mesh writers.
+#pragma once
+
+#include <functional>
+#include <ostream>
+#include <string>
+
+#include "status.h"
+#include "types.h"
+
+namespace hexsort {
+
+// Reads a triangle surface; the format follows the extension (case-insensitive):
+// .stl (ASCII or binary, told apart by file size), .obj, .off, .ply (ASCII or
+// binary little-endian). Vertices with bitwise-equal coordinates are merged, never
+// by a tolerance. Errors are BadInput and name the file and the line or triangle.
+Result<SurfaceMesh> read_surface(const std::string& path);
+
+// Writes a triangle surface: .stl (binary), .obj, .off, .ply (ASCII).
+Status write_surface(const std::string& path, const SurfaceMesh& mesh);
+
+// Writes a mixed cell mesh: .vtu (VTK XML), .msh (Gmsh 4.1 ASCII), .inp (Abaqus).
+Status write_cells(const std::string& path, const CellMesh& mesh);
+
+// Runs `write` on a temporary file in the folder of `path` and renames it onto
+// `path` when `write` succeeded and the stream is good; otherwise removes it.
+Status write_atomically(const std::string& path, const std::function<Status(std::ostream&)>& write);
+
+}  // namespace hexsort

@@ -1,0 +1,33 @@
+// Stage 2: validation of the input surface (and, later, feature edges and resizing).
+#pragma once
+
+#include "status.h"
+#include "types.h"
+
+namespace hexsort {
+
+struct ValidateOptions {
+  bool check_self_intersections = true;  // CGAL box-intersection test
+};
+
+// What validation found and did, for the report.
+struct ValidateInfo {
+  bool reoriented = false;  // the only fault was a global flip: all triangles were reversed
+  int shells = 0;           // connected components of the surface
+  double volume = 0.0;      // enclosed volume after orientation
+};
+
+// Checks that `mesh` bounds a solid: non-empty, finite coordinates, no degenerate
+// (zero-area) or duplicate triangle, every edge shared by exactly two triangles,
+// every vertex a single fan, consistent orientation, no self-intersection.
+// A surface oriented inward everywhere is reversed (info->reoriented). Every
+// failure is BadInput naming the offending triangle, edge or vertex.
+Result<SurfaceMesh> validate_surface(SurfaceMesh mesh, const ValidateOptions& options = {},
+                                     ValidateInfo* info = nullptr);
+
+// True when some pair of non-adjacent triangles intersects; the first such pair
+// (lowest indices) is returned through `a`, `b`. Lives in its own translation unit
+// because CGAL's headers compile slowly.
+bool find_self_intersection(const SurfaceMesh& mesh, int* a, int* b);
+
+}  // namespace hexsort
