@@ -15,6 +15,9 @@ struct ValidateInfo {
   bool reoriented = false;  // the only fault was a global flip: all triangles were reversed
   int shells = 0;           // connected components of the surface
   double volume = 0.0;      // enclosed volume after orientation
+  // Added with the implementation: nesting decides how each shell must face.
+  int cavities = 0;         // shells inside an odd number of others: voids in the solid
+  int reversed_shells = 0;  // shells whose triangles were reversed (reoriented when > 0)
 };
 
 // Checks that `mesh` bounds a solid: non-empty, finite coordinates, no degenerate
@@ -22,6 +25,11 @@ struct ValidateInfo {
 // every vertex a single fan, consistent orientation, no self-intersection.
 // A surface oriented inward everywhere is reversed (info->reoriented). Every
 // failure is BadInput naming the offending triangle, edge or vertex.
+// More generally each shell (edge-connected component) is made to face by its
+// nesting depth, the number of other shells enclosing it: even depth faces
+// outward (a solid), odd depth inward (a cavity); shells facing the wrong way are
+// reversed, counted in info->reversed_shells, and set info->reoriented.
+// `info`, when given, is filled on success.
 Result<SurfaceMesh> validate_surface(SurfaceMesh mesh, const ValidateOptions& options = {},
                                      ValidateInfo* info = nullptr);
 

@@ -1,0 +1,426 @@
+// Stage 2: validation of the input surface. Combinatorial checks and orientation
+// live here; the exact self-intersection test is in surface_cgal.cpp.
+#include "surface.h"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <exception>
+#include <numbers>
+#include <string>
+#include <unordered_map>
+#include <utility>
+#include <vector>
+
+namespace hexsort {
+namespace {
+
+// Shortest text that reads back as the same double ("nan", "inf" included).
+std::string num(double x) {
+  char buf[64];
+  const auto res = std::to_chars(buf, buf + sizeof buf, x);
+  return std::string(buf, res.ptr);
+}
+
+// Built by appending: GCC 12 warns falsely (-Wrestrict) on "literal" + string&&.
+std::string point_text(const Vec3& p) {
+  std::string s = "(";
+  s += num(p[0]);
+  s += ", ";
+  s += num(p[1]);
+  s += ", ";
+  s += num(p[2]);
+  s += ")";
+  return s;
+}
+
+std::string edge_text(int u, int w) {
+  std::string s = "(";
+  s += std::to_string(u);
+  s += ", ";
+  s += std::to_string(w);
+  s += ")";
+  return s;
+}
+
+Vec3 sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+Vec3 scale(const Vec3& a, double s) { return {a[0] * s, a[1] * s, a[2] * s}; }
+double dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+Vec3 cross(const Vec3& a, const Vec3& b) {
+  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+double det(const Vec3& a, const Vec3& b, const Vec3& c) { return dot(a, cross(b, c)); }
+
+// Undirected edge key: both 32-bit vertex indices in one word, smaller first.
+std::uint64_t edge_key(int u, int w) {
+  if (u > w) std::swap(u, w);
+  return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(u)) << 32) |
+         static_cast<std::uint32_t>(w);
+}
+
+// Union-find whose roots are always the smallest member, so every derived
+// numbering (shells, fans) depends only on the input order.
+class DisjointSets {
+ public:
+  explicit DisjointSets(std::size_t n) : parent_(n) {
+    for (std::size_t i = 0; i < n; ++i) parent_[i] = static_cast<int>(i);
+  }
+  int find(int x) {
+    while (parent_[static_cast<std::size_t>(x)] != x) {
+      int& p = parent_[static_cast<std::size_t>(x)];
+      p = parent_[static_cast<std::size_t>(p)];  // path halving
+      x = p;
+    }
+    return x;
+  }
+  void unite(int a, int b) {
+    a = find(a);
+    b = find(b);
+    if (a == b) return;
+    if (a > b) std::swap(a, b);
+    parent_[static_cast<std::size_t>(b)] = a;
+  }
+
+ private:
+  std::vector<int> parent_;
+};
+
+// A triangle is degenerate when its height over the longest edge is below 1e-14
+// of that edge: scale-free, far above the rounding noise of the cross product
+// (a few ulps of the squared edge), so exactly collinear corners are always caught
+// and the exact predicates downstream never see a flat triangle.
+bool zero_area(const Vec3& a, const Vec3& b, const Vec3& c) {
+  const Vec3 e0 = sub(b, a);
+  const Vec3 e1 = sub(c, b);
+  const Vec3 e2 = sub(a, c);
+  const double l2 = std::max({dot(e0, e0), dot(e1, e1), dot(e2, e2)});
+  if (!(l2 > 0.0)) return true;  // all three corners coincide
+  // Normalise first so that neither 1e-9 nor 1e9 parts under- or overflow.
+  const double inv = 1.0 / std::sqrt(l2);
+  const Vec3 n = cross(scale(e0, inv), scale(e2, inv));
+  constexpr double kRelativeHeight = 1e-14;
+  return dot(n, n) < kRelativeHeight * kRelativeHeight;
+}
+
+struct TriKeyHash {
+  std::size_t operator()(const Tri& t) const {
+    std::uint64_t h = 0x9e3779b97f4a7c15ULL;
+    for (int v : t) {
+      h ^= static_cast<std::uint32_t>(v);
+      h *= 0xff51afd7ed558ccdULL;
+      h ^= h >> 32;
+    }
+    return static_cast<std::size_t>(h);
+  }
+};
+
+// One undirected edge and the triangles using it, in order of first use.
+struct Edge {
+  int u = 0, w = 0;      // endpoints as first traversed: u -> w in triangle t0
+  int t0 = -1, t1 = -1;  // first two triangles using the edge
+  int count = 0;
+  bool same_direction = false;  // t1 traverses it u -> w as well
+};
+
+// Generalised winding number of a closed shell around p: the sum of signed solid
+// angles (Van Oosterom-Strackee) over 4 pi. It is +-1 inside and 0 outside for any
+// point off the surface, with no ray to align with an edge or vertex.
+double winding_number(const SurfaceMesh& mesh, const std::vector<int>& tris, const Vec3& p) {
+  double total = 0.0;
+  for (int t : tris) {
+    const Tri& tri = mesh.triangles[static_cast<std::size_t>(t)];
+    const Vec3 a = sub(mesh.vertices[static_cast<std::size_t>(tri[0])], p);
+    const Vec3 b = sub(mesh.vertices[static_cast<std::size_t>(tri[1])], p);
+    const Vec3 c = sub(mesh.vertices[static_cast<std::size_t>(tri[2])], p);
+    const double la = std::sqrt(dot(a, a));
+    const double lb = std::sqrt(dot(b, b));
+    const double lc = std::sqrt(dot(c, c));
+    const double numer = det(a, b, c);
+    const double denom = la * lb * lc + dot(a, b) * lc + dot(a, c) * lb + dot(b, c) * la;
+    total += 2.0 * std::atan2(numer, denom);
+  }
+  return total / (4.0 * std::numbers::pi);
+}
+
+struct Shell {
+  std::vector<int> triangles;
+  Vec3 lo{}, hi{};
+  double volume = 0.0;
+  int depth = 0;
+};
+
+Result<SurfaceMesh> validate(SurfaceMesh mesh, const ValidateOptions& options,
+                             ValidateInfo* info) {
+  const std::size_t nt = mesh.triangles.size();
+  const std::size_t nv = mesh.vertices.size();
+
+  // 1. Something to validate.
+  if (nt == 0) return Status::BadInput("surface has no triangles");
+
+  // 2. Finite coordinates, and indices the reader should already have checked.
+  for (std::size_t v = 0; v < nv; ++v) {
+    const Vec3& p = mesh.vertices[v];
+    if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2])) {
+      return Status::BadInput("vertex " + std::to_string(v) + " has a non-finite coordinate " +
+                              point_text(p));
+    }
+  }
+  if (nv > static_cast<std::size_t>(INT32_MAX) || nt > static_cast<std::size_t>(INT32_MAX / 3)) {
+    return Status::Internal("surface is larger than 32-bit indices can address");
+  }
+  for (std::size_t t = 0; t < nt; ++t) {
+    for (int v : mesh.triangles[t]) {
+      if (v < 0 || static_cast<std::size_t>(v) >= nv) {
+        return Status::Internal("triangle " + std::to_string(t) + " references vertex " +
+                                std::to_string(v) + " but the surface has " +
+                                std::to_string(nv) + " vertices");
+      }
+    }
+  }
+  const auto V = [&](int v) -> const Vec3& { return mesh.vertices[static_cast<std::size_t>(v)]; };
+
+  // 3. Degenerate triangles.
+  for (std::size_t t = 0; t < nt; ++t) {
+    const Tri& tri = mesh.triangles[t];
+    if (tri[0] == tri[1] || tri[1] == tri[2] || tri[2] == tri[0]) {
+      const int rep = tri[0] == tri[1] || tri[0] == tri[2] ? tri[0] : tri[1];
+      return Status::BadInput("triangle " + std::to_string(t) +
+                              " is degenerate (repeated vertex " + std::to_string(rep) + ")");
+    }
+    if (zero_area(V(tri[0]), V(tri[1]), V(tri[2]))) {
+      return Status::BadInput("triangle " + std::to_string(t) + " is degenerate (zero area)");
+    }
+  }
+
+  // 4. Duplicates, in either orientation: the first triangle repeating an earlier one.
+  {
+    std::unordered_map<Tri, int, TriKeyHash> seen;
+    seen.reserve(nt);
+    for (std::size_t t = 0; t < nt; ++t) {
+      Tri key = mesh.triangles[t];
+      std::sort(key.begin(), key.end());
+      const auto [it, inserted] = seen.emplace(key, static_cast<int>(t));
+      if (!inserted) {
+        return Status::BadInput("triangles " + std::to_string(it->second) + " and " +
+                                std::to_string(t) + " are duplicates");
+      }
+    }
+  }
+
+  // 5. Every undirected edge used by exactly two triangles.
+  std::vector<Edge> edges;
+  edges.reserve(nt * 3 / 2 + 1);
+  std::vector<int> tri_edge(nt * 3);  // edge of side i, from corner i to corner i+1
+  {
+    std::unordered_map<std::uint64_t, int> index;
+    index.reserve(nt * 3 / 2 + 1);
+    for (std::size_t t = 0; t < nt; ++t) {
+      const Tri& tri = mesh.triangles[t];
+      for (int i = 0; i < 3; ++i) {
+        const int u = tri[static_cast<std::size_t>(i)];
+        const int w = tri[static_cast<std::size_t>((i + 1) % 3)];
+        const auto [it, inserted] = index.emplace(edge_key(u, w), static_cast<int>(edges.size()));
+        if (inserted) {
+          Edge e;
+          e.u = u;
+          e.w = w;
+          e.t0 = static_cast<int>(t);
+          edges.push_back(e);
+        }
+        Edge& e = edges[static_cast<std::size_t>(it->second)];
+        if (e.count == 1) {
+          e.t1 = static_cast<int>(t);
+          e.same_direction = e.u == u;
+        }
+        ++e.count;
+        tri_edge[t * 3 + static_cast<std::size_t>(i)] = it->second;
+      }
+    }
+  }
+  {
+    const Edge* first_open = nullptr;
+    std::size_t open = 0;
+    for (const Edge& e : edges) {
+      if (e.count == 1) {
+        if (!first_open) first_open = &e;
+        ++open;
+      }
+    }
+    if (first_open) {
+      const Edge& e = *first_open;
+      return Status::BadInput("open surface: edge " + edge_text(std::min(e.u, e.w), std::max(e.u, e.w)) +
+                              " belongs to only triangle " + std::to_string(e.t0) + " (" +
+                              std::to_string(open) + " boundary edges in all)");
+    }
+    for (std::size_t id = 0; id < edges.size(); ++id) {
+      const Edge& e = edges[id];
+      if (e.count <= 2) continue;
+      std::string list;
+      int listed = 0;
+      for (std::size_t k = 0; k < tri_edge.size(); ++k) {
+        if (tri_edge[k] != static_cast<int>(id)) continue;
+        if (listed == 8) {
+          list += ", ...";
+          break;
+        }
+        list += (listed ? ", " : "") + std::to_string(k / 3);
+        ++listed;
+      }
+      return Status::BadInput("non-manifold edge " + edge_text(std::min(e.u, e.w), std::max(e.u, e.w)) +
+                              " shared by " + std::to_string(e.count) + " triangles (" + list + ")");
+    }
+  }
+
+  // 6. Every vertex a single fan. Corners (triangle, vertex) are joined across each
+  // edge at both endpoints; a vertex with several groups of corners is pinched.
+  {
+    const auto corner = [&](int t, int v) {
+      const Tri& tri = mesh.triangles[static_cast<std::size_t>(t)];
+      const int i = tri[0] == v ? 0 : (tri[1] == v ? 1 : 2);
+      return t * 3 + i;
+    };
+    DisjointSets corners(nt * 3);
+    for (const Edge& e : edges) {
+      corners.unite(corner(e.t0, e.u), corner(e.t1, e.u));
+      corners.unite(corner(e.t0, e.w), corner(e.t1, e.w));
+    }
+    std::vector<int> fans(nv, 0);
+    for (std::size_t c = 0; c < nt * 3; ++c) {
+      if (corners.find(static_cast<int>(c)) == static_cast<int>(c)) {
+        ++fans[static_cast<std::size_t>(mesh.triangles[c / 3][c % 3])];
+      }
+    }
+    for (std::size_t v = 0; v < nv; ++v) {
+      if (fans[v] > 1) {
+        return Status::BadInput("non-manifold vertex " + std::to_string(v) + " at " +
+                                point_text(mesh.vertices[v]) + ": its triangles form " +
+                                std::to_string(fans[v]) + " separate fans");
+      }
+    }
+  }
+
+  // 7. Orientation: consistent across every edge, then each shell by nesting.
+  for (const Edge& e : edges) {
+    if (e.same_direction) {
+      return Status::BadInput("inconsistent orientation: triangles " + std::to_string(e.t0) +
+                              " and " + std::to_string(e.t1) + " traverse edge " +
+                              edge_text(e.u, e.w) + " in the same direction");
+    }
+  }
+  std::vector<Shell> shells;
+  {
+    DisjointSets comp(nt);
+    for (const Edge& e : edges) comp.unite(e.t0, e.t1);
+    std::vector<int> shell_of(nt, -1);
+    for (std::size_t t = 0; t < nt; ++t) {
+      const int root = comp.find(static_cast<int>(t));
+      int& s = shell_of[static_cast<std::size_t>(root)];  // roots are the smallest member
+      if (s < 0) {
+        s = static_cast<int>(shells.size());
+        shells.emplace_back();
+      }
+      shells[static_cast<std::size_t>(s)].triangles.push_back(static_cast<int>(t));
+    }
+  }
+  for (std::size_t s = 0; s < shells.size(); ++s) {
+    Shell& shell = shells[s];
+    // Volume relative to the mean corner: the terms stay as small as the shell,
+    // wherever it sits in space.
+    Vec3 centre{0.0, 0.0, 0.0};
+    shell.lo = shell.hi = V(mesh.triangles[static_cast<std::size_t>(shell.triangles[0])][0]);
+    for (int t : shell.triangles) {
+      for (int v : mesh.triangles[static_cast<std::size_t>(t)]) {
+        const Vec3& p = V(v);
+        for (std::size_t d = 0; d < 3; ++d) {
+          centre[d] += p[d];
+          shell.lo[d] = std::min(shell.lo[d], p[d]);
+          shell.hi[d] = std::max(shell.hi[d], p[d]);
+        }
+      }
+    }
+    centre = scale(centre, 1.0 / (3.0 * static_cast<double>(shell.triangles.size())));
+    double six_volume = 0.0;
+    double magnitude = 0.0;
+    for (int t : shell.triangles) {
+      const Tri& tri = mesh.triangles[static_cast<std::size_t>(t)];
+      const double d = det(sub(V(tri[0]), centre), sub(V(tri[1]), centre), sub(V(tri[2]), centre));
+      six_volume += d;
+      magnitude += std::abs(d);
+    }
+    // A closed shell whose signed volume is lost in cancellation has no inside
+    // to face; its orientation cannot be decided (it is flat or folded).
+    if (!(std::abs(six_volume) > 1e-12 * magnitude)) {
+      return Status::BadInput("shell " + std::to_string(s) + " (from triangle " +
+                              std::to_string(shell.triangles[0]) +
+                              ") encloses no volume, so its orientation is undefined");
+    }
+    shell.volume = six_volume / 6.0;
+  }
+  // Nesting depth: how many other shells enclose a vertex of this one. Shells are
+  // vertex-disjoint (a shared vertex fails check 6), and once step 8 has passed they
+  // do not cross, so one vertex stands for the whole shell.
+  if (shells.size() > 1) {
+    for (Shell& a : shells) {
+      const Vec3& p = V(mesh.triangles[static_cast<std::size_t>(a.triangles[0])][0]);
+      for (const Shell& b : shells) {
+        if (&a == &b) continue;
+        bool in_box = true;
+        for (std::size_t d = 0; d < 3; ++d) in_box = in_box && p[d] >= b.lo[d] && p[d] <= b.hi[d];
+        if (in_box && std::abs(winding_number(mesh, b.triangles, p)) > 0.5) ++a.depth;
+      }
+    }
+  }
+  int reversed = 0;
+  int cavities = 0;
+  double volume = 0.0;
+  for (const Shell& shell : shells) {
+    const bool cavity = shell.depth % 2 == 1;
+    cavities += cavity ? 1 : 0;
+    if ((shell.volume > 0.0) == cavity) {
+      ++reversed;
+      for (int t : shell.triangles) {
+        Tri& tri = mesh.triangles[static_cast<std::size_t>(t)];
+        std::swap(tri[1], tri[2]);
+      }
+    }
+    volume += cavity ? -std::abs(shell.volume) : std::abs(shell.volume);
+  }
+
+  // 8. No two triangles crossing or overlapping beyond their shared edge or vertex.
+  if (options.check_self_intersections) {
+    int a = -1;
+    int b = -1;
+    if (find_self_intersection(mesh, &a, &b)) {
+      return Status::BadInput("self-intersecting surface: triangles " + std::to_string(a) +
+                              " and " + std::to_string(b) + " intersect");
+    }
+  }
+
+  if (info) {
+    info->reoriented = reversed > 0;
+    info->shells = static_cast<int>(shells.size());
+    info->volume = volume;
+    info->cavities = cavities;
+    info->reversed_shells = reversed;
+  }
+  return mesh;
+}
+
+}  // namespace
+
+Result<SurfaceMesh> validate_surface(SurfaceMesh mesh, const ValidateOptions& options,
+                                     ValidateInfo* info) {
+  // Nothing may escape the public API: allocation failures (or anything CGAL
+  // might throw) become an internal error.
+  try {
+    return validate(std::move(mesh), options, info);
+  } catch (const std::exception& e) {
+    return Status::Internal(std::string("surface validation failed: ") + e.what());
+  } catch (...) {
+    return Status::Internal("surface validation failed with an unknown error");
+  }
+}
+
+}  // namespace hexsort

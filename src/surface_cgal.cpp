@@ -1,0 +1,142 @@
+// Self-intersection test of stage 2. The only translation unit that includes CGAL:
+// its headers are slow to compile, so they stay out of everything else.
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/box_intersection_d.h>
+#include <CGAL/Intersections_3/Segment_3_Triangle_3.h>
+#include <CGAL/Intersections_3/Triangle_3_Triangle_3.h>
+
+#include <algorithm>
+#include <cstddef>
+#include <utility>
+#include <vector>
+
+#include "surface.h"
+
+namespace hexsort {
+namespace {
+
+using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
+using Point = Kernel::Point_3;
+using Segment = Kernel::Segment_3;
+using Triangle = Kernel::Triangle_3;
+
+// Axis-aligned box of one triangle. The id is the triangle index, so the box
+// algorithm's tie-breaking depends only on the input, never on addresses or a
+// global counter.
+struct TriBox {
+  using NT = double;
+  using ID = std::size_t;
+  double lo[3];
+  double hi[3];
+  std::size_t index;
+  static int dimension() { return 3; }
+  double min_coord(int d) const { return lo[d]; }
+  double max_coord(int d) const { return hi[d]; }
+  std::size_t id() const { return index; }
+};
+
+// Exact test of two distinct non-degenerate triangles that may share vertices
+// (by index). Sharing is what a manifold mesh does along its edges and around its
+// vertices; only contact beyond the shared part counts as an intersection.
+bool triangles_intersect(const std::vector<Point>& pts, const Tri& s, const Tri& t) {
+  int shared_s[3];  // positions in s of vertices shared with t
+  int shared_t[3];  // the matching positions in t
+  int shared = 0;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) {
+      if (s[i] == t[j]) {
+        shared_s[shared] = i;
+        shared_t[shared] = j;
+        ++shared;
+      }
+    }
+  }
+  const auto P = [&](int v) -> const Point& { return pts[static_cast<std::size_t>(v)]; };
+  if (shared == 0) {
+    return CGAL::do_intersect(Triangle(P(s[0]), P(s[1]), P(s[2])),
+                              Triangle(P(t[0]), P(t[1]), P(t[2])));
+  }
+  if (shared == 1) {
+    // Triangles (p,a,b) and (p,c,d) meet beyond p exactly when edge ab meets
+    // triangle pcd or edge cd meets triangle pab: walking from p into the common
+    // part, one leaves it through the far edge of one of the two triangles.
+    const int i = shared_s[0];
+    const int j = shared_t[0];
+    const Point& a = P(s[(i + 1) % 3]);
+    const Point& b = P(s[(i + 2) % 3]);
+    const Point& c = P(t[(j + 1) % 3]);
+    const Point& d = P(t[(j + 2) % 3]);
+    const Point& p = P(s[i]);
+    return CGAL::do_intersect(Segment(a, b), Triangle(p, c, d)) ||
+           CGAL::do_intersect(Segment(c, d), Triangle(p, a, b));
+  }
+  if (shared == 2) {
+    // Triangles (p,q,r) and (p,q,u) on a common edge pq: when not coplanar their
+    // planes meet in line pq and the triangles only in the edge; when coplanar they
+    // overlap exactly when r and u lie on the same side of pq.
+    const Point& p = P(s[shared_s[0]]);
+    const Point& q = P(s[shared_s[1]]);
+    const Point& r = P(s[3 - shared_s[0] - shared_s[1]]);
+    const Point& u = P(t[3 - shared_t[0] - shared_t[1]]);
+    if (!CGAL::coplanar(p, q, r, u)) return false;
+    return CGAL::coplanar_orientation(p, q, r, u) != CGAL::NEGATIVE;
+  }
+  return true;  // same three vertices: the triangles coincide
+}
+
+}  // namespace
+
+// Candidate pairs come from CGAL's box intersection (sub-quadratic); each is then
+// decided with exact predicates. CGAL's callback order is an implementation detail,
+// so the lexicographically smallest intersecting pair is kept, which also lets
+// pairs that cannot beat it skip the exact test. Triangles with out-of-range
+// indices or (exactly) collinear corners are skipped: validation rejects them
+// before it gets here, and CGAL's predicates require proper triangles.
+bool find_self_intersection(const SurfaceMesh& mesh, int* a, int* b) {
+  const std::size_t nv = mesh.vertices.size();
+  std::vector<Point> pts;
+  pts.reserve(nv);
+  for (const Vec3& v : mesh.vertices) pts.emplace_back(v[0], v[1], v[2]);
+
+  std::vector<TriBox> boxes;
+  boxes.reserve(mesh.triangles.size());
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+    const Tri& tri = mesh.triangles[t];
+    bool in_range = true;
+    for (int v : tri) in_range = in_range && v >= 0 && static_cast<std::size_t>(v) < nv;
+    if (!in_range) continue;
+    const Point& p0 = pts[static_cast<std::size_t>(tri[0])];
+    const Point& p1 = pts[static_cast<std::size_t>(tri[1])];
+    const Point& p2 = pts[static_cast<std::size_t>(tri[2])];
+    if (CGAL::collinear(p0, p1, p2)) continue;
+    TriBox box{};
+    for (int d = 0; d < 3; ++d) {
+      box.lo[d] = std::min({p0[d], p1[d], p2[d]});
+      box.hi[d] = std::max({p0[d], p1[d], p2[d]});
+    }
+    box.index = t;
+    boxes.push_back(box);
+  }
+
+  bool found = false;
+  std::pair<std::size_t, std::size_t> best{0, 0};
+  auto callback = [&](const TriBox& x, const TriBox& y) {
+    const std::pair<std::size_t, std::size_t> pair = std::minmax(x.index, y.index);
+    if (found && pair >= best) return;
+    if (triangles_intersect(pts, mesh.triangles[pair.first], mesh.triangles[pair.second])) {
+      best = pair;
+      found = true;
+    }
+  };
+  // Closed boxes: triangles that merely touch still have touching boxes.
+  CGAL::box_self_intersection_d(boxes.begin(), boxes.end(), callback,
+                                CGAL::Box_intersection_d::Box_traits_d<TriBox>(), 10,
+                                CGAL::Box_intersection_d::CLOSED);
+  if (found) {
+    if (a) *a = static_cast<int>(best.first);
+    if (b) *b = static_cast<int>(best.second);
+  }
+  return found;
+}
+
+}  // namespace hexsort

@@ -1,0 +1,500 @@
+// Stage 2 surface validation: every check on small surfaces built right here.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <limits>
+#include <map>
+#include <numbers>
+#include <string>
+#include <utility>
+
+#include "surface.h"
+
+namespace hexsort {
+namespace {
+
+Vec3 sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+Vec3 cross(const Vec3& a, const Vec3& b) {
+  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+double dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+// Adds quad (a, b, c, d), given in cyclic order, as two triangles facing `outward`.
+void add_quad(SurfaceMesh& m, int a, int b, int c, int d, const Vec3& outward) {
+  const Vec3 n = cross(sub(m.vertices[b], m.vertices[a]), sub(m.vertices[c], m.vertices[a]));
+  if (dot(n, outward) > 0) {
+    m.triangles.push_back({a, b, c});
+    m.triangles.push_back({a, c, d});
+  } else {
+    m.triangles.push_back({a, c, b});
+    m.triangles.push_back({a, d, c});
+  }
+}
+
+// Axis-aligned cube, outward-facing; vertex x + 2y + 4z is corner (x, y, z).
+SurfaceMesh cube(const Vec3& lo = {0, 0, 0}, double size = 1.0) {
+  SurfaceMesh m;
+  for (int i = 0; i < 8; ++i) {
+    m.vertices.push_back({lo[0] + size * (i & 1), lo[1] + size * ((i >> 1) & 1),
+                          lo[2] + size * ((i >> 2) & 1)});
+  }
+  add_quad(m, 0, 2, 6, 4, {-1, 0, 0});
+  add_quad(m, 1, 3, 7, 5, {1, 0, 0});
+  add_quad(m, 0, 1, 5, 4, {0, -1, 0});
+  add_quad(m, 2, 3, 7, 6, {0, 1, 0});
+  add_quad(m, 0, 1, 3, 2, {0, 0, -1});
+  add_quad(m, 4, 5, 7, 6, {0, 0, 1});
+  return m;
+}
+
+// Unit sphere from an octahedron subdivided `levels` times: 8 * 4^levels triangles.
+SurfaceMesh sphere(int levels, double radius = 1.0, const Vec3& centre = {0, 0, 0}) {
+  SurfaceMesh m;
+  m.vertices = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+  for (int sx = 0; sx < 2; ++sx) {
+    for (int sy = 0; sy < 2; ++sy) {
+      for (int sz = 0; sz < 2; ++sz) {
+        Tri t{sx, 2 + sy, 4 + sz};
+        const Vec3& a = m.vertices[t[0]];
+        const Vec3 n = cross(sub(m.vertices[t[1]], a), sub(m.vertices[t[2]], a));
+        if (dot(n, a) < 0) std::swap(t[1], t[2]);
+        m.triangles.push_back(t);
+      }
+    }
+  }
+  for (int level = 0; level < levels; ++level) {
+    std::map<std::pair<int, int>, int> mid;
+    auto midpoint = [&](int u, int w) {
+      const std::pair<int, int> key = std::minmax(u, w);
+      auto it = mid.find(key);
+      if (it != mid.end()) return it->second;
+      const Vec3& p = m.vertices[u];
+      const Vec3& q = m.vertices[w];
+      Vec3 c{(p[0] + q[0]) / 2, (p[1] + q[1]) / 2, (p[2] + q[2]) / 2};
+      const double len = std::sqrt(dot(c, c));
+      for (double& x : c) x /= len;
+      m.vertices.push_back(c);
+      mid.emplace(key, static_cast<int>(m.vertices.size()) - 1);
+      return static_cast<int>(m.vertices.size()) - 1;
+    };
+    std::vector<Tri> next;
+    for (const Tri& t : m.triangles) {
+      const int a = midpoint(t[0], t[1]);
+      const int b = midpoint(t[1], t[2]);
+      const int c = midpoint(t[2], t[0]);
+      next.push_back({t[0], a, c});
+      next.push_back({t[1], b, a});
+      next.push_back({t[2], c, b});
+      next.push_back({a, b, c});
+    }
+    m.triangles = std::move(next);
+  }
+  for (Vec3& v : m.vertices) {
+    for (int d = 0; d < 3; ++d) v[d] = centre[d] + radius * v[d];
+  }
+  return m;
+}
+
+// Appends `b` to `a` as a separate set of vertices.
+void append(SurfaceMesh& a, const SurfaceMesh& b) {
+  const int offset = static_cast<int>(a.vertices.size());
+  a.vertices.insert(a.vertices.end(), b.vertices.begin(), b.vertices.end());
+  for (Tri t : b.triangles) a.triangles.push_back({t[0] + offset, t[1] + offset, t[2] + offset});
+}
+
+SurfaceMesh flipped(SurfaceMesh m) {
+  for (Tri& t : m.triangles) std::swap(t[1], t[2]);
+  return m;
+}
+
+// Tetrahedron with an outward-facing surface.
+SurfaceMesh tetrahedron(const Vec3& p0, const Vec3& p1, const Vec3& p2, const Vec3& p3) {
+  SurfaceMesh m;
+  m.vertices = {p0, p1, p2, p3};
+  const Tri faces[4] = {{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}};
+  const bool positive = dot(sub(p1, p0), cross(sub(p2, p0), sub(p3, p0))) > 0;
+  for (Tri t : faces) {
+    if (!positive) std::swap(t[1], t[2]);
+    m.triangles.push_back(t);
+  }
+  return m;
+}
+
+// Expects BadInput with a message containing every fragment.
+void expect_bad_input(const Result<SurfaceMesh>& r, std::initializer_list<std::string> fragments) {
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().code(), ErrorCode::kBadInput) << r.status().message();
+  for (const std::string& f : fragments) {
+    EXPECT_NE(r.status().message().find(f), std::string::npos)
+        << "message \"" << r.status().message() << "\" lacks \"" << f << "\"";
+  }
+  EXPECT_EQ(r.status().message().find('\n'), std::string::npos);
+}
+
+TEST(SurfaceValid, CubePasses) {
+  ValidateInfo info;
+  const SurfaceMesh input = cube();
+  auto r = validate_surface(input, {}, &info);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(r->triangles, input.triangles);
+  EXPECT_FALSE(info.reoriented);
+  EXPECT_EQ(info.shells, 1);
+  EXPECT_EQ(info.cavities, 0);
+  EXPECT_EQ(info.reversed_shells, 0);
+  EXPECT_NEAR(info.volume, 1.0, 1e-12);
+}
+
+TEST(SurfaceValid, OctahedronPasses) {
+  ValidateInfo info;
+  auto r = validate_surface(sphere(0), {}, &info);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(info.shells, 1);
+  EXPECT_NEAR(info.volume, 4.0 / 3.0, 1e-12);
+}
+
+TEST(SurfaceValid, HugeAndTinyCubesPass) {
+  for (double s : {1e9, 1e-9}) {
+    ValidateInfo info;
+    auto r = validate_surface(cube({3 * s, -2 * s, s}, s), {}, &info);
+    ASSERT_TRUE(r.ok()) << "scale " << s << ": " << r.status().message();
+    EXPECT_NEAR(info.volume / (s * s * s), 1.0, 1e-9) << "scale " << s;
+  }
+}
+
+TEST(SurfaceValid, TinyFineSphereHasNoFalseIntersection) {
+  // Scale-free: a 1e-9 sphere with 2048 slim triangles, offset far from the origin.
+  ValidateInfo info;
+  auto r = validate_surface(sphere(4, 1e-9, {1e-6, 0, 0}), {}, &info);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_GT(info.volume, 0.0);
+}
+
+TEST(SurfaceValid, FineSphereHasNoFalseIntersection) {
+  const SurfaceMesh s = sphere(5);  // 8192 triangles, every one touching its neighbours
+  ASSERT_EQ(s.triangles.size(), 8192u);
+  int a = -1;
+  int b = -1;
+  EXPECT_FALSE(find_self_intersection(s, &a, &b)) << a << " " << b;
+  ValidateInfo info;
+  auto r = validate_surface(s, {}, &info);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_NEAR(info.volume, 4.0 / 3.0 * std::numbers::pi, 0.01);
+}
+
+TEST(SurfaceErrors, Empty) {
+  expect_bad_input(validate_surface(SurfaceMesh{}), {"surface has no triangles"});
+}
+
+TEST(SurfaceErrors, NanVertex) {
+  SurfaceMesh m = cube();
+  m.vertices[3][0] = std::numeric_limits<double>::quiet_NaN();
+  expect_bad_input(validate_surface(m), {"vertex 3 has a non-finite coordinate (nan, 1, 0)"});
+}
+
+TEST(SurfaceErrors, InfiniteVertex) {
+  SurfaceMesh m = cube();
+  m.vertices[5][2] = std::numeric_limits<double>::infinity();
+  expect_bad_input(validate_surface(m), {"vertex 5 has a non-finite coordinate (1, 0, inf)"});
+}
+
+TEST(SurfaceErrors, IndexOutOfRangeIsInternal) {
+  SurfaceMesh m = cube();
+  m.triangles[4][1] = 8;
+  auto r = validate_surface(m);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().code(), ErrorCode::kInternal);
+  EXPECT_NE(r.status().message().find("triangle 4"), std::string::npos) << r.status().message();
+  m.triangles[4][1] = -1;
+  EXPECT_EQ(validate_surface(m).status().code(), ErrorCode::kInternal);
+}
+
+TEST(SurfaceErrors, RepeatedIndex) {
+  SurfaceMesh m = cube();
+  m.triangles[5] = {2, 7, 2};
+  expect_bad_input(validate_surface(m), {"triangle 5 is degenerate", "repeated vertex 2"});
+}
+
+TEST(SurfaceErrors, CollinearTriangle) {
+  for (double s : {1.0, 1e9, 1e-9}) {
+    SurfaceMesh m = cube({0, 0, 0}, s);
+    // A sliver with its third corner on the edge between corners 0 and 1.
+    m.vertices.push_back({s / 3, 0, 0});
+    m.triangles.push_back({0, 8, 1});
+    expect_bad_input(validate_surface(m), {"triangle 12 is degenerate (zero area)"});
+  }
+}
+
+TEST(SurfaceErrors, CoincidentCornersAreZeroArea) {
+  SurfaceMesh m = cube();
+  m.vertices.push_back(m.vertices[6]);
+  m.triangles.push_back({6, 8, 1});
+  expect_bad_input(validate_surface(m), {"triangle 12 is degenerate (zero area)"});
+}
+
+TEST(SurfaceErrors, DuplicateTriangle) {
+  SurfaceMesh m = cube();
+  Tri t = m.triangles[4];
+  std::swap(t[0], t[2]);  // the same triangle, reversed
+  m.triangles.push_back(t);
+  expect_bad_input(validate_surface(m), {"triangles 4 and 12 are duplicates"});
+}
+
+TEST(SurfaceErrors, OpenSurface) {
+  SurfaceMesh m = cube();
+  m.triangles.pop_back();
+  expect_bad_input(validate_surface(m), {"open surface: edge (", "belongs to only triangle",
+                                         "(3 boundary edges in all)"});
+}
+
+TEST(SurfaceErrors, NonManifoldEdgeWithMembrane) {
+  // Two tetrahedra on the face (0, 1, 2), which stays inside as a membrane: its
+  // three edges carry three triangles each; nothing is open.
+  SurfaceMesh m;
+  m.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}, {0, 0, -1}};
+  m.triangles = {{0, 1, 2}, {0, 1, 3}, {1, 2, 3}, {2, 0, 3}, {1, 0, 4}, {2, 1, 4}, {0, 2, 4}};
+  expect_bad_input(validate_surface(m),
+                   {"non-manifold edge (0, 1) shared by 3 triangles (0, 1, 4)"});
+}
+
+TEST(SurfaceErrors, NonManifoldEdgeOfTwoCubes) {
+  // Two cubes sharing only the edge between corners 3 and 7 of the first.
+  SurfaceMesh m = cube();
+  SurfaceMesh other = cube({1, 1, 0});
+  append(m, other);
+  // Merge the second cube's corners 0 and 4 onto the first cube's 3 and 7.
+  for (Tri& t : m.triangles) {
+    for (int& v : t) {
+      if (v == 8) v = 3;
+      if (v == 12) v = 7;
+    }
+  }
+  expect_bad_input(validate_surface(m), {"non-manifold edge (3, 7) shared by 4 triangles"});
+}
+
+TEST(SurfaceErrors, NonManifoldVertex) {
+  // Two tetrahedra pinched together at vertex 0.
+  SurfaceMesh m = tetrahedron({0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1});
+  const SurfaceMesh other = tetrahedron({0, 0, 0}, {-1, 0, 0}, {0, -1, 0}, {0, 0, -1});
+  append(m, other);
+  for (Tri& t : m.triangles) {
+    for (int& v : t) {
+      if (v == 4) v = 0;
+    }
+  }
+  expect_bad_input(validate_surface(m),
+                   {"non-manifold vertex 0 at (0, 0, 0): its triangles form 2 separate fans"});
+}
+
+TEST(SurfaceErrors, NonManifoldVertexOfTwoCubes) {
+  SurfaceMesh m = cube();
+  append(m, cube({1, 1, 1}));
+  for (Tri& t : m.triangles) {
+    for (int& v : t) {
+      if (v == 8) v = 7;  // the second cube's corner 0 is the first's corner 7
+    }
+  }
+  expect_bad_input(validate_surface(m), {"non-manifold vertex 7 at (1, 1, 1)", "2 separate fans"});
+}
+
+TEST(SurfaceErrors, InconsistentOrientation) {
+  SurfaceMesh m = cube();
+  std::swap(m.triangles[3][1], m.triangles[3][2]);
+  expect_bad_input(validate_surface(m), {"inconsistent orientation: triangles", "3",
+                                         "in the same direction"});
+}
+
+TEST(SurfaceErrors, FlatShellHasNoVolume) {
+  // A closed "pillow" squashed flat: manifold and consistent, but with no inside.
+  SurfaceMesh m;
+  m.vertices = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0.5, 0.5, 0}, {0.5, 0.5, 0}};
+  m.triangles = {{0, 1, 4}, {1, 2, 4}, {2, 3, 4}, {3, 0, 4},
+                 {1, 0, 5}, {2, 1, 5}, {3, 2, 5}, {0, 3, 5}};
+  expect_bad_input(validate_surface(m), {"shell 0", "encloses no volume"});
+}
+
+TEST(SurfaceOrientation, GlobalFlipIsReversed) {
+  ValidateInfo info;
+  auto r = validate_surface(flipped(cube()), {}, &info);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_TRUE(info.reoriented);
+  EXPECT_EQ(info.reversed_shells, 1);
+  EXPECT_NEAR(info.volume, 1.0, 1e-12);
+  EXPECT_EQ(r->triangles, cube().triangles);
+  // And it is now valid as is.
+  ValidateInfo again;
+  ASSERT_TRUE(validate_surface(*r, {}, &again).ok());
+  EXPECT_FALSE(again.reoriented);
+}
+
+TEST(SurfaceOrientation, CavityIsAccepted) {
+  SurfaceMesh m = cube({0, 0, 0}, 3);
+  append(m, flipped(cube({1, 1, 1}, 1)));
+  ValidateInfo info;
+  auto r = validate_surface(m, {}, &info);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(info.shells, 2);
+  EXPECT_EQ(info.cavities, 1);
+  EXPECT_FALSE(info.reoriented);
+  EXPECT_NEAR(info.volume, 26.0, 1e-9);
+  EXPECT_EQ(r->triangles, m.triangles);
+}
+
+TEST(SurfaceOrientation, OutwardInnerShellBecomesCavity) {
+  // Nesting decides: a shell inside another is a void, whichever way it faced.
+  SurfaceMesh m = cube({0, 0, 0}, 3);
+  append(m, cube({1, 1, 1}, 1));
+  ValidateInfo info;
+  auto r = validate_surface(m, {}, &info);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(info.cavities, 1);
+  EXPECT_EQ(info.reversed_shells, 1);
+  EXPECT_TRUE(info.reoriented);
+  EXPECT_NEAR(info.volume, 26.0, 1e-9);
+}
+
+TEST(SurfaceOrientation, FlippedSolidWithCavityIsReversed) {
+  SurfaceMesh m = cube({0, 0, 0}, 3);
+  append(m, flipped(cube({1, 1, 1}, 1)));
+  ValidateInfo info;
+  auto r = validate_surface(flipped(m), {}, &info);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(info.reversed_shells, 2);
+  EXPECT_TRUE(info.reoriented);
+  EXPECT_NEAR(info.volume, 26.0, 1e-9);
+  EXPECT_EQ(r->triangles, m.triangles);
+}
+
+TEST(SurfaceOrientation, IslandInsideCavityIsSolid) {
+  SurfaceMesh m = cube({0, 0, 0}, 5);
+  append(m, flipped(cube({1, 1, 1}, 3)));
+  append(m, cube({2, 2, 2}, 1));
+  ValidateInfo info;
+  auto r = validate_surface(m, {}, &info);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(info.shells, 3);
+  EXPECT_EQ(info.cavities, 1);
+  EXPECT_EQ(info.reversed_shells, 0);
+  EXPECT_NEAR(info.volume, 125.0 - 27.0 + 1.0, 1e-9);
+}
+
+TEST(SurfaceOrientation, TwoDisjointCubes) {
+  SurfaceMesh m = cube();
+  append(m, cube({2, 0, 0}, 1));
+  ValidateInfo info;
+  auto r = validate_surface(m, {}, &info);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(info.shells, 2);
+  EXPECT_EQ(info.cavities, 0);
+  EXPECT_FALSE(info.reoriented);
+  EXPECT_NEAR(info.volume, 2.0, 1e-12);
+}
+
+TEST(SurfaceOrientation, DisjointInwardCubeIsReversed) {
+  SurfaceMesh m = cube();
+  append(m, flipped(cube({2, 0, 0}, 1)));
+  ValidateInfo info;
+  auto r = validate_surface(m, {}, &info);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(info.shells, 2);
+  EXPECT_EQ(info.reversed_shells, 1);
+  EXPECT_TRUE(info.reoriented);
+  EXPECT_NEAR(info.volume, 2.0, 1e-12);
+  SurfaceMesh expected = cube();
+  append(expected, cube({2, 0, 0}, 1));
+  EXPECT_EQ(r->triangles, expected.triangles);
+}
+
+// The lexicographically smallest intersecting pair, by testing every pair alone.
+std::pair<int, int> brute_force_first_pair(const SurfaceMesh& m) {
+  for (int i = 0; i < static_cast<int>(m.triangles.size()); ++i) {
+    for (int j = i + 1; j < static_cast<int>(m.triangles.size()); ++j) {
+      SurfaceMesh two{m.vertices, {m.triangles[i], m.triangles[j]}};
+      if (find_self_intersection(two, nullptr, nullptr)) return {i, j};
+    }
+  }
+  return {-1, -1};
+}
+
+TEST(SurfaceSelfIntersection, InterpenetratingCubes) {
+  SurfaceMesh m = cube();
+  append(m, cube({0.5, 0.25, 0.4}, 1));
+  const auto [i, j] = brute_force_first_pair(m);
+  ASSERT_GE(i, 0);
+  const std::string expected = "self-intersecting surface: triangles " + std::to_string(i) +
+                               " and " + std::to_string(j) + " intersect";
+  expect_bad_input(validate_surface(m), {expected});
+  int a = -1;
+  int b = -1;
+  EXPECT_TRUE(find_self_intersection(m, &a, &b));
+  EXPECT_EQ(std::make_pair(a, b), std::make_pair(i, j));
+  // The check can be switched off.
+  EXPECT_TRUE(validate_surface(m, {.check_self_intersections = false}).ok());
+}
+
+TEST(SurfaceSelfIntersection, VertexPushedThroughOppositeFace) {
+  SurfaceMesh m = cube();
+  m.vertices[7] = {0.3, 0.6, -0.5};  // corner (1, 1, 1) poked out through z = 0
+  const auto [i, j] = brute_force_first_pair(m);
+  ASSERT_GE(i, 0);
+  expect_bad_input(validate_surface(m), {"self-intersecting surface: triangles " +
+                                         std::to_string(i) + " and " + std::to_string(j)});
+}
+
+TEST(SurfaceSelfIntersection, SharedEdgeCases) {
+  SurfaceMesh m;
+  m.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0.2, 0.5, 0}, {0, 0, 1}};
+  m.triangles = {{0, 1, 2}, {1, 0, 3}};  // coplanar, opposite sides of the edge
+  EXPECT_FALSE(find_self_intersection(m, nullptr, nullptr));
+  m.triangles = {{0, 1, 2}, {1, 0, 5}};  // at a right angle
+  EXPECT_FALSE(find_self_intersection(m, nullptr, nullptr));
+  m.triangles = {{0, 1, 2}, {1, 0, 4}};  // folded flat onto each other
+  EXPECT_TRUE(find_self_intersection(m, nullptr, nullptr));
+}
+
+TEST(SurfaceSelfIntersection, SharedVertexCases) {
+  SurfaceMesh m;
+  m.vertices = {{0, 0, 0},  {1, 0, 0},    {0, 1, 0},   {-1, 0, 0}, {0, -1, 0},
+                {1, 1, 0},  {1, 0.2, 0},  {2, 0, 0},   {0.2, 0.2, -1}, {0.2, 0.2, 1},
+                {-1, 1, 0}, {0, 0, 1},   {1, -1, 0}};
+  m.triangles = {{0, 1, 2}, {0, 3, 4}};  // coplanar, opposite quadrants
+  EXPECT_FALSE(find_self_intersection(m, nullptr, nullptr));
+  m.triangles = {{0, 1, 2}, {0, 5, 6}};  // coplanar, the second inside the first's angle
+  EXPECT_TRUE(find_self_intersection(m, nullptr, nullptr));
+  m.triangles = {{0, 1, 2}, {0, 7, 12}};  // coplanar, apart but for edges 0-1 and 0-7 overlapping
+  EXPECT_TRUE(find_self_intersection(m, nullptr, nullptr));
+  m.triangles = {{0, 1, 2}, {0, 8, 9}};  // far edge 8-9 pierces the first triangle
+  EXPECT_TRUE(find_self_intersection(m, nullptr, nullptr));
+  m.triangles = {{0, 1, 2}, {0, 3, 11}};  // a fan neighbour at an angle
+  EXPECT_FALSE(find_self_intersection(m, nullptr, nullptr));
+}
+
+TEST(SurfaceSelfIntersection, TouchingWithoutSharedIndexCounts) {
+  // A vertex of one triangle resting on the other is contact, hence a defect.
+  SurfaceMesh m;
+  m.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0.2, 0.2, 0}, {0.2, 0.2, 1}, {1, 1, 1}};
+  m.triangles = {{0, 1, 2}, {3, 4, 5}};
+  EXPECT_TRUE(find_self_intersection(m, nullptr, nullptr));
+  m.vertices[3][2] = 1e-300;  // lifted by the smallest amount: apart
+  EXPECT_FALSE(find_self_intersection(m, nullptr, nullptr));
+}
+
+TEST(SurfacePerformance, HundredThousandTriangles) {
+  const SurfaceMesh s = sphere(7);  // 131072 triangles
+  ASSERT_EQ(s.triangles.size(), 131072u);
+  const auto start = std::chrono::steady_clock::now();
+  ValidateInfo info;
+  auto r = validate_surface(s, {}, &info);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  RecordProperty("validate_seconds", std::to_string(seconds));
+  std::printf("validate_surface on %zu triangles: %.3f s\n", s.triangles.size(), seconds);
+  EXPECT_LT(seconds, 10.0);  // generous for sanitizer and loaded machines; ~0.x s in Release
+}
+
+}  // namespace
+}  // namespace hexsort
