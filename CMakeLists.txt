@@ -18,6 +18,7 @@ option(HEXSORT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSaniti
 if(HEXSORT_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+  add_compile_definitions(HEXSORT_SANITIZE)
 endif()
 
 find_package(CGAL REQUIRED)

@@ -423,4 +423,26 @@ Result<SurfaceMesh> validate_surface(SurfaceMesh mesh, const ValidateOptions& op
   }
 }
 
+SurfaceMesh remove_unused_vertices(SurfaceMesh mesh, int* removed) {
+  std::vector<int> index(mesh.vertices.size(), -1);
+  for (const Tri& t : mesh.triangles)
+    for (int v : t)
+      if (v >= 0 && static_cast<std::size_t>(v) < index.size()) index[v] = 0;
+  int next = 0;
+  std::vector<Vec3> kept;
+  kept.reserve(mesh.vertices.size());
+  for (std::size_t v = 0; v < index.size(); ++v)
+    if (index[v] == 0) {
+      index[v] = next++;
+      kept.push_back(mesh.vertices[v]);
+    }
+  if (removed) *removed = static_cast<int>(mesh.vertices.size() - kept.size());
+  if (kept.size() == mesh.vertices.size()) return mesh;
+  for (Tri& t : mesh.triangles)
+    for (int& v : t)
+      if (v >= 0 && static_cast<std::size_t>(v) < index.size()) v = index[v];
+  mesh.vertices = std::move(kept);
+  return mesh;
+}
+
 }  // namespace hexsort

@@ -33,6 +33,11 @@ struct ValidateInfo {
 Result<SurfaceMesh> validate_surface(SurfaceMesh mesh, const ValidateOptions& options = {},
                                      ValidateInfo* info = nullptr);
 
+// `mesh` without the vertices no triangle uses (they would become interior
+// points of the tetrahedralization), the others renumbered in order.
+// `removed` receives how many were dropped.
+SurfaceMesh remove_unused_vertices(SurfaceMesh mesh, int* removed = nullptr);
+
 // True when some pair of non-adjacent triangles intersects; the first such pair
 // (lowest indices) is returned through `a`, `b`. Lives in its own translation unit
 // because CGAL's headers compile slowly.

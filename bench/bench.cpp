@@ -1,0 +1,50 @@
+// Timed driver: runs the analysis pipeline on parts and prints per-stage
+// seconds (median of --repeat runs) as one JSON line per part.
+//   hexsort_bench [--repeat N] PART.stl...
+// Default part: ../shared/models/brick_two_cylinders.stl (the paper's part).
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "pipeline.h"
+
+int main(int argc, char** argv) {
+  int repeat = 5;
+  std::vector<std::string> parts;
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--repeat") == 0 && i + 1 < argc)
+      repeat = std::max(1, std::atoi(argv[++i]));
+    else
+      parts.emplace_back(argv[i]);
+  }
+  if (parts.empty()) parts.emplace_back("../shared/models/brick_two_cylinders.stl");
+  for (const std::string& part : parts) {
+    std::map<std::string, std::vector<double>> seconds;
+    nlohmann::json last;
+    for (int r = 0; r < repeat; ++r) {
+      auto a = hexsort::analyze_file(part);
+      if (!a.ok()) {
+        std::fprintf(stderr, "hexsort_bench: %s\n", a.status().message().c_str());
+        return 1;
+      }
+      for (const auto& [stage, s] : a->timings.stages) seconds[stage].push_back(s);
+      seconds["total"].push_back(a->timings.total);
+      last = {{"triangles", a->input_triangles}, {"tets", a->tets.tets.size()}};
+    }
+    nlohmann::json out = {{"part", part}, {"repeat", repeat}, {"size", last}};
+    for (auto& [stage, v] : seconds) {
+      std::sort(v.begin(), v.end());
+      out["median_seconds"][stage] = v[v.size() / 2];
+    }
+    const double sorting = out["median_seconds"]["sorting"], delaunay = out["median_seconds"]["delaunay"];
+    out["sorting_over_delaunay"] = sorting / delaunay;
+    std::printf("%s\n", out.dump().c_str());
+  }
+  return 0;
+}

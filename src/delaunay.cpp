@@ -1,0 +1,277 @@
+#include "delaunay.h"
+
+#include <poll.h>
+#include <signal.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstring>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "geometry.h"
+#include "tetgen.h"
+
+namespace hexsort {
+namespace {
+
+// Child → parent wire format: a header, then the raw arrays.
+struct WireHeader {
+  std::int32_t status;  // 0 ok, else TetGen's error code
+  std::int32_t num_points;
+  std::int32_t num_tets;
+};
+
+bool write_all(int fd, const void* data, std::size_t bytes) {
+  const char* p = static_cast<const char*>(data);
+  while (bytes > 0) {
+    ssize_t n = ::write(fd, p, bytes);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return false;
+    p += n;
+    bytes -= static_cast<std::size_t>(n);
+  }
+  return true;
+}
+
+[[noreturn]] void run_child(int fd, const SurfaceMesh& surface, const DelaunayOptions& options) {
+  std::size_t limit = options.memory_limit_bytes;
+  if (limit == 0) {
+    long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
+    if (pages > 0 && page > 0) limit = static_cast<std::size_t>(pages) * page / 4 * 3;
+  }
+#ifndef HEXSORT_SANITIZE
+  // Address-space limits and AddressSanitizer's shadow memory do not mix.
+  if (limit > 0) {
+    rlimit rl{limit, limit};
+    setrlimit(RLIMIT_AS, &rl);
+  }
+#endif
+  WireHeader header{0, 0, 0};
+  tetgenio in, out;
+  in.firstnumber = 0;
+  in.numberofpoints = static_cast<int>(surface.vertices.size());
+  in.pointlist = new REAL[3 * surface.vertices.size()];
+  for (std::size_t i = 0; i < surface.vertices.size(); ++i)
+    for (int k = 0; k < 3; ++k) in.pointlist[3 * i + k] = surface.vertices[i][k];
+  in.numberoffacets = static_cast<int>(surface.triangles.size());
+  in.facetlist = new tetgenio::facet[surface.triangles.size()];
+  for (std::size_t f = 0; f < surface.triangles.size(); ++f) {
+    tetgenio::facet& facet = in.facetlist[f];
+    tetgenio::init(&facet);
+    facet.numberofpolygons = 1;
+    facet.polygonlist = new tetgenio::polygon[1];
+    tetgenio::init(&facet.polygonlist[0]);
+    facet.polygonlist[0].numberofvertices = 3;
+    facet.polygonlist[0].vertexlist = new int[3];
+    for (int k = 0; k < 3; ++k) facet.polygonlist[0].vertexlist[k] = surface.triangles[f][k];
+  }
+  try {
+    std::string switches = options.switches;
+    tetrahedralize(switches.data(), &in, &out);
+  } catch (int code) {
+    header.status = code == 0 ? -1 : code;
+  } catch (...) {
+    header.status = -2;
+  }
+  if (header.status == 0) {
+    header.num_points = out.numberofpoints;
+    header.num_tets = out.numberoftetrahedra;
+  }
+  bool ok = write_all(fd, &header, sizeof header);
+  if (ok && header.status == 0) {
+    ok = write_all(fd, out.pointlist, sizeof(REAL) * 3 * out.numberofpoints) &&
+         write_all(fd, out.tetrahedronlist, sizeof(int) * 4 * out.numberoftetrahedra) &&
+         write_all(fd, out.neighborlist, sizeof(int) * 4 * out.numberoftetrahedra);
+  }
+  ::close(fd);
+  _exit(ok ? 0 : 5);  // skip destructors and atexit handlers of the parent's state
+}
+
+std::string tetgen_error(int code) {
+  switch (code) {
+    case 1: return "TetGen ran out of memory";
+    case 2: return "TetGen hit an internal error";
+    case 3: return "TetGen found a self-intersection in the surface";
+    case 4: return "TetGen found a very small input feature (below its tolerance)";
+    case 5: return "TetGen found two very close input facets";
+    case 10: return "TetGen found an input error";
+    default: return "TetGen failed with code " + std::to_string(code);
+  }
+}
+
+// Removes the tets on the outer side of an input triangle (cavities TetGen
+// filled) and gives every kept tet a positive orientation.
+Status keep_inside(const SurfaceMesh& surface, TetMesh& mesh) {
+  const std::size_t nt = mesh.tets.size();
+  std::unordered_map<FaceKey, int, FaceKeyHash> input_faces;
+  input_faces.reserve(surface.triangles.size() * 2);
+  for (std::size_t f = 0; f < surface.triangles.size(); ++f)
+    input_faces.emplace(face_key(surface.triangles[f]), static_cast<int>(f));
+
+  // Regions: tets connected across faces that are not input triangles.
+  std::vector<int> region(nt, -1);
+  std::vector<char> inside;
+  std::vector<int> stack;
+  for (std::size_t seed = 0; seed < nt; ++seed) {
+    if (region[seed] >= 0) continue;
+    int r = static_cast<int>(inside.size());
+    inside.push_back(-1);
+    region[seed] = r;
+    stack.assign(1, static_cast<int>(seed));
+    while (!stack.empty()) {
+      int t = stack.back();
+      stack.pop_back();
+      for (int i = 0; i < 4; ++i) {
+        Tri f = tet_face(mesh.tets[t], i);
+        auto it = input_faces.find(face_key(f));
+        if (it != input_faces.end()) {
+          if (inside[r] < 0) {
+            // The tet is inside when its opposite vertex is below the outward triangle.
+            const Tri& tri = surface.triangles[it->second];
+            double o = orient3d(mesh.vertices[tri[0]], mesh.vertices[tri[1]], mesh.vertices[tri[2]],
+                                mesh.vertices[mesh.tets[t][i]]);
+            inside[r] = o < 0 ? 1 : 0;
+          }
+          continue;
+        }
+        int n = mesh.neighbours[t][i];
+        if (n >= 0 && region[n] < 0) {
+          region[n] = r;
+          stack.push_back(n);
+        }
+      }
+    }
+  }
+  std::vector<int> new_index(nt, -1);
+  std::vector<Tet> tets, neighbours;
+  for (std::size_t t = 0; t < nt; ++t) {
+    if (inside[region[t]] == 1) {
+      new_index[t] = static_cast<int>(tets.size());
+      tets.push_back(mesh.tets[t]);
+      neighbours.push_back(mesh.neighbours[t]);
+    }
+  }
+  if (tets.empty()) return Status::BadInput("the tetrahedralization has no tet inside the surface");
+  for (std::size_t t = 0; t < tets.size(); ++t) {
+    for (int i = 0; i < 4; ++i) {
+      int& n = neighbours[t][i];
+      n = n >= 0 ? new_index[n] : -1;
+    }
+    const Vec3* p[4];
+    for (int i = 0; i < 4; ++i) p[i] = &mesh.vertices[tets[t][i]];
+    if (orient3d(*p[0], *p[1], *p[2], *p[3]) < 0) {
+      std::swap(tets[t][0], tets[t][1]);
+      std::swap(neighbours[t][0], neighbours[t][1]);
+    }
+  }
+  // Every input triangle must now bound exactly one tet.
+  std::size_t surface_faces = 0;
+  for (std::size_t t = 0; t < tets.size(); ++t)
+    for (int i = 0; i < 4; ++i) surface_faces += neighbours[t][i] < 0;
+  if (surface_faces != surface.triangles.size())
+    return Status::Internal("tetrahedralization has " + std::to_string(surface_faces) +
+                            " boundary faces for " + std::to_string(surface.triangles.size()) +
+                            " input triangles (boundary not recovered)");
+  mesh.tets = std::move(tets);
+  mesh.neighbours = std::move(neighbours);
+  return Status::Ok();
+}
+
+}  // namespace
+
+Result<TetMesh> constrained_delaunay(const SurfaceMesh& surface, const DelaunayOptions& options) {
+  if (surface.triangles.empty()) return Status::BadInput("surface has no triangles");
+  int fds[2];
+  if (pipe(fds) != 0) return Status::Internal(std::string("pipe: ") + std::strerror(errno));
+  pid_t pid = fork();
+  if (pid < 0) {
+    ::close(fds[0]);
+    ::close(fds[1]);
+    return Status::Internal(std::string("fork: ") + std::strerror(errno));
+  }
+  if (pid == 0) {
+    ::close(fds[0]);
+    run_child(fds[1], surface, options);
+  }
+  ::close(fds[1]);
+
+  // Read everything the child sends, within the time limit.
+  std::vector<char> bytes;
+  const auto deadline = std::chrono::steady_clock::now() +
+                        std::chrono::duration<double>(options.time_limit_seconds);
+  bool timed_out = false;
+  char buffer[1 << 16];
+  for (;;) {
+    auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+                    deadline - std::chrono::steady_clock::now())
+                    .count();
+    if (left <= 0) {
+      timed_out = true;
+      break;
+    }
+    pollfd pfd{fds[0], POLLIN, 0};
+    int r = poll(&pfd, 1, static_cast<int>(std::min<long long>(left, 1000)));
+    if (r < 0 && errno == EINTR) continue;
+    if (r == 0) continue;
+    ssize_t n = ::read(fds[0], buffer, sizeof buffer);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) break;
+    bytes.insert(bytes.end(), buffer, buffer + n);
+  }
+  ::close(fds[0]);
+  if (timed_out) kill(pid, SIGKILL);
+  int wstatus = 0;
+  while (waitpid(pid, &wstatus, 0) < 0 && errno == EINTR) {
+  }
+  if (timed_out)
+    return Status::BadInput("tetrahedralization timed out after " +
+                            std::to_string(static_cast<int>(options.time_limit_seconds)) + " s");
+  if (WIFSIGNALED(wstatus)) {
+    int sig = WTERMSIG(wstatus);
+    return Status::Internal(std::string("TetGen crashed (signal ") + std::to_string(sig) + ", " +
+                            strsignal(sig) + "); the surface is probably not a valid solid");
+  }
+  WireHeader header{};
+  if (bytes.size() < sizeof header)
+    return Status::Internal("TetGen's process ended without a result (exit status " +
+                            std::to_string(WEXITSTATUS(wstatus)) + ")");
+  std::memcpy(&header, bytes.data(), sizeof header);
+  if (header.status != 0) return Status::BadInput(tetgen_error(header.status));
+  const std::size_t np = static_cast<std::size_t>(header.num_points);
+  const std::size_t nt = static_cast<std::size_t>(header.num_tets);
+  const std::size_t need = sizeof header + np * 3 * sizeof(REAL) + nt * 8 * sizeof(int);
+  if (bytes.size() != need || np < surface.vertices.size())
+    return Status::Internal("TetGen's result is truncated or malformed");
+
+  TetMesh mesh;
+  mesh.input_vertices = static_cast<int>(surface.vertices.size());
+  mesh.vertices.resize(np);
+  const char* p = bytes.data() + sizeof header;
+  std::memcpy(mesh.vertices.data(), p, np * 3 * sizeof(REAL));
+  p += np * 3 * sizeof(REAL);
+  mesh.tets.resize(nt);
+  std::memcpy(mesh.tets.data(), p, nt * 4 * sizeof(int));
+  p += nt * 4 * sizeof(int);
+  mesh.neighbours.resize(nt);
+  std::memcpy(mesh.neighbours.data(), p, nt * 4 * sizeof(int));
+  for (std::size_t i = 0; i < surface.vertices.size(); ++i)
+    if (mesh.vertices[i] != surface.vertices[i])
+      return Status::Internal("TetGen moved input vertex " + std::to_string(i));
+  for (const Tet& t : mesh.tets)
+    for (int v : t)
+      if (v < 0 || static_cast<std::size_t>(v) >= np)
+        return Status::Internal("TetGen returned a tet with a vertex out of range");
+  for (const Tet& n : mesh.neighbours)
+    for (int v : n)
+      if (v < -1 || static_cast<std::size_t>(v + 1) > nt)
+        return Status::Internal("TetGen returned a neighbour out of range");
+  Status s = keep_inside(surface, mesh);
+  if (!s.ok()) return s;
+  return mesh;
+}
+
+}  // namespace hexsort

@@ -1,0 +1,27 @@
+// Stage 4: constrained Delaunay tetrahedralization without interior points.
+#pragma once
+
+#include <cstddef>
+
+#include "status.h"
+#include "types.h"
+
+namespace hexsort {
+
+struct DelaunayOptions {
+  // TetGen's switches: PLC, no boundary Steiner points, quiet, neighbours. No
+  // quality switch: the method needs the Delaunay mesh of the surface points.
+  const char* switches = "pYQn";
+  double time_limit_seconds = 600.0;  // the child is killed past this
+  std::size_t memory_limit_bytes = 0;  // 0: three quarters of the machine's memory
+};
+
+// Tetrahedralizes the volume bounded by `surface` (closed, outward oriented)
+// with TetGen in a child process, so that an abort, a crash or a time-out in
+// TetGen becomes a Status instead of taking the caller down. The input
+// vertices keep their indices; Steiner points, if any, follow them. Tets of
+// cavities (regions on the outer side of an input triangle) are removed and
+// every tet is positively oriented.
+Result<TetMesh> constrained_delaunay(const SurfaceMesh& surface, const DelaunayOptions& options = {});
+
+}  // namespace hexsort

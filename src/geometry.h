@@ -1,0 +1,60 @@
+// Small shared helpers: keys for edges and faces, tet faces, orientation.
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <cstdint>
+#include <functional>
+
+#include "types.h"
+
+namespace hexsort {
+
+// An undirected edge as one 64-bit key (smaller vertex in the high half).
+inline std::uint64_t edge_key(int a, int b) {
+  if (a > b) std::swap(a, b);
+  return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) |
+         static_cast<std::uint32_t>(b);
+}
+inline int edge_key_first(std::uint64_t k) { return static_cast<int>(k >> 32); }
+inline int edge_key_second(std::uint64_t k) { return static_cast<int>(k & 0xffffffffu); }
+
+// An unordered triangle as its sorted vertices.
+using FaceKey = std::array<int, 3>;
+inline FaceKey face_key(Tri f) {
+  std::sort(f.begin(), f.end());
+  return f;
+}
+struct FaceKeyHash {
+  std::size_t operator()(const FaceKey& f) const {
+    std::uint64_t h = static_cast<std::uint32_t>(f[0]);
+    h = h * 0x9E3779B97F4A7C15ull ^ static_cast<std::uint32_t>(f[1]);
+    h = h * 0x9E3779B97F4A7C15ull ^ static_cast<std::uint32_t>(f[2]);
+    return static_cast<std::size_t>(h ^ (h >> 29));
+  }
+};
+
+// The face of `t` opposite its vertex i, oriented outward for a positive tet.
+inline Tri tet_face(const Tet& t, int i) {
+  static constexpr int kFace[4][3] = {{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}};
+  return {t[kFace[i][0]], t[kFace[i][1]], t[kFace[i][2]]};
+}
+
+// The six edges of a tet as local vertex pairs.
+inline constexpr int kTetEdges[6][2] = {{0, 1}, {0, 2}, {0, 3}, {1, 2}, {1, 3}, {2, 3}};
+
+inline Vec3 sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+inline Vec3 add(const Vec3& a, const Vec3& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
+inline Vec3 scale(const Vec3& a, double s) { return {a[0] * s, a[1] * s, a[2] * s}; }
+inline double dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+inline Vec3 cross(const Vec3& a, const Vec3& b) {
+  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+
+// Six times the signed volume of (a, b, c, d): positive when d lies on the side
+// of the normal (b − a) × (c − a).
+inline double orient3d(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {
+  return dot(cross(sub(b, a), sub(c, a)), sub(d, a));
+}
+
+}  // namespace hexsort

@@ -1,0 +1,89 @@
+#include "pipeline.h"
+
+#include <chrono>
+
+#include "io.h"
+
+namespace hexsort {
+namespace {
+
+// Times one stage into `timings` and tells the progress callback.
+class StageClock {
+ public:
+  StageClock(const PipelineOptions& options, Timings& timings, std::string name)
+      : options_(options), timings_(timings), name_(std::move(name)),
+        start_(std::chrono::steady_clock::now()) {
+    if (options_.progress) options_.progress(name_, -1.0);
+  }
+  ~StageClock() {
+    double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    timings_.stages.emplace_back(name_, s);
+    timings_.total += s;
+    if (options_.progress) options_.progress(name_, s);
+  }
+
+ private:
+  const PipelineOptions& options_;
+  Timings& timings_;
+  std::string name_;
+  std::chrono::steady_clock::time_point start_;
+};
+
+Status run_stages(Analysis& a, SurfaceMesh surface, const PipelineOptions& options) {
+  a.input_vertices = surface.vertices.size();
+  a.input_triangles = surface.triangles.size();
+  {
+    StageClock clock(options, a.timings, "validate");
+    surface = remove_unused_vertices(std::move(surface), &a.unused_vertices);
+    Result<SurfaceMesh> valid = validate_surface(std::move(surface), options.validate, &a.validation);
+    if (!valid.ok()) return valid.status();
+    a.surface = std::move(valid.value());
+  }
+  SurfaceMesh mapped;
+  {
+    StageClock clock(options, a.timings, "affine");
+    a.phi = symmetry_breaking_map(a.surface, options.affine);
+    mapped = apply_forward(a.phi, a.surface);
+  }
+  {
+    StageClock clock(options, a.timings, "delaunay");
+    Result<TetMesh> tets = constrained_delaunay(mapped, options.delaunay);
+    if (!tets.ok()) return tets.status();
+    a.tets = std::move(tets.value());
+  }
+  {
+    StageClock clock(options, a.timings, "sorting");
+    a.sorting = sort_tets(a.tets, mapped, options.sorting);
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
+Result<Analysis> analyze_surface(SurfaceMesh surface, const PipelineOptions& options) {
+  Analysis a;
+  Status s = run_stages(a, std::move(surface), options);
+  if (!s.ok()) return s;
+  return a;
+}
+
+Result<Analysis> analyze_file(const std::string& path, const PipelineOptions& options) {
+  Analysis a;
+  a.input_path = path;
+  SurfaceMesh surface;
+  {
+    StageClock clock(options, a.timings, "read");
+    Result<SurfaceMesh> read = read_surface(path);
+    if (!read.ok()) return read.status();
+    surface = std::move(read.value());
+  }
+  Status s = run_stages(a, std::move(surface), options);
+  if (!s.ok()) {
+    if (s.code() == ErrorCode::kBadInput && s.message().rfind(path, 0) != 0)
+      return Status::BadInput(path + ": " + s.message());
+    return s;
+  }
+  return a;
+}
+
+}  // namespace hexsort

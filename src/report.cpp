@@ -1,0 +1,62 @@
+#include "report.h"
+
+#include "io.h"
+
+namespace hexsort {
+
+nlohmann::json make_report(const Analysis& a) {
+  using nlohmann::json;
+  const Sorting& s = a.sorting;
+  json r;
+  r["input"] = {{"file", a.input_path}, {"vertices", a.input_vertices}, {"triangles", a.input_triangles}};
+  r["validation"] = {{"shells", a.validation.shells},
+                     {"cavities", a.validation.cavities},
+                     {"reoriented", a.validation.reoriented},
+                     {"unused_vertices_removed", a.unused_vertices},
+                     {"volume", a.validation.volume}};
+  r["affine"] = {{"applied", !a.phi.identity()}, {"scale", a.phi.scale}, {"centre", a.phi.centre}};
+  r["delaunay"] = {{"tets", a.tets.tets.size()},
+                   {"vertices", a.tets.vertices.size()},
+                   {"steiner_points", a.tets.steiner_points()}};
+  json labels = json::object();
+  for (const auto& [label, count] : s.histogram) labels[label_name(label)] = count;
+  r["labels"] = labels;
+  json prisms = {{"primary", s.primary_prisms.size()}};
+  for (PrismKind k : {PrismKind::kRegular, PrismKind::kLoop, PrismKind::kDegenerate,
+                      PrismKind::kKnife, PrismKind::kIrregular})
+    prisms[prism_kind_name(k)] = 0;
+  std::size_t chains = 0, under3 = 0;
+  for (const PrimaryPrism& p : s.primary_prisms) {
+    prisms[prism_kind_name(p.kind)] = prisms[prism_kind_name(p.kind)].get<int>() + 1;
+    chains += p.chain;
+    under3 += p.tets.size() < 3;
+  }
+  prisms["chains"] = chains;
+  prisms["face_components"] = s.prism_face_components;
+  prisms["under_3_tets"] = under3;
+  r["prisms"] = prisms;
+  r["rails"] = s.rails.size();
+  json patches = {{"total", s.patches.size()}, {"extrusion", 0}, {"edge", 0}, {"captive", 0}};
+  for (const Patch& p : s.patches)
+    patches[patch_kind_name(p.kind)] = patches[patch_kind_name(p.kind)].get<int>() + 1;
+  r["patches"] = patches;
+  r["extrusion_pairs"] = s.extrusion_pairs.size();
+  r["secondary_prisms"] = s.secondary_prisms.size();
+  r["ducts"] = s.ducts.size();
+  r["cables"] = s.cables;
+  r["degeneracies"] = s.degeneracies;
+  json timings = json::object();
+  for (const auto& [stage, seconds] : a.timings.stages) timings[stage] = seconds;
+  timings["total"] = a.timings.total;
+  r["timings"] = timings;
+  return r;
+}
+
+Status write_report(const std::string& path, const nlohmann::json& report) {
+  return write_atomically(path, [&](std::ostream& out) {
+    out << report.dump(2) << '\n';
+    return Status::Ok();
+  });
+}
+
+}  // namespace hexsort

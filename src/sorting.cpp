@@ -1,0 +1,736 @@
+#include "sorting.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <numeric>
+#include <set>
+#include <unordered_map>
+#include <unordered_set>
+
+#include "geometry.h"
+
+namespace hexsort {
+
+std::string label_name(int label) {
+  char name[16];
+  std::snprintf(name, sizeof name, "%02d", label);
+  return name;
+}
+
+const char* prism_kind_name(PrismKind kind) {
+  switch (kind) {
+    case PrismKind::kRegular: return "regular";
+    case PrismKind::kLoop: return "loop";
+    case PrismKind::kDegenerate: return "degenerate";
+    case PrismKind::kKnife: return "knife";
+    case PrismKind::kIrregular: break;
+  }
+  return "irregular";
+}
+
+const char* patch_kind_name(PatchKind kind) {
+  switch (kind) {
+    case PatchKind::kExtrusion: return "extrusion";
+    case PatchKind::kEdge: return "edge";
+    case PatchKind::kCaptive: break;
+  }
+  return "captive";
+}
+
+namespace {
+
+struct UnionFind {
+  std::vector<int> parent;
+  explicit UnionFind(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
+  int find(int x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  }
+  void unite(int a, int b) {
+    a = find(a);
+    b = find(b);
+    if (a != b) parent[std::max(a, b)] = std::min(a, b);  // smallest index is the root
+  }
+};
+
+int local_index(const Tet& t, int v) {
+  for (int i = 0; i < 4; ++i)
+    if (t[i] == v) return i;
+  return -1;
+}
+
+// Everything the sorting derives, in order; one object so the steps share state.
+class Sorter {
+ public:
+  Sorter(const TetMesh& mesh, const SurfaceMesh& surface, const SortingOptions& options)
+      : mesh_(mesh), surface_(surface), options_(options) {}
+
+  Sorting run() {
+    label_tets();
+    find_prisms();
+    partition_patches();
+    classify_patches();
+    find_secondary_prisms();
+    find_ducts();
+    assign_blocks();
+    count_degeneracies();
+    return std::move(out_);
+  }
+
+ private:
+  bool exposed(int a, int b) const { return surface_edges_.count(edge_key(a, b)) > 0; }
+
+  // Step 4.2.3: labels from internal edge and face counts.
+  void label_tets() {
+    const std::size_t nt = mesh_.tets.size();
+    for (const Tri& t : surface_.triangles)
+      for (int k = 0; k < 3; ++k) surface_edges_.insert(edge_key(t[k], t[(k + 1) % 3]));
+    out_.labels.resize(nt);
+    for (std::size_t t = 0; t < nt; ++t) {
+      const Tet& tet = mesh_.tets[t];
+      int internal_faces = 0;
+      for (int i = 0; i < 4; ++i) internal_faces += mesh_.neighbours[t][i] >= 0;
+      int internal_edges = 0;
+      int exposed_edges[6], ne = 0;
+      for (int e = 0; e < 6; ++e) {
+        if (exposed(tet[kTetEdges[e][0]], tet[kTetEdges[e][1]]))
+          exposed_edges[ne++] = e;
+        else
+          ++internal_edges;
+      }
+      int label = 10 * internal_edges + internal_faces;
+      if (label == kLabel44) {
+        const int* a = kTetEdges[exposed_edges[0]];
+        const int* b = kTetEdges[exposed_edges[1]];
+        if (a[0] == b[0] || a[0] == b[1] || a[1] == b[0] || a[1] == b[1]) label = kLabel144;
+      }
+      out_.labels[t] = label;
+      ++out_.histogram[label];
+    }
+  }
+
+  bool in_prism_label(int t) const {
+    return out_.labels[t] == kLabel54 || out_.labels[t] == kLabel34;
+  }
+
+  // Faces of a tet with no exposed edge: the cross-sections of a prism stack.
+  bool cross_section_face(int t, int i) const {
+    Tri f = tet_face(mesh_.tets[t], i);
+    return !exposed(f[0], f[1]) && !exposed(f[1], f[2]) && !exposed(f[2], f[0]);
+  }
+
+  // Step 4.2.4: primary prisms = components of 54- and 34-tets connected through
+  // their cross-sections (faces without an exposed edge). Two stacks that touch
+  // along a side wall stay two prisms: that is a duct, not one bigger prism.
+  void find_prisms() {
+    const std::size_t nt = mesh_.tets.size();
+    out_.tet_prism.assign(nt, -1);
+    std::vector<int> stack;
+    for (std::size_t seed = 0; seed < nt; ++seed) {
+      if (!in_prism_label(static_cast<int>(seed)) || out_.tet_prism[seed] >= 0) continue;
+      int id = static_cast<int>(out_.primary_prisms.size());
+      out_.primary_prisms.emplace_back();
+      PrimaryPrism& prism = out_.primary_prisms.back();
+      out_.tet_prism[seed] = id;
+      stack.assign(1, static_cast<int>(seed));
+      while (!stack.empty()) {
+        int t = stack.back();
+        stack.pop_back();
+        prism.tets.push_back(t);
+        for (int i = 0; i < 4; ++i) {
+          int n = mesh_.neighbours[t][i];
+          if (n >= 0 && in_prism_label(n) && out_.tet_prism[n] < 0 && cross_section_face(t, i)) {
+            out_.tet_prism[n] = id;
+            stack.push_back(n);
+          }
+        }
+      }
+      std::sort(prism.tets.begin(), prism.tets.end());
+      walk_prism(id);
+    }
+    UnionFind uf(out_.primary_prisms.size());
+    for (std::size_t t = 0; t < nt; ++t)
+      for (int n : mesh_.neighbours[t])
+        if (out_.tet_prism[t] >= 0 && n >= 0 && out_.tet_prism[n] >= 0)
+          uf.unite(out_.tet_prism[t], out_.tet_prism[n]);
+    for (std::size_t p = 0; p < out_.primary_prisms.size(); ++p)
+      out_.prism_face_components += uf.find(static_cast<int>(p)) == static_cast<int>(p);
+  }
+
+  struct OpenEnd {
+    int tet, face;
+  };
+
+  // Walks a prism stack from one end, advancing one rail per tet; falls back
+  // to chains of the exposed-edge graph when the stack is not a chain.
+  void walk_prism(int id) {
+    PrimaryPrism& prism = out_.primary_prisms[id];
+    std::vector<OpenEnd> open_ends;
+    std::vector<int> end_labels;
+    for (int t : prism.tets) {
+      if (out_.labels[t] == kLabel34) ++prism.tets_34;
+      for (int i = 0; i < 4; ++i) {
+        int n = mesh_.neighbours[t][i];
+        if (n >= 0 && out_.tet_prism[n] == id) continue;
+        if (!cross_section_face(t, i)) continue;
+        open_ends.push_back({t, i});
+        prism.end_tets.push_back(n);
+        end_labels.push_back(n >= 0 ? out_.labels[n] : -1);
+      }
+    }
+    // Kind from what the stack opens onto (the same rule whether or not it is a chain).
+    int n64 = 0, n144 = 0, nother = 0;
+    for (int l : end_labels) (l == kLabel64 ? n64 : l == kLabel144 ? n144 : nother)++;
+    if (n144 > 0)
+      prism.kind = PrismKind::kKnife;
+    else if (nother > 0)
+      prism.kind = PrismKind::kIrregular;
+    else if (prism.tets_34 > 0)
+      prism.kind = PrismKind::kDegenerate;
+    else if (n64 == 0)
+      prism.kind = PrismKind::kLoop;
+    else
+      prism.kind = PrismKind::kRegular;
+
+    std::array<std::vector<int>, 3> rails;
+    bool closed = false;
+    prism.chain = walk(id, open_ends, rails, closed);
+    if (!prism.chain) {
+      prism.cross_sections.clear();
+      graph_rails(id);
+      return;
+    }
+    for (int k = 0; k < 3; ++k) {
+      prism.rails.push_back(static_cast<int>(out_.rails.size()));
+      out_.rails.push_back({id, std::move(rails[k]), closed});
+    }
+  }
+
+  bool walk(int id, const std::vector<OpenEnd>& open_ends, std::array<std::vector<int>, 3>& rails,
+            bool& closed) {
+    PrimaryPrism& prism = out_.primary_prisms[id];
+    std::vector<int> order;
+    std::unordered_set<int> visited;
+    int cur = -1, entry = -1;
+    Tri slots{};
+    auto start_at = [&](int t, int face) {
+      cur = t;
+      entry = face;
+      slots = tet_face(mesh_.tets[t], face);
+      for (int k = 0; k < 3; ++k) rails[k] = {slots[k]};
+      prism.cross_sections.push_back(slots);
+    };
+    if (!open_ends.empty()) {
+      start_at(open_ends.front().tet, open_ends.front().face);
+    } else {
+      int t34 = -1;
+      for (int t : prism.tets)
+        if (out_.labels[t] == kLabel34) {
+          t34 = t;
+          break;
+        }
+      if (t34 >= 0) {
+        // Both ends are 34-tets: start behind the first one, its corner first on every rail.
+        int face = -1;
+        for (int i = 0; i < 4 && face < 0; ++i)
+          if (cross_section_face(t34, i)) face = i;
+        if (face < 0) return false;
+        int next = mesh_.neighbours[t34][face];
+        if (next < 0 || out_.tet_prism[next] != id) return false;
+        Tri f = tet_face(mesh_.tets[t34], face);
+        int w = mesh_.tets[t34][face];
+        for (int k = 0; k < 3; ++k) rails[k] = {w, f[k]};
+        order.push_back(t34);
+        visited.insert(t34);
+        prism.cross_sections.push_back(f);
+        slots = f;
+        cur = next;
+        entry = local_index(mesh_.tets[next], -1);
+        for (int i = 0; i < 4; ++i)
+          if (mesh_.neighbours[next][i] == t34) entry = i;
+        if (entry < 0) return false;
+      } else {
+        // A loop: no end at all. Start at its first tet, through its first cross-section.
+        int t = prism.tets.front();
+        int face = -1;
+        for (int i = 0; i < 4 && face < 0; ++i)
+          if (cross_section_face(t, i)) face = i;
+        if (face < 0) return false;
+        start_at(t, face);
+      }
+    }
+    const int start = cur;
+    const FaceKey start_face = face_key(slots);
+    const Tri start_slots = slots;
+    for (;;) {
+      const Tet& tet = mesh_.tets[cur];
+      visited.insert(cur);
+      order.push_back(cur);
+      const int w = tet[entry];
+      if (out_.labels[cur] == kLabel34) {
+        // The stack closes at a corner: every rail ends at w.
+        for (int k = 0; k < 3; ++k)
+          if (!exposed(slots[k], w)) return false;
+        for (int k = 0; k < 3; ++k) rails[k].push_back(w);
+        break;
+      }
+      int advancing = -1;
+      for (int k = 0; k < 3; ++k)
+        if (exposed(slots[k], w)) {
+          if (advancing >= 0) return false;
+          advancing = k;
+        }
+      if (advancing < 0) return false;
+      int exit = local_index(tet, slots[advancing]);
+      slots[advancing] = w;
+      rails[advancing].push_back(w);
+      prism.cross_sections.push_back(slots);
+      int next = mesh_.neighbours[cur][exit];
+      if (next < 0 || out_.tet_prism[next] != id) break;  // an open end
+      if (next == start) {
+        if (face_key(slots) != start_face) return false;
+        if (slots != start_slots) {
+          twisted_loops_++;
+          return false;
+        }
+        closed = true;
+        for (auto& r : rails) r.pop_back();  // the closing vertex repeats the first
+        prism.cross_sections.pop_back();
+        break;
+      }
+      if (visited.count(next)) return false;
+      int e = -1;
+      for (int i = 0; i < 4; ++i)
+        if (mesh_.neighbours[next][i] == cur) e = i;
+      if (e < 0) return false;
+      cur = next;
+      entry = e;
+    }
+    if (order.size() != prism.tets.size()) return false;
+    prism.tets = std::move(order);
+    return true;
+  }
+
+  // Rails of a stack that is not a chain: its exposed edges split into chains
+  // at vertices where they do not continue one-to-one.
+  void graph_rails(int id) {
+    PrimaryPrism& prism = out_.primary_prisms[id];
+    std::set<std::uint64_t> edges;
+    for (int t : prism.tets)
+      for (const auto& e : kTetEdges) {
+        int a = mesh_.tets[t][e[0]], b = mesh_.tets[t][e[1]];
+        if (exposed(a, b)) edges.insert(edge_key(a, b));
+      }
+    std::map<int, std::vector<int>> adjacency;
+    for (std::uint64_t k : edges) {
+      adjacency[edge_key_first(k)].push_back(edge_key_second(k));
+      adjacency[edge_key_second(k)].push_back(edge_key_first(k));
+    }
+    std::set<std::uint64_t> used;
+    auto trace = [&](int from, int to, bool& closed) {
+      std::vector<int> chain{from};
+      int prev = from, v = to;
+      used.insert(edge_key(from, to));
+      for (;;) {
+        chain.push_back(v);
+        if (v == from) {
+          chain.pop_back();
+          closed = true;
+          break;
+        }
+        const auto& nb = adjacency[v];
+        if (nb.size() != 2) break;
+        int next = nb[0] == prev ? nb[1] : nb[0];
+        if (used.count(edge_key(v, next))) break;
+        used.insert(edge_key(v, next));
+        prev = v;
+        v = next;
+      }
+      return chain;
+    };
+    auto add_rail = [&](std::vector<int> chain, bool closed) {
+      prism.rails.push_back(static_cast<int>(out_.rails.size()));
+      out_.rails.push_back({id, std::move(chain), closed});
+    };
+    for (const auto& [v, nb] : adjacency) {  // chains from their ends and junctions
+      if (nb.size() == 2) continue;
+      for (int u : nb)
+        if (!used.count(edge_key(v, u))) {
+          bool closed = false;
+          add_rail(trace(v, u, closed), false);
+        }
+    }
+    for (const auto& [v, nb] : adjacency) {  // what is left are closed cycles
+      for (int u : nb)
+        if (!used.count(edge_key(v, u))) {
+          bool closed = false;
+          auto chain = trace(v, u, closed);
+          add_rail(std::move(chain), closed);
+        }
+    }
+  }
+
+  // Step 4.2.9: patches = triangles connected across edges that are on no rail.
+  void partition_patches() {
+    for (std::size_t r = 0; r < out_.rails.size(); ++r) {
+      const Rail& rail = out_.rails[r];
+      const auto& v = rail.vertices;
+      std::size_t n = v.size();
+      std::size_t segments = rail.closed ? n : (n > 0 ? n - 1 : 0);
+      for (std::size_t i = 0; i < segments; ++i)
+        rail_edges_[edge_key(v[i], v[(i + 1) % n])].push_back(static_cast<int>(r));
+    }
+    const std::size_t nf = surface_.triangles.size();
+    std::unordered_map<std::uint64_t, std::array<int, 2>> edge_faces;
+    edge_faces.reserve(nf * 2);
+    for (std::size_t f = 0; f < nf; ++f)
+      for (int k = 0; k < 3; ++k) {
+        const Tri& t = surface_.triangles[f];
+        auto [it, fresh] = edge_faces.try_emplace(edge_key(t[k], t[(k + 1) % 3]),
+                                                  std::array<int, 2>{static_cast<int>(f), -1});
+        if (!fresh) it->second[1] = static_cast<int>(f);
+      }
+    UnionFind uf(nf);
+    for (const auto& [key, faces] : edge_faces)
+      if (faces[1] >= 0 && !rail_edges_.count(key)) uf.unite(faces[0], faces[1]);
+    out_.triangle_patch.assign(nf, -1);
+    std::vector<int> root_patch(nf, -1);
+    for (std::size_t f = 0; f < nf; ++f) {
+      int root = uf.find(static_cast<int>(f));
+      if (root_patch[root] < 0) {
+        root_patch[root] = static_cast<int>(out_.patches.size());
+        out_.patches.emplace_back();
+      }
+      out_.triangle_patch[f] = root_patch[root];
+      out_.patches[root_patch[root]].triangles.push_back(static_cast<int>(f));
+    }
+    // Which rails bound which patches (a rail edge with the same patch on both
+    // sides runs inside a patch and bounds nothing).
+    std::vector<std::set<int>> patch_rails(out_.patches.size());
+    for (const auto& [key, faces] : edge_faces) {
+      auto it = rail_edges_.find(key);
+      if (it == rail_edges_.end() || faces[1] < 0) continue;
+      int p0 = out_.triangle_patch[faces[0]], p1 = out_.triangle_patch[faces[1]];
+      if (p0 == p1) {
+        inner_rail_edges_++;
+        continue;
+      }
+      for (int r : it->second) {
+        patch_rails[p0].insert(r);
+        patch_rails[p1].insert(r);
+      }
+    }
+    for (std::size_t p = 0; p < out_.patches.size(); ++p) {
+      Patch& patch = out_.patches[p];
+      patch.rails.assign(patch_rails[p].begin(), patch_rails[p].end());
+      std::set<int> prisms;
+      for (int r : patch.rails) prisms.insert(out_.rails[r].prism);
+      patch.prisms.assign(prisms.begin(), prisms.end());
+    }
+    edge_faces_ = std::move(edge_faces);
+  }
+
+  int edge_patch_of(int a, int b) const {
+    // The patch of a surface edge that is on no rail, else -1.
+    std::uint64_t k = edge_key(a, b);
+    if (rail_edges_.count(k)) return -1;
+    auto it = edge_faces_.find(k);
+    return it == edge_faces_.end() ? -1 : out_.triangle_patch[it->second[0]];
+  }
+
+  // Step 4.2.10: extrusion pairs and edge patches, classified topologically:
+  // an edge patch carries two rails of one prism; two extrusion patches pair
+  // when the same prisms bound them, one rail each. The 33/44-tets joining two
+  // patches confirm a pair and settle the cases the prism sets leave open.
+  void classify_patches() {
+    const std::size_t np = out_.patches.size();
+    std::vector<char> candidate(np, 0);
+    for (std::size_t p = 0; p < np; ++p) {
+      Patch& patch = out_.patches[p];
+      std::map<int, int> rails_per_prism;
+      for (int r : patch.rails) ++rails_per_prism[out_.rails[r].prism];
+      bool edge = false;
+      for (const auto& [prism, count] : rails_per_prism) edge |= count >= 2;
+      if (edge)
+        patch.kind = PatchKind::kEdge;
+      else if (!patch.rails.empty())
+        candidate[p] = 1;
+    }
+    // Vertices inside one patch only (not on a rail).
+    std::vector<int> vertex_patch(surface_.vertices.size(), -1);
+    for (std::size_t f = 0; f < surface_.triangles.size(); ++f)
+      for (int v : surface_.triangles[f]) {
+        int p = out_.triangle_patch[f];
+        vertex_patch[v] = vertex_patch[v] == -1 || vertex_patch[v] == p ? p : -2;
+      }
+    std::map<std::pair<int, int>, int> joins;  // (patch, patch) → connecting tets
+    std::unordered_map<FaceKey, int, FaceKeyHash> face_index;
+    for (std::size_t f = 0; f < surface_.triangles.size(); ++f)
+      face_index.emplace(face_key(surface_.triangles[f]), static_cast<int>(f));
+    for (std::size_t t = 0; t < mesh_.tets.size(); ++t) {
+      const Tet& tet = mesh_.tets[t];
+      int a = -1, b = -1;
+      if (out_.labels[t] == kLabel33) {
+        for (int i = 0; i < 4; ++i)
+          if (mesh_.neighbours[t][i] < 0) {
+            auto it = face_index.find(face_key(tet_face(tet, i)));
+            if (it == face_index.end()) break;
+            a = out_.triangle_patch[it->second];
+            b = tet[i] < static_cast<int>(vertex_patch.size()) ? vertex_patch[tet[i]] : -1;
+          }
+      } else if (out_.labels[t] == kLabel44) {
+        int found = 0;
+        for (const auto& e : kTetEdges)
+          if (exposed(tet[e[0]], tet[e[1]])) (found++ == 0 ? a : b) = edge_patch_of(tet[e[0]], tet[e[1]]);
+      }
+      if (a >= 0 && b >= 0 && a != b) ++joins[{std::min(a, b), std::max(a, b)}];
+    }
+    // Pairs by identical bounding prism sets.
+    std::map<std::vector<int>, std::vector<int>> by_prisms;
+    for (std::size_t p = 0; p < np; ++p)
+      if (candidate[p]) by_prisms[out_.patches[p].prisms].push_back(static_cast<int>(p));
+    auto make_pair = [&](int a, int b) {
+      if (a > b) std::swap(a, b);
+      int id = static_cast<int>(out_.extrusion_pairs.size());
+      auto it = joins.find({a, b});
+      out_.extrusion_pairs.push_back({a, b, it == joins.end() ? 0 : it->second});
+      for (int p : {a, b}) {
+        out_.patches[p].kind = PatchKind::kExtrusion;
+        out_.patches[p].pair = id;
+        candidate[p] = 0;
+      }
+      out_.patches[a].partner = b;
+      out_.patches[b].partner = a;
+    };
+    for (const auto& [prisms, group] : by_prisms)
+      if (group.size() == 2) make_pair(group[0], group[1]);
+    // The rest: mutual best connection by joining tets, most joined first.
+    std::vector<std::pair<int, std::pair<int, int>>> ranked;
+    for (const auto& [pq, count] : joins)
+      if (candidate[pq.first] && candidate[pq.second]) ranked.push_back({-count, pq});
+    std::sort(ranked.begin(), ranked.end());
+    for (const auto& [neg, pq] : ranked)
+      if (candidate[pq.first] && candidate[pq.second]) make_pair(pq.first, pq.second);
+    for (std::size_t p = 0; p < np; ++p)
+      if (candidate[p]) out_.patches[p].kind = PatchKind::kCaptive;
+    joins_ = std::move(joins);
+  }
+
+  void find_secondary_prisms() {
+    for (std::size_t p = 0; p < out_.patches.size(); ++p) {
+      Patch& patch = out_.patches[p];
+      if (patch.kind != PatchKind::kEdge) continue;
+      std::map<int, int> rails_per_prism;
+      for (int r : patch.rails) ++rails_per_prism[out_.rails[r].prism];
+      SecondaryPrism secondary{static_cast<int>(p), {}};
+      for (const auto& [prism, count] : rails_per_prism)
+        if (count >= 2) secondary.prisms.push_back(prism);
+      patch.secondary = static_cast<int>(out_.secondary_prisms.size());
+      out_.secondary_prisms.push_back(std::move(secondary));
+    }
+  }
+
+  // Step 4.2.13: ducts (prisms sharing two rails) and cables (rails sharing all edges).
+  void find_ducts() {
+    std::map<std::pair<int, int>, int> shared;  // (rail, rail) of different prisms → shared edges
+    for (const auto& [key, rails] : rail_edges_)
+      for (std::size_t i = 0; i < rails.size(); ++i)
+        for (std::size_t j = i + 1; j < rails.size(); ++j) {
+          int a = rails[i], b = rails[j];
+          if (out_.rails[a].prism == out_.rails[b].prism) continue;
+          ++shared[{std::min(a, b), std::max(a, b)}];
+        }
+    auto segments = [&](int r) {
+      const Rail& rail = out_.rails[r];
+      int n = static_cast<int>(rail.vertices.size());
+      return rail.closed ? n : std::max(0, n - 1);
+    };
+    // Rails of two prisms that run together over most of the shorter one make
+    // the prisms a duct; a shorter shared stretch is a fused rail segment.
+    std::map<std::pair<int, int>, int> prism_shared_rails;
+    for (const auto& [rr, count] : shared) {
+      if (count == segments(rr.first) && count == segments(rr.second)) ++out_.cables;
+      int shorter = std::min(segments(rr.first), segments(rr.second));
+      if (2 * count < shorter) {
+        ++fused_rail_segments_;
+        continue;
+      }
+      int pa = out_.rails[rr.first].prism, pb = out_.rails[rr.second].prism;
+      ++prism_shared_rails[{std::min(pa, pb), std::max(pa, pb)}];
+    }
+    UnionFind uf(out_.primary_prisms.size());
+    std::vector<char> in_duct(out_.primary_prisms.size(), 0);
+    for (const auto& [pp, count] : prism_shared_rails)
+      if (count >= 2) {
+        uf.unite(pp.first, pp.second);
+        in_duct[pp.first] = in_duct[pp.second] = 1;
+      }
+    std::map<int, std::vector<int>> groups;
+    for (std::size_t p = 0; p < in_duct.size(); ++p)
+      if (in_duct[p]) groups[uf.find(static_cast<int>(p))].push_back(static_cast<int>(p));
+    for (auto& [root, prisms] : groups) out_.ducts.push_back({std::move(prisms)});
+  }
+
+  // Blocks of paper §4: 64-tets, primary prisms, extrusions, secondary prisms.
+  void assign_blocks() {
+    const std::size_t nt = mesh_.tets.size();
+    out_.tet_block.assign(nt, -1);
+    std::vector<int> tet64_block(nt, -1);
+    for (std::size_t t = 0; t < nt; ++t)
+      if (out_.labels[t] == kLabel64) {
+        tet64_block[t] = static_cast<int>(out_.block_kinds.size());
+        out_.block_kinds.push_back(BlockKind::kTet64);
+      }
+    const int prism_base = static_cast<int>(out_.block_kinds.size());
+    out_.block_kinds.insert(out_.block_kinds.end(), out_.primary_prisms.size(),
+                            BlockKind::kPrimaryPrism);
+    const int pair_base = static_cast<int>(out_.block_kinds.size());
+    out_.block_kinds.insert(out_.block_kinds.end(), out_.extrusion_pairs.size(),
+                            BlockKind::kExtrusion);
+    const int secondary_base = static_cast<int>(out_.block_kinds.size());
+    out_.block_kinds.insert(out_.block_kinds.end(), out_.secondary_prisms.size(),
+                            BlockKind::kSecondaryPrism);
+    auto patch_block = [&](int p) {
+      if (p < 0) return -1;
+      const Patch& patch = out_.patches[p];
+      if (patch.kind == PatchKind::kExtrusion) return pair_base + patch.pair;
+      if (patch.kind == PatchKind::kEdge) return secondary_base + patch.secondary;
+      return -1;
+    };
+    std::unordered_map<FaceKey, int, FaceKeyHash> face_index;
+    for (std::size_t f = 0; f < surface_.triangles.size(); ++f)
+      face_index.emplace(face_key(surface_.triangles[f]), static_cast<int>(f));
+    for (std::size_t t = 0; t < nt; ++t) {
+      if (tet64_block[t] >= 0) {
+        out_.tet_block[t] = tet64_block[t];
+        continue;
+      }
+      if (out_.tet_prism[t] >= 0) {
+        out_.tet_block[t] = prism_base + out_.tet_prism[t];
+        continue;
+      }
+      const Tet& tet = mesh_.tets[t];
+      int block = -1;
+      for (int i = 0; i < 4 && block < 0; ++i)  // a surface face tells its patch
+        if (mesh_.neighbours[t][i] < 0) {
+          auto it = face_index.find(face_key(tet_face(tet, i)));
+          if (it != face_index.end()) block = patch_block(out_.triangle_patch[it->second]);
+        }
+      for (const auto& e : kTetEdges) {  // else an exposed edge inside a patch
+        if (block >= 0) break;
+        if (exposed(tet[e[0]], tet[e[1]])) block = patch_block(edge_patch_of(tet[e[0]], tet[e[1]]));
+      }
+      out_.tet_block[t] = block;
+    }
+    // Tets touching the surface only along rails (44-tets spanning two rails)
+    // join the extrusion or secondary prism of a face neighbour, lowest first.
+    // A tet walled in by prisms and 64-tets (a 12-tet at a feature edge between
+    // two stacks) joins the block of its first face neighbour.
+    for (int min_block : {pair_base, 0})
+      for (bool changed = true; changed;) {
+        changed = false;
+        std::vector<int> next = out_.tet_block;
+        for (std::size_t t = 0; t < nt; ++t) {
+          if (out_.tet_block[t] >= 0) continue;
+          for (int n : mesh_.neighbours[t]) {
+            if (n >= 0 && out_.tet_block[n] >= min_block) {
+              next[t] = out_.tet_block[n];
+              changed = true;
+              break;
+            }
+          }
+        }
+        out_.tet_block = std::move(next);
+      }
+  }
+
+  // The degeneracies of paper §6 that are present (detection only).
+  void count_degeneracies() {
+    auto& d = out_.degeneracies;
+    for (const char* name :
+         {"prisms_under_3_tets", "patches_under_3_faces", "one_face_patches", "captive_patches",
+          "non_chain_prisms", "prisms_without_3_rails", "rails_with_loose_ends", "irregular_prisms",
+          "twisted_loop_prisms", "folded_rail_edges", "fused_rail_segments", "flat_12_tets", "flat_01_tets",
+          "unusual_tets", "unassigned_tets", "ducts_with_unequal_stacks"})
+      d[name] = 0;
+    std::unordered_set<int> corner_vertices;  // vertices of 64-, 34- and 144-tets
+    for (std::size_t t = 0; t < mesh_.tets.size(); ++t) {
+      int l = out_.labels[t];
+      if (l == kLabel64 || l == kLabel34 || l == kLabel144)
+        for (int v : mesh_.tets[t]) corner_vertices.insert(v);
+      if (out_.tet_block[t] < 0) d["unassigned_tets"]++;
+      static const std::set<int> kKnown = {kLabel64, kLabel54, kLabel44, kLabel144, kLabel34,
+                                           kLabel33, kLabel23, kLabel12, kLabel01};
+      if (!kKnown.count(l)) d["unusual_tets"]++;
+      if (l == kLabel12 || l == kLabel01) {
+        if (flat_tet(static_cast<int>(t))) d[l == kLabel12 ? "flat_12_tets" : "flat_01_tets"]++;
+      }
+    }
+    for (const PrimaryPrism& prism : out_.primary_prisms) {
+      if (prism.tets.size() < 3) d["prisms_under_3_tets"]++;
+      if (!prism.chain) d["non_chain_prisms"]++;
+      if (prism.rails.size() != 3) d["prisms_without_3_rails"]++;
+      if (prism.kind == PrismKind::kIrregular) d["irregular_prisms"]++;
+    }
+    for (const Rail& rail : out_.rails) {
+      if (rail.closed || rail.vertices.empty()) continue;
+      if (!corner_vertices.count(rail.vertices.front()) ||
+          !corner_vertices.count(rail.vertices.back()))
+        d["rails_with_loose_ends"]++;
+    }
+    for (const Patch& patch : out_.patches) {
+      if (patch.triangles.size() <= 2) d["patches_under_3_faces"]++;
+      if (patch.triangles.size() == 1) d["one_face_patches"]++;
+      if (patch.kind == PatchKind::kCaptive) d["captive_patches"]++;
+    }
+    for (const Duct& duct : out_.ducts) {
+      std::set<std::size_t> sizes;
+      for (int p : duct.prisms) sizes.insert(out_.primary_prisms[p].tets.size());
+      if (sizes.size() > 1) d["ducts_with_unequal_stacks"]++;
+    }
+    d["twisted_loop_prisms"] = twisted_loops_;
+    d["folded_rail_edges"] = inner_rail_edges_;
+    d["fused_rail_segments"] = fused_rail_segments_;
+  }
+
+  // A 12/01-tet is flat when its surface faces are nearly coplanar: it sits on
+  // a smooth surface rather than on a convex feature edge or corner.
+  bool flat_tet(int t) const {
+    const Tet& tet = mesh_.tets[t];
+    std::vector<Vec3> normals;
+    for (int i = 0; i < 4; ++i)
+      if (mesh_.neighbours[t][i] < 0) {
+        Tri f = tet_face(tet, i);
+        Vec3 n = cross(sub(mesh_.vertices[f[1]], mesh_.vertices[f[0]]),
+                       sub(mesh_.vertices[f[2]], mesh_.vertices[f[0]]));
+        double len = std::sqrt(dot(n, n));
+        if (len > 0) normals.push_back(scale(n, 1.0 / len));
+      }
+    const double limit = std::cos(options_.flat_angle_degrees * M_PI / 180.0);
+    for (std::size_t i = 0; i < normals.size(); ++i)
+      for (std::size_t j = i + 1; j < normals.size(); ++j)
+        if (dot(normals[i], normals[j]) < limit) return false;
+    return normals.size() >= 2;
+  }
+
+  const TetMesh& mesh_;
+  const SurfaceMesh& surface_;
+  SortingOptions options_;
+  Sorting out_;
+  std::unordered_set<std::uint64_t> surface_edges_;
+  std::unordered_map<std::uint64_t, std::vector<int>> rail_edges_;  // edge → rails through it
+  std::unordered_map<std::uint64_t, std::array<int, 2>> edge_faces_;
+  std::map<std::pair<int, int>, int> joins_;
+  int twisted_loops_ = 0;
+  int fused_rail_segments_ = 0;
+  int inner_rail_edges_ = 0;
+};
+
+}  // namespace
+
+Sorting sort_tets(const TetMesh& tets, const SurfaceMesh& surface, const SortingOptions& options) {
+  return Sorter(tets, surface, options).run();
+}
+
+}  // namespace hexsort

@@ -1,0 +1,105 @@
+// Stage 5: the sorting of the Delaunay tets (paper §3, steps 4.2.3–4.2.13).
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "types.h"
+
+namespace hexsort {
+
+// Tet labels: 10 × internal edges + internal faces, and 144 for the 44-tets
+// whose two exposed edges share a vertex (saddle points, paper §5.6).
+inline constexpr int kLabel64 = 64, kLabel54 = 54, kLabel44 = 44, kLabel144 = 144, kLabel34 = 34,
+                     kLabel33 = 33, kLabel23 = 23, kLabel12 = 12, kLabel01 = 1;
+
+// "64", "01", "144": how labels are written in reports.
+std::string label_name(int label);
+
+enum class PrismKind { kRegular, kLoop, kDegenerate, kKnife, kIrregular };
+const char* prism_kind_name(PrismKind kind);
+
+// A face-connected stack of 54-tets and the 34-tets that end it.
+struct PrimaryPrism {
+  PrismKind kind = PrismKind::kIrregular;
+  std::vector<int> tets;           // in stack order when `chain`
+  bool chain = false;              // the stack was walked end to end as one chain
+  std::vector<Tri> cross_sections;  // walked faces, one vertex per rail (slot order); ends included
+  std::vector<int> rails;          // ids into Sorting::rails
+  std::vector<int> end_tets;       // the 64- or 144-tets (or others) the stack opens onto
+  int tets_34 = 0;                 // 34-tets in the stack
+};
+
+// A chain of exposed edges of one prism lying on one side of it.
+struct Rail {
+  int prism = -1;
+  std::vector<int> vertices;  // surface vertices in order; a closed rail does not repeat its first
+  bool closed = false;
+};
+
+enum class PatchKind { kExtrusion, kEdge, kCaptive };
+const char* patch_kind_name(PatchKind kind);
+
+// A connected set of surface triangles bounded by rails.
+struct Patch {
+  PatchKind kind = PatchKind::kCaptive;
+  std::vector<int> triangles;
+  std::vector<int> rails;      // rails on its boundary
+  std::vector<int> prisms;     // prisms owning those rails
+  int partner = -1;            // the other patch of its extrusion pair
+  int pair = -1;               // index into Sorting::extrusion_pairs
+  int secondary = -1;          // index into Sorting::secondary_prisms for edge patches
+};
+
+// Two patches carved out by the same loop of prisms, joined by 33/44-tets.
+struct ExtrusionPair {
+  int source = -1, target = -1;  // patch ids, source < target
+  int connecting_tets = 0;       // 33/44-tets with a face/vertex or edges on each side
+};
+
+// An edge patch and the side walls of the primary prisms with two rails on it.
+struct SecondaryPrism {
+  int edge_patch = -1;
+  std::vector<int> prisms;
+};
+
+// Primary prisms sharing two rails, which act as one (paper §5.5).
+struct Duct {
+  std::vector<int> prisms;
+};
+
+enum class BlockKind { kTet64, kPrimaryPrism, kExtrusion, kSecondaryPrism };
+
+struct Sorting {
+  std::vector<int> labels;              // per tet
+  std::map<int, int> histogram;         // label → count
+  std::vector<int> tet_prism;           // per tet: its primary prism or -1
+  std::vector<PrimaryPrism> primary_prisms;
+  std::vector<Rail> rails;
+  std::vector<int> triangle_patch;      // per surface triangle
+  std::vector<Patch> patches;
+  std::vector<ExtrusionPair> extrusion_pairs;
+  std::vector<SecondaryPrism> secondary_prisms;
+  std::vector<Duct> ducts;
+  int cables = 0;                       // pairs of rails of different prisms sharing all edges
+  // Components of 54/34-tets joined through any face, side walls included:
+  // stacks that touch side by side count once here (DESIGN.md §3's figure).
+  int prism_face_components = 0;
+  // Blocks of paper §4: every tet is in one block (or -1 where the sorting is unclear).
+  std::vector<int> tet_block;
+  std::vector<BlockKind> block_kinds;
+  // Degeneracies of paper §6 that are present: name → count (zeros included).
+  std::map<std::string, int> degeneracies;
+};
+
+struct SortingOptions {
+  double flat_angle_degrees = 30.0;  // surface faces of a 12/01-tet closer than this are "flat"
+};
+
+// Sorts the tets of `tets`, a constrained Delaunay tetrahedralization of
+// `surface` without boundary Steiner points (so its surface faces are exactly
+// the surface triangles). Purely combinatorial but for the flatness test.
+Sorting sort_tets(const TetMesh& tets, const SurfaceMesh& surface, const SortingOptions& options = {});
+
+}  // namespace hexsort

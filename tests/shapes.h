@@ -1,0 +1,246 @@
+// Closed test surfaces the tests build themselves: jittered so that Delaunay
+// has no cocircular ties, deterministic so that every run sees the same mesh.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <map>
+#include <set>
+#include <vector>
+#include <algorithm>
+#include <tuple>
+
+#include "types.h"
+
+namespace hexsort::testing {
+
+// A small deterministic generator in [-1, 1].
+class Jitter {
+ public:
+  explicit Jitter(std::uint64_t seed) : state_(seed * 2862933555777941757ull + 3037000493ull) {}
+  double next() {
+    state_ = state_ * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<double>(state_ >> 11) / static_cast<double>(1ull << 52) - 1.0;
+  }
+
+ private:
+  std::uint64_t state_;
+};
+
+// Appends triangle (a, b, c), reversed if its normal disagrees with `outward`.
+inline void add_oriented(SurfaceMesh& m, int a, int b, int c, const Vec3& outward) {
+  const Vec3 &p = m.vertices[a], &q = m.vertices[b], &r = m.vertices[c];
+  Vec3 u{q[0] - p[0], q[1] - p[1], q[2] - p[2]}, v{r[0] - p[0], r[1] - p[1], r[2] - p[2]};
+  Vec3 n{u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+  if (n[0] * outward[0] + n[1] * outward[1] + n[2] * outward[2] < 0)
+    m.triangles.push_back({a, c, b});
+  else
+    m.triangles.push_back({a, b, c});
+}
+
+// Lawson flips inside each group of triangles (a planar or smooth face) until
+// every interior edge is locally Delaunay, like the surfaces a CAD mesher
+// writes; edges between groups (feature edges) never flip.
+// Edges at `pinned` vertices keep their place.
+inline void flip_to_delaunay(SurfaceMesh& m, const std::vector<int>& group,
+                             const std::set<int>& pinned = {}) {
+  auto angle_at = [&](int apex, int a, int b) {
+    const Vec3 &p = m.vertices[apex], &q = m.vertices[a], &r = m.vertices[b];
+    Vec3 u{q[0] - p[0], q[1] - p[1], q[2] - p[2]}, v{r[0] - p[0], r[1] - p[1], r[2] - p[2]};
+    double uv = u[0] * v[0] + u[1] * v[1] + u[2] * v[2];
+    double nu = std::sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+    double nv = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    return std::acos(std::max(-1.0, std::min(1.0, uv / (nu * nv))));
+  };
+  for (int pass = 0; pass < 200; ++pass) {
+    std::map<std::pair<int, int>, int> directed;  // directed edge → triangle
+    std::set<std::pair<int, int>> undirected;
+    for (std::size_t f = 0; f < m.triangles.size(); ++f)
+      for (int k = 0; k < 3; ++k) {
+        int a = m.triangles[f][k], b = m.triangles[f][(k + 1) % 3];
+        directed[{a, b}] = static_cast<int>(f);
+        undirected.insert({std::min(a, b), std::max(a, b)});
+      }
+    std::vector<char> touched(m.triangles.size(), 0);
+    int flips = 0;
+    for (std::size_t f = 0; f < m.triangles.size(); ++f) {
+      if (touched[f]) continue;
+      for (int k = 0; k < 3 && !touched[f]; ++k) {
+        int a = m.triangles[f][k], b = m.triangles[f][(k + 1) % 3], c = m.triangles[f][(k + 2) % 3];
+        auto it = directed.find({b, a});
+        if (it == directed.end()) continue;
+        int g = it->second;
+        if (touched[g] || group[g] != group[f] || pinned.count(a) || pinned.count(b)) continue;
+        int d = -1;
+        for (int v : m.triangles[g])
+          if (v != a && v != b) d = v;
+        if (undirected.count({std::min(c, d), std::max(c, d)})) continue;
+        if (angle_at(c, a, b) + angle_at(d, a, b) <= M_PI + 1e-9) continue;
+        m.triangles[f] = {a, d, c};
+        m.triangles[g] = {d, b, c};
+        touched[f] = touched[g] = 1;
+        ++flips;
+      }
+    }
+    if (flips == 0) break;
+  }
+}
+
+// An lx × ly × lz box with faces gridded at about `h`, vertices jittered within
+// their face (or along their edge), each grid quad split along its shorter diagonal.
+inline SurfaceMesh box_surface(double lx, double ly, double lz, double h, std::uint64_t seed = 2) {
+  const int n[3] = {std::max(1, static_cast<int>(std::lround(lx / h))),
+                    std::max(1, static_cast<int>(std::lround(ly / h))),
+                    std::max(1, static_cast<int>(std::lround(lz / h)))};
+  const double len[3] = {lx, ly, lz};
+  SurfaceMesh m;
+  Jitter jitter(seed);
+  std::map<std::tuple<int, int, int>, int> index;
+  std::set<int> corners_;
+  auto vertex = [&](int i, int j, int k) {
+    auto key = std::make_tuple(i, j, k);
+    auto it = index.find(key);
+    if (it != index.end()) return it->second;
+    int ijk[3] = {i, j, k};
+    Vec3 p;
+    // The face vertex diagonal to a box corner sits where a frontal mesher puts
+    // it (0.73 h from both edges), so the corner's Delaunay tet is a 34-tet.
+    int at_corner_square = 0, on_face = 0;
+    for (int a = 0; a < 3; ++a) {
+      on_face += ijk[a] == 0 || ijk[a] == n[a];
+      at_corner_square += ijk[a] == 1 || ijk[a] == n[a] - 1;
+    }
+    bool corner_square = on_face == 1 && at_corner_square == 2;
+    for (int a = 0; a < 3; ++a) {
+      double step = len[a] / n[a];
+      p[a] = ijk[a] * step;
+      bool on_boundary = ijk[a] == 0 || ijk[a] == n[a];
+      if (corner_square && !on_boundary)
+        p[a] = ijk[a] == 1 ? 0.732 * step : len[a] - 0.732 * step;
+      else if (!on_boundary)
+        p[a] += 0.25 * step * jitter.next();
+    }
+    int id = static_cast<int>(m.vertices.size());
+    m.vertices.push_back(p);
+    index.emplace(key, id);
+    if ((i == 0 || i == n[0]) && (j == 0 || j == n[1]) && (k == 0 || k == n[2])) corners_.insert(id);
+    return id;
+  };
+  std::vector<int> group;
+  for (int axis = 0; axis < 3; ++axis) {
+    int u = (axis + 1) % 3, v = (axis + 2) % 3;
+    for (int side = 0; side < 2; ++side) {
+      Vec3 outward{0, 0, 0};
+      outward[axis] = side ? 1 : -1;
+      for (int a = 0; a < n[u]; ++a)
+        for (int b = 0; b < n[v]; ++b) {
+          int q[4];
+          int corners[4][2] = {{a, b}, {a + 1, b}, {a + 1, b + 1}, {a, b + 1}};
+          for (int c = 0; c < 4; ++c) {
+            int ijk[3];
+            ijk[axis] = side ? n[axis] : 0;
+            ijk[u] = corners[c][0];
+            ijk[v] = corners[c][1];
+            q[c] = vertex(ijk[0], ijk[1], ijk[2]);
+          }
+          auto d2 = [&](int x, int y) {
+            double s = 0;
+            for (int k = 0; k < 3; ++k) s += std::pow(m.vertices[x][k] - m.vertices[y][k], 2);
+            return s;
+          };
+          // At a box corner the split goes through the corner, so that the corner
+          // is not cut off by one triangle per face (a 01-tet).
+          bool corner02 = corners_.count(q[0]) || corners_.count(q[2]);
+          bool corner13 = corners_.count(q[1]) || corners_.count(q[3]);
+          if (corner02 || (!corner13 && d2(q[0], q[2]) <= d2(q[1], q[3]))) {
+            add_oriented(m, q[0], q[1], q[2], outward);
+            add_oriented(m, q[0], q[2], q[3], outward);
+          } else {
+            add_oriented(m, q[0], q[1], q[3], outward);
+            add_oriented(m, q[1], q[2], q[3], outward);
+          }
+          group.resize(m.triangles.size(), 2 * axis + side);
+        }
+    }
+  }
+  flip_to_delaunay(m, group, corners_);
+  return m;
+}
+
+// A thick pipe along z: radii r_in < r_out, height `height`, rings of about
+// 2πr/h vertices at spacing about `h`, alternate rings staggered by half a
+// step, vertices jittered on their surface, then flipped to Delaunay per face.
+inline SurfaceMesh tube_surface(double r_in, double r_out, double height, double h,
+                                std::uint64_t seed = 1, double amplitude = 0.05) {
+  const int nz = std::max(1, static_cast<int>(std::lround(height / (h * 0.866))));
+  const int nr = std::max(1, static_cast<int>(std::lround((r_out - r_in) / h)));
+  SurfaceMesh m;
+  Jitter jitter(seed);
+  struct Ring {
+    int first, count;
+    std::vector<double> angle;
+  };
+  auto ring = [&](double r, double z, bool shift, bool jitter_z) {
+    Ring ring{static_cast<int>(m.vertices.size()),
+              std::max(8, static_cast<int>(std::lround(2 * M_PI * r / h))), {}};
+    for (int i = 0; i < ring.count; ++i) {
+      double t = 2 * M_PI * (i + (shift ? 0.5 : 0.0) + amplitude * jitter.next()) / ring.count;
+      double zz = jitter_z ? z + amplitude * (height / nz) * jitter.next() : z;
+      ring.angle.push_back(t);
+      m.vertices.push_back({r * std::cos(t), r * std::sin(t), zz});
+    }
+    return ring;
+  };
+  std::vector<int> group;
+  // Joins two rings by triangles, advancing on whichever ring's next vertex
+  // comes first in angle.
+  auto strip = [&](const Ring& a, const Ring& b, int face, const auto& outward) {
+    int i = 0, j = 0;
+    while (i < a.count || j < b.count) {
+      double ta = i < a.count ? a.angle[(i + 1) % a.count] + (i + 1 >= a.count ? 2 * M_PI : 0) : 1e9;
+      double tb = j < b.count ? b.angle[(j + 1) % b.count] + (j + 1 >= b.count ? 2 * M_PI : 0) : 1e9;
+      int a0 = a.first + i % a.count, b0 = b.first + j % b.count, c;
+      if (ta <= tb) {
+        c = a.first + (i + 1) % a.count;
+        ++i;
+      } else {
+        c = b.first + (j + 1) % b.count;
+        ++j;
+      }
+      const Vec3 &p = m.vertices[a0], &q = m.vertices[b0];
+      Vec3 mid{0.5 * (p[0] + q[0]), 0.5 * (p[1] + q[1]), 0.5 * (p[2] + q[2])};
+      add_oriented(m, a0, b0, c, outward(mid));
+      group.push_back(face);
+    }
+  };
+  auto radial = [](double sign) {
+    return [sign](const Vec3& c) { return Vec3{sign * c[0], sign * c[1], 0}; };
+  };
+  auto axial = [](double sign) { return [sign](const Vec3&) { return Vec3{0, 0, sign}; }; };
+  std::vector<Ring> bottom, top, outer(nz + 1), inner(nz + 1);
+  for (int j = 0; j <= nr; ++j) {
+    double r = r_in + j * (r_out - r_in) / nr;
+    bottom.push_back(ring(r, 0.0, j % 2, false));
+    top.push_back(ring(r, height, (j + nz) % 2, false));
+  }
+  outer[0] = bottom[nr];
+  inner[0] = bottom[0];
+  outer[nz] = top[nr];
+  inner[nz] = top[0];
+  for (int k = 1; k < nz; ++k) {
+    outer[k] = ring(r_out, k * height / nz, k % 2, true);
+    inner[k] = ring(r_in, k * height / nz, k % 2, true);
+  }
+  for (int k = 0; k < nz; ++k) {
+    strip(outer[k], outer[k + 1], 0, radial(1));
+    strip(inner[k], inner[k + 1], 1, radial(-1));
+  }
+  for (int j = 0; j < nr; ++j) {
+    strip(bottom[j], bottom[j + 1], 2, axial(-1));
+    strip(top[j], top[j + 1], 3, axial(1));
+  }
+  flip_to_delaunay(m, group);
+  return m;
+}
+
+}  // namespace hexsort::testing

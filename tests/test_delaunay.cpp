@@ -1,0 +1,138 @@
+// Stage 3 and 4 tests: Φ, and the constrained Delaunay tetrahedralization in its child process.
+#include <gtest/gtest.h>
+
+#include <set>
+
+#include "affine.h"
+#include "delaunay.h"
+#include "geometry.h"
+#include "shapes.h"
+
+namespace hexsort {
+namespace {
+
+double tet_volume(const TetMesh& m, const Tet& t) {
+  return orient3d(m.vertices[t[0]], m.vertices[t[1]], m.vertices[t[2]], m.vertices[t[3]]) / 6.0;
+}
+
+SurfaceMesh reversed(SurfaceMesh m) {
+  for (Tri& t : m.triangles) std::swap(t[1], t[2]);
+  return m;
+}
+
+SurfaceMesh merged(const SurfaceMesh& a, const SurfaceMesh& b) {
+  SurfaceMesh m = a;
+  int offset = static_cast<int>(m.vertices.size());
+  m.vertices.insert(m.vertices.end(), b.vertices.begin(), b.vertices.end());
+  for (Tri t : b.triangles) m.triangles.push_back({t[0] + offset, t[1] + offset, t[2] + offset});
+  return m;
+}
+
+SurfaceMesh shifted(SurfaceMesh m, const Vec3& d) {
+  for (Vec3& p : m.vertices) p = add(p, d);
+  return m;
+}
+
+TEST(Affine, ForwardInverseAboutBoxCentre) {
+  SurfaceMesh s = testing::box_surface(10, 20, 30, 5);
+  AffineMap phi = symmetry_breaking_map(s);
+  EXPECT_EQ(phi.centre, (Vec3{5, 10, 15}));
+  EXPECT_EQ(phi.scale, (Vec3{1.1, 1.2, 1.3}));
+  Vec3 p{1, 2, 3};
+  Vec3 q = phi.forward(p);
+  EXPECT_NEAR(q[0], 5 + 1.1 * (1 - 5), 1e-12);
+  Vec3 r = phi.inverse(q);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(r[k], p[k], 1e-12);
+  EXPECT_TRUE(symmetry_breaking_map(s, false).identity());
+  EXPECT_EQ(apply_forward(symmetry_breaking_map(s, false), s).vertices, s.vertices);
+}
+
+TEST(Delaunay, BoxTetsFillTheVolume) {
+  SurfaceMesh s = testing::box_surface(10, 8, 6, 2.0);
+  auto r = constrained_delaunay(s);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  const TetMesh& m = *r;
+  EXPECT_EQ(m.steiner_points(), 0);
+  EXPECT_EQ(m.input_vertices, static_cast<int>(s.vertices.size()));
+  double volume = 0;
+  for (const Tet& t : m.tets) {
+    double v = tet_volume(m, t);
+    EXPECT_GT(v, 0);
+    volume += v;
+  }
+  EXPECT_NEAR(volume, 10 * 8 * 6, 1e-9);
+}
+
+TEST(Delaunay, NeighboursAreSymmetricAndSurfaceFacesAreTheTriangles) {
+  SurfaceMesh s = testing::box_surface(10, 8, 6, 2.0);
+  auto r = constrained_delaunay(s);
+  ASSERT_TRUE(r.ok());
+  const TetMesh& m = *r;
+  std::set<FaceKey> input;
+  for (const Tri& t : s.triangles) input.insert(face_key(t));
+  std::set<FaceKey> boundary;
+  for (std::size_t t = 0; t < m.tets.size(); ++t)
+    for (int i = 0; i < 4; ++i) {
+      int n = m.neighbours[t][i];
+      FaceKey f = face_key(tet_face(m.tets[t], i));
+      if (n < 0) {
+        boundary.insert(f);
+        continue;
+      }
+      int back = -1;
+      for (int j = 0; j < 4; ++j)
+        if (m.neighbours[n][j] == static_cast<int>(t)) back = j;
+      ASSERT_GE(back, 0);
+      EXPECT_EQ(face_key(tet_face(m.tets[n], back)), f);
+    }
+  EXPECT_EQ(boundary, input);
+}
+
+TEST(Delaunay, CavityTetsAreRemoved) {
+  SurfaceMesh outer = testing::box_surface(20, 20, 20, 4.0);
+  SurfaceMesh inner = reversed(shifted(testing::box_surface(6, 6, 6, 2.0), {7, 7, 7}));
+  auto r = constrained_delaunay(merged(outer, inner));
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  double volume = 0;
+  for (const Tet& t : r->tets) volume += tet_volume(*r, t);
+  EXPECT_NEAR(volume, 20 * 20 * 20 - 6 * 6 * 6, 1e-9);
+}
+
+TEST(Delaunay, TwoShellsAreBothMeshed) {
+  SurfaceMesh a = testing::box_surface(4, 4, 4, 2.0);
+  SurfaceMesh b = shifted(testing::box_surface(4, 4, 4, 2.0), {10, 0, 0});
+  auto r = constrained_delaunay(merged(a, b));
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  double volume = 0;
+  for (const Tet& t : r->tets) volume += tet_volume(*r, t);
+  EXPECT_NEAR(volume, 128, 1e-9);
+}
+
+TEST(Delaunay, TimeOutIsAnErrorNotAHang) {
+  DelaunayOptions o;
+  o.time_limit_seconds = 1e-3;
+  auto r = constrained_delaunay(testing::tube_surface(15, 25, 60, 1.0), o);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().code(), ErrorCode::kBadInput);
+  EXPECT_NE(r.status().message().find("timed out"), std::string::npos) << r.status().message();
+}
+
+TEST(Delaunay, SelfIntersectingInputFailsCleanly) {
+  // Two overlapping boxes in one surface: TetGen reports the intersection (or
+  // aborts); either way the caller gets a Status and keeps running.
+  SurfaceMesh a = testing::box_surface(4, 4, 4, 2.0);
+  SurfaceMesh b = shifted(testing::box_surface(4, 4, 4, 2.0), {2.1, 2.2, 2.3});
+  auto r = constrained_delaunay(merged(a, b));
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().code(), ErrorCode::kOk);
+  EXPECT_FALSE(r.status().message().empty());
+}
+
+TEST(Delaunay, EmptySurfaceIsBadInput) {
+  auto r = constrained_delaunay(SurfaceMesh{});
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().code(), ErrorCode::kBadInput);
+}
+
+}  // namespace
+}  // namespace hexsort

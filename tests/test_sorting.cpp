@@ -1,0 +1,164 @@
+// Stage 5 tests on surfaces the tests build: labels, prisms, rails, patches, pairs.
+#include <gtest/gtest.h>
+
+#include <set>
+
+#include "geometry.h"
+#include "pipeline.h"
+#include "shapes.h"
+#include "sorting.h"
+
+namespace hexsort {
+namespace {
+
+using testing::box_surface;
+using testing::tube_surface;
+
+int count_kind(const Sorting& s, PrismKind kind) {
+  int n = 0;
+  for (const auto& p : s.primary_prisms) n += p.kind == kind;
+  return n;
+}
+int count_kind(const Sorting& s, PatchKind kind) {
+  int n = 0;
+  for (const auto& p : s.patches) n += p.kind == kind;
+  return n;
+}
+int label_count(const Sorting& s, int label) {
+  auto it = s.histogram.find(label);
+  return it == s.histogram.end() ? 0 : it->second;
+}
+
+Analysis analyze_or_die(SurfaceMesh surface) {
+  auto a = analyze_surface(std::move(surface));
+  EXPECT_TRUE(a.ok()) << a.status().message();
+  return std::move(a.value());
+}
+
+// Invariants every clean sorting has, whatever the part.
+void expect_clean_structure(const Analysis& a) {
+  const Sorting& s = a.sorting;
+  for (std::size_t p = 0; p < s.primary_prisms.size(); ++p) {
+    const PrimaryPrism& prism = s.primary_prisms[p];
+    EXPECT_TRUE(prism.chain) << "prism " << p;
+    ASSERT_EQ(prism.rails.size(), 3u) << "prism " << p;
+    for (int r : prism.rails) EXPECT_EQ(s.rails[r].prism, static_cast<int>(p));
+    // A chain of n tets has n + 1 walked faces, ends included; a loop has n.
+    std::size_t expected = prism.kind == PrismKind::kLoop ? prism.tets.size()
+                           : prism.kind == PrismKind::kDegenerate
+                               ? prism.tets.size()  // the 34-tet closes it at a vertex
+                               : prism.tets.size() + 1;
+    EXPECT_EQ(prism.cross_sections.size(), expected) << "prism " << p;
+    // Every cross-section is a face shared by consecutive tets of the stack.
+    for (std::size_t i = 1; i + 1 < prism.tets.size(); ++i) {
+      FaceKey f = face_key(prism.cross_sections[i]);
+      std::set<int> a0(a.tets.tets[prism.tets[i - 1]].begin(), a.tets.tets[prism.tets[i - 1]].end());
+      std::set<int> a1(a.tets.tets[prism.tets[i]].begin(), a.tets.tets[prism.tets[i]].end());
+      for (int v : f) {
+        EXPECT_TRUE(a0.count(v) && a1.count(v)) << "prism " << p << " section " << i;
+      }
+    }
+  }
+  for (const auto& [name, count] : s.degeneracies) {
+    // Present on the corpus's clean parts too; the repair stage removes them.
+    if (name == "flat_12_tets" || name == "flat_01_tets" || name == "folded_rail_edges" ||
+        name == "fused_rail_segments")
+      continue;
+    EXPECT_EQ(count, 0) << name;
+  }
+  // Every tet is in a block, every surface triangle in a patch.
+  for (int b : s.tet_block) EXPECT_GE(b, 0);
+  for (int p : s.triangle_patch) EXPECT_GE(p, 0);
+}
+
+TEST(SortingLabels, SingleTetIsAllSurface) {
+  SurfaceMesh tet;
+  tet.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  tet.triangles = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
+  Analysis a = analyze_or_die(tet);
+  ASSERT_EQ(a.tets.tets.size(), 1u);
+  EXPECT_EQ(a.sorting.labels[0], 0);  // no internal edge, no internal face
+  EXPECT_EQ(label_name(a.sorting.labels[0]), "00");
+  EXPECT_TRUE(a.sorting.primary_prisms.empty());
+  EXPECT_EQ(a.sorting.patches.size(), 1u);
+}
+
+TEST(SortingLabels, NamesAndSaddleLabel) {
+  EXPECT_EQ(label_name(kLabel01), "01");
+  EXPECT_EQ(label_name(kLabel64), "64");
+  EXPECT_EQ(label_name(kLabel144), "144");
+}
+
+TEST(SortingLabels, HistogramCountsEveryTet) {
+  Analysis a = analyze_or_die(box_surface(10, 8, 6, 2.0));
+  int total = 0;
+  for (const auto& [label, count] : a.sorting.histogram) total += count;
+  EXPECT_EQ(total, static_cast<int>(a.tets.tets.size()));
+  // Labels are consistent with the tet's surface faces: 33 has one, 12 two, 01 three.
+  for (std::size_t t = 0; t < a.tets.tets.size(); ++t) {
+    int surface_faces = 0;
+    for (int n : a.tets.neighbours[t]) surface_faces += n < 0;
+    int label = a.sorting.labels[t] == kLabel144 ? 44 : a.sorting.labels[t];
+    EXPECT_EQ(label % 10, 4 - surface_faces);
+  }
+}
+
+TEST(SortingBox, MatchesDesignFigures) {
+  Analysis a = analyze_or_die(box_surface(100, 60, 40, 2.0));
+  const Sorting& s = a.sorting;
+  EXPECT_EQ(label_count(s, kLabel64), 4);
+  EXPECT_EQ(s.primary_prisms.size(), 12u);
+  EXPECT_EQ(count_kind(s, PrismKind::kRegular), 4);
+  EXPECT_EQ(count_kind(s, PrismKind::kDegenerate), 8);
+  EXPECT_EQ(s.rails.size(), 36u);
+  EXPECT_EQ(s.patches.size(), 14u);
+  EXPECT_EQ(count_kind(s, PatchKind::kExtrusion), 2);
+  EXPECT_EQ(count_kind(s, PatchKind::kEdge), 12);
+  ASSERT_EQ(s.extrusion_pairs.size(), 1u);
+  EXPECT_EQ(s.secondary_prisms.size(), 12u);
+  EXPECT_GT(s.extrusion_pairs[0].connecting_tets, 100);
+  expect_clean_structure(a);
+  // The pair is top and bottom: the thin direction of the box is z.
+  for (int p : {s.extrusion_pairs[0].source, s.extrusion_pairs[0].target}) {
+    for (int f : s.patches[p].triangles) {
+      const Tri& t = a.surface.triangles[f];
+      double z = a.surface.vertices[t[0]][2];
+      EXPECT_TRUE(z == 0.0 || z == 40.0);
+      EXPECT_EQ(a.surface.vertices[t[1]][2], z);
+    }
+  }
+}
+
+TEST(SortingTube, MatchesDesignFigures) {
+  Analysis a = analyze_or_die(tube_surface(15, 25, 60, 1.5));
+  const Sorting& s = a.sorting;
+  EXPECT_EQ(label_count(s, kLabel64), 0);
+  EXPECT_EQ(s.primary_prisms.size(), 2u);
+  EXPECT_EQ(count_kind(s, PrismKind::kLoop), 2);
+  EXPECT_EQ(s.patches.size(), 6u);
+  EXPECT_EQ(count_kind(s, PatchKind::kExtrusion), 2);
+  EXPECT_EQ(count_kind(s, PatchKind::kEdge), 4);
+  EXPECT_EQ(s.extrusion_pairs.size(), 1u);
+  for (const Rail& r : s.rails) EXPECT_TRUE(r.closed);
+  expect_clean_structure(a);
+}
+
+TEST(SortingTube, WithoutAffineStillSorts) {
+  PipelineOptions o;
+  o.affine = false;
+  auto a = analyze_surface(tube_surface(15, 25, 60, 1.5), o);
+  ASSERT_TRUE(a.ok());
+  EXPECT_FALSE(a->sorting.primary_prisms.empty());
+  EXPECT_TRUE(a->phi.identity());
+}
+
+TEST(SortingDeterminism, SameInputSameSorting) {
+  Analysis a = analyze_or_die(box_surface(30, 20, 10, 2.0));
+  Analysis b = analyze_or_die(box_surface(30, 20, 10, 2.0));
+  EXPECT_EQ(a.sorting.labels, b.sorting.labels);
+  EXPECT_EQ(a.sorting.tet_prism, b.sorting.tet_prism);
+  EXPECT_EQ(a.sorting.triangle_patch, b.sorting.triangle_patch);
+}
+
+}  // namespace
+}  // namespace hexsort
