@@ -43,7 +43,8 @@ target_link_libraries(hexsort_lib PUBLIC nlohmann_json::nlohmann_json
                       PRIVATE CGAL::CGAL Eigen3::Eigen ${TETGEN_LIBRARY})
 
 # The command-line tool lands at build/hexsort.
-add_executable(hexsort ${CMAKE_SOURCE_DIR}/app/main.cpp)
+file(GLOB HEXSORT_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/app/*.cpp)
+add_executable(hexsort ${HEXSORT_APP_SOURCES})
 target_compile_options(hexsort PRIVATE ${HEXSORT_WARNINGS})
 target_link_libraries(hexsort PRIVATE hexsort_lib CLI11::CLI11)
 
