@@ -1,0 +1,160 @@
+// End-to-end tests of the hexsort binary: exit codes, messages, report keys.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+
+#include "io.h"
+#include "shapes.h"
+
+namespace hexsort {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct RunResult {
+  int code;
+  std::string out;  // stdout and stderr together
+};
+
+RunResult run(const std::string& args) {
+  std::string cmd = std::string(HEXSORT_BINARY) + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return {-1, "popen failed"};
+  std::string out;
+  std::array<char, 4096> buf;
+  while (std::size_t n = fread(buf.data(), 1, buf.size(), p)) out.append(buf.data(), n);
+  int status = pclose(p);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+class Cli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("hexsort_cli_" + std::to_string(::getpid()) + "_" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+  std::string write(const std::string& name, const SurfaceMesh& m) {
+    EXPECT_TRUE(write_surface(path(name), m).ok());
+    return path(name);
+  }
+  fs::path dir_;
+};
+
+TEST_F(Cli, AnalyzeBoxWritesReportAndStages) {
+  std::string in = write("box.stl", testing::box_surface(100, 60, 40, 2.0));
+  RunResult r = run("analyze " + in + " --report " + path("r.json") + " --stages " + path("st") + " -q");
+  ASSERT_EQ(r.code, 0) << r.out;
+  std::ifstream f(path("r.json"));
+  nlohmann::json j = nlohmann::json::parse(f);
+  for (const char* key : {"input", "delaunay", "labels", "prisms", "rails", "patches",
+                          "extrusion_pairs", "secondary_prisms", "ducts", "degeneracies", "timings"})
+    EXPECT_TRUE(j.contains(key)) << key;
+  EXPECT_EQ(j["labels"]["64"], 4);
+  EXPECT_EQ(j["prisms"]["primary"], 12);
+  EXPECT_EQ(j["prisms"]["regular"], 4);
+  EXPECT_EQ(j["prisms"]["degenerate"], 8);
+  EXPECT_EQ(j["patches"]["total"], 14);
+  EXPECT_EQ(j["patches"]["extrusion"], 2);
+  EXPECT_EQ(j["patches"]["edge"], 12);
+  EXPECT_EQ(j["extrusion_pairs"], 1);
+  EXPECT_EQ(j["secondary_prisms"], 12);
+  EXPECT_EQ(j["delaunay"]["steiner_points"], 0);
+  EXPECT_TRUE(j["timings"].contains("delaunay"));
+  EXPECT_TRUE(j["timings"].contains("sorting"));
+  EXPECT_TRUE(j["timings"].contains("total"));
+  for (const char* f : {"tets.vtu", "prisms.vtu", "patches.vtu", "rails.vtu"})
+    EXPECT_TRUE(fs::exists(dir_ / "st" / f)) << f;
+  // Nothing but the outputs: no temporary file left behind.
+  for (const auto& e : fs::directory_iterator(dir_ / "st"))
+    EXPECT_EQ(e.path().extension(), ".vtu") << e.path();
+}
+
+TEST_F(Cli, StageFilesOpenInMeshio) {
+  std::string in = write("tube.stl", testing::tube_surface(15, 25, 60, 3.0));
+  ASSERT_EQ(run("analyze " + in + " --stages " + path("st") + " -q").code, 0);
+  std::string py = "/usr/bin/python3 -c \"import meshio,sys\nfor f in sys.argv[1:]:\n m=meshio.read(f)\n "
+                   "print(len(m.points), sum(len(c.data) for c in m.cells), sorted(m.cell_data))\" ";
+  for (const char* f : {"tets.vtu", "prisms.vtu", "patches.vtu", "rails.vtu"}) py += path("st/") + f + " ";
+  FILE* p = popen(py.c_str(), "r");
+  ASSERT_NE(p, nullptr);
+  char buf[4096];
+  std::string out;
+  while (fgets(buf, sizeof buf, p)) out += buf;
+  ASSERT_EQ(pclose(p), 0) << "meshio could not read the stage files: " << out;
+  EXPECT_NE(out.find("'block', 'block_kind', 'label', 'prism'"), std::string::npos) << out;
+  EXPECT_NE(out.find("'kind', 'pair', 'patch'"), std::string::npos) << out;
+  EXPECT_NE(out.find("'prism', 'rail'"), std::string::npos) << out;
+}
+
+TEST_F(Cli, SameInputSameStageFiles) {
+  std::string in = write("box.stl", testing::box_surface(30, 20, 10, 2.0));
+  ASSERT_EQ(run("analyze " + in + " --stages " + path("a") + " -q").code, 0);
+  ASSERT_EQ(run("analyze " + in + " --stages " + path("b") + " -q").code, 0);
+  for (const char* f : {"tets.vtu", "prisms.vtu", "patches.vtu", "rails.vtu"}) {
+    std::ifstream a(dir_ / "a" / f, std::ios::binary), b(dir_ / "b" / f, std::ios::binary);
+    std::stringstream sa, sb;
+    sa << a.rdbuf();
+    sb << b.rdbuf();
+    EXPECT_EQ(sa.str(), sb.str()) << f;
+  }
+}
+
+TEST_F(Cli, UsageErrorsExitTwo) {
+  EXPECT_EQ(run("").code, 2);
+  EXPECT_EQ(run("analyze").code, 2);
+  EXPECT_EQ(run("analyze x.stl --no-such-option").code, 2);
+  EXPECT_EQ(run("frobnicate").code, 2);
+  RunResult help = run("analyze --help");
+  EXPECT_EQ(help.code, 0);
+  for (const char* opt : {"--report", "--stages", "--no-affine", "--quiet", "--timeout"})
+    EXPECT_NE(help.out.find(opt), std::string::npos) << opt;
+}
+
+TEST_F(Cli, BadInputsExitOneWithTheirOwnMessage) {
+  SurfaceMesh box = testing::box_surface(10, 10, 10, 5.0);
+  SurfaceMesh open = box;
+  open.triangles.pop_back();
+  SurfaceMesh flipped = box;
+  std::swap(flipped.triangles[0][1], flipped.triangles[0][2]);
+  SurfaceMesh degenerate = box;
+  degenerate.vertices.push_back({0, 0, 0});
+  degenerate.vertices.push_back({1, 0, 0});
+  degenerate.vertices.push_back({2, 0, 0});
+  int n = static_cast<int>(degenerate.vertices.size());
+  degenerate.triangles.push_back({n - 3, n - 2, n - 1});
+  struct Case {
+    const char* name;
+    std::string file;
+    const char* expect;
+  } cases[] = {
+      {"missing", path("missing.stl"), "no such file"},
+      {"open", write("open.obj", open), "open surface"},
+      {"flipped", write("flipped.obj", flipped), "inconsistent orientation"},
+      {"degenerate", write("degenerate.obj", degenerate), "degenerate"},
+  };
+  for (const Case& c : cases) {
+    RunResult r = run("analyze " + c.file + " -q");
+    EXPECT_EQ(r.code, 1) << c.name << ": " << r.out;
+    EXPECT_NE(r.out.find(c.expect), std::string::npos) << c.name << ": " << r.out;
+    EXPECT_NE(r.out.find(c.file), std::string::npos) << c.name << " names the file: " << r.out;
+  }
+}
+
+TEST_F(Cli, ProgressOnStderrUnlessQuiet) {
+  std::string in = write("box.stl", testing::box_surface(10, 10, 10, 2.5));
+  EXPECT_NE(run("analyze " + in).out.find("delaunay done"), std::string::npos);
+  EXPECT_EQ(run("analyze " + in + " -q").out.find("delaunay done"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace hexsort
