@@ -651,7 +651,7 @@ class Sorter {
     for (const char* name :
          {"prisms_under_3_tets", "patches_under_3_faces", "one_face_patches", "captive_patches",
           "non_chain_prisms", "prisms_without_3_rails", "rails_with_loose_ends", "irregular_prisms",
-          "twisted_loop_prisms", "folded_rail_edges", "fused_rail_segments", "flat_12_tets", "flat_01_tets",
+          "twisted_loop_prisms", "folded_rails", "rail_edges_inside_patches", "fused_rail_segments", "flat_12_tets", "flat_01_tets",
           "unusual_tets", "unassigned_tets", "ducts_with_unequal_stacks"})
       d[name] = 0;
     std::unordered_set<int> corner_vertices;  // vertices of 64-, 34- and 144-tets
@@ -690,7 +690,11 @@ class Sorter {
       if (sizes.size() > 1) d["ducts_with_unequal_stacks"]++;
     }
     d["twisted_loop_prisms"] = twisted_loops_;
-    d["folded_rail_edges"] = inner_rail_edges_;
+    d["rail_edges_inside_patches"] = inner_rail_edges_;
+    for (const Rail& rail : out_.rails) {  // a rail running a → b → a folds back on itself
+      const auto& v = rail.vertices;
+      for (std::size_t i = 0; i + 2 < v.size(); ++i) d["folded_rails"] += v[i] == v[i + 2];
+    }
     d["fused_rail_segments"] = fused_rail_segments_;
   }
 

@@ -61,8 +61,8 @@ void expect_clean_structure(const Analysis& a) {
   }
   for (const auto& [name, count] : s.degeneracies) {
     // Present on the corpus's clean parts too; the repair stage removes them.
-    if (name == "flat_12_tets" || name == "flat_01_tets" || name == "folded_rail_edges" ||
-        name == "fused_rail_segments")
+    if (name == "flat_12_tets" || name == "flat_01_tets" || name == "folded_rails" ||
+        name == "rail_edges_inside_patches" || name == "fused_rail_segments")
       continue;
     EXPECT_EQ(count, 0) << name;
   }

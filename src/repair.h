@@ -1,0 +1,62 @@
+// Stage 6: the degeneracy repair loop (paper 4.2.1–4.2.14, §6). Local edits of
+// the surface (flip, collapse, split), then a new tetrahedralization and
+// sorting, until no repairable degeneracy is left or the round limit is hit.
+#pragma once
+
+#include <map>
+#include <string>
+#include <unordered_set>
+
+#include "affine.h"
+#include "delaunay.h"
+#include "sorting.h"
+#include "status.h"
+#include "types.h"
+
+namespace hexsort {
+
+struct RepairOptions {
+  bool enabled = true;
+  int max_rounds = 12;
+  // An edit may move the surface by at most this share of the bounding-box diagonal.
+  double tolerance_relative = 5e-4;
+  double feature_angle_degrees = 30.0;
+};
+
+struct RepairInfo {
+  int rounds = 0;                         // repair rounds that led to the surface kept
+  std::map<std::string, int> repairs;     // repair name → edits applied
+  std::vector<int> degeneracies_per_round;  // what each sorting left, summed
+};
+
+// The result of the loop: the surface it ended with and its sorting.
+struct Repaired {
+  SurfaceMesh surface;  // part frame
+  TetMesh tets;         // Φ frame
+  Sorting sorting;
+  RepairInfo info;
+};
+
+// The degeneracies that count as "left" (a repair targets each).
+int repairable_degeneracies(const Sorting& sorting);
+
+// Edge keys of the edges whose dihedral angle exceeds `angle_degrees`.
+std::unordered_set<std::uint64_t> dihedral_feature_edges(const SurfaceMesh& surface,
+                                                         double angle_degrees);
+
+// One round of planning and editing: the edits that the degeneracies in
+// `sorting` (of `surface`, tetrahedralized as `tets`) call for. Returns the
+// edited surface; `applied` counts the edits by repair name, `features` are
+// the feature edges, updated in place.
+SurfaceMesh plan_and_apply_repairs(const SurfaceMesh& surface, const TetMesh& tets,
+                                   const Sorting& sorting,
+                                   std::unordered_set<std::uint64_t>& features,
+                                   const RepairOptions& options,
+                                   std::map<std::string, int>& applied);
+
+// Tetrahedralizes and sorts `surface`, then repairs and repeats.
+Result<Repaired> sort_with_repairs(SurfaceMesh surface, const AffineMap& phi,
+                                   const RepairOptions& options, const DelaunayOptions& delaunay,
+                                   const SortingOptions& sorting_options);
+
+}  // namespace hexsort

@@ -1,0 +1,278 @@
+#include "surface_edit.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "geometry.h"
+
+namespace hexsort {
+namespace {
+
+Vec3 normal(const Vec3& a, const Vec3& b, const Vec3& c) { return cross(sub(b, a), sub(c, a)); }
+
+double norm(const Vec3& v) { return std::sqrt(dot(v, v)); }
+
+// Distance from p to triangle (a, b, c).
+double point_triangle_distance(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
+  const Vec3 ab = sub(b, a), ac = sub(c, a), ap = sub(p, a);
+  const double d1 = dot(ab, ap), d2 = dot(ac, ap);
+  if (d1 <= 0 && d2 <= 0) return norm(ap);
+  const Vec3 bp = sub(p, b);
+  const double d3 = dot(ab, bp), d4 = dot(ac, bp);
+  if (d3 >= 0 && d4 <= d3) return norm(bp);
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return norm(sub(p, add(a, scale(ab, d1 / (d1 - d3)))));
+  const Vec3 cp = sub(p, c);
+  const double d5 = dot(ab, cp), d6 = dot(ac, cp);
+  if (d6 >= 0 && d5 <= d6) return norm(cp);
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return norm(sub(p, add(a, scale(ac, d2 / (d2 - d6)))));
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0)
+    return norm(sub(p, add(b, scale(sub(c, b), (d4 - d3) / ((d4 - d3) + (d5 - d6))))));
+  const double den = 1.0 / (va + vb + vc);
+  return norm(sub(p, add(a, add(scale(ab, vb * den), scale(ac, vc * den)))));
+}
+
+// A triangle is too thin when its height is below 1e-3 of its longest edge.
+bool too_thin(const Vec3& a, const Vec3& b, const Vec3& c) {
+  double l = std::max({dot(sub(b, a), sub(b, a)), dot(sub(c, b), sub(c, b)), dot(sub(a, c), sub(a, c))});
+  double area2 = norm(normal(a, b, c));
+  return area2 <= 1e-3 * l;  // 2·area / longest² = height / longest
+}
+
+}  // namespace
+
+double normal_turn_degrees(const Vec3& n0, const Vec3& n1) {
+  double d = norm(n0) * norm(n1);
+  if (d <= 0) return 180.0;
+  return std::acos(std::clamp(dot(n0, n1) / d, -1.0, 1.0)) * 180.0 / M_PI;
+}
+
+SurfaceEditor::SurfaceEditor(const SurfaceMesh& mesh, std::unordered_set<std::uint64_t> features,
+                             const EditOptions& options)
+    : mesh_(mesh), features_(std::move(features)), options_(options) {
+  const std::size_t nv = mesh_.vertices.size();
+  fans_.resize(nv);
+  for (std::size_t f = 0; f < mesh_.triangles.size(); ++f)
+    for (int v : mesh_.triangles[f]) fans_[v].push_back(static_cast<int>(f));
+  alive_.assign(mesh_.triangles.size(), 1);
+  removed_.assign(nv, 0);
+  locked_.assign(nv, 0);
+  feature_count_.assign(nv, 0);
+  for (std::uint64_t k : features_) {
+    ++feature_count_[edge_key_first(k)];
+    ++feature_count_[edge_key_second(k)];
+  }
+}
+
+bool SurfaceEditor::is_feature(int a, int b) const { return features_.count(edge_key(a, b)) > 0; }
+int SurfaceEditor::feature_degree(int v) const { return feature_count_[v]; }
+
+std::vector<int> SurfaceEditor::ring(int v) const {
+  std::vector<int> r;
+  for (int f : fans_[v])
+    for (int u : mesh_.triangles[f])
+      if (u != v) r.push_back(u);
+  std::sort(r.begin(), r.end());
+  r.erase(std::unique(r.begin(), r.end()), r.end());
+  return r;
+}
+
+void SurfaceEditor::lock_ring(int v) {
+  locked_[v] = 1;
+  for (int u : ring(v)) locked_[u] = 1;
+}
+
+bool SurfaceEditor::flip(int a, int b) {
+  if (locked_[a] || locked_[b] || is_feature(a, b)) return false;
+  int fab = -1, fba = -1, c = -1, d = -1;
+  for (int f : fans_[a]) {
+    const Tri& t = mesh_.triangles[f];
+    for (int k = 0; k < 3; ++k) {
+      if (t[k] == a && t[(k + 1) % 3] == b) fab = f, c = t[(k + 2) % 3];
+      if (t[k] == b && t[(k + 1) % 3] == a) fba = f, d = t[(k + 2) % 3];
+    }
+  }
+  if (fab < 0 || fba < 0 || c == d) return false;
+  for (int u : ring(c))
+    if (u == d) return false;  // (c, d) already an edge
+  const Vec3 &pa = mesh_.vertices[a], &pb = mesh_.vertices[b], &pc = mesh_.vertices[c],
+             &pd = mesh_.vertices[d];
+  Vec3 n_old = add(normal(pa, pb, pc), normal(pb, pa, pd));
+  Vec3 n1 = normal(pa, pd, pc), n2 = normal(pd, pb, pc);
+  if (too_thin(pa, pd, pc) || too_thin(pd, pb, pc)) return false;
+  if (normal_turn_degrees(n_old, n1) > options_.max_normal_turn_degrees ||
+      normal_turn_degrees(n_old, n2) > options_.max_normal_turn_degrees)
+    return false;
+  // The surface moves by about the gap between the old and the new diagonal.
+  const Vec3 mid_ab = scale(add(pa, pb), 0.5), mid_cd = scale(add(pc, pd), 0.5);
+  double gap = std::max(std::min(point_triangle_distance(mid_ab, pa, pd, pc),
+                                 point_triangle_distance(mid_ab, pd, pb, pc)),
+                        std::min(point_triangle_distance(mid_cd, pa, pb, pc),
+                                 point_triangle_distance(mid_cd, pb, pa, pd)));
+  if (gap > options_.tolerance) return false;
+  mesh_.triangles[fab] = {a, d, c};
+  mesh_.triangles[fba] = {d, b, c};
+  auto& fa = fans_[a];
+  fa.erase(std::remove(fa.begin(), fa.end(), fba), fa.end());
+  auto& fb = fans_[b];
+  fb.erase(std::remove(fb.begin(), fb.end(), fab), fb.end());
+  fans_[c].push_back(fba);
+  fans_[d].push_back(fab);
+  for (int v : {a, b, c, d}) lock_ring(v);
+  ++edits_;
+  return true;
+}
+
+bool SurfaceEditor::collapse(int from, int to) {
+  if (from == to || locked_[from] || locked_[to]) return false;
+  // Features: a corner never moves; a feature vertex moves only along its line.
+  int fd = feature_degree(from);
+  if (fd > 2 || (fd == 1)) return false;
+  if (fd == 2 && !is_feature(from, to)) return false;
+  // The edge must exist, with exactly two triangles, and the link condition hold.
+  std::vector<int> shared;
+  for (int f : fans_[from]) {
+    const Tri& t = mesh_.triangles[f];
+    if (t[0] == to || t[1] == to || t[2] == to) shared.push_back(f);
+  }
+  if (shared.size() != 2) return false;
+  std::vector<int> rf = ring(from), rt = ring(to), common;
+  std::set_intersection(rf.begin(), rf.end(), rt.begin(), rt.end(), std::back_inserter(common));
+  if (common.size() != 2) return false;
+  if (rf.size() <= 3 && rt.size() <= 3) return false;  // would collapse a tetrahedron
+  // New triangles: from's other triangles with `to` in its place.
+  const Vec3& p_from = mesh_.vertices[from];
+  for (int f : fans_[from]) {
+    if (f == shared[0] || f == shared[1]) continue;
+    Tri t = mesh_.triangles[f];
+    const Vec3 n_old = normal(mesh_.vertices[t[0]], mesh_.vertices[t[1]], mesh_.vertices[t[2]]);
+    for (int& v : t)
+      if (v == from) v = to;
+    const Vec3 &a = mesh_.vertices[t[0]], &b = mesh_.vertices[t[1]], &c = mesh_.vertices[t[2]];
+    if (too_thin(a, b, c)) return false;
+    if (normal_turn_degrees(n_old, normal(a, b, c)) > options_.max_normal_turn_degrees) return false;
+    if (point_triangle_distance(p_from, a, b, c) > options_.tolerance) {
+      // The removed vertex must stay close to at least the surface that replaces it.
+      bool near = false;
+      for (int g : fans_[from]) {
+        if (g == shared[0] || g == shared[1]) continue;
+        Tri s = mesh_.triangles[g];
+        for (int& v : s)
+          if (v == from) v = to;
+        near |= point_triangle_distance(p_from, mesh_.vertices[s[0]], mesh_.vertices[s[1]],
+                                        mesh_.vertices[s[2]]) <= options_.tolerance;
+      }
+      if (!near) return false;
+    }
+  }
+  // A feature edge other than (from, to) must not fold onto another one.
+  for (int u : rf)
+    if (u != to && is_feature(from, u) && is_feature(to, u)) return false;
+  // Apply.
+  for (int f : shared) {
+    alive_[f] = 0;
+    for (int v : mesh_.triangles[f]) {
+      auto& fan_v = fans_[v];
+      fan_v.erase(std::remove(fan_v.begin(), fan_v.end(), f), fan_v.end());
+    }
+  }
+  for (int f : fans_[from]) {
+    for (int& v : mesh_.triangles[f])
+      if (v == from) v = to;
+    fans_[to].push_back(f);
+  }
+  // Feature edges at `from` move to `to`.
+  for (int u : rf) {
+    if (!is_feature(from, u)) continue;
+    features_.erase(edge_key(from, u));
+    --feature_count_[u];
+    --feature_count_[from];
+    if (u != to && features_.insert(edge_key(to, u)).second) {
+      ++feature_count_[u];
+      ++feature_count_[to];
+    } else if (u == to) {
+      // the collapsed edge itself disappears
+    }
+  }
+  fans_[from].clear();
+  removed_[from] = 1;
+  lock_ring(to);
+  locked_[from] = 1;
+  for (int u : rf) lock_ring(u);
+  ++edits_;
+  return true;
+}
+
+bool SurfaceEditor::split(int a, int b) {
+  if (locked_[a] || locked_[b]) return false;
+  int fab = -1, fba = -1, c = -1, d = -1;
+  for (int f : fans_[a]) {
+    const Tri& t = mesh_.triangles[f];
+    for (int k = 0; k < 3; ++k) {
+      if (t[k] == a && t[(k + 1) % 3] == b) fab = f, c = t[(k + 2) % 3];
+      if (t[k] == b && t[(k + 1) % 3] == a) fba = f, d = t[(k + 2) % 3];
+    }
+  }
+  if (fab < 0 || fba < 0) return false;
+  const int m = static_cast<int>(mesh_.vertices.size());
+  mesh_.vertices.push_back(scale(add(mesh_.vertices[a], mesh_.vertices[b]), 0.5));
+  fans_.emplace_back();
+  removed_.push_back(0);
+  locked_.push_back(0);
+  feature_count_.push_back(0);
+  // (a, b, c) → (a, m, c) + (m, b, c); (b, a, d) → (b, m, d) + (m, a, d).
+  mesh_.triangles[fab] = {a, m, c};
+  mesh_.triangles[fba] = {b, m, d};
+  const int g1 = static_cast<int>(mesh_.triangles.size());
+  mesh_.triangles.push_back({m, b, c});
+  mesh_.triangles.push_back({m, a, d});
+  alive_.push_back(1);
+  alive_.push_back(1);
+  auto drop = [&](int v, int f) {
+    auto& fan_v = fans_[v];
+    fan_v.erase(std::remove(fan_v.begin(), fan_v.end(), f), fan_v.end());
+  };
+  drop(b, fab);
+  drop(a, fba);
+  fans_[m] = {fab, fba, g1, g1 + 1};
+  fans_[b].push_back(g1);
+  fans_[c].push_back(g1);
+  fans_[a].push_back(g1 + 1);
+  fans_[d].push_back(g1 + 1);
+  if (is_feature(a, b)) {
+    features_.erase(edge_key(a, b));
+    features_.insert(edge_key(a, m));
+    features_.insert(edge_key(m, b));
+    feature_count_[m] = 2;
+  }
+  for (int v : {a, b, c, d, m}) lock_ring(v);
+  ++edits_;
+  return true;
+}
+
+SurfaceMesh SurfaceEditor::result(std::unordered_set<std::uint64_t>* features) const {
+  SurfaceMesh out;
+  std::vector<int> index(mesh_.vertices.size(), -1);
+  for (std::size_t v = 0; v < mesh_.vertices.size(); ++v)
+    if (!removed_[v] && !fans_[v].empty()) {
+      index[v] = static_cast<int>(out.vertices.size());
+      out.vertices.push_back(mesh_.vertices[v]);
+    }
+  for (std::size_t f = 0; f < mesh_.triangles.size(); ++f) {
+    if (!alive_[f]) continue;
+    const Tri& t = mesh_.triangles[f];
+    out.triangles.push_back({index[t[0]], index[t[1]], index[t[2]]});
+  }
+  if (features) {
+    features->clear();
+    for (std::uint64_t k : features_) {
+      int a = index[edge_key_first(k)], b = index[edge_key_second(k)];
+      if (a >= 0 && b >= 0) features->insert(edge_key(a, b));
+    }
+  }
+  return out;
+}
+
+}  // namespace hexsort

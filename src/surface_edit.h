@@ -1,0 +1,70 @@
+// Local edits of a closed surface for the repair stage: edge flip, half-edge
+// collapse and edge split, each checked so that it keeps the surface closed,
+// manifold and unfolded, never leaves the input surface by more than a
+// tolerance, and never crosses or bends a feature edge.
+#pragma once
+
+#include <cstdint>
+#include <unordered_set>
+#include <vector>
+
+#include "types.h"
+
+namespace hexsort {
+
+struct EditOptions {
+  // Largest distance an edit may move the surface (a removed vertex from the
+  // triangles replacing it, a flipped edge from its old diagonal); absolute,
+  // callers scale it to the part (e.g. 5e-4 × bounding-box diagonal).
+  double tolerance = 0.0;
+  // Largest angle, in degrees, a triangle's normal may turn in an edit.
+  double max_normal_turn_degrees = 30.0;
+};
+
+class SurfaceEditor {
+ public:
+  // `features`: edge keys (geometry.h edge_key) of the feature edges; they are
+  // never flipped, only collapsed along themselves, and their corners stay.
+  SurfaceEditor(const SurfaceMesh& mesh, std::unordered_set<std::uint64_t> features,
+                const EditOptions& options);
+
+  // Replaces edge (a, b) of triangles (a, b, c), (b, a, d) by (c, d).
+  bool flip(int a, int b);
+  // Removes vertex `from`, moving its triangles onto `to` (a neighbour). `to`
+  // keeps its position, so no vertex ever leaves the surface.
+  bool collapse(int from, int to);
+  // Inserts the midpoint of edge (a, b), splitting its two triangles.
+  bool split(int a, int b);
+
+  // Vertices touched by an edit are locked until result(): edits of one batch
+  // stay apart, so each sees the surface as it was.
+  bool locked(int v) const { return locked_[v] != 0; }
+  int edits() const { return edits_; }
+
+  // The edited surface, compacted (removed vertices dropped, order kept), and
+  // its feature edges renumbered alike.
+  SurfaceMesh result(std::unordered_set<std::uint64_t>* features = nullptr) const;
+
+ private:
+  bool is_feature(int a, int b) const;
+  int feature_degree(int v) const;
+  std::vector<int> ring(int v) const;  // neighbouring vertices
+  void lock_ring(int v);
+  // Triangles around v (alive only).
+  const std::vector<int>& fan(int v) const { return fans_[v]; }
+
+  SurfaceMesh mesh_;
+  std::unordered_set<std::uint64_t> features_;
+  EditOptions options_;
+  std::vector<std::vector<int>> fans_;
+  std::vector<char> alive_;       // per triangle
+  std::vector<char> removed_;     // per vertex
+  std::vector<char> locked_;      // per vertex
+  std::vector<int> feature_count_;
+  int edits_ = 0;
+};
+
+// Unsigned dihedral turn, in degrees, between the normals of two triangles.
+double normal_turn_degrees(const Vec3& n0, const Vec3& n1);
+
+}  // namespace hexsort

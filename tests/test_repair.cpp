@@ -1,0 +1,195 @@
+// Stage 6 tests: the checked surface edits, and each repair removing the
+// degeneracy it targets on a surface that shows it.
+#include <gtest/gtest.h>
+
+#include "geometry.h"
+#include "repair.h"
+#include "shapes.h"
+#include "surface.h"
+#include "surface_edit.h"
+
+namespace hexsort {
+namespace {
+
+int degeneracy(const Sorting& s, const std::string& name) {
+  auto it = s.degeneracies.find(name);
+  return it == s.degeneracies.end() ? 0 : it->second;
+}
+
+// A flat 4 × 4 grid of unit squares lifted into a closed slab (grid on top,
+// one big fan below) is awkward; an octahedron-like closed surface with a
+// refined top is enough for edit checks: a box of 3 × 3 squares per face.
+SurfaceMesh small_box() { return testing::box_surface(3, 3, 3, 1.0); }
+
+EditOptions loose() {
+  EditOptions o;
+  o.tolerance = 1e-9;
+  return o;
+}
+
+int vertex_near(const SurfaceMesh& m, const Vec3& p) {
+  for (std::size_t v = 0; v < m.vertices.size(); ++v) {
+    Vec3 d = sub(m.vertices[v], p);
+    if (dot(d, d) < 1e-12) return static_cast<int>(v);
+  }
+  return -1;
+}
+
+// An edge between two interior vertices of the top face.
+std::pair<int, int> top_interior_edge(const SurfaceMesh& m) {
+  for (const Tri& t : m.triangles)
+    for (int k = 0; k < 3; ++k) {
+      int a = t[k], b = t[(k + 1) % 3];
+      const Vec3 &p = m.vertices[a], &q = m.vertices[b];
+      auto inside = [](const Vec3& x) { return x[2] == 3 && x[0] > 0 && x[0] < 3 && x[1] > 0 && x[1] < 3; };
+      if (inside(p) && inside(q)) return {a, b};
+    }
+  return {-1, -1};
+}
+
+TEST(RepairEdit, CollapseInFlatFaceKeepsSurfaceValid) {
+  SurfaceMesh m = small_box();
+  auto features = dihedral_feature_edges(m, 30);
+  auto [a, b] = top_interior_edge(m);
+  ASSERT_GE(a, 0);
+  SurfaceEditor editor(m, features, loose());
+  ASSERT_TRUE(editor.collapse(a, b));
+  EXPECT_TRUE(editor.locked(b));
+  SurfaceMesh out = editor.result();
+  EXPECT_EQ(out.triangles.size(), m.triangles.size() - 2);
+  EXPECT_EQ(out.vertices.size(), m.vertices.size() - 1);
+  ValidateInfo info;
+  auto valid = validate_surface(out, {}, &info);
+  ASSERT_TRUE(valid.ok()) << valid.status().message();
+  EXPECT_NEAR(info.volume, 27.0, 1e-9);  // a collapse inside a flat face moves nothing
+}
+
+TEST(RepairEdit, CornersAndFeatureLinesStay) {
+  SurfaceMesh m = small_box();
+  auto features = dihedral_feature_edges(m, 30);
+  EXPECT_EQ(features.size(), 12u * 3u);  // 12 box edges of 3 segments
+  int corner = vertex_near(m, {0, 0, 0});
+  ASSERT_GE(corner, 0);
+  SurfaceEditor editor(m, features, loose());
+  for (const Tri& t : m.triangles)
+    for (int k = 0; k < 3; ++k)
+      if (t[k] == corner) EXPECT_FALSE(editor.collapse(corner, t[(k + 1) % 3]));
+  // A vertex on a box edge may not leave its edge for a face.
+  int on_edge = -1, into_face = -1;
+  for (const Tri& t : m.triangles)
+    for (int k = 0; k < 3; ++k) {
+      int a = t[k], b = t[(k + 1) % 3];
+      const Vec3 &p = m.vertices[a];
+      if (p[1] == 0 && p[2] == 0 && p[0] > 0 && p[0] < 3 && !features.count(edge_key(a, b))) {
+        on_edge = a;
+        into_face = b;
+      }
+    }
+  ASSERT_GE(on_edge, 0);
+  EXPECT_FALSE(editor.collapse(on_edge, into_face));
+  // A feature edge never flips.
+  std::uint64_t k = *features.begin();
+  EXPECT_FALSE(editor.flip(edge_key_first(k), edge_key_second(k)));
+}
+
+TEST(RepairEdit, CollapseThatWouldLeaveTheSurfaceIsRefused) {
+  // Pull one top vertex up: removing it would flatten a bump beyond tolerance.
+  SurfaceMesh m = small_box();
+  auto [a, b] = top_interior_edge(m);
+  m.vertices[a][2] += 0.2;
+  auto features = dihedral_feature_edges(m, 30);
+  SurfaceEditor editor(m, features, loose());
+  EXPECT_FALSE(editor.collapse(a, b));
+  EditOptions generous;
+  generous.tolerance = 0.5;
+  SurfaceEditor editor2(m, features, generous);
+  EXPECT_TRUE(editor2.collapse(a, b));
+}
+
+TEST(RepairEdit, FlipAndSplitKeepSurfaceClosed) {
+  SurfaceMesh m = small_box();
+  auto features = dihedral_feature_edges(m, 30);
+  auto [a, b] = top_interior_edge(m);
+  SurfaceEditor editor(m, features, loose());
+  ASSERT_TRUE(editor.flip(a, b));
+  EXPECT_FALSE(editor.flip(a, b));  // locked, and no longer an edge
+  SurfaceMesh flipped = editor.result();
+  ASSERT_TRUE(validate_surface(flipped).ok());
+  SurfaceEditor splitter(flipped, features, loose());
+  auto e = top_interior_edge(flipped);
+  ASSERT_TRUE(splitter.split(e.first, e.second));
+  SurfaceMesh split = splitter.result();
+  EXPECT_EQ(split.triangles.size(), flipped.triangles.size() + 2);
+  ValidateInfo info;
+  ASSERT_TRUE(validate_surface(split, {}, &info).ok());
+  EXPECT_NEAR(info.volume, 27.0, 1e-9);
+}
+
+TEST(RepairEdit, SplitOfAFeatureEdgeKeepsTheFeature) {
+  SurfaceMesh m = small_box();
+  auto features = dihedral_feature_edges(m, 30);
+  std::uint64_t k = *features.begin();
+  SurfaceEditor editor(m, features, loose());
+  ASSERT_TRUE(editor.split(edge_key_first(k), edge_key_second(k)));
+  std::unordered_set<std::uint64_t> after;
+  SurfaceMesh out = editor.result(&after);
+  EXPECT_EQ(after.size(), features.size() + 1);
+  EXPECT_EQ(dihedral_feature_edges(out, 30), after);
+}
+
+// The test tube with a coarse jitter shows flat 12-tets, folding rails and
+// one-tet prisms; the loop must remove them and keep its structure.
+TEST(Repair, FlatTetsFoldedRailsTinyPrismsAreRemoved) {
+  SurfaceMesh s = testing::tube_surface(15, 25, 60, 1.5, 1, 0.2);
+  AffineMap phi = symmetry_breaking_map(s);
+  RepairOptions off;
+  off.enabled = false;
+  auto before = sort_with_repairs(s, phi, off, {}, {});
+  ASSERT_TRUE(before.ok());
+  EXPECT_GT(degeneracy(before->sorting, "flat_12_tets"), 0);
+  EXPECT_GT(degeneracy(before->sorting, "folded_rails"), 0);
+  EXPECT_GT(degeneracy(before->sorting, "prisms_under_3_tets"), 0);
+  EXPECT_EQ(before->info.rounds, 0);
+
+  auto after = sort_with_repairs(s, phi, {}, {}, {});
+  ASSERT_TRUE(after.ok()) << after.status().message();
+  EXPECT_EQ(repairable_degeneracies(after->sorting), 0);
+  EXPECT_GT(after->info.repairs["flip_flat_12_tets"], 0);
+  EXPECT_GT(after->info.repairs["collapse_folded_rails"], 0);
+  EXPECT_GT(after->info.repairs["collapse_tiny_prisms"], 0);
+  EXPECT_GE(after->info.rounds, 1);
+  EXPECT_EQ(after->sorting.primary_prisms.size(), 2u);
+  EXPECT_EQ(after->sorting.patches.size(), 6u);
+  EXPECT_EQ(after->sorting.extrusion_pairs.size(), 1u);
+  // The repaired surface is still a valid closed surface, and close to the input.
+  ValidateInfo a, b;
+  ASSERT_TRUE(validate_surface(s, {}, &a).ok());
+  ASSERT_TRUE(validate_surface(after->surface, {}, &b).ok());
+  EXPECT_NEAR(b.volume, a.volume, 1e-3 * a.volume);
+}
+
+TEST(Repair, CleanPartsAreLeftAlone) {
+  SurfaceMesh s = testing::box_surface(100, 60, 40, 2.0);
+  auto r = sort_with_repairs(s, symmetry_breaking_map(s), {}, {}, {});
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r->info.rounds, 0);
+  EXPECT_TRUE(r->info.repairs.empty());
+  EXPECT_EQ(r->surface.triangles, s.triangles);
+  EXPECT_EQ(r->sorting.primary_prisms.size(), 12u);
+}
+
+TEST(Repair, NeverWorseThanNoRepair) {
+  // A coarse tube gets worse under some edits; the loop keeps its best round.
+  SurfaceMesh s = testing::tube_surface(15, 25, 60, 3.0, 1, 0.3);
+  AffineMap phi = symmetry_breaking_map(s);
+  RepairOptions off;
+  off.enabled = false;
+  auto before = sort_with_repairs(s, phi, off, {}, {});
+  auto after = sort_with_repairs(s, phi, {}, {}, {});
+  ASSERT_TRUE(before.ok() && after.ok());
+  EXPECT_LE(repairable_degeneracies(after->sorting), repairable_degeneracies(before->sorting));
+  EXPECT_LE(after->info.degeneracies_per_round.size(), 13u);  // bounded rounds
+}
+
+}  // namespace
+}  // namespace hexsort
