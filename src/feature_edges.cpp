@@ -1,0 +1,109 @@
+// Stage 2: feature edges by dihedral angle.
+#include "feature_edges.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <numbers>
+#include <unordered_map>
+
+#include "geometry.h"
+
+namespace hexsort {
+
+int FeatureEdges::num_convex() const {
+  return static_cast<int>(std::count(convex.begin(), convex.end(), std::uint8_t{1}));
+}
+
+int FeatureEdges::num_corners() const {
+  return static_cast<int>(std::count(corner.begin(), corner.end(), std::uint8_t{1}));
+}
+
+int FeatureEdges::find(int a, int b) const {
+  if (a > b) std::swap(a, b);
+  const std::array<int, 2> key{a, b};
+  const auto it = std::lower_bound(edges.begin(), edges.end(), key);
+  return it != edges.end() && *it == key ? static_cast<int>(it - edges.begin()) : -1;
+}
+
+FeatureEdges find_feature_edges(const SurfaceMesh& mesh, double angle_degrees) {
+  FeatureEdges out;
+  out.angle_degrees = angle_degrees;
+  const std::size_t nv = mesh.vertices.size();
+  const std::size_t nt = mesh.triangles.size();
+  const auto P = [&](int v) -> const Vec3& { return mesh.vertices[static_cast<std::size_t>(v)]; };
+
+  std::vector<Vec3> normal(nt);  // not normalised: only directions are compared
+  for (std::size_t t = 0; t < nt; ++t) {
+    const Tri& f = mesh.triangles[t];
+    normal[t] = cross(sub(P(f[1]), P(f[0])), sub(P(f[2]), P(f[0])));
+  }
+
+  // Each undirected edge: the triangle that traverses it first (and in which
+  // direction), the second one, and how many use it.
+  struct Use {
+    int t0 = -1, t1 = -1, count = 0;
+    int from = 0, to = 0;  // direction in t0
+  };
+  std::unordered_map<std::uint64_t, Use> uses;
+  uses.reserve(nt * 3 / 2 + 1);
+  for (std::size_t t = 0; t < nt; ++t) {
+    const Tri& f = mesh.triangles[t];
+    for (int i = 0; i < 3; ++i) {
+      const int u = f[static_cast<std::size_t>(i)];
+      const int w = f[static_cast<std::size_t>((i + 1) % 3)];
+      Use& e = uses[edge_key(u, w)];
+      if (e.count == 0) {
+        e.t0 = static_cast<int>(t);
+        e.from = u;
+        e.to = w;
+      } else if (e.count == 1) {
+        e.t1 = static_cast<int>(t);
+      }
+      ++e.count;
+    }
+  }
+
+  struct Found {
+    std::array<int, 2> edge;
+    bool convex;
+    double angle;
+  };
+  std::vector<Found> found;
+  for (const auto& [key, e] : uses) {
+    if (e.count != 2) continue;
+    const Vec3& n0 = normal[static_cast<std::size_t>(e.t0)];
+    const Vec3& n1 = normal[static_cast<std::size_t>(e.t1)];
+    const Vec3 c = cross(n0, n1);
+    const double angle =
+        std::atan2(std::sqrt(dot(c, c)), dot(n0, n1)) * (180.0 / std::numbers::pi);
+    if (!(angle > angle_degrees)) continue;
+    // t0 runs from -> to with its inside on the left; the solid bends away
+    // from the outward normals (a ridge) exactly when n0 x n1 points along it.
+    const bool convex = dot(c, sub(P(e.to), P(e.from))) > 0.0;
+    found.push_back({{edge_key_first(key), edge_key_second(key)}, convex, angle});
+  }
+  std::sort(found.begin(), found.end(),
+            [](const Found& x, const Found& y) { return x.edge < y.edge; });
+
+  out.edges.reserve(found.size());
+  out.convex.reserve(found.size());
+  out.angle.reserve(found.size());
+  out.degree.assign(nv, 0);
+  for (const Found& f : found) {
+    out.edges.push_back(f.edge);
+    out.convex.push_back(f.convex ? 1 : 0);
+    out.angle.push_back(f.angle);
+    for (int v : f.edge)
+      if (v >= 0 && static_cast<std::size_t>(v) < nv) ++out.degree[static_cast<std::size_t>(v)];
+  }
+  out.feature_vertex.assign(nv, 0);
+  out.corner.assign(nv, 0);
+  for (std::size_t v = 0; v < nv; ++v) {
+    out.feature_vertex[v] = out.degree[v] > 0 ? 1 : 0;
+    out.corner[v] = out.degree[v] == 1 || out.degree[v] >= 3 ? 1 : 0;
+  }
+  return out;
+}
+
+}  // namespace hexsort

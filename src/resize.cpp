@@ -1,0 +1,141 @@
+// Stage 2: the automatic re-sizing rule and the statistics it reads. No CGAL
+// here; the re-meshing itself is in resize_cgal.cpp.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <numbers>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "geometry.h"
+#include "resize.h"
+
+namespace hexsort {
+namespace {
+
+// The rule's thresholds; docs/resize.md gives the measurements behind them.
+constexpr double kMaxEdgeRatio = 3.0;        // p90 / p10 of the edge lengths
+constexpr double kSkinnyAngle = 15.0;        // degrees
+constexpr double kMaxSkinnyShare = 0.05;     // of the triangles
+constexpr double kAmbiguousBand = 2.0 / 3.0;  // of the feature angle
+constexpr double kMaxAmbiguousShare = 5e-4;  // of the edges
+constexpr double kCoarseEdge = 0.4;          // median edge over the bbox diagonal
+constexpr double kCoarseTarget = 1.0 / 20;   // target over the diagonal when coarse
+// Area of an equilateral triangle of unit edge: an isotropic mesh of edge h
+// has about area / (kUnitTriangle h^2) triangles.
+constexpr double kUnitTriangle = 0.4330127018922193;
+
+double percentile(const std::vector<double>& sorted, double q) {
+  if (sorted.empty()) return 0;
+  const auto i = static_cast<std::size_t>(q * static_cast<double>(sorted.size() - 1) + 0.5);
+  return sorted[std::min(i, sorted.size() - 1)];
+}
+
+double angle_degrees(const Vec3& u, const Vec3& v) {
+  const Vec3 c = cross(u, v);
+  return std::atan2(std::sqrt(dot(c, c)), dot(u, v)) * (180.0 / std::numbers::pi);
+}
+
+}  // namespace
+
+SizingStats measure_sizing(const SurfaceMesh& mesh, double feature_angle_degrees) {
+  SizingStats s;
+  s.triangles = mesh.triangles.size();
+  if (mesh.vertices.empty() || mesh.triangles.empty()) return s;
+  const auto P = [&](int v) -> const Vec3& { return mesh.vertices[static_cast<std::size_t>(v)]; };
+
+  Vec3 lo = mesh.vertices[0], hi = lo;
+  for (const Vec3& p : mesh.vertices)
+    for (std::size_t d = 0; d < 3; ++d) {
+      lo[d] = std::min(lo[d], p[d]);
+      hi[d] = std::max(hi[d], p[d]);
+    }
+  s.diagonal = std::sqrt(dot(sub(hi, lo), sub(hi, lo)));
+
+  // Each undirected edge once (from the triangle that has it as u < w, or the
+  // only one), with the two triangles' normals for the dihedral angle.
+  std::unordered_map<std::uint64_t, std::array<int, 2>> sides;
+  sides.reserve(mesh.triangles.size() * 3 / 2 + 1);
+  std::vector<Vec3> normal(mesh.triangles.size());
+  std::size_t skinny = 0;
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+    const Tri& f = mesh.triangles[t];
+    const Vec3 &a = P(f[0]), &b = P(f[1]), &c = P(f[2]);
+    normal[t] = cross(sub(b, a), sub(c, a));
+    s.area += 0.5 * std::sqrt(dot(normal[t], normal[t]));
+    const double smallest = std::min({angle_degrees(sub(b, a), sub(c, a)),
+                                      angle_degrees(sub(c, b), sub(a, b)),
+                                      angle_degrees(sub(a, c), sub(b, c))});
+    skinny += smallest < kSkinnyAngle ? 1 : 0;
+    for (int i = 0; i < 3; ++i) {
+      auto [it, inserted] = sides.try_emplace(
+          edge_key(f[static_cast<std::size_t>(i)], f[static_cast<std::size_t>((i + 1) % 3)]),
+          std::array<int, 2>{static_cast<int>(t), -1});
+      if (!inserted) it->second[1] = static_cast<int>(t);
+    }
+  }
+  s.skinny_share = static_cast<double>(skinny) / static_cast<double>(mesh.triangles.size());
+
+  std::vector<double> lengths;
+  lengths.reserve(sides.size());
+  std::size_t ambiguous = 0;
+  const double band_low = kAmbiguousBand * feature_angle_degrees;
+  for (const auto& [key, tris] : sides) {
+    lengths.push_back(std::sqrt(dot(sub(P(edge_key_first(key)), P(edge_key_second(key))),
+                                    sub(P(edge_key_first(key)), P(edge_key_second(key))))));
+    if (tris[1] < 0) continue;
+    const double turn = angle_degrees(normal[static_cast<std::size_t>(tris[0])],
+                                      normal[static_cast<std::size_t>(tris[1])]);
+    ambiguous += turn > band_low && turn <= feature_angle_degrees ? 1 : 0;
+  }
+  std::sort(lengths.begin(), lengths.end());
+  s.edges = lengths.size();
+  s.edge_p10 = percentile(lengths, 0.1);
+  s.edge_p50 = percentile(lengths, 0.5);
+  s.edge_p90 = percentile(lengths, 0.9);
+  s.ambiguous_share = static_cast<double>(ambiguous) / static_cast<double>(s.edges);
+
+  const FeatureEdges features = find_feature_edges(mesh, feature_angle_degrees);
+  s.dangling_feature_ends =
+      static_cast<int>(std::count(features.degree.begin(), features.degree.end(), 1));
+  return s;
+}
+
+ResizeDecision decide_resize(const SizingStats& s, const ResizeOptions& o) {
+  ResizeDecision d;
+  const bool coarse = s.diagonal > 0 && s.edge_p50 > kCoarseEdge * s.diagonal;
+  if (o.force) {
+    d.reason = "forced";
+  } else if (s.edge_p10 > 0 && s.edge_p90 > kMaxEdgeRatio * s.edge_p10) {
+    d.reason = "uneven edge lengths (p90/p10 = " + std::to_string(s.edge_p90 / s.edge_p10) + ")";
+  } else if (s.skinny_share > kMaxSkinnyShare) {
+    d.reason = "skinny triangles (" + std::to_string(100 * s.skinny_share) + "% below 15 deg)";
+  } else if (s.ambiguous_share > kMaxAmbiguousShare) {
+    d.reason = "ambiguous dihedral angles (" + std::to_string(100 * s.ambiguous_share) +
+               "% of the edges just below the feature angle)";
+  } else if (s.dangling_feature_ends > 0) {
+    d.reason = "feature lines ending inside faces (" + std::to_string(s.dangling_feature_ends) +
+               " ends)";
+  } else if (coarse) {
+    d.reason = "coarse (median edge over 40% of the diagonal)";
+  } else {
+    d.reason = "not needed";
+    return d;
+  }
+  d.resize = true;
+  if (o.target_size > 0) {
+    d.target_size = o.target_size;
+    return d;
+  }
+  d.target_size = coarse ? kCoarseTarget * s.diagonal : s.edge_p50;
+  // Never aim above the triangle budget.
+  if (o.max_triangles > 0 && s.area > 0) {
+    const double smallest = std::sqrt(s.area / (kUnitTriangle * static_cast<double>(o.max_triangles)));
+    d.target_size = std::max(d.target_size, smallest);
+  }
+  return d;
+}
+
+}  // namespace hexsort

@@ -1,0 +1,96 @@
+// Stage 2: surface re-sizing (paper step 2.1). Isotropic re-meshing of a
+// validated surface with its feature edges protected, decided by an automatic
+// rule unless forced. The CGAL work lives in resize_cgal.cpp; the rule and the
+// statistics it reads in resize.cpp.
+#pragma once
+
+#include <cstddef>
+#include <string>
+
+#include "feature_edges.h"
+#include "status.h"
+#include "types.h"
+
+namespace hexsort {
+
+// What to do (defaults in the spirit of Geogram's remesh options).
+struct ResizeOptions {
+  double target_size = 0;              // edge length; 0 = automatic (see decide_resize)
+  double feature_angle_degrees = 30;   // feature edges: normals differ by more than this
+  bool force = false;                  // resize even when the automatic rule does not fire
+  int iterations = 3;                  // isotropic re-meshing passes
+  std::size_t max_triangles = 400000;  // automatic sizes never aim above this many triangles
+  bool check_self_intersections = true;  // part of the validation of the output
+};
+
+// The figures the automatic rule reads (measure_sizing).
+struct SizingStats {
+  std::size_t triangles = 0;
+  std::size_t edges = 0;
+  double diagonal = 0;  // of the bounding box
+  double area = 0;
+  double edge_p10 = 0, edge_p50 = 0, edge_p90 = 0;  // edge length percentiles
+  double skinny_share = 0;     // triangles with an angle below 15 degrees
+  double ambiguous_share = 0;  // edges whose normals turn by (2/3, 1] x the feature angle
+  int dangling_feature_ends = 0;  // vertices on exactly one feature edge
+};
+
+// The rule's verdict: whether to resize, at which size, and why (for the report).
+struct ResizeDecision {
+  bool resize = false;
+  double target_size = 0;
+  std::string reason;
+};
+
+// What the stage found and did, for the report.
+struct ResizeInfo {
+  bool resized = false;
+  std::string reason;     // the rule that fired, "forced", or why nothing was done
+  double target_size = 0;  // the size asked for (0 when not resized)
+  std::size_t input_vertices = 0, input_triangles = 0;
+  std::size_t output_vertices = 0, output_triangles = 0;
+  int feature_edges = 0;         // of the input, the edges protected while re-meshing
+  int output_feature_edges = 0;  // of the output, at the same angle
+  int corners = 0;               // of the input, kept in place
+  double hausdorff = 0;  // two-sided distance input <-> output over the input's bbox diagonal
+  double seconds = 0;
+  SizingStats stats;  // of the input
+};
+
+// Edge lengths, triangle shapes and dihedral angles of `mesh`, with feature
+// edges at `feature_angle_degrees`.
+SizingStats measure_sizing(const SurfaceMesh& mesh, double feature_angle_degrees = 30);
+
+// The automatic rule. Resize when the surface is
+//  - uneven: edge length p90 / p10 > 3, or more than 5% of the triangles have
+//    an angle below 15 degrees (slivers of CAD exports);
+//  - ambiguous: more than 0.05% of the edges turn by between 2/3 of the feature
+//    angle and the feature angle (20-30 degrees by default): too close to the
+//    threshold to be clearly smooth or sharp, the signature of coarsely faceted
+//    curved CAD faces; or some feature line ends in the middle of a face;
+//  - coarse: the median edge exceeds 40% of the bounding-box diagonal (about
+//    two edges across the part: the tetrahedra are all surface tets).
+// Target: options.target_size when given, else the median edge (diagonal / 20
+// for a coarse surface), never so small that more than options.max_triangles
+// triangles of that size would be needed to cover the area. options.force
+// resizes whatever the rule says. Measured on the benchmark parts: see docs/resize.md.
+ResizeDecision decide_resize(const SizingStats& stats, const ResizeOptions& options);
+
+// Re-meshes `in` (a validated surface) when decide_resize says so or when
+// forced: CGAL's isotropic re-meshing at the target size, feature edges
+// (at options.feature_angle_degrees) constrained and protected — split
+// beforehand to at most 4/3 of the target, then never collapsed, flipped or
+// moved — their vertices fixed, every other vertex projected back onto the input.
+// The output is validated (closed, manifold, oriented as the input, no
+// degenerate triangle, no self-intersection unless disabled); a failure is
+// Internal. When not resizing, returns `in` unchanged. `info`, when given, is
+// filled on success.
+Result<SurfaceMesh> resize_surface(const SurfaceMesh& in, const ResizeOptions& options = {},
+                                   ResizeInfo* info = nullptr);
+
+// Two-sided distance between two surfaces over `a`'s bounding-box diagonal:
+// the largest distance from a vertex or triangle centroid of either surface to
+// the other surface (a sampled Hausdorff distance). CGAL AABB trees.
+double relative_surface_distance(const SurfaceMesh& a, const SurfaceMesh& b);
+
+}  // namespace hexsort

@@ -1,0 +1,234 @@
+// Stage 2: isotropic re-meshing with protected feature edges and the sampled
+// surface distance. The second (and last) translation unit that includes CGAL.
+#include <CGAL/AABB_traits.h>
+#include <CGAL/AABB_tree.h>
+#include <CGAL/AABB_triangle_primitive.h>
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Polygon_mesh_processing/remesh.h>
+#include <CGAL/Surface_mesh.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstddef>
+#include <exception>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "resize.h"
+#include "surface.h"
+
+namespace hexsort {
+namespace {
+
+namespace PMP = CGAL::Polygon_mesh_processing;
+using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
+using Point = Kernel::Point_3;
+using Triangle = Kernel::Triangle_3;
+using Mesh = CGAL::Surface_mesh<Point>;
+using VertexIndex = Mesh::Vertex_index;
+using EdgeIndex = Mesh::Edge_index;
+
+using TriangleList = std::vector<Triangle>;
+using Primitive = CGAL::AABB_triangle_primitive<Kernel, TriangleList::const_iterator>;
+using Tree = CGAL::AABB_tree<CGAL::AABB_traits<Kernel, Primitive>>;
+
+Point point(const Vec3& p) { return {p[0], p[1], p[2]}; }
+
+double diagonal(const SurfaceMesh& m) {
+  if (m.vertices.empty()) return 0;
+  Vec3 lo = m.vertices[0], hi = lo;
+  for (const Vec3& p : m.vertices)
+    for (std::size_t d = 0; d < 3; ++d) {
+      lo[d] = std::min(lo[d], p[d]);
+      hi[d] = std::max(hi[d], p[d]);
+    }
+  double s = 0;
+  for (std::size_t d = 0; d < 3; ++d) s += (hi[d] - lo[d]) * (hi[d] - lo[d]);
+  return std::sqrt(s);
+}
+
+TriangleList triangles(const SurfaceMesh& m) {
+  TriangleList list;
+  list.reserve(m.triangles.size());
+  for (const Tri& t : m.triangles)
+    list.emplace_back(point(m.vertices[static_cast<std::size_t>(t[0])]),
+                      point(m.vertices[static_cast<std::size_t>(t[1])]),
+                      point(m.vertices[static_cast<std::size_t>(t[2])]));
+  return list;
+}
+
+// Largest distance from a vertex or a triangle centroid of `from` to the
+// surface held by `tree`.
+double one_sided(const SurfaceMesh& from, const Tree& tree) {
+  double worst = 0;
+  for (const Vec3& p : from.vertices) worst = std::max(worst, tree.squared_distance(point(p)));
+  for (const Tri& t : from.triangles) {
+    Vec3 c{0, 0, 0};
+    for (int v : t)
+      for (std::size_t d = 0; d < 3; ++d) c[d] += from.vertices[static_cast<std::size_t>(v)][d] / 3;
+    worst = std::max(worst, tree.squared_distance(point(c)));
+  }
+  return std::sqrt(worst);
+}
+
+// The re-meshing proper, on a validated surface. Exceptions are left to the caller.
+Result<SurfaceMesh> remesh(const SurfaceMesh& in, const FeatureEdges& features, double target,
+                           int iterations) {
+  Mesh mesh;
+  mesh.reserve(static_cast<Mesh::size_type>(in.vertices.size()),
+               static_cast<Mesh::size_type>(in.triangles.size() * 3 / 2),
+               static_cast<Mesh::size_type>(in.triangles.size()));
+  for (const Vec3& p : in.vertices) mesh.add_vertex(point(p));
+  for (std::size_t t = 0; t < in.triangles.size(); ++t) {
+    const Tri& f = in.triangles[t];
+    const Mesh::Face_index face = mesh.add_face(VertexIndex(static_cast<Mesh::size_type>(f[0])),
+                                                VertexIndex(static_cast<Mesh::size_type>(f[1])),
+                                                VertexIndex(static_cast<Mesh::size_type>(f[2])));
+    if (face == Mesh::null_face())
+      return Status::Internal("re-meshing: triangle " + std::to_string(t) +
+                              " does not fit a manifold half-edge mesh");
+  }
+
+  auto edge_constrained = mesh.add_property_map<EdgeIndex, bool>("e:feature", false).first;
+  auto vertex_constrained = mesh.add_property_map<VertexIndex, bool>("v:feature", false).first;
+  std::vector<EdgeIndex> feature_edges;
+  feature_edges.reserve(features.edges.size());
+  for (const auto& [a, b] : features.edges) {
+    const Mesh::Halfedge_index h = mesh.halfedge(VertexIndex(static_cast<Mesh::size_type>(a)),
+                                                 VertexIndex(static_cast<Mesh::size_type>(b)));
+    if (h == Mesh::null_halfedge())
+      return Status::Internal("re-meshing: feature edge (" + std::to_string(a) + ", " +
+                              std::to_string(b) + ") is not an edge of the surface");
+    feature_edges.push_back(mesh.edge(h));
+    edge_constrained[mesh.edge(h)] = true;
+  }
+
+  // Protected constraints must not exceed 4/3 of the target: split them at
+  // their midpoints first (the pieces inherit the constraint; the geometry
+  // does not change, a midpoint of a feature edge lies on it).
+  const double high = 4.0 / 3.0 * target;
+  PMP::split_long_edges(feature_edges, high, mesh,
+                        CGAL::parameters::edge_is_constrained_map(edge_constrained));
+  // Every vertex on a feature edge, corners included, stays where it is.
+  for (EdgeIndex e : mesh.edges()) {
+    if (!edge_constrained[e]) continue;
+    vertex_constrained[mesh.vertex(e, 0)] = true;
+    vertex_constrained[mesh.vertex(e, 1)] = true;
+  }
+
+  // The default face patches are the components bounded by the constrained
+  // edges; every moved or new vertex is projected onto its own patch of the
+  // input, copied by the remesher before the first pass.
+  PMP::isotropic_remeshing(faces(mesh), target, mesh,
+                           CGAL::parameters::number_of_iterations(
+                               static_cast<unsigned int>(std::max(1, iterations)))
+                               .edge_is_constrained_map(edge_constrained)
+                               .vertex_is_constrained_map(vertex_constrained)
+                               .protect_constraints(true));
+
+  // Back to indexed triangles, vertices and faces in the mesh's (deterministic) order.
+  SurfaceMesh out;
+  std::vector<int> index(mesh.num_vertices(), -1);  // used and removed slots
+  out.vertices.reserve(mesh.number_of_vertices());
+  for (VertexIndex v : mesh.vertices()) {
+    index[static_cast<std::size_t>(v)] = static_cast<int>(out.vertices.size());
+    const Point& p = mesh.point(v);
+    out.vertices.push_back({p.x(), p.y(), p.z()});
+  }
+  out.triangles.reserve(mesh.number_of_faces());
+  for (Mesh::Face_index f : mesh.faces()) {
+    Tri tri{};
+    int k = 0;
+    for (VertexIndex v : mesh.vertices_around_face(mesh.halfedge(f))) {
+      if (k == 3) return Status::Internal("re-meshing produced a face that is not a triangle");
+      tri[static_cast<std::size_t>(k++)] = index[static_cast<std::size_t>(v)];
+    }
+    if (k != 3) return Status::Internal("re-meshing produced a face that is not a triangle");
+    out.triangles.push_back(tri);
+  }
+  return out;
+}
+
+Result<SurfaceMesh> resize(const SurfaceMesh& in, const ResizeOptions& options, ResizeInfo* info) {
+  const auto start = std::chrono::steady_clock::now();
+  ResizeInfo r;
+  r.input_vertices = in.vertices.size();
+  r.input_triangles = in.triangles.size();
+  r.stats = measure_sizing(in, options.feature_angle_degrees);
+  const ResizeDecision decision = decide_resize(r.stats, options);
+  r.reason = decision.reason;
+  const FeatureEdges features = find_feature_edges(in, options.feature_angle_degrees);
+  r.feature_edges = static_cast<int>(features.edges.size());
+  r.corners = features.num_corners();
+
+  SurfaceMesh out;
+  if (decision.resize) {
+    if (!(decision.target_size > 0) || !std::isfinite(decision.target_size))
+      return Status::Usage("re-meshing needs a positive target size, not " +
+                           std::to_string(decision.target_size));
+    // A size that would need far more triangles than the budget is a mistake
+    // (a size in the wrong unit), not a wish: refuse it rather than run for hours.
+    const double needed = r.stats.area / (0.4330127018922193 * decision.target_size *
+                                          decision.target_size);
+    if (options.max_triangles > 0 && needed > 25.0 * static_cast<double>(options.max_triangles))
+      return Status::Usage("re-meshing at size " + std::to_string(decision.target_size) +
+                           " would need about " + std::to_string(static_cast<long long>(needed)) +
+                           " triangles");
+    Result<SurfaceMesh> remeshed = remesh(in, features, decision.target_size, options.iterations);
+    if (!remeshed.ok()) return remeshed.status();
+    ValidateOptions vo;
+    vo.check_self_intersections = options.check_self_intersections;
+    ValidateInfo vi;
+    Result<SurfaceMesh> valid = validate_surface(std::move(remeshed.value()), vo, &vi);
+    if (!valid.ok())
+      return Status::Internal("re-meshing at size " + std::to_string(decision.target_size) +
+                              " produced an invalid surface: " + valid.status().message());
+    if (vi.reoriented)
+      return Status::Internal("re-meshing reversed the orientation of the surface");
+    out = std::move(valid.value());
+    r.resized = true;
+    r.target_size = decision.target_size;
+    r.output_feature_edges =
+        static_cast<int>(find_feature_edges(out, options.feature_angle_degrees).edges.size());
+    r.hausdorff = relative_surface_distance(in, out);
+  } else {
+    out = in;
+    r.output_feature_edges = r.feature_edges;
+  }
+  r.output_vertices = out.vertices.size();
+  r.output_triangles = out.triangles.size();
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (info) *info = std::move(r);
+  return out;
+}
+
+}  // namespace
+
+double relative_surface_distance(const SurfaceMesh& a, const SurfaceMesh& b) {
+  const double diag = diagonal(a);
+  if (a.triangles.empty() || b.triangles.empty() || !(diag > 0)) return 0;
+  const TriangleList ta = triangles(a);
+  const TriangleList tb = triangles(b);
+  Tree tree_a(ta.begin(), ta.end());
+  Tree tree_b(tb.begin(), tb.end());
+  tree_a.accelerate_distance_queries();
+  tree_b.accelerate_distance_queries();
+  return std::max(one_sided(a, tree_b), one_sided(b, tree_a)) / diag;
+}
+
+Result<SurfaceMesh> resize_surface(const SurfaceMesh& in, const ResizeOptions& options,
+                                   ResizeInfo* info) {
+  // CGAL reports failed preconditions and assertions by exceptions: none may
+  // cross the public API.
+  try {
+    return resize(in, options, info);
+  } catch (const std::exception& e) {
+    return Status::Internal(std::string("re-meshing failed: ") + e.what());
+  } catch (...) {
+    return Status::Internal("re-meshing failed with an unknown error");
+  }
+}
+
+}  // namespace hexsort
