@@ -20,6 +20,8 @@ Result<SurfaceMesh> read_surface(const std::string& path);
 Status write_surface(const std::string& path, const SurfaceMesh& mesh);
 
 // Writes a mixed cell mesh: .vtu (VTK XML), .msh (Gmsh 4.1 ASCII), .inp (Abaqus).
+// Connectivity is in VTK's node order; wedges are converted to the Gmsh/Abaqus
+// prism order (corners 1<->2 and 4<->5 swapped) in .msh and .inp.
 Status write_cells(const std::string& path, const CellMesh& mesh);
 
 // Runs `write` on a temporary file in the folder of `path` and renames it onto
