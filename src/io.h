@@ -4,6 +4,7 @@
 #include <functional>
 #include <ostream>
 #include <string>
+#include <string_view>
 
 #include "status.h"
 #include "types.h"
@@ -15,6 +16,13 @@ namespace hexsort {
 // binary little-endian). Vertices with bitwise-equal coordinates are merged, never
 // by a tolerance. Errors are BadInput and name the file and the line or triangle.
 Result<SurfaceMesh> read_surface(const std::string& path);
+
+// Parses a surface held in memory, as read_surface parses a file's bytes.
+// `extension` picks the format (".stl", "stl", ".PLY", ...); messages begin with
+// `name_for_messages` where read_surface's begin with the path. No file access:
+// the entry point of the fuzz targets.
+Result<SurfaceMesh> parse_surface(std::string_view bytes, std::string_view extension,
+                                  const std::string& name_for_messages);
 
 // Writes a triangle surface: .stl (binary), .obj, .off, .ply (ASCII).
 Status write_surface(const std::string& path, const SurfaceMesh& mesh);

@@ -103,7 +103,9 @@ struct FileData {
 
 // Reads the whole file; every way of failing gets its own one-line message.
 FileData load_file(const std::string& path) {
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  // O_NONBLOCK: opening a FIFO (or a device) for reading must not wait for a
+  // writer; anything but a regular file is refused below before any read.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK | O_NOCTTY);
   if (fd < 0) {
     const int err = errno;
     if (err == ENOENT) fail(path + ": no such file");
@@ -118,8 +120,12 @@ FileData load_file(const std::string& path) {
   struct stat st {};
   if (::fstat(fd, &st) != 0) fail(path + ": cannot stat: " + std::strerror(errno));
   if (S_ISDIR(st.st_mode)) fail(path + ": is a directory, not a surface file");
+  if (S_ISFIFO(st.st_mode)) fail(path + ": is a pipe, not a regular file");
+  if (S_ISCHR(st.st_mode) || S_ISBLK(st.st_mode)) fail(path + ": is a device, not a regular file");
   if (!S_ISREG(st.st_mode)) fail(path + ": is not a regular file");
   if (st.st_size == 0) fail(path + ": file is empty");
+  const int flags = ::fcntl(fd, F_GETFL);
+  if (flags >= 0) ::fcntl(fd, F_SETFL, flags & ~O_NONBLOCK);
 
   FileData data;
   const auto capacity = static_cast<std::size_t>(st.st_size);
@@ -1146,47 +1152,85 @@ SurfaceMesh read_ply(const std::string& path, std::string_view data) {
   return layout.binary ? read_ply_binary(path, data, layout) : read_ply_ascii(path, data, layout);
 }
 
+// The format named by an extension (".stl", "STL", ...), or false.
+enum class Format { kStl, kObj, kOff, kPly };
+
+bool format_of(std::string_view extension, Format& format) {
+  std::string ext = lower(extension);
+  if (!ext.empty() && ext.front() != '.') ext.insert(ext.begin(), '.');
+  if (ext == ".stl") {
+    format = Format::kStl;
+  } else if (ext == ".obj") {
+    format = Format::kObj;
+  } else if (ext == ".off") {
+    format = Format::kOff;
+  } else if (ext == ".ply") {
+    format = Format::kPly;
+  } else {
+    return false;
+  }
+  return true;
+}
+
+SurfaceMesh parse(Format format, const std::string& name, std::string_view data) {
+  if (data.empty()) fail(name + ": file is empty");
+  SurfaceMesh mesh;
+  switch (format) {
+    case Format::kStl: mesh = read_stl(name, data); break;
+    case Format::kObj: mesh = read_obj(name, data); break;
+    case Format::kOff: mesh = read_off(name, data); break;
+    case Format::kPly: mesh = read_ply(name, data); break;
+  }
+  if (mesh.triangles.empty()) fail(name + ": no triangles");
+  return mesh;
+}
+
+// Runs `body` and turns every way it can fail into a Status naming `name`.
+template <class Body>
+Result<SurfaceMesh> guarded(const std::string& name, Body&& body) {
+  try {
+    return body();
+  } catch (const ReadFailure& failure) {
+    // Messages raised below the file level (the merger) lack the file name.
+    if (failure.message.rfind(name, 0) == 0) return Status::BadInput(failure.message);
+    return Status::BadInput(name + ": " + failure.message);
+  } catch (const std::bad_alloc&) {
+    return Status::Internal(name + ": out of memory while reading");
+  } catch (const std::exception& e) {
+    return Status::Internal(name + ": internal error while reading: " + e.what());
+  } catch (...) {
+    return Status::Internal(name + ": internal error while reading");
+  }
+}
+
 }  // namespace
 
+Result<SurfaceMesh> parse_surface(std::string_view bytes, std::string_view extension,
+                                  const std::string& name_for_messages) {
+  const std::string& name = name_for_messages;
+  return guarded(name, [&]() -> Result<SurfaceMesh> {
+    Format format{};
+    if (!format_of(extension, format)) {
+      return Status::BadInput(name + ": unknown surface format '" + std::string(extension) +
+                              "' (expected .stl, .obj, .off or .ply)");
+    }
+    return parse(format, name, bytes);
+  });
+}
+
 Result<SurfaceMesh> read_surface(const std::string& path) {
-  try {
+  return guarded(path, [&]() -> Result<SurfaceMesh> {
     const std::string ext = lower(std::filesystem::path(path).extension().string());
-    enum class Format { kStl, kObj, kOff, kPly } format;
-    if (ext == ".stl") {
-      format = Format::kStl;
-    } else if (ext == ".obj") {
-      format = Format::kObj;
-    } else if (ext == ".off") {
-      format = Format::kOff;
-    } else if (ext == ".ply") {
-      format = Format::kPly;
-    } else if (ext.empty()) {
+    Format format{};
+    if (ext.empty()) {
       return Status::BadInput(path + ": no file extension to tell the surface format (expected .stl, .obj, .off or .ply)");
-    } else {
+    }
+    if (!format_of(ext, format)) {
       return Status::BadInput(path + ": unknown surface format '" + ext + "' (expected .stl, .obj, .off or .ply)");
     }
     const FileData file = load_file(path);
-    const std::string_view data = file.view();
-    SurfaceMesh mesh;
-    switch (format) {
-      case Format::kStl: mesh = read_stl(path, data); break;
-      case Format::kObj: mesh = read_obj(path, data); break;
-      case Format::kOff: mesh = read_off(path, data); break;
-      case Format::kPly: mesh = read_ply(path, data); break;
-    }
-    if (mesh.triangles.empty()) return Status::BadInput(path + ": no triangles");
-    return mesh;
-  } catch (const ReadFailure& failure) {
-    // Messages raised below the file level (the merger) lack the file name.
-    if (failure.message.rfind(path, 0) == 0) return Status::BadInput(failure.message);
-    return Status::BadInput(path + ": " + failure.message);
-  } catch (const std::bad_alloc&) {
-    return Status::Internal(path + ": out of memory while reading");
-  } catch (const std::exception& e) {
-    return Status::Internal(path + ": internal error while reading: " + e.what());
-  } catch (...) {
-    return Status::Internal(path + ": internal error while reading");
-  }
+    return parse(format, path, file.view());
+  });
 }
 
 }  // namespace hexsort
