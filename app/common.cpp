@@ -23,6 +23,15 @@ void add_common_options(CLI::App* cmd, CommonOptions& o) {
                 "trust the input not to self-intersect (saves the test on huge inputs)");
   cmd->add_option("--timeout", o.timeout, "seconds the tetrahedralization may take (default 600)")
       ->check(CLI::PositiveNumber);
+  cmd->add_option("--feature-angle", o.feature_angle,
+                  "feature edges: normals of their two triangles differ by more than DEG degrees "
+                  "(default 30)")
+      ->check(CLI::Range(0.0, 180.0));
+  CLI::Option* size = cmd->add_option(
+      "--size", o.size, "re-mesh the surface at edge length H before the tetrahedralization, "
+                        "whether or not the automatic rule asks for it");
+  size->check(CLI::PositiveNumber);
+  cmd->add_flag("--no-resize", o.no_resize, "never re-mesh the surface")->excludes(size);
   cmd->add_flag("-q,--quiet", o.quiet, "no progress lines on stderr");
 }
 
@@ -31,6 +40,10 @@ PipelineOptions pipeline_options(const CommonOptions& o) {
   p.affine = !o.no_affine;
   p.validate.check_self_intersections = !o.no_self_intersection_check;
   p.delaunay.time_limit_seconds = o.timeout;
+  p.resize_enabled = !o.no_resize;
+  p.resize.feature_angle_degrees = o.feature_angle;
+  p.resize.target_size = o.size;
+  p.resize.force = o.size > 0;
   if (!o.quiet) {
     auto start = std::chrono::steady_clock::now();
     p.progress = [start](const std::string& stage, double seconds) {

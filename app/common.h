@@ -24,10 +24,13 @@ struct CommonOptions {
   bool quiet = false;
   bool no_self_intersection_check = false;
   double timeout = 600;
+  double feature_angle = 30;  // --feature-angle DEG
+  double size = 0;            // --size H: re-size at H whatever the rule says (0: automatic)
+  bool no_resize = false;     // --no-resize: never re-size
 };
 
 // Adds INPUT, --report, --stages, --no-affine, --no-self-intersection-check,
-// --timeout and --quiet to `cmd`.
+// --timeout, --feature-angle, --size, --no-resize and --quiet to `cmd`.
 void add_common_options(CLI::App* cmd, CommonOptions& options);
 
 // The pipeline options those flags select, with progress lines on stderr unless quiet.

@@ -29,6 +29,40 @@ class StageClock {
   std::chrono::steady_clock::time_point start_;
 };
 
+// Stage "prepare": re-size (automatic rule or forced), then the feature edges
+// of the surface the tets will be built on. An automatic re-sizing whose
+// output fails validation keeps the input (and says so); a forced one is an error.
+Status prepare_surface(Analysis& a, const PipelineOptions& options) {
+  a.input_surface = a.surface;
+  ResizeInfo& info = a.resize_info;
+  info = ResizeInfo{};
+  bool resized = false;
+  if (options.resize_enabled) {
+    ResizeOptions ro = options.resize;
+    ro.check_self_intersections = ro.check_self_intersections && options.validate.check_self_intersections;
+    Result<SurfaceMesh> r = resize_surface(a.surface, ro, &info);
+    if (r.ok()) {
+      resized = info.resized;
+      if (resized) a.surface = std::move(r.value());
+    } else if (options.resize.force || r.status().code() == ErrorCode::kUsage) {
+      return r.status();
+    } else {
+      info = ResizeInfo{};
+      info.reason = "re-meshing failed, input kept: " + r.status().message();
+    }
+  } else {
+    info.reason = "disabled";
+  }
+  a.features = find_feature_edges(a.surface, options.resize.feature_angle_degrees);
+  if (!resized) {
+    info.input_vertices = info.output_vertices = a.surface.vertices.size();
+    info.input_triangles = info.output_triangles = a.surface.triangles.size();
+    info.feature_edges = info.output_feature_edges = static_cast<int>(a.features.edges.size());
+    info.corners = a.features.num_corners();
+  }
+  return Status::Ok();
+}
+
 Status run_stages(Analysis& a, SurfaceMesh surface, const PipelineOptions& options) {
   a.input_vertices = surface.vertices.size();
   a.input_triangles = surface.triangles.size();
@@ -38,6 +72,11 @@ Status run_stages(Analysis& a, SurfaceMesh surface, const PipelineOptions& optio
     Result<SurfaceMesh> valid = validate_surface(std::move(surface), options.validate, &a.validation);
     if (!valid.ok()) return valid.status();
     a.surface = std::move(valid.value());
+  }
+  {
+    StageClock clock(options, a.timings, "prepare");
+    Status s = prepare_surface(a, options);
+    if (!s.ok()) return s;
   }
   SurfaceMesh mapped;
   {

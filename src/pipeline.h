@@ -1,4 +1,5 @@
-// The analysis pipeline, stages 1–5: read, validate, Φ, Delaunay, sorting.
+// The analysis pipeline, stages 1–5: read, validate, prepare (resize, features), Φ,
+// Delaunay, sorting.
 #pragma once
 
 #include <functional>
@@ -8,6 +9,8 @@
 
 #include "affine.h"
 #include "delaunay.h"
+#include "feature_edges.h"
+#include "resize.h"
 #include "sorting.h"
 #include "status.h"
 #include "surface.h"
@@ -18,6 +21,8 @@ namespace hexsort {
 struct PipelineOptions {
   bool affine = true;  // apply Φ before the tetrahedralization (paper §6.1)
   ValidateOptions validate;
+  bool resize_enabled = true;  // stage "prepare": re-size when the rule fires or when forced
+  ResizeOptions resize;        // also holds the feature angle
   DelaunayOptions delaunay;
   SortingOptions sorting;
   // Called when a stage starts (seconds = -1) and when it ends (its duration).
@@ -33,9 +38,13 @@ struct Timings {
 struct Analysis {
   std::string input_path;
   std::size_t input_vertices = 0, input_triangles = 0;
-  SurfaceMesh surface;  // validated, outward oriented, original coordinates
+  SurfaceMesh surface;  // validated, outward oriented, original coordinates; re-sized
+                        // when prepare did: the surface the tets are built on
+  SurfaceMesh input_surface;  // validated input before re-sizing (== surface when not re-sized)
   ValidateInfo validation;
   int unused_vertices = 0;  // input vertices no triangle used, dropped before validation
+  ResizeInfo resize_info;   // what prepare decided and did
+  FeatureEdges features;    // of `surface`, at options.resize.feature_angle_degrees
   AffineMap phi;
   TetMesh tets;         // in Φ coordinates
   Sorting sorting;
@@ -48,7 +57,8 @@ struct Analysis {
   }
 };
 
-// Runs stages 1–5 on a surface file.
+// Runs stages 1–5 on a surface file. Stage names in Timings: read, validate,
+// prepare, affine, delaunay, sorting.
 Result<Analysis> analyze_file(const std::string& path, const PipelineOptions& options = {});
 
 // Runs stages 2–5 on a surface already in memory.

@@ -14,6 +14,17 @@ nlohmann::json make_report(const Analysis& a) {
                      {"reoriented", a.validation.reoriented},
                      {"unused_vertices_removed", a.unused_vertices},
                      {"volume", a.validation.volume}};
+  const ResizeInfo& z = a.resize_info;
+  r["surface"] = {{"vertices", a.surface.vertices.size()},
+                  {"triangles", a.surface.triangles.size()},
+                  {"feature_edges", a.features.edges.size()},
+                  {"concave_feature_edges", a.features.num_concave()},
+                  {"corners", a.features.num_corners()},
+                  {"feature_angle", a.features.angle_degrees},
+                  {"resized", z.resized},
+                  {"resize_reason", z.reason},
+                  {"target_size", z.target_size},
+                  {"hausdorff_relative", z.hausdorff}};
   r["affine"] = {{"applied", !a.phi.identity()}, {"scale", a.phi.scale}, {"centre", a.phi.centre}};
   r["delaunay"] = {{"tets", a.tets.tets.size()},
                    {"vertices", a.tets.vertices.size()},

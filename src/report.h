@@ -7,7 +7,7 @@
 
 namespace hexsort {
 
-// input, validation, affine, delaunay, labels, prisms, rails, patches,
+// input, validation, surface (after prepare), affine, delaunay, labels, prisms, rails, patches,
 // extrusion_pairs, secondary_prisms, ducts, cables, degeneracies, timings.
 nlohmann::json make_report(const Analysis& analysis);
 

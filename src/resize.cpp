@@ -21,8 +21,6 @@ constexpr double kSkinnyAngle = 15.0;        // degrees
 constexpr double kMaxSkinnyShare = 0.05;     // of the triangles
 constexpr double kAmbiguousBand = 2.0 / 3.0;  // of the feature angle
 constexpr double kMaxAmbiguousShare = 5e-4;  // of the edges
-constexpr double kCoarseEdge = 0.4;          // median edge over the bbox diagonal
-constexpr double kCoarseTarget = 1.0 / 20;   // target over the diagonal when coarse
 // Area of an equilateral triangle of unit edge: an isotropic mesh of edge h
 // has about area / (kUnitTriangle h^2) triangles.
 constexpr double kUnitTriangle = 0.4330127018922193;
@@ -100,12 +98,18 @@ SizingStats measure_sizing(const SurfaceMesh& mesh, double feature_angle_degrees
   const FeatureEdges features = find_feature_edges(mesh, feature_angle_degrees);
   s.dangling_feature_ends =
       static_cast<int>(std::count(features.degree.begin(), features.degree.end(), 1));
+  s.feature_edges = static_cast<int>(features.edges.size());
+  std::vector<double> feature_lengths;
+  feature_lengths.reserve(features.edges.size());
+  for (const auto& [a, b] : features.edges)
+    feature_lengths.push_back(std::sqrt(dot(sub(P(a), P(b)), sub(P(a), P(b)))));
+  std::sort(feature_lengths.begin(), feature_lengths.end());
+  s.feature_p50 = percentile(feature_lengths, 0.5);
   return s;
 }
 
 ResizeDecision decide_resize(const SizingStats& s, const ResizeOptions& o) {
   ResizeDecision d;
-  const bool coarse = s.diagonal > 0 && s.edge_p50 > kCoarseEdge * s.diagonal;
   if (o.force) {
     d.reason = "forced";
   } else if (s.edge_p10 > 0 && s.edge_p90 > kMaxEdgeRatio * s.edge_p10) {
@@ -118,8 +122,6 @@ ResizeDecision decide_resize(const SizingStats& s, const ResizeOptions& o) {
   } else if (s.dangling_feature_ends > 0) {
     d.reason = "feature lines ending inside faces (" + std::to_string(s.dangling_feature_ends) +
                " ends)";
-  } else if (coarse) {
-    d.reason = "coarse (median edge over 40% of the diagonal)";
   } else {
     d.reason = "not needed";
     return d;
@@ -129,7 +131,8 @@ ResizeDecision decide_resize(const SizingStats& s, const ResizeOptions& o) {
     d.target_size = o.target_size;
     return d;
   }
-  d.target_size = coarse ? kCoarseTarget * s.diagonal : s.edge_p50;
+  d.target_size = s.edge_p50;
+  if (s.feature_p50 > 0) d.target_size = std::min(d.target_size, s.feature_p50);
   // Never aim above the triangle budget.
   if (o.max_triangles > 0 && s.area > 0) {
     const double smallest = std::sqrt(s.area / (kUnitTriangle * static_cast<double>(o.max_triangles)));

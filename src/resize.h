@@ -33,6 +33,8 @@ struct SizingStats {
   double skinny_share = 0;     // triangles with an angle below 15 degrees
   double ambiguous_share = 0;  // edges whose normals turn by (2/3, 1] x the feature angle
   int dangling_feature_ends = 0;  // vertices on exactly one feature edge
+  int feature_edges = 0;
+  double feature_p50 = 0;  // median feature edge length (0 without features)
 };
 
 // The rule's verdict: whether to resize, at which size, and why (for the report).
@@ -67,12 +69,15 @@ SizingStats measure_sizing(const SurfaceMesh& mesh, double feature_angle_degrees
 //  - ambiguous: more than 0.05% of the edges turn by between 2/3 of the feature
 //    angle and the feature angle (20-30 degrees by default): too close to the
 //    threshold to be clearly smooth or sharp, the signature of coarsely faceted
-//    curved CAD faces; or some feature line ends in the middle of a face;
-//  - coarse: the median edge exceeds 40% of the bounding-box diagonal (about
-//    two edges across the part: the tetrahedra are all surface tets).
-// Target: options.target_size when given, else the median edge (diagonal / 20
-// for a coarse surface), never so small that more than options.max_triangles
-// triangles of that size would be needed to cover the area. options.force
+//    curved CAD faces; or some feature line ends in the middle of a face.
+// A merely coarse surface is left alone: small test parts (a single tet, a
+// 48-triangle box) must sort as they are; --size refines them on request.
+// Target: options.target_size when given, else the median edge, but no
+// longer than the median feature edge — exporters
+// refine curved feature edges to their chord tolerance, so those lengths say
+// how finely the curvature must be resolved (a cylinder of long slivers with
+// finely divided rims) — and never so small that more than
+// options.max_triangles triangles of that size would be needed to cover the area. options.force
 // resizes whatever the rule says. Measured on the benchmark parts: see docs/resize.md.
 ResizeDecision decide_resize(const SizingStats& stats, const ResizeOptions& options);
 

@@ -1,0 +1,397 @@
+// Stage 2 re-sizing: the automatic rule, protected features, projection onto
+// the input, validity and determinism of the output, the pipeline's prepare stage.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <numbers>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "feature_edges.h"
+#include "io.h"
+#include "pipeline.h"
+#include "report.h"
+#include "resize.h"
+#include "shapes.h"
+#include "surface.h"
+
+namespace hexsort {
+namespace {
+
+// A 12-triangle box [0, lx] x [0, ly] x [0, lz], outward oriented.
+SurfaceMesh coarse_box(double lx, double ly, double lz) {
+  SurfaceMesh m;
+  for (int i = 0; i < 8; ++i)
+    m.vertices.push_back({i & 1 ? lx : 0.0, i & 2 ? ly : 0.0, i & 4 ? lz : 0.0});
+  const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
+                           {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  for (const auto& q : quads) {
+    m.triangles.push_back({q[0], q[1], q[2]});
+    m.triangles.push_back({q[0], q[2], q[3]});
+  }
+  return m;
+}
+
+// A closed cylinder (radius r, height h, n sides) faceted the way a careless
+// exporter does it: one ring at each end, side quads split into two slivers,
+// caps as fans around their centre.
+SurfaceMesh sliver_cylinder(double r, double h, int n) {
+  SurfaceMesh m;
+  for (int z = 0; z < 2; ++z)
+    for (int i = 0; i < n; ++i) {
+      const double t = 2 * std::numbers::pi * i / n;
+      m.vertices.push_back({r * std::cos(t), r * std::sin(t), z * h});
+    }
+  m.vertices.push_back({0, 0, 0});
+  m.vertices.push_back({0, 0, h});
+  const int bottom = 2 * n, top = 2 * n + 1;
+  for (int i = 0; i < n; ++i) {
+    const int j = (i + 1) % n;
+    const double t = 2 * std::numbers::pi * (i + 0.5) / n;
+    const Vec3 out{std::cos(t), std::sin(t), 0};
+    testing::add_oriented(m, i, j, n + j, out);
+    testing::add_oriented(m, i, n + j, n + i, out);
+    testing::add_oriented(m, bottom, j, i, {0, 0, -1});
+    testing::add_oriented(m, top, n + i, n + j, {0, 0, 1});
+  }
+  return m;
+}
+
+double signed_volume(const SurfaceMesh& m) {
+  double v = 0;
+  for (const Tri& t : m.triangles) {
+    const Vec3 &a = m.vertices[t[0]], &b = m.vertices[t[1]], &c = m.vertices[t[2]];
+    v += a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) +
+         a[2] * (b[0] * c[1] - b[1] * c[0]);
+  }
+  return v / 6;
+}
+
+// Distance from p to the surface of the box [0, l]: p must lie in the box.
+double box_distance(const Vec3& p, const Vec3& l) {
+  double inside = 0;
+  double to_face = 1e300;
+  for (std::size_t d = 0; d < 3; ++d) {
+    inside = std::max({inside, -p[d], p[d] - l[d]});
+    to_face = std::min({to_face, std::abs(p[d]), std::abs(l[d] - p[d])});
+  }
+  return inside > 0 ? inside : to_face;
+}
+
+bool same_bytes(const SurfaceMesh& a, const SurfaceMesh& b) {
+  return a.vertices.size() == b.vertices.size() && a.triangles.size() == b.triangles.size() &&
+         std::memcmp(a.vertices.data(), b.vertices.data(), a.vertices.size() * sizeof(Vec3)) == 0 &&
+         std::memcmp(a.triangles.data(), b.triangles.data(), a.triangles.size() * sizeof(Tri)) == 0;
+}
+
+ResizeOptions forced(double size) {
+  ResizeOptions o;
+  o.force = true;
+  o.target_size = size;
+  return o;
+}
+
+TEST(ResizeBox, CoarseBoxAtSizeOneKeepsCornersAndEdgesExact) {
+  const Vec3 l{4, 3, 2};
+  const SurfaceMesh in = coarse_box(l[0], l[1], l[2]);
+  ResizeInfo info;
+  Result<SurfaceMesh> r = resize_surface(in, forced(1.0), &info);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  const SurfaceMesh& out = *r;
+  EXPECT_TRUE(info.resized);
+  EXPECT_EQ(info.reason, "forced");
+  EXPECT_EQ(info.target_size, 1.0);
+  EXPECT_EQ(info.input_triangles, 12u);
+  EXPECT_EQ(info.output_triangles, out.triangles.size());
+  EXPECT_EQ(info.output_vertices, out.vertices.size());
+  EXPECT_EQ(info.feature_edges, 12);
+  EXPECT_EQ(info.corners, 8);
+  // About area / (0.433 h^2) = 52 / 0.433 = 120 triangles.
+  EXPECT_GT(out.triangles.size(), 60u);
+  EXPECT_LT(out.triangles.size(), 300u);
+
+  // Closed, manifold, oriented as the input, no degenerate triangle.
+  ValidateInfo vi;
+  Result<SurfaceMesh> valid = validate_surface(out, {}, &vi);
+  ASSERT_TRUE(valid.ok()) << valid.status().message();
+  EXPECT_FALSE(vi.reoriented);
+  EXPECT_NEAR(signed_volume(out), 24.0, 1e-9);
+
+  // The eight corners are still vertices, bit for bit.
+  for (const Vec3& c : in.vertices)
+    EXPECT_NE(std::find(out.vertices.begin(), out.vertices.end(), c), out.vertices.end());
+  // Every vertex lies on the input surface.
+  const double diag = std::sqrt(4 * 4 + 3 * 3 + 2 * 2);
+  for (const Vec3& p : out.vertices) EXPECT_LE(box_distance(p, l), 1e-9 * diag);
+  // The features are the twelve box edges cut into straight pieces of at most
+  // 4/3: every piece lies on a box edge and together they cover them.
+  const FeatureEdges f = find_feature_edges(out);
+  EXPECT_EQ(static_cast<int>(f.edges.size()), info.output_feature_edges);
+  EXPECT_EQ(f.num_concave(), 0);
+  EXPECT_EQ(f.num_corners(), 8);
+  double length = 0;
+  for (const auto& [a, b] : f.edges) {
+    const Vec3 &p = out.vertices[a], &q = out.vertices[b];
+    int fixed = 0;
+    for (std::size_t d = 0; d < 3; ++d)
+      fixed += p[d] == q[d] && (p[d] == 0.0 || p[d] == l[d]);
+    EXPECT_EQ(fixed, 2) << a << " " << b;
+    const double e = std::sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) +
+                               (p[2] - q[2]) * (p[2] - q[2]));
+    EXPECT_LE(e, 4.0 / 3.0 + 1e-12);
+    length += e;
+  }
+  EXPECT_NEAR(length, 4 * (4 + 3 + 2), 1e-9);
+  EXPECT_LE(info.hausdorff, 1e-12);
+  EXPECT_GE(info.seconds, 0.0);
+}
+
+TEST(ResizeRule, DoesNotFireOnASingleTet) {
+  SurfaceMesh tet;
+  tet.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  tet.triangles = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
+  EXPECT_FALSE(decide_resize(measure_sizing(tet), {}).resize);
+  EXPECT_FALSE(decide_resize(measure_sizing(coarse_box(4, 3, 2)), {}).resize);
+}
+
+TEST(ResizeRule, DoesNotFireOnTheTestShapes) {
+  const std::vector<SurfaceMesh> shapes = {
+      testing::box_surface(10, 8, 6, 2.0),      testing::box_surface(100, 60, 40, 2.0),
+      testing::box_surface(30, 20, 10, 2.0),    testing::box_surface(10, 10, 10, 2.5),
+      testing::box_surface(10, 10, 10, 5.0),    testing::tube_surface(15, 25, 60, 1.5),
+      testing::tube_surface(15, 25, 60, 3.0),   testing::tube_surface(15, 25, 60, 1.0)};
+  for (std::size_t i = 0; i < shapes.size(); ++i) {
+    const ResizeDecision d = decide_resize(measure_sizing(shapes[i]), {});
+    EXPECT_FALSE(d.resize) << "shape " << i << ": " << d.reason;
+    ResizeInfo info;
+    Result<SurfaceMesh> r = resize_surface(shapes[i], {}, &info);
+    ASSERT_TRUE(r.ok()) << r.status().message();
+    EXPECT_FALSE(info.resized);
+    EXPECT_EQ(info.reason, "not needed");
+    EXPECT_TRUE(same_bytes(*r, shapes[i])) << "shape " << i;
+  }
+}
+
+TEST(ResizeRule, FiresOnSkinnyTriangles) {
+  const SurfaceMesh in = sliver_cylinder(1.0, 10.0, 64);
+  ASSERT_TRUE(validate_surface(in).ok());
+  const SizingStats s = measure_sizing(in);
+  EXPECT_GT(s.skinny_share, 0.5);
+  const ResizeDecision d = decide_resize(s, {});
+  EXPECT_TRUE(d.resize);
+  EXPECT_GT(d.target_size, 0.0);
+
+  ResizeInfo info;
+  Result<SurfaceMesh> r = resize_surface(in, {}, &info);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_TRUE(info.resized);
+  EXPECT_EQ(info.target_size, d.target_size);
+  ValidateInfo vi;
+  Result<SurfaceMesh> valid = validate_surface(*r, {}, &vi);
+  ASSERT_TRUE(valid.ok()) << valid.status().message();
+  EXPECT_FALSE(vi.reoriented);
+  EXPECT_GT(signed_volume(*r), 0.0);
+  EXPECT_LT(measure_sizing(*r).skinny_share, s.skinny_share);
+  // The rims are features: their vertices stay put, all 128 of them.
+  for (int v = 0; v < 128; ++v)
+    EXPECT_NE(std::find(r->vertices.begin(), r->vertices.end(), in.vertices[v]), r->vertices.end());
+  // Vertices on the input's facets, triangles within a chord of them.
+  EXPECT_LT(info.hausdorff, 0.02);
+  EXPECT_GT(info.hausdorff, 0.0);
+}
+
+TEST(ResizeRule, EachCriterionAndTheTarget) {
+  SizingStats s;
+  s.triangles = 12;
+  s.edges = 18;
+  s.diagonal = 10;
+  s.area = 100;
+  s.edge_p10 = s.edge_p50 = s.edge_p90 = 5;  // coarse (half the diagonal) but even
+  EXPECT_FALSE(decide_resize(s, {}).resize);
+  s.edge_p10 = s.edge_p50 = s.edge_p90 = 1;
+  EXPECT_FALSE(decide_resize(s, {}).resize);
+  s.edge_p10 = 0.3;  // p90 / p10 > 3
+  EXPECT_TRUE(decide_resize(s, {}).resize);
+  s.edge_p10 = 1;
+  s.skinny_share = 0.06;
+  EXPECT_TRUE(decide_resize(s, {}).resize);
+  s.skinny_share = 0.04;
+  EXPECT_FALSE(decide_resize(s, {}).resize);
+  s.ambiguous_share = 0.01;
+  ResizeDecision d = decide_resize(s, {});
+  EXPECT_TRUE(d.resize);
+  EXPECT_DOUBLE_EQ(d.target_size, 1.0);  // the median edge
+  s.feature_edges = 40;
+  s.feature_p50 = 0.5;
+  EXPECT_DOUBLE_EQ(decide_resize(s, {}).target_size, 0.5);  // finer features win
+  s.feature_edges = 0;
+  s.feature_p50 = 0;
+  s.ambiguous_share = 0;
+  s.dangling_feature_ends = 3;
+  EXPECT_TRUE(decide_resize(s, {}).resize);
+  s.dangling_feature_ends = 0;
+
+  // The budget caps the automatic size: 100 / (0.433 h^2) <= 10 triangles.
+  ResizeOptions o;
+  o.force = true;
+  o.max_triangles = 10;
+  d = decide_resize(s, o);
+  EXPECT_TRUE(d.resize);
+  EXPECT_NEAR(d.target_size, std::sqrt(100 / (0.4330127018922193 * 10)), 1e-12);
+  // An explicit size is taken as it is.
+  o.target_size = 0.25;
+  EXPECT_EQ(decide_resize(s, o).target_size, 0.25);
+}
+
+TEST(ResizeRule, AbsurdSizeIsRefused) {
+  Result<SurfaceMesh> r = resize_surface(coarse_box(1000, 1000, 1000), forced(1e-3));
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().code(), ErrorCode::kUsage);
+}
+
+TEST(ResizeDeterminism, TwiceTheSameBytes) {
+  const SurfaceMesh in = testing::box_surface(30, 20, 10, 2.0);
+  Result<SurfaceMesh> a = resize_surface(in, forced(1.3));
+  Result<SurfaceMesh> b = resize_surface(in, forced(1.3));
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_TRUE(same_bytes(*a, *b));
+  const SurfaceMesh cyl = sliver_cylinder(1.0, 10.0, 64);
+  Result<SurfaceMesh> c = resize_surface(cyl);
+  Result<SurfaceMesh> d = resize_surface(cyl);
+  ASSERT_TRUE(c.ok() && d.ok());
+  EXPECT_TRUE(same_bytes(*c, *d));
+}
+
+TEST(ResizeBox, GriddedBoxForcedStaysABox) {
+  const SurfaceMesh in = testing::box_surface(30, 20, 10, 2.0);
+  ResizeInfo info;
+  Result<SurfaceMesh> r = resize_surface(in, forced(1.5), &info);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  for (const Vec3& p : r->vertices) EXPECT_LE(box_distance(p, {30, 20, 10}), 1e-9 * 37.5);
+  EXPECT_NEAR(signed_volume(*r), 6000.0, 1e-6);
+  EXPECT_LE(info.hausdorff, 1e-9);
+  const FeatureEdges f = find_feature_edges(*r);
+  EXPECT_EQ(f.num_corners(), 8);
+  EXPECT_EQ(f.num_concave(), 0);
+  EXPECT_EQ(info.feature_edges, 120);
+  EXPECT_EQ(info.output_feature_edges, static_cast<int>(f.edges.size()));
+}
+
+TEST(ResizeDistance, ZeroForTheSameSurfaceAndTheShiftOtherwise) {
+  const SurfaceMesh a = coarse_box(1, 1, 1);
+  EXPECT_EQ(relative_surface_distance(a, a), 0.0);
+  SurfaceMesh b = a;
+  for (Vec3& p : b.vertices) p[2] += 0.1;
+  // The top of b is 0.1 above a's top; the farthest sample is a vertex.
+  EXPECT_NEAR(relative_surface_distance(a, b), 0.1 / std::sqrt(3.0), 1e-12);
+}
+
+TEST(ResizePipeline, PrepareStageLeavesTheTestBoxAlone) {
+  Result<Analysis> a = analyze_surface(testing::box_surface(30, 20, 10, 2.0));
+  ASSERT_TRUE(a.ok()) << a.status().message();
+  EXPECT_FALSE(a->resize_info.resized);
+  EXPECT_EQ(a->features.edges.size(), 120u);
+  EXPECT_TRUE(same_bytes(a->surface, a->input_surface));
+  bool prepare = false;
+  for (const auto& [stage, seconds] : a->timings.stages) prepare = prepare || stage == "prepare";
+  EXPECT_TRUE(prepare);
+  const nlohmann::json r = make_report(*a);
+  ASSERT_TRUE(r.contains("surface"));
+  for (const char* key : {"vertices", "triangles", "feature_edges", "resized", "target_size",
+                          "hausdorff_relative"})
+    EXPECT_TRUE(r["surface"].contains(key)) << key;
+  EXPECT_EQ(r["surface"]["resized"], false);
+  EXPECT_EQ(r["surface"]["feature_edges"], 120);
+}
+
+TEST(ResizePipeline, ResizedSurfaceIsTheOneTetrahedralized) {
+  PipelineOptions o;
+  o.resize.force = true;
+  o.resize.target_size = 1.5;
+  Result<Analysis> a = analyze_surface(testing::box_surface(30, 20, 10, 2.0), o);
+  ASSERT_TRUE(a.ok()) << a.status().message();
+  EXPECT_TRUE(a->resize_info.resized);
+  EXPECT_EQ(a->input_surface.triangles.size(), a->resize_info.input_triangles);
+  EXPECT_EQ(a->surface.triangles.size(), a->resize_info.output_triangles);
+  EXPECT_EQ(a->tets.input_vertices, static_cast<int>(a->surface.vertices.size()));
+  EXPECT_EQ(a->features.edges.size(), static_cast<std::size_t>(a->resize_info.output_feature_edges));
+  EXPECT_EQ(make_report(*a)["surface"]["resized"], true);
+
+  PipelineOptions off = o;
+  off.resize_enabled = false;
+  Result<Analysis> b = analyze_surface(testing::box_surface(30, 20, 10, 2.0), off);
+  ASSERT_TRUE(b.ok());
+  EXPECT_FALSE(b->resize_info.resized);
+  EXPECT_EQ(b->resize_info.reason, "disabled");
+}
+
+TEST(ResizePipeline, SliverCylinderIsResizedAutomatically) {
+  Result<Analysis> a = analyze_surface(sliver_cylinder(1.0, 10.0, 64));
+  ASSERT_TRUE(a.ok()) << a.status().message();
+  EXPECT_TRUE(a->resize_info.resized);
+  EXPECT_GT(a->surface.triangles.size(), a->input_surface.triangles.size());
+}
+
+// The CLI flags, end to end.
+struct RunResult {
+  int code;
+  std::string out;
+};
+RunResult run(const std::string& args) {
+  const std::string cmd = std::string(HEXSORT_BINARY) + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return {-1, "popen failed"};
+  std::string out;
+  std::array<char, 4096> buf;
+  while (std::size_t n = fread(buf.data(), 1, buf.size(), p)) out.append(buf.data(), n);
+  const int status = pclose(p);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+TEST(ResizeCli, SizeNoResizeAndFeatureAngle) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("hexsort_resize_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const std::string in = (dir / "box.stl").string();
+  ASSERT_TRUE(write_surface(in, testing::box_surface(30, 20, 10, 2.0)).ok());
+  const std::string report = (dir / "r.json").string();
+  auto read_report = [&]() {
+    std::ifstream f(report);
+    return nlohmann::json::parse(f);
+  };
+
+  RunResult r = run("analyze " + in + " --size 1.5 --report " + report + " -q");
+  ASSERT_EQ(r.code, 0) << r.out;
+  nlohmann::json j = read_report();
+  EXPECT_EQ(j["surface"]["resized"], true);
+  EXPECT_EQ(j["surface"]["target_size"], 1.5);
+  EXPECT_GT(j["surface"]["triangles"].get<int>(), 1100);
+
+  r = run("analyze " + in + " --report " + report + " -q");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_EQ(read_report()["surface"]["resized"], false);
+
+  r = run("analyze " + in + " --no-resize --feature-angle 95 --report " + report + " -q");
+  ASSERT_EQ(r.code, 0) << r.out;
+  j = read_report();
+  EXPECT_EQ(j["surface"]["resized"], false);
+  EXPECT_EQ(j["surface"]["feature_edges"], 0);
+
+  EXPECT_EQ(run("analyze " + in + " --no-resize --size 2 -q").code, 2);
+  EXPECT_EQ(run("analyze " + in + " --size -1 -q").code, 2);
+  EXPECT_EQ(run("analyze " + in + " --feature-angle 200 -q").code, 2);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace hexsort
