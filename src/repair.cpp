@@ -175,6 +175,138 @@ SurfaceMesh plan_and_apply_repairs(const SurfaceMesh& surface, const TetMesh& te
   return editor.result(&features);
 }
 
+int peel_flat_tets(TetMesh& m, SurfaceMesh& surface, SurfaceMesh& mapped, double flat_angle,
+                   double tolerance) {
+  const std::size_t nt = m.tets.size();
+  std::vector<char> removed(nt, 0);
+  std::vector<int> tets_at(m.vertices.size(), 0);
+  for (const Tet& t : m.tets)
+    for (int v : t) ++tets_at[v];
+  std::unordered_map<std::uint64_t, int> surface_edge_uses;
+  auto add_face_edges = [&](const Tri& f, int d) {
+    for (int k = 0; k < 3; ++k) surface_edge_uses[edge_key(f[k], f[(k + 1) % 3])] += d;
+  };
+  for (std::size_t t = 0; t < nt; ++t)
+    for (int i = 0; i < 4; ++i)
+      if (m.neighbours[t][i] < 0) add_face_edges(tet_face(m.tets[t], i), 1);
+  const double limit = std::cos(flat_angle * M_PI / 180.0);
+  auto unit_normal = [&](const Tri& f) {
+    Vec3 n = cross(sub(m.vertices[f[1]], m.vertices[f[0]]), sub(m.vertices[f[2]], m.vertices[f[0]]));
+    double l = std::sqrt(dot(n, n));
+    return l > 0 ? scale(n, 1.0 / l) : n;
+  };
+  // Can tet t go? Its surface faces are flat, it is thin, and removing it keeps
+  // the boundary a closed 2-manifold.
+  auto peelable = [&](std::size_t t) {
+    int surface_faces = 0;
+    for (int n : m.neighbours[t]) surface_faces += n < 0;
+    if (surface_faces < 2 || surface_faces > 3) return false;
+    std::vector<Vec3> normals;
+    for (int i = 0; i < 4; ++i)
+      if (m.neighbours[t][i] < 0) normals.push_back(unit_normal(tet_face(m.tets[t], i)));
+    for (std::size_t i = 0; i < normals.size(); ++i)
+      for (std::size_t j = i + 1; j < normals.size(); ++j)
+        if (dot(normals[i], normals[j]) < limit) return false;
+    const Tet& q = m.tets[t];
+    double volume6 = std::abs(orient3d(m.vertices[q[0]], m.vertices[q[1]], m.vertices[q[2]], m.vertices[q[3]]));
+    // Height over the largest face: how far the boundary moves.
+    double largest = 0;
+    for (int i = 0; i < 4; ++i) {
+      Tri f = tet_face(q, i);
+      Vec3 n = cross(sub(m.vertices[f[1]], m.vertices[f[0]]), sub(m.vertices[f[2]], m.vertices[f[0]]));
+      largest = std::max(largest, std::sqrt(dot(n, n)));
+    }
+    if (largest <= 0 || volume6 / largest > tolerance) return false;
+    if (surface_faces == 2) {
+      // The edge shared by the two internal faces becomes a surface edge: it must not be one.
+      int in[2], k = 0;
+      for (int i = 0; i < 4; ++i)
+        if (m.neighbours[t][i] < 0) in[k++] = i;  // surface faces are opposite vertices in[0], in[1]
+      // The internal faces are opposite the other two vertices; they share edge (q[in0], q[in1]).
+      auto it = surface_edge_uses.find(edge_key(q[in[0]], q[in[1]]));
+      if (it != surface_edge_uses.end() && it->second > 0) return false;
+      return true;
+    }
+    // Three surface faces: their common apex must belong to this tet only.
+    int apex = -1;
+    for (int i = 0; i < 4; ++i)
+      if (m.neighbours[t][i] >= 0) apex = q[i];
+    return apex >= 0 && tets_at[apex] == 1;
+  };
+  int peeled = 0;
+  std::vector<std::size_t> queue;
+  for (std::size_t t = 0; t < nt; ++t) queue.push_back(t);
+  while (!queue.empty()) {
+    std::vector<std::size_t> next;
+    for (std::size_t t : queue) {
+      if (removed[t] || !peelable(t)) continue;
+      removed[t] = 1;
+      ++peeled;
+      for (int i = 0; i < 4; ++i) {
+        Tri f = tet_face(m.tets[t], i);
+        int n = m.neighbours[t][i];
+        if (n < 0) {
+          add_face_edges(f, -1);
+          continue;
+        }
+        for (int& back : m.neighbours[n])
+          if (back == static_cast<int>(t)) back = -1;
+        add_face_edges(f, 1);  // now a surface face of n
+        next.push_back(static_cast<std::size_t>(n));
+      }
+      for (int v : m.tets[t]) --tets_at[v];
+    }
+    std::sort(next.begin(), next.end());
+    next.erase(std::unique(next.begin(), next.end()), next.end());
+    queue = std::move(next);
+  }
+  if (peeled == 0) return 0;
+  // Compact: drop removed tets and vertices no tet uses; rebuild the surfaces.
+  std::vector<int> vertex_index(m.vertices.size(), -1);
+  int kept_vertices = 0, kept_input = 0;
+  for (std::size_t v = 0; v < m.vertices.size(); ++v)
+    if (tets_at[v] > 0) {
+      vertex_index[v] = kept_vertices++;
+      if (static_cast<int>(v) < m.input_vertices) ++kept_input;
+    }
+  std::vector<int> tet_index(nt, -1);
+  TetMesh out;
+  out.input_vertices = kept_input;
+  for (std::size_t v = 0; v < m.vertices.size(); ++v)
+    if (vertex_index[v] >= 0) out.vertices.push_back(m.vertices[v]);
+  for (std::size_t t = 0; t < nt; ++t)
+    if (!removed[t]) {
+      tet_index[t] = static_cast<int>(out.tets.size());
+      Tet q = m.tets[t];
+      for (int& v : q) v = vertex_index[v];
+      out.tets.push_back(q);
+    }
+  for (std::size_t t = 0; t < nt; ++t)
+    if (!removed[t]) {
+      Tet n = m.neighbours[t];
+      for (int& x : n) x = x >= 0 ? tet_index[x] : -1;
+      out.neighbours.push_back(n);
+    }
+  SurfaceMesh part, phi;
+  for (std::size_t v = 0; v < m.vertices.size(); ++v)
+    if (vertex_index[v] >= 0 && static_cast<int>(v) < m.input_vertices) {
+      part.vertices.push_back(surface.vertices[v]);
+      phi.vertices.push_back(mapped.vertices[v]);
+    }
+  for (std::size_t t = 0; t < out.tets.size(); ++t)
+    for (int i = 0; i < 4; ++i)
+      if (out.neighbours[t][i] < 0) part.triangles.push_back(tet_face(out.tets[t], i));
+  // Surface triangles in a canonical order (sorted by vertices) for determinism.
+  std::sort(part.triangles.begin(), part.triangles.end(), [](const Tri& a, const Tri& b) {
+    return face_key(a) < face_key(b);
+  });
+  phi.triangles = part.triangles;
+  m = std::move(out);
+  surface = std::move(part);
+  mapped = std::move(phi);
+  return peeled;
+}
+
 Result<Repaired> sort_with_repairs(SurfaceMesh surface, const AffineMap& phi,
                                    const RepairOptions& options, const DelaunayOptions& delaunay,
                                    const SortingOptions& sorting_options) {
@@ -185,12 +317,26 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const AffineMap& phi,
   RepairInfo info;
   std::unordered_set<std::uint64_t> features =
       dihedral_feature_edges(surface, options.feature_angle_degrees);
+  if (options.enabled) {
+    // Before the first tetrahedralization: a locally Delaunay surface leaves
+    // Delaunay no flat 12-tets between coplanar triangles to make.
+    EditOptions edit;
+    edit.tolerance = options.tolerance_relative * bbox_diagonal(surface);
+    int flips = flip_to_surface_delaunay(surface, features, edit);
+    if (flips > 0) info.repairs["surface_delaunay_flips"] = flips;
+  }
   for (int round = 0;; ++round) {
     SurfaceMesh mapped = apply_forward(phi, surface);
     Result<TetMesh> tets = constrained_delaunay(mapped, delaunay);
     if (!tets.ok()) {
       if (round == 0) return tets.status();
       break;  // an edit made a surface TetGen cannot mesh: keep the best so far
+    }
+    if (options.enabled) {
+      // 4.2.1: flat 12/01-tets are discarded from the tet mesh itself.
+      double tolerance = options.tolerance_relative * bbox_diagonal(surface);
+      int peeled = peel_flat_tets(*tets, surface, mapped, sorting_options.flat_angle_degrees, tolerance);
+      if (peeled > 0) info.repairs["discard_flat_tets"] += peeled;
     }
     Sorting sorting = sort_tets(*tets, mapped, sorting_options);
     int left = repairable_degeneracies(sorting);

@@ -54,6 +54,14 @@ SurfaceMesh plan_and_apply_repairs(const SurfaceMesh& surface, const TetMesh& te
                                    const RepairOptions& options,
                                    std::map<std::string, int>& applied);
 
+// Paper 4.2.1: discards the flat 12- and 01-tets (two or three surface faces
+// whose normals turn by less than `flat_angle_degrees`, no higher than
+// `tolerance`) straight from the tet mesh, again and again as new ones surface.
+// `surface` (part frame) and `mapped` (Φ frame) become the new boundary; the
+// vertex numbering of all three stays shared. Returns how many were discarded.
+int peel_flat_tets(TetMesh& tets, SurfaceMesh& surface, SurfaceMesh& mapped,
+                   double flat_angle_degrees, double tolerance);
+
 // Tetrahedralizes and sorts `surface`, then repairs and repeats.
 Result<Repaired> sort_with_repairs(SurfaceMesh surface, const AffineMap& phi,
                                    const RepairOptions& options, const DelaunayOptions& delaunay,

@@ -84,6 +84,15 @@ void SurfaceEditor::lock_ring(int v) {
   for (int u : ring(v)) locked_[u] = 1;
 }
 
+int SurfaceEditor::opposite(int a, int b) const {
+  for (int f : fans_[a]) {
+    const Tri& t = mesh_.triangles[f];
+    for (int k = 0; k < 3; ++k)
+      if (t[k] == a && t[(k + 1) % 3] == b) return t[(k + 2) % 3];
+  }
+  return -1;
+}
+
 bool SurfaceEditor::flip(int a, int b) {
   if (locked_[a] || locked_[b] || is_feature(a, b)) return false;
   int fab = -1, fba = -1, c = -1, d = -1;
@@ -111,7 +120,8 @@ bool SurfaceEditor::flip(int a, int b) {
                                  point_triangle_distance(mid_ab, pd, pb, pc)),
                         std::min(point_triangle_distance(mid_cd, pa, pb, pc),
                                  point_triangle_distance(mid_cd, pb, pa, pd)));
-  if (gap > options_.tolerance) return false;
+  // Rounding of an in-plane flip is not a move: allow 1e-9 of the edge length.
+  if (gap > options_.tolerance + 1e-9 * std::sqrt(dot(sub(pb, pa), sub(pb, pa)))) return false;
   mesh_.triangles[fab] = {a, d, c};
   mesh_.triangles[fba] = {d, b, c};
   auto& fa = fans_[a];
@@ -144,6 +154,8 @@ bool SurfaceEditor::collapse(int from, int to) {
   if (rf.size() <= 3 && rt.size() <= 3) return false;  // would collapse a tetrahedron
   // New triangles: from's other triangles with `to` in its place.
   const Vec3& p_from = mesh_.vertices[from];
+  const Vec3 edge = sub(mesh_.vertices[to], p_from);
+  const double allowed = options_.tolerance + 1e-9 * std::sqrt(dot(edge, edge));
   for (int f : fans_[from]) {
     if (f == shared[0] || f == shared[1]) continue;
     Tri t = mesh_.triangles[f];
@@ -153,7 +165,7 @@ bool SurfaceEditor::collapse(int from, int to) {
     const Vec3 &a = mesh_.vertices[t[0]], &b = mesh_.vertices[t[1]], &c = mesh_.vertices[t[2]];
     if (too_thin(a, b, c)) return false;
     if (normal_turn_degrees(n_old, normal(a, b, c)) > options_.max_normal_turn_degrees) return false;
-    if (point_triangle_distance(p_from, a, b, c) > options_.tolerance) {
+    if (point_triangle_distance(p_from, a, b, c) > allowed) {
       // The removed vertex must stay close to at least the surface that replaces it.
       bool near = false;
       for (int g : fans_[from]) {
@@ -162,7 +174,7 @@ bool SurfaceEditor::collapse(int from, int to) {
         for (int& v : s)
           if (v == from) v = to;
         near |= point_triangle_distance(p_from, mesh_.vertices[s[0]], mesh_.vertices[s[1]],
-                                        mesh_.vertices[s[2]]) <= options_.tolerance;
+                                        mesh_.vertices[s[2]]) <= allowed;
       }
       if (!near) return false;
     }
@@ -273,6 +285,32 @@ SurfaceMesh SurfaceEditor::result(std::unordered_set<std::uint64_t>* features) c
     }
   }
   return out;
+}
+
+int flip_to_surface_delaunay(SurfaceMesh& mesh, std::unordered_set<std::uint64_t>& features,
+                             const EditOptions& options, int max_passes) {
+  auto angle_at = [&](int apex, int a, int b) {
+    Vec3 u = sub(mesh.vertices[a], mesh.vertices[apex]), v = sub(mesh.vertices[b], mesh.vertices[apex]);
+    double d = norm(u) * norm(v);
+    return d > 0 ? std::acos(std::clamp(dot(u, v) / d, -1.0, 1.0)) : M_PI;
+  };
+  int total = 0;
+  for (int pass = 0; pass < max_passes; ++pass) {
+    SurfaceEditor editor(mesh, features, options);
+    for (const Tri& t : mesh.triangles)
+      for (int k = 0; k < 3; ++k) {
+        int a = t[k], b = t[(k + 1) % 3], c = t[(k + 2) % 3];
+        if (a > b || editor.locked(a) || editor.locked(b)) continue;  // each edge once
+        // The apex across the edge: the third vertex of triangle (b, a, ·).
+        int d = editor.opposite(b, a);
+        if (d < 0 || angle_at(c, a, b) + angle_at(d, a, b) <= M_PI * (1 + 1e-9)) continue;
+        editor.flip(a, b);
+      }
+    if (editor.edits() == 0) break;
+    total += editor.edits();
+    mesh = editor.result(&features);
+  }
+  return total;
 }
 
 }  // namespace hexsort

@@ -39,6 +39,8 @@ class SurfaceEditor {
   // Vertices touched by an edit are locked until result(): edits of one batch
   // stay apart, so each sees the surface as it was.
   bool locked(int v) const { return locked_[v] != 0; }
+  // The third vertex of the triangle that uses the directed edge (a, b), or -1.
+  int opposite(int a, int b) const;
   int edits() const { return edits_; }
 
   // The edited surface, compacted (removed vertices dropped, order kept), and
@@ -63,6 +65,14 @@ class SurfaceEditor {
   std::vector<int> feature_count_;
   int edits_ = 0;
 };
+
+// Lawson flips towards a locally Delaunay surface triangulation: every
+// non-feature edge whose opposite angles sum above π is flipped when the flip
+// passes SurfaceEditor's checks; repeated until nothing flips or `max_passes`.
+// A Delaunay-like surface gives the tetrahedralization no flat 12-tets to make
+// between coplanar triangles (paper 4.2.1–4.2.2). Returns the number of flips.
+int flip_to_surface_delaunay(SurfaceMesh& mesh, std::unordered_set<std::uint64_t>& features,
+                             const EditOptions& options, int max_passes = 50);
 
 // Unsigned dihedral turn, in degrees, between the normals of two triangles.
 double normal_turn_degrees(const Vec3& n0, const Vec3& n1);

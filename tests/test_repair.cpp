@@ -4,6 +4,8 @@
 
 #include "geometry.h"
 #include "repair.h"
+#include "delaunay.h"
+#include "affine.h"
 #include "shapes.h"
 #include "surface.h"
 #include "surface_edit.h"
@@ -154,9 +156,13 @@ TEST(Repair, FlatTetsFoldedRailsTinyPrismsAreRemoved) {
   auto after = sort_with_repairs(s, phi, {}, {}, {});
   ASSERT_TRUE(after.ok()) << after.status().message();
   EXPECT_EQ(repairable_degeneracies(after->sorting), 0);
-  EXPECT_GT(after->info.repairs["flip_flat_12_tets"], 0);
-  EXPECT_GT(after->info.repairs["collapse_folded_rails"], 0);
-  EXPECT_GT(after->info.repairs["collapse_tiny_prisms"], 0);
+  EXPECT_EQ(degeneracy(after->sorting, "flat_12_tets"), 0);
+  EXPECT_EQ(degeneracy(after->sorting, "folded_rails"), 0);
+  EXPECT_EQ(degeneracy(after->sorting, "prisms_under_3_tets"), 0);
+  int edits = 0;
+  for (const auto& [name, n] : after->info.repairs) edits += n;
+  EXPECT_GT(edits, 0);
+  EXPECT_GT(after->info.repairs["discard_flat_tets"] + after->info.repairs["flip_flat_12_tets"], 0);
   EXPECT_GE(after->info.rounds, 1);
   EXPECT_EQ(after->sorting.primary_prisms.size(), 2u);
   EXPECT_EQ(after->sorting.patches.size(), 6u);
@@ -189,6 +195,89 @@ TEST(Repair, NeverWorseThanNoRepair) {
   ASSERT_TRUE(before.ok() && after.ok());
   EXPECT_LE(repairable_degeneracies(after->sorting), repairable_degeneracies(before->sorting));
   EXPECT_LE(after->info.degeneracies_per_round.size(), 13u);  // bounded rounds
+}
+
+}  // namespace
+}  // namespace hexsort
+
+namespace hexsort {
+namespace {
+
+TEST(RepairPeel, FlatTetsAreDiscardedFromTheTetMesh) {
+  SurfaceMesh s = testing::tube_surface(15, 25, 60, 1.5, 1, 0.2);
+  AffineMap phi = symmetry_breaking_map(s);
+  SurfaceMesh mapped = apply_forward(phi, s);
+  auto tets = constrained_delaunay(mapped);
+  ASSERT_TRUE(tets.ok());
+  int flat_before = degeneracy(sort_tets(*tets, mapped), "flat_12_tets");
+  ASSERT_GT(flat_before, 0);
+  TetMesh m = *tets;
+  SurfaceMesh part = s;
+  int peeled = peel_flat_tets(m, part, mapped, 30.0, 1e-3 * 85.0);
+  EXPECT_GT(peeled, 0);
+  EXPECT_EQ(m.tets.size(), tets->tets.size() - peeled);
+  Sorting after = sort_tets(m, mapped);
+  EXPECT_LT(degeneracy(after, "flat_12_tets"), flat_before);
+  // The boundary is still a closed, oriented surface, shared by both frames.
+  ValidateInfo info;
+  ASSERT_TRUE(validate_surface(part, {}, &info).ok());
+  EXPECT_EQ(part.triangles, mapped.triangles);
+  std::size_t boundary = 0;
+  for (const Tet& n : m.neighbours)
+    for (int x : n) boundary += x < 0;
+  EXPECT_EQ(boundary, part.triangles.size());
+  for (std::size_t v = 0; v < part.vertices.size(); ++v)
+    EXPECT_EQ(phi.forward(part.vertices[v])[0], mapped.vertices[v][0]);
+}
+
+TEST(RepairPeel, NothingFlatNothingPeeled) {
+  SurfaceMesh s = testing::box_surface(20, 10, 10, 2.0);
+  SurfaceMesh mapped = s;
+  auto tets = constrained_delaunay(mapped);
+  ASSERT_TRUE(tets.ok());
+  TetMesh m = *tets;
+  SurfaceMesh part = s;
+  EXPECT_EQ(peel_flat_tets(m, part, mapped, 30.0, 0.1), 0);
+  EXPECT_EQ(m.tets.size(), tets->tets.size());
+  EXPECT_EQ(part.triangles, s.triangles);
+}
+
+// Non-feature edges whose opposite angles sum above π.
+int non_delaunay_edges(const SurfaceMesh& m, const std::unordered_set<std::uint64_t>& features) {
+  SurfaceEditor probe(m, features, {});
+  auto angle = [&](int apex, int a, int b) {
+    Vec3 u = sub(m.vertices[a], m.vertices[apex]), v = sub(m.vertices[b], m.vertices[apex]);
+    return std::acos(dot(u, v) / std::sqrt(dot(u, u) * dot(v, v)));
+  };
+  int n = 0;
+  for (const Tri& t : m.triangles)
+    for (int k = 0; k < 3; ++k) {
+      int a = t[k], b = t[(k + 1) % 3], c = t[(k + 2) % 3];
+      if (a > b || features.count(edge_key(a, b))) continue;
+      int d = probe.opposite(b, a);
+      n += d >= 0 && angle(c, a, b) + angle(d, a, b) > M_PI * (1 + 1e-9);
+    }
+  return n;
+}
+
+TEST(RepairFlips, SurfaceDelaunayFlipsUndoBadDiagonals) {
+  SurfaceMesh s = testing::box_surface(10, 10, 10, 1.0);
+  auto features = dihedral_feature_edges(s, 30);
+  ASSERT_EQ(non_delaunay_edges(s, features), 0);
+  // Spoil it: flip a batch of Delaunay edges inside the faces.
+  EditOptions exact;
+  SurfaceEditor spoil(s, features, exact);
+  for (const Tri& t : s.triangles) spoil.flip(t[0], t[1]);
+  ASSERT_GT(spoil.edits(), 20);
+  SurfaceMesh m = spoil.result();
+  ASSERT_GT(non_delaunay_edges(m, features), 0);
+  int flips = flip_to_surface_delaunay(m, features, exact);
+  EXPECT_GT(flips, 0);
+  EXPECT_EQ(non_delaunay_edges(m, features), 0);
+  ValidateInfo info;
+  ASSERT_TRUE(validate_surface(m, {}, &info).ok());
+  EXPECT_NEAR(info.volume, 1000.0, 1e-9);  // flips inside flat faces move nothing
+  EXPECT_EQ(dihedral_feature_edges(m, 30), features);
 }
 
 }  // namespace
