@@ -19,6 +19,11 @@ struct ResizeOptions {
   double feature_angle_degrees = 30;   // feature edges: normals differ by more than this
   bool force = false;                  // resize even when the automatic rule does not fire
   int iterations = 3;                  // isotropic re-meshing passes
+  // Edges kept fixed while re-meshing: normals differ by more than this (0: the
+  // feature angle). 20 also pins the soft creases of the ambiguous band: on
+  // fandisk that cuts the distance to the input by 4 and the new 34-tets by 3,
+  // on wrench it costs patches (docs/resize.md).
+  double protect_angle_degrees = 0;
   std::size_t max_triangles = 400000;  // automatic sizes never aim above this many triangles
   bool check_self_intersections = true;  // part of the validation of the output
 };
@@ -51,7 +56,8 @@ struct ResizeInfo {
   double target_size = 0;  // the size asked for (0 when not resized)
   std::size_t input_vertices = 0, input_triangles = 0;
   std::size_t output_vertices = 0, output_triangles = 0;
-  int feature_edges = 0;         // of the input, the edges protected while re-meshing
+  int feature_edges = 0;         // of the input
+  int protected_edges = 0;       // of the input, kept fixed while re-meshing
   int output_feature_edges = 0;  // of the output, at the same angle
   int corners = 0;               // of the input, kept in place
   double hausdorff = 0;  // two-sided distance input <-> output over the input's bbox diagonal
@@ -83,7 +89,7 @@ ResizeDecision decide_resize(const SizingStats& stats, const ResizeOptions& opti
 
 // Re-meshes `in` (a validated surface) when decide_resize says so or when
 // forced: CGAL's isotropic re-meshing at the target size, feature edges
-// (at options.feature_angle_degrees) constrained and protected — split
+// (at options.protect_angle_degrees, by default the feature angle) constrained and protected — split
 // beforehand to at most 4/3 of the target, then never collapsed, flipped or
 // moved — their vertices fixed, every other vertex projected back onto the input.
 // The output is validated (closed, manifold, oriented as the input, no

@@ -162,6 +162,10 @@ Result<SurfaceMesh> resize(const SurfaceMesh& in, const ResizeOptions& options, 
   const FeatureEdges features = find_feature_edges(in, options.feature_angle_degrees);
   r.feature_edges = static_cast<int>(features.edges.size());
   r.corners = features.num_corners();
+  const FeatureEdges kept = options.protect_angle_degrees > 0 &&
+                                    options.protect_angle_degrees != options.feature_angle_degrees
+                                ? find_feature_edges(in, options.protect_angle_degrees)
+                                : features;
 
   SurfaceMesh out;
   if (decision.resize) {
@@ -176,7 +180,8 @@ Result<SurfaceMesh> resize(const SurfaceMesh& in, const ResizeOptions& options, 
       return Status::Usage("re-meshing at size " + std::to_string(decision.target_size) +
                            " would need about " + std::to_string(static_cast<long long>(needed)) +
                            " triangles");
-    Result<SurfaceMesh> remeshed = remesh(in, features, decision.target_size, options.iterations);
+    r.protected_edges = static_cast<int>(kept.edges.size());
+    Result<SurfaceMesh> remeshed = remesh(in, kept, decision.target_size, options.iterations);
     if (!remeshed.ok()) return remeshed.status();
     ValidateOptions vo;
     vo.check_self_intersections = options.check_self_intersections;

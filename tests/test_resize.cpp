@@ -287,6 +287,52 @@ TEST(ResizeBox, GriddedBoxForcedStaysABox) {
   EXPECT_EQ(info.output_feature_edges, static_cast<int>(f.edges.size()));
 }
 
+// A prism along y whose roof has a soft crease: the two roof planes slope by
+// 12.5 degrees each, so the normals turn by 25 degrees at the ridge, below the
+// default feature angle but above 20.
+SurfaceMesh soft_roof() {
+  const double rise = 2 * std::tan(12.5 * std::numbers::pi / 180);
+  const double xz[5][2] = {{0, 0}, {4, 0}, {4, 1}, {2, 1 + rise}, {0, 1}};
+  SurfaceMesh m;
+  for (int y = 0; y < 2; ++y)
+    for (const auto& p : xz) m.vertices.push_back({p[0], 6.0 * y, p[1]});
+  for (int i = 1; i + 1 < 5; ++i) {
+    testing::add_oriented(m, 0, i, i + 1, {0, -1, 0});
+    testing::add_oriented(m, 5, 5 + i, 5 + i + 1, {0, 1, 0});
+  }
+  for (int i = 0; i < 5; ++i) {
+    const int j = (i + 1) % 5;
+    const Vec3 out{xz[j][1] - xz[i][1], 0, xz[i][0] - xz[j][0]};
+    testing::add_oriented(m, i, j, 5 + j, out);
+    testing::add_oriented(m, i, 5 + j, 5 + i, out);
+  }
+  return m;
+}
+
+TEST(ResizeProtect, LowerProtectAngleKeepsASoftCrease) {
+  const SurfaceMesh in = soft_roof();
+  ASSERT_TRUE(validate_surface(in).ok());
+  EXPECT_EQ(find_feature_edges(in).edges.size(), 14u);  // the ridge is no feature at 30
+  ResizeOptions o = forced(0.4);
+  o.protect_angle_degrees = 20;
+  ResizeInfo info;
+  Result<SurfaceMesh> r = resize_surface(in, o, &info);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(info.feature_edges, 14);
+  EXPECT_EQ(info.protected_edges, 15);
+  // Every vertex stays on the input and the ridge is still a line of edges,
+  // so nothing is cut off: the surfaces coincide.
+  EXPECT_LE(info.hausdorff, 1e-12);
+  const FeatureEdges ridge = find_feature_edges(*r, 20);
+  double length = 0;
+  for (const auto& [a, b] : ridge.edges) {
+    const Vec3 &p = r->vertices[a], &q = r->vertices[b];
+    if (p[0] == 2.0 && q[0] == 2.0) length += std::abs(p[1] - q[1]);
+  }
+  EXPECT_NEAR(length, 6.0, 1e-12);
+  ASSERT_TRUE(validate_surface(*r).ok());
+}
+
 TEST(ResizeDistance, ZeroForTheSameSurfaceAndTheShiftOtherwise) {
   const SurfaceMesh a = coarse_box(1, 1, 1);
   EXPECT_EQ(relative_surface_distance(a, a), 0.0);
