@@ -1,7 +1,11 @@
 #include "common.h"
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <system_error>
 
 namespace hexsort::cli {
 
@@ -9,6 +13,19 @@ int fail(const Status& s) {
   std::fprintf(stderr, "hexsort: error: %s\n", s.message().c_str());
   return static_cast<int>(s.code());
 }
+
+namespace {
+
+// Refuses "nan" and "inf", which CLI11's range checks let through.
+const CLI::Validator kFinite(
+    [](std::string& text) -> std::string {
+      char* end = nullptr;
+      const double v = std::strtod(text.c_str(), &end);
+      return std::isfinite(v) ? std::string() : "not a finite number: " + text;
+    },
+    "FINITE");
+
+}  // namespace
 
 void add_common_options(CLI::App* cmd, CommonOptions& o) {
   cmd->add_option("INPUT", o.input, "closed triangle surface: .stl (ASCII or binary), .obj, .off, .ply")
@@ -22,7 +39,15 @@ void add_common_options(CLI::App* cmd, CommonOptions& o) {
   cmd->add_flag("--no-self-intersection-check", o.no_self_intersection_check,
                 "trust the input not to self-intersect (saves the test on huge inputs)");
   cmd->add_option("--timeout", o.timeout, "seconds the tetrahedralization may take (default 600)")
-      ->check(CLI::PositiveNumber);
+      ->check(kFinite)
+      ->check(CLI::Range(1e-3, 86400.0));
+  cmd->add_option("--max-triangles", o.max_triangles,
+                  "refuse an input of more triangles than this (default 20000000)")
+      ->check(CLI::Range(std::size_t{1}, std::size_t{1} << 31));
+  cmd->add_option("--memory-limit", o.memory_limit_mb,
+                  "megabytes the tetrahedralization may use (default: three quarters of the memory)")
+      ->check(kFinite)
+      ->check(CLI::Range(1.0, 1e9));
   cmd->add_option("--feature-angle", o.feature_angle,
                   "feature edges: normals of their two triangles differ by more than DEG degrees "
                   "(default 30)")
@@ -32,7 +57,30 @@ void add_common_options(CLI::App* cmd, CommonOptions& o) {
                         "whether or not the automatic rule asks for it");
   size->check(CLI::PositiveNumber);
   cmd->add_flag("--no-resize", o.no_resize, "never re-mesh the surface")->excludes(size);
+  cmd->add_flag("--no-repair", o.no_repair,
+                "no degeneracy repair: sort the first tetrahedralization as it is");
+  cmd->add_option("--max-repair-rounds", o.max_repair_rounds,
+                  "tetrahedralizations the repair loop may add (default 12)")
+      ->check(CLI::Range(0, 100));
   cmd->add_flag("-q,--quiet", o.quiet, "no progress lines on stderr");
+  // Outputs never replace the input (hard links and symlinks included).
+  cmd->parse_complete_callback([&o] {
+    if (!o.report.empty() && names_same_file(o.input, o.report))
+      throw CLI::ValidationError("--report", o.report + ": the report would overwrite the input");
+    if (!o.stages.empty() && names_same_file(o.input, o.stages))
+      throw CLI::ValidationError("--stages", o.stages + ": is the input file, not a folder");
+  });
+}
+
+bool names_same_file(const std::string& a, const std::string& b) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (fs::exists(a, ec) && fs::exists(b, ec)) return fs::equivalent(a, b, ec);
+  const fs::path ca = fs::weakly_canonical(a, ec);
+  if (ec) return a == b;
+  const fs::path cb = fs::weakly_canonical(b, ec);
+  if (ec) return a == b;
+  return ca == cb;
 }
 
 PipelineOptions pipeline_options(const CommonOptions& o) {
@@ -40,7 +88,11 @@ PipelineOptions pipeline_options(const CommonOptions& o) {
   p.affine = !o.no_affine;
   p.validate.check_self_intersections = !o.no_self_intersection_check;
   p.delaunay.time_limit_seconds = o.timeout;
+  p.delaunay.memory_limit_bytes = static_cast<std::size_t>(o.memory_limit_mb * 1024 * 1024);
+  p.max_triangles = o.max_triangles;
   p.resize_enabled = !o.no_resize;
+  p.repair.enabled = !o.no_repair;
+  p.repair.max_rounds = o.max_repair_rounds;
   p.resize.feature_angle_degrees = o.feature_angle;
   p.resize.target_size = o.size;
   p.resize.force = o.size > 0;

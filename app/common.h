@@ -24,14 +24,23 @@ struct CommonOptions {
   bool quiet = false;
   bool no_self_intersection_check = false;
   double timeout = 600;
+  std::size_t max_triangles = 20'000'000;  // --max-triangles N: refuse larger inputs
+  double memory_limit_mb = 0;              // --memory-limit MB for TetGen (0: 3/4 of the machine)
   double feature_angle = 30;  // --feature-angle DEG
   double size = 0;            // --size H: re-size at H whatever the rule says (0: automatic)
   bool no_resize = false;     // --no-resize: never re-size
+  bool no_repair = false;     // --no-repair: sort the first tetrahedralization as it is
+  int max_repair_rounds = 12; // --max-repair-rounds N
 };
 
 // Adds INPUT, --report, --stages, --no-affine, --no-self-intersection-check,
-// --timeout, --feature-angle, --size, --no-resize and --quiet to `cmd`.
+// --timeout, --max-triangles, --memory-limit, --feature-angle, --size, --no-resize
+// and --quiet to `cmd`. A --report or --stages path that is the input itself is
+// a usage error.
 void add_common_options(CLI::App* cmd, CommonOptions& options);
+
+// True when paths `a` and `b` name the same file (or would, once created).
+bool names_same_file(const std::string& a, const std::string& b);
 
 // The pipeline options those flags select, with progress lines on stderr unless quiet.
 PipelineOptions pipeline_options(const CommonOptions& options);
@@ -40,5 +49,6 @@ PipelineOptions pipeline_options(const CommonOptions& options);
 // runs it once parsed.
 using Command = std::function<int()>;
 Command add_analyze_command(CLI::App& app);
+Command add_abstract_command(CLI::App& app);
 
 }  // namespace hexsort::cli

@@ -78,22 +78,35 @@ Status run_stages(Analysis& a, SurfaceMesh surface, const PipelineOptions& optio
     Status s = prepare_surface(a, options);
     if (!s.ok()) return s;
   }
-  SurfaceMesh mapped;
   {
     StageClock clock(options, a.timings, "affine");
     a.phi = symmetry_breaking_map(a.surface, options.affine);
-    mapped = apply_forward(a.phi, a.surface);
   }
-  {
-    StageClock clock(options, a.timings, "delaunay");
-    Result<TetMesh> tets = constrained_delaunay(mapped, options.delaunay);
-    if (!tets.ok()) return tets.status();
-    a.tets = std::move(tets.value());
+  // Delaunay, sorting and the repair loop, timed apart: "delaunay" and
+  // "sorting" are the first round's, "repair" all the rest.
+  if (options.progress) options.progress("delaunay, sorting and repair", -1.0);
+  RepairOptions repair = options.repair;
+  repair.feature_angle_degrees = options.resize.feature_angle_degrees;
+  Result<Repaired> r = sort_with_repairs(a.surface, a.phi, repair, options.delaunay, options.sorting);
+  if (!r.ok()) return r.status();
+  a.repair_info = std::move(r->info);
+  a.timings.stages.emplace_back("delaunay", a.repair_info.delaunay_seconds);
+  a.timings.stages.emplace_back("sorting", a.repair_info.sorting_seconds);
+  a.timings.stages.emplace_back("repair", a.repair_info.repair_seconds);
+  a.timings.total += a.repair_info.delaunay_seconds + a.repair_info.sorting_seconds +
+                     a.repair_info.repair_seconds;
+  if (options.progress) {
+    options.progress("delaunay", a.repair_info.delaunay_seconds);
+    options.progress("sorting", a.repair_info.sorting_seconds);
+    options.progress("repair (" + std::to_string(a.repair_info.rounds) + " rounds)",
+                     a.repair_info.repair_seconds);
   }
-  {
-    StageClock clock(options, a.timings, "sorting");
-    a.sorting = sort_tets(a.tets, mapped, options.sorting);
+  if (a.repair_info.rounds > 0 || !a.repair_info.repairs.empty()) {
+    a.surface = std::move(r->surface);
+    a.features = find_feature_edges(a.surface, options.resize.feature_angle_degrees);
   }
+  a.tets = std::move(r->tets);
+  a.sorting = std::move(r->sorting);
   return Status::Ok();
 }
 
@@ -115,6 +128,9 @@ Result<Analysis> analyze_file(const std::string& path, const PipelineOptions& op
     Result<SurfaceMesh> read = read_surface(path);
     if (!read.ok()) return read.status();
     surface = std::move(read.value());
+    if (surface.triangles.size() > options.max_triangles)
+      return Status::BadInput(path + ": " + std::to_string(surface.triangles.size()) +
+                              " triangles, more than the limit of " + std::to_string(options.max_triangles));
   }
   Status s = run_stages(a, std::move(surface), options);
   if (!s.ok()) {

@@ -10,6 +10,7 @@
 #include "affine.h"
 #include "delaunay.h"
 #include "feature_edges.h"
+#include "repair.h"
 #include "resize.h"
 #include "sorting.h"
 #include "status.h"
@@ -25,6 +26,9 @@ struct PipelineOptions {
   ResizeOptions resize;        // also holds the feature angle
   DelaunayOptions delaunay;
   SortingOptions sorting;
+  RepairOptions repair;  // stage "repair": the degeneracy loop (paper 4.2.1–4.2.14)
+  // analyze_file refuses a surface with more triangles than this (right after reading).
+  std::size_t max_triangles = 20'000'000;
   // Called when a stage starts (seconds = -1) and when it ends (its duration).
   std::function<void(const std::string& stage, double seconds)> progress;
 };
@@ -45,6 +49,7 @@ struct Analysis {
   int unused_vertices = 0;  // input vertices no triangle used, dropped before validation
   ResizeInfo resize_info;   // what prepare decided and did
   FeatureEdges features;    // of `surface`, at options.resize.feature_angle_degrees
+  RepairInfo repair_info;   // what the repair loop did; `surface` is the repaired surface
   AffineMap phi;
   TetMesh tets;         // in Φ coordinates
   Sorting sorting;

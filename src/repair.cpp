@@ -1,10 +1,12 @@
 #include "repair.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <unordered_map>
 
+#include "feature_edges.h"
 #include "geometry.h"
 #include "surface_edit.h"
 
@@ -61,21 +63,8 @@ int repairable_degeneracies(const Sorting& s) {
 }
 
 std::unordered_set<std::uint64_t> dihedral_feature_edges(const SurfaceMesh& m, double angle) {
-  std::unordered_map<std::uint64_t, std::array<int, 2>> faces;
-  for (std::size_t f = 0; f < m.triangles.size(); ++f)
-    for (int k = 0; k < 3; ++k) {
-      const Tri& t = m.triangles[f];
-      auto [it, fresh] = faces.try_emplace(edge_key(t[k], t[(k + 1) % 3]),
-                                           std::array<int, 2>{static_cast<int>(f), -1});
-      if (!fresh) it->second[1] = static_cast<int>(f);
-    }
-  auto n = [&](int f) {
-    const Tri& t = m.triangles[f];
-    return cross(sub(m.vertices[t[1]], m.vertices[t[0]]), sub(m.vertices[t[2]], m.vertices[t[0]]));
-  };
   std::unordered_set<std::uint64_t> out;
-  for (const auto& [k, f] : faces)
-    if (f[1] >= 0 && normal_turn_degrees(n(f[0]), n(f[1])) > angle) out.insert(k);
+  for (const auto& e : find_feature_edges(m, angle).edges) out.insert(edge_key(e[0], e[1]));
   return out;
 }
 
@@ -317,6 +306,7 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const AffineMap& phi,
   RepairInfo info;
   std::unordered_set<std::uint64_t> features =
       dihedral_feature_edges(surface, options.feature_angle_degrees);
+  const auto start = std::chrono::steady_clock::now();
   if (options.enabled) {
     // Before the first tetrahedralization: a locally Delaunay surface leaves
     // Delaunay no flat 12-tets between coplanar triangles to make.
@@ -325,9 +315,13 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const AffineMap& phi,
     int flips = flip_to_surface_delaunay(surface, features, edit);
     if (flips > 0) info.repairs["surface_delaunay_flips"] = flips;
   }
+  info.repair_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  using Clock = std::chrono::steady_clock;
   for (int round = 0;; ++round) {
     SurfaceMesh mapped = apply_forward(phi, surface);
+    const auto t0 = Clock::now();
     Result<TetMesh> tets = constrained_delaunay(mapped, delaunay);
+    const auto t1 = Clock::now();
     if (!tets.ok()) {
       if (round == 0) return tets.status();
       break;  // an edit made a surface TetGen cannot mesh: keep the best so far
@@ -338,13 +332,24 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const AffineMap& phi,
       int peeled = peel_flat_tets(*tets, surface, mapped, sorting_options.flat_angle_degrees, tolerance);
       if (peeled > 0) info.repairs["discard_flat_tets"] += peeled;
     }
+    const auto t2 = Clock::now();
     Sorting sorting = sort_tets(*tets, mapped, sorting_options);
+    const auto t3 = Clock::now();
+    if (round == 0) {
+      info.delaunay_seconds = std::chrono::duration<double>(t1 - t0).count();
+      info.sorting_seconds = std::chrono::duration<double>(t3 - t2).count();
+      info.repair_seconds += std::chrono::duration<double>(t2 - t1).count();
+    } else {
+      info.repair_seconds += std::chrono::duration<double>(t3 - t0).count();
+    }
     int left = repairable_degeneracies(sorting);
     info.degeneracies_per_round.push_back(left);
     bool last = !options.enabled || left == 0 || round >= options.max_rounds;
     std::map<std::string, int> applied;
     SurfaceMesh next;
+    const auto t4 = Clock::now();
     if (!last) next = plan_and_apply_repairs(surface, *tets, sorting, features, options, applied);
+    info.repair_seconds += std::chrono::duration<double>(Clock::now() - t4).count();
     if (left < best_left) {
       best_left = left;
       best.surface = std::move(surface);
@@ -358,6 +363,9 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const AffineMap& phi,
     surface = std::move(next);
   }
   best.info.degeneracies_per_round = info.degeneracies_per_round;
+  best.info.delaunay_seconds = info.delaunay_seconds;
+  best.info.sorting_seconds = info.sorting_seconds;
+  best.info.repair_seconds = info.repair_seconds;
   return best;
 }
 

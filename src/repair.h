@@ -27,6 +27,9 @@ struct RepairInfo {
   int rounds = 0;                         // repair rounds that led to the surface kept
   std::map<std::string, int> repairs;     // repair name → edits applied
   std::vector<int> degeneracies_per_round;  // what each sorting left, summed
+  double delaunay_seconds = 0;  // the first tetrahedralization
+  double sorting_seconds = 0;   // the first sorting
+  double repair_seconds = 0;    // everything else: edits, later rounds, discards
 };
 
 // The result of the loop: the surface it ended with and its sorting.

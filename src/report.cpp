@@ -56,6 +56,9 @@ nlohmann::json make_report(const Analysis& a) {
   r["ducts"] = s.ducts.size();
   r["cables"] = s.cables;
   r["degeneracies"] = s.degeneracies;
+  r["repairs"] = a.repair_info.repairs;
+  r["repair_rounds"] = a.repair_info.rounds;
+  r["repair_degeneracies_per_round"] = a.repair_info.degeneracies_per_round;
   json timings = json::object();
   for (const auto& [stage, seconds] : a.timings.stages) timings[stage] = seconds;
   timings["total"] = a.timings.total;

@@ -74,8 +74,11 @@ TEST(RepairEdit, CornersAndFeatureLinesStay) {
   ASSERT_GE(corner, 0);
   SurfaceEditor editor(m, features, loose());
   for (const Tri& t : m.triangles)
-    for (int k = 0; k < 3; ++k)
-      if (t[k] == corner) EXPECT_FALSE(editor.collapse(corner, t[(k + 1) % 3]));
+    for (int k = 0; k < 3; ++k) {
+      if (t[k] == corner) {
+        EXPECT_FALSE(editor.collapse(corner, t[(k + 1) % 3]));
+      }
+    }
   // A vertex on a box edge may not leave its edge for a face.
   int on_edge = -1, into_face = -1;
   for (const Tri& t : m.triangles)

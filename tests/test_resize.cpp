@@ -343,7 +343,9 @@ TEST(ResizeDistance, ZeroForTheSameSurfaceAndTheShiftOtherwise) {
 }
 
 TEST(ResizePipeline, PrepareStageLeavesTheTestBoxAlone) {
-  Result<Analysis> a = analyze_surface(testing::box_surface(30, 20, 10, 2.0));
+  PipelineOptions no_repair;  // the repair stage may edit the surface; this is about prepare
+  no_repair.repair.enabled = false;
+  Result<Analysis> a = analyze_surface(testing::box_surface(30, 20, 10, 2.0), no_repair);
   ASSERT_TRUE(a.ok()) << a.status().message();
   EXPECT_FALSE(a->resize_info.resized);
   EXPECT_EQ(a->features.edges.size(), 120u);
@@ -368,9 +370,11 @@ TEST(ResizePipeline, ResizedSurfaceIsTheOneTetrahedralized) {
   ASSERT_TRUE(a.ok()) << a.status().message();
   EXPECT_TRUE(a->resize_info.resized);
   EXPECT_EQ(a->input_surface.triangles.size(), a->resize_info.input_triangles);
-  EXPECT_EQ(a->surface.triangles.size(), a->resize_info.output_triangles);
+  EXPECT_GT(a->resize_info.output_triangles, a->resize_info.input_triangles);
+  // Later stages may still edit the surface (repairs), but the tets and the
+  // features are always those of Analysis::surface.
   EXPECT_EQ(a->tets.input_vertices, static_cast<int>(a->surface.vertices.size()));
-  EXPECT_EQ(a->features.edges.size(), static_cast<std::size_t>(a->resize_info.output_feature_edges));
+  EXPECT_EQ(a->features.edges, find_feature_edges(a->surface).edges);
   EXPECT_EQ(make_report(*a)["surface"]["resized"], true);
 
   PipelineOptions off = o;
