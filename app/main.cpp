@@ -12,7 +12,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", "hexsort 0.1.0");
   // Each subcommand registers itself; the one that was parsed runs (others return -1).
-  std::vector<Command> commands = {add_analyze_command(app)};
+  std::vector<Command> commands = {add_analyze_command(app), add_abstract_command(app)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,0 +1,130 @@
+// `hexsort abstract`: the 2D abstraction (paper §5.1): mid-meshes of the extrusion
+// pairs extended to the prism centre lines and smoothed, with the wall thickness.
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <system_error>
+
+#include "abstraction.h"
+#include "common.h"
+#include "io.h"
+#include "report.h"
+#include "stages.h"
+
+namespace hexsort::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct AbstractOptions {
+  CommonOptions common;
+  std::string output;
+  SmoothOptions smooth;
+};
+
+bool same_file(const std::string& a, const std::string& b) {
+  std::error_code ec;
+  if (fs::exists(a, ec) && fs::exists(b, ec)) return fs::equivalent(a, b, ec);
+  fs::path ca = fs::weakly_canonical(a, ec);
+  if (ec) return a == b;
+  fs::path cb = fs::weakly_canonical(b, ec);
+  if (ec) return a == b;
+  return ca == cb;
+}
+
+void print_summary(const nlohmann::json& r) {
+  const auto& a = r["abstraction"];
+  std::printf("abstraction: %d sheets, %d vertices, %d triangles, area %.6g\n",
+              a["sheets"].get<int>(), a["vertices"].get<int>(), a["triangles"].get<int>(),
+              a["area"].get<double>());
+  std::printf("edges: %d boundary, %d non-manifold (%d off centre lines); thickness %.4g .. %.4g\n",
+              a["boundary_edges"].get<int>(), a["nonmanifold_edges"].get<int>(),
+              a["nonmanifold_edges_off_centre_lines"].get<int>(), a["thickness"]["min"].get<double>(),
+              a["thickness"]["max"].get<double>());
+}
+
+}  // namespace
+
+Command add_abstract_command(CLI::App& app) {
+  auto options = std::make_shared<AbstractOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "abstract",
+      "2D abstraction: mid-meshes of the extrusion pairs, extended to the prism centre lines and "
+      "smoothed, with the local wall thickness (.vtu, .obj, .msh, or .inp as an Abaqus shell model)");
+  add_common_options(cmd, options->common);
+  cmd->add_option("-o,--output", options->output,
+                  "the abstraction: .vtu (cell data sheet, point data thickness), .obj, .msh, or .inp "
+                  "(Abaqus S3 shells with nodal thickness)")
+      ->required();
+  cmd->add_option("--smooth-iterations", options->smooth.iterations,
+                  "HC smoothing iterations (default 30; 0 writes the unsmoothed abstraction)")
+      ->check(CLI::Range(0, 10000));
+  cmd->add_option("--smooth-alpha", options->smooth.alpha,
+                  "HC smoothing: pull towards the original positions (default 0.1)")
+      ->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--smooth-reach", options->smooth.curve_reach,
+                  "HC smoothing: centre-line and boundary vertices average this many curve "
+                  "neighbours each way (default 4)")
+      ->check(CLI::Range(1, 1000));
+  cmd->add_flag("!--no-centre-line-projection", options->smooth.project_centre_lines,
+                "HC smoothing: do not move centre lines onto the planes of their sheets");
+  cmd->add_option("--smooth-beta", options->smooth.beta,
+                  "HC smoothing: weight of a vertex's own correction (default 0.5)")
+      ->check(CLI::Range(0.0, 1.0));
+  return [cmd, options]() -> int {
+    if (!cmd->parsed()) return -1;
+    const AbstractOptions& o = *options;
+    if (!abstraction_format_known(o.output))
+      return fail(Status::Usage(o.output + ": unknown output format '" +
+                                fs::path(o.output).extension().string() +
+                                "' (expected .vtu, .obj, .inp or .msh)"));
+    if (same_file(o.common.input, o.output))
+      return fail(Status::Usage(o.output + ": the output would overwrite the input"));
+    PipelineOptions po = pipeline_options(o.common);
+    auto analysis = analyze_file(o.common.input, po);
+    if (!analysis.ok()) return fail(analysis.status());
+    if (po.progress) po.progress("abstraction", -1.0);
+    AbstractionOptions ao;
+    ao.smooth = o.smooth;
+    auto abstraction = build_abstraction(*analysis, ao);
+    if (!abstraction.ok()) return fail(abstraction.status());
+    double seconds = 0;
+    for (const auto& [name, s] : abstraction->timings) seconds += s;
+    if (po.progress) po.progress("abstraction", seconds);
+
+    nlohmann::json report = make_report(*analysis);
+    report["abstraction"] = abstraction_report(abstraction->smoothed);
+    report["abstraction"]["midmeshes"] = abstraction_report(abstraction->midmeshes);
+    report["abstraction"]["raw"] = abstraction_report(abstraction->raw);
+    report["abstraction"]["smoothing"] = {{"iterations", o.smooth.iterations},
+                                          {"alpha", o.smooth.alpha},
+                                          {"beta", o.smooth.beta},
+                                          {"curve_reach", o.smooth.curve_reach},
+                                          {"project_centre_lines", o.smooth.project_centre_lines}};
+    for (const auto& [name, s] : abstraction->timings) {
+      report["timings"][name] = s;
+      report["timings"]["total"] = report["timings"]["total"].get<double>() + s;
+    }
+    if (!o.common.stages.empty()) {
+      Status s = write_stage_files(o.common.stages, *analysis);
+      if (s.ok())
+        s = write_cells((fs::path(o.common.stages) / "midmeshes.vtu").string(),
+                        abstraction_cells(abstraction->midmeshes));
+      if (s.ok())
+        s = write_cells((fs::path(o.common.stages) / "abstraction_raw.vtu").string(),
+                        abstraction_cells(abstraction->raw));
+      if (!s.ok()) return fail(s);
+    }
+    Status s = write_abstraction(o.output, abstraction->smoothed);
+    if (!s.ok()) return fail(s);
+    if (!o.common.report.empty()) {
+      Status r = write_report(o.common.report, report);
+      if (!r.ok()) return fail(r);
+    }
+    print_summary(report);
+    return 0;
+  };
+}
+
+}  // namespace hexsort::cli

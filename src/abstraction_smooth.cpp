@@ -1,0 +1,219 @@
+// Step 3 of the abstraction: shrink-free HC smoothing of the sheets, their free
+// boundaries and the prism centre lines (paper §5.8; Vollmer, Mencl, Müller 1999).
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+
+#include "abstraction.h"
+#include "abstraction_detail.h"
+
+namespace hexsort {
+
+namespace {
+
+// Each vertex's smoothing neighbours (empty: fixed), as a compressed table.
+struct Neighbours {
+  std::vector<int> start, list;
+  int size(int v) const { return start[v + 1] - start[v]; }
+};
+
+Neighbours smoothing_neighbours(const Abstraction& a, int reach) {
+  const std::size_t nv = a.vertices.size();
+  // Edges with their triangle counts (all sheets together).
+  std::vector<std::uint64_t> edges;
+  edges.reserve(a.triangles.size() * 3);
+  for (const Tri& t : a.triangles)
+    for (int k = 0; k < 3; ++k) edges.push_back(edge_key(t[k], t[(k + 1) % 3]));
+  std::sort(edges.begin(), edges.end());
+  std::vector<std::vector<int>> all(nv), curve(nv), boundary(nv);
+  std::vector<char> on_nonmanifold(nv, 0);
+  for (std::size_t i = 0; i < edges.size();) {
+    std::size_t j = i;
+    while (j < edges.size() && edges[j] == edges[i]) ++j;
+    const int count = static_cast<int>(j - i);
+    const int u = edge_key_first(edges[i]), v = edge_key_second(edges[i]);
+    all[u].push_back(v);
+    all[v].push_back(u);
+    const bool centre_u = a.kind[u] != AbstractionVertexKind::kRungMidpoint;
+    const bool centre_v = a.kind[v] != AbstractionVertexKind::kRungMidpoint;
+    if (centre_u && centre_v) {
+      curve[u].push_back(v);
+      curve[v].push_back(u);
+    } else {
+      if (count == 1) {
+        boundary[u].push_back(v);
+        boundary[v].push_back(u);
+      }
+      if (count > 2) on_nonmanifold[u] = on_nonmanifold[v] = 1;
+    }
+    i = j;
+  }
+  // What each vertex is: 0 fixed, 1 inside a sheet, 2 on a centre line, 3 on a free boundary.
+  std::vector<char> role(nv, 0);
+  for (std::size_t v = 0; v < nv; ++v) {
+    switch (a.kind[v]) {
+      case AbstractionVertexKind::kTetCentre:
+        break;  // centre-line branch points stay put
+      case AbstractionVertexKind::kSectionCentre:
+        if (curve[v].size() == 2) role[v] = 2;
+        break;
+      case AbstractionVertexKind::kRungMidpoint:
+        if (on_nonmanifold[v]) break;
+        if (boundary[v].empty())
+          role[v] = 1;
+        else if (boundary[v].size() == 2)
+          role[v] = 3;
+        break;
+    }
+  }
+  Neighbours n;
+  n.start.assign(nv + 1, 0);
+  std::vector<int> stencil;
+  for (std::size_t v = 0; v < nv; ++v) {
+    stencil.clear();
+    if (role[v] == 1) stencil = all[v];
+    if (role[v] >= 2) {
+      // Along the curve, up to `reach` steps each way, stopping at (and
+      // including) a vertex that does not move along this curve.
+      const auto& links = role[v] == 2 ? curve : boundary;
+      for (int first : links[v]) {
+        int prev = static_cast<int>(v), cur = first;
+        for (int step = 0; step < reach; ++step) {
+          stencil.push_back(cur);
+          if (role[cur] != role[v] || links[cur].size() != 2 || cur == static_cast<int>(v)) break;
+          int next = links[cur][0] == prev ? links[cur][1] : links[cur][0];
+          prev = cur;
+          cur = next;
+        }
+      }
+    }
+    n.list.insert(n.list.end(), stencil.begin(), stencil.end());
+    n.start[v + 1] = static_cast<int>(n.list.size());
+  }
+  return n;
+}
+
+// For every centre-line vertex and tet centre: its rung neighbours, grouped by sheet.
+struct SheetLinks {
+  std::vector<int> vertex;  // the vertices that get projected
+  std::vector<int> start;   // per projected vertex: its groups in [start[i], start[i+1])
+  std::vector<int> group_start, members;  // per group: its rung vertices
+  std::vector<double> limit;              // per projected vertex: largest move from the original
+};
+
+SheetLinks sheet_links(const Abstraction& a) {
+  const std::size_t nv = a.vertices.size();
+  std::vector<std::vector<std::pair<int, int>>> links(nv);  // (sheet, rung neighbour)
+  std::vector<double> length(nv, 0.0);
+  std::vector<int> degree(nv, 0);
+  for (std::size_t f = 0; f < a.triangles.size(); ++f) {
+    const Tri& t = a.triangles[f];
+    for (int k = 0; k < 3; ++k) {
+      const int c = t[k];
+      for (int j = 1; j < 3; ++j) {
+        const int m = t[(k + j) % 3];
+        length[c] += abstraction_detail::norm(sub(a.vertices[m], a.vertices[c]));
+        degree[c]++;
+        if (a.kind[c] != AbstractionVertexKind::kRungMidpoint &&
+            a.kind[m] == AbstractionVertexKind::kRungMidpoint)
+          links[c].push_back({a.sheet[f], m});
+      }
+    }
+  }
+  SheetLinks out;
+  out.group_start.push_back(0);
+  for (std::size_t c = 0; c < nv; ++c) {
+    auto& l = links[c];
+    if (l.empty()) continue;
+    std::sort(l.begin(), l.end());
+    l.erase(std::unique(l.begin(), l.end()), l.end());
+    out.vertex.push_back(static_cast<int>(c));
+    out.start.push_back(static_cast<int>(out.group_start.size()) - 1);
+    out.limit.push_back(0.5 * length[c] / std::max(1, degree[c]));
+    for (std::size_t i = 0; i < l.size(); ++i) {
+      out.members.push_back(l[i].second);
+      if (i + 1 == l.size() || l[i + 1].first != l[i].first)
+        out.group_start.push_back(static_cast<int>(out.members.size()));
+    }
+  }
+  out.start.push_back(static_cast<int>(out.group_start.size()) - 1);
+  return out;
+}
+
+// Moves every centre-line vertex and tet centre onto the planes of the sheets
+// that reach it (each sheet's tangent plane through its rung neighbours, at
+// their unsmoothed positions, with their mean rung_normal), least squares,
+// staying close to where the curve smoothing put it: the sheets then meet
+// where each would if continued, whatever side the centroid leant to.
+void project_on_sheets(Abstraction& a, const SheetLinks& links, const std::vector<Vec3>& original) {
+  constexpr double kStay = 1e-3;  // weight of the current position against the planes
+  for (std::size_t i = 0; i < links.vertex.size(); ++i) {
+    const int c = links.vertex[i];
+    const Vec3 y = a.vertices[c];
+    Eigen::Matrix3d m = kStay * Eigen::Matrix3d::Identity();
+    Eigen::Vector3d rhs = kStay * Eigen::Vector3d(y[0], y[1], y[2]);
+    int planes = 0;
+    for (int g = links.start[i]; g < links.start[i + 1]; ++g) {
+      Vec3 p{0, 0, 0}, n{0, 0, 0};
+      const int count = links.group_start[g + 1] - links.group_start[g];
+      for (int k = links.group_start[g]; k < links.group_start[g + 1]; ++k) {
+        p = add(p, original[links.members[k]]);
+        n = add(n, a.rung_normal[links.members[k]]);
+      }
+      const double len = abstraction_detail::norm(n);
+      if (len == 0 || count == 0) continue;
+      p = scale(p, 1.0 / count);
+      n = scale(n, 1.0 / len);
+      Eigen::Vector3d ne(n[0], n[1], n[2]);
+      m += ne * ne.transpose();
+      rhs += ne * dot(n, p);
+      ++planes;
+    }
+    if (planes == 0) continue;
+    Eigen::Vector3d x = m.ldlt().solve(rhs);
+    Vec3 to{x[0], x[1], x[2]};
+    if (!std::isfinite(to[0]) || !std::isfinite(to[1]) || !std::isfinite(to[2])) continue;
+    // Never further than half an edge from the original position.
+    Vec3 d = sub(to, original[c]);
+    const double dist = abstraction_detail::norm(d);
+    if (dist > links.limit[i]) to = add(original[c], scale(d, links.limit[i] / dist));
+    a.vertices[c] = to;
+  }
+}
+
+}  // namespace
+
+Abstraction smooth_abstraction(Abstraction a, const SmoothOptions& options) {
+  const std::size_t nv = a.vertices.size();
+  const Neighbours nb = smoothing_neighbours(a, std::max(1, options.curve_reach));
+  const std::vector<Vec3> original = a.vertices;
+  const SheetLinks links = sheet_links(a);
+  std::vector<Vec3> q(nv), b(nv);
+  std::vector<Vec3>& p = a.vertices;
+  const double alpha = options.alpha, beta = options.beta;
+  for (int it = 0; it < options.iterations; ++it) {
+    q = p;
+    for (std::size_t v = 0; v < nv; ++v) {
+      const int k = nb.size(static_cast<int>(v));
+      if (k == 0) {
+        b[v] = {0, 0, 0};
+        continue;
+      }
+      Vec3 sum{0, 0, 0};
+      for (int i = nb.start[v]; i < nb.start[v + 1]; ++i) sum = add(sum, q[nb.list[i]]);
+      p[v] = scale(sum, 1.0 / k);
+      b[v] = sub(p[v], add(scale(original[v], alpha), scale(q[v], 1.0 - alpha)));
+    }
+    for (std::size_t v = 0; v < nv; ++v) {
+      const int k = nb.size(static_cast<int>(v));
+      if (k == 0) continue;
+      Vec3 sum{0, 0, 0};
+      for (int i = nb.start[v]; i < nb.start[v + 1]; ++i) sum = add(sum, b[nb.list[i]]);
+      p[v] = sub(p[v], add(scale(b[v], beta), scale(sum, (1.0 - beta) / k)));
+    }
+    if (options.project_centre_lines) project_on_sheets(a, links, original);
+  }
+  return a;
+}
+
+}  // namespace hexsort
