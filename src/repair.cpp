@@ -303,6 +303,7 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const AffineMap& phi,
   // a repair that makes things worse is never the answer.
   Repaired best;
   int best_left = std::numeric_limits<int>::max();
+  int stalled = 0;  // rounds since the best one
   RepairInfo info;
   std::unordered_set<std::uint64_t> features =
       dihedral_feature_edges(surface, options.feature_angle_degrees);
@@ -344,13 +345,16 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const AffineMap& phi,
     }
     int left = repairable_degeneracies(sorting);
     info.degeneracies_per_round.push_back(left);
-    bool last = !options.enabled || left == 0 || round >= options.max_rounds;
+    const bool improved = left < best_left;
+    stalled = improved ? 0 : stalled + 1;
+    bool last = !options.enabled || left == 0 || round >= options.max_rounds ||
+                stalled >= options.stall_rounds;
     std::map<std::string, int> applied;
     SurfaceMesh next;
     const auto t4 = Clock::now();
     if (!last) next = plan_and_apply_repairs(surface, *tets, sorting, features, options, applied);
     info.repair_seconds += std::chrono::duration<double>(Clock::now() - t4).count();
-    if (left < best_left) {
+    if (improved) {
       best_left = left;
       best.surface = std::move(surface);
       best.tets = std::move(tets.value());

@@ -18,6 +18,7 @@ namespace hexsort {
 struct RepairOptions {
   bool enabled = true;
   int max_rounds = 12;
+  int stall_rounds = 3;  // stop after this many rounds without a new best
   // An edit may move the surface by at most this share of the bounding-box diagonal.
   double tolerance_relative = 5e-4;
   double feature_angle_degrees = 30.0;

@@ -79,10 +79,6 @@ std::vector<int> SurfaceEditor::ring(int v) const {
   return r;
 }
 
-void SurfaceEditor::lock_ring(int v) {
-  locked_[v] = 1;
-  for (int u : ring(v)) locked_[u] = 1;
-}
 
 int SurfaceEditor::opposite(int a, int b) const {
   for (int f : fans_[a]) {
@@ -130,7 +126,7 @@ bool SurfaceEditor::flip(int a, int b) {
   fb.erase(std::remove(fb.begin(), fb.end(), fab), fb.end());
   fans_[c].push_back(fba);
   fans_[d].push_back(fab);
-  for (int v : {a, b, c, d}) lock_ring(v);
+  for (int v : {a, b, c, d}) locked_[v] = 1;
   ++edits_;
   return true;
 }
@@ -210,9 +206,10 @@ bool SurfaceEditor::collapse(int from, int to) {
   }
   fans_[from].clear();
   removed_[from] = 1;
-  lock_ring(to);
-  locked_[from] = 1;
-  for (int u : rf) lock_ring(u);
+  // The fans stay exact; the lock keeps one batch's edits from stacking on
+  // each other (each is planned on the surface as it was).
+  locked_[from] = locked_[to] = 1;
+  for (int u : rf) locked_[u] = 1;
   ++edits_;
   return true;
 }
@@ -259,7 +256,7 @@ bool SurfaceEditor::split(int a, int b) {
     features_.insert(edge_key(m, b));
     feature_count_[m] = 2;
   }
-  for (int v : {a, b, c, d, m}) lock_ring(v);
+  for (int v : {a, b, c, d, m}) locked_[v] = 1;
   ++edits_;
   return true;
 }

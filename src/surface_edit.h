@@ -51,7 +51,6 @@ class SurfaceEditor {
   bool is_feature(int a, int b) const;
   int feature_degree(int v) const;
   std::vector<int> ring(int v) const;  // neighbouring vertices
-  void lock_ring(int v);
   // Triangles around v (alive only).
   const std::vector<int>& fan(int v) const { return fans_[v]; }
 
