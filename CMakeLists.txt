@@ -67,3 +67,28 @@ if(EXISTS ${CMAKE_SOURCE_DIR}/bench/bench.cpp)
   target_compile_options(hexsort_bench PRIVATE ${HEXSORT_WARNINGS})
   target_link_libraries(hexsort_bench PRIVATE hexsort_lib)
 endif()
+
+# Fuzz targets (make fuzz): one libFuzzer binary per surface reader, built with
+# clang and -fsanitize=fuzzer,address,undefined over the reader and validation
+# sources only. Configure a separate tree with -DHEXSORT_FUZZ=ON and clang++.
+option(HEXSORT_FUZZ "Build the libFuzzer targets of the surface readers (clang only)" OFF)
+if(HEXSORT_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "HEXSORT_FUZZ needs clang++ (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  set(HEXSORT_FUZZ_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_library(hexsort_fuzz_lib STATIC ${CMAKE_SOURCE_DIR}/src/io_read.cpp ${CMAKE_SOURCE_DIR}/src/surface.cpp
+                                      ${CMAKE_SOURCE_DIR}/src/surface_cgal.cpp)
+  target_include_directories(hexsort_fuzz_lib PUBLIC ${CMAKE_SOURCE_DIR}/src)
+  target_compile_options(hexsort_fuzz_lib PRIVATE ${HEXSORT_WARNINGS} ${HEXSORT_FUZZ_FLAGS} -fsanitize=fuzzer-no-link)
+  target_link_libraries(hexsort_fuzz_lib PRIVATE CGAL::CGAL)
+  add_custom_target(fuzz_targets)
+  foreach(format stl obj off ply)
+    add_executable(fuzz_${format} ${CMAKE_SOURCE_DIR}/fuzz/fuzz_reader.cpp)
+    target_compile_definitions(fuzz_${format} PRIVATE HEXSORT_FUZZ_FORMAT=".${format}")
+    target_compile_options(fuzz_${format} PRIVATE ${HEXSORT_WARNINGS} ${HEXSORT_FUZZ_FLAGS} -fsanitize=fuzzer)
+    target_link_options(fuzz_${format} PRIVATE -fsanitize=fuzzer,address,undefined)
+    target_link_libraries(fuzz_${format} PRIVATE hexsort_fuzz_lib)
+    add_dependencies(fuzz_targets fuzz_${format})
+  endforeach()
+endif()

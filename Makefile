@@ -3,7 +3,12 @@ BUILD ?= build
 MODEL ?= data/bracket.stl
 JOBS ?= $(shell nproc)
 
-.PHONY: all deps build run test bench clean
+ASAN_BUILD ?= build-asan
+FUZZ_BUILD ?= build-fuzz
+# Seconds per reader target; four targets: 10 minutes in all.
+FUZZ_SECONDS ?= 150
+
+.PHONY: all deps deps-fuzz build run test test-asan fuzz bench clean
 
 all: build
 
@@ -24,8 +29,27 @@ run: build
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
 
+# The whole suite under AddressSanitizer + UndefinedBehaviorSanitizer (g++, -O1,
+# assertions on), in its own tree.
+test-asan: deps
+	@cmake -S . -B $(ASAN_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Asan -DHEXSORT_SANITIZE=ON \
+	  -DCMAKE_CXX_FLAGS_ASAN="-O1 -g" -DCMAKE_C_FLAGS_ASAN="-O1 -g" >/dev/null
+	@cmake --build $(ASAN_BUILD) -j $(JOBS)
+	cd $(ASAN_BUILD) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1 \
+	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 ctest --output-on-failure -j $(JOBS)
+
+deps-fuzz: deps
+	@scripts/install-deps.sh --fuzz
+
+# libFuzzer targets of the four readers (clang), each run FUZZ_SECONDS; fails on a finding.
+fuzz: deps-fuzz
+	@cmake -S . -B $(FUZZ_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DHEXSORT_FUZZ=ON \
+	  -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ >/dev/null
+	@cmake --build $(FUZZ_BUILD) --target fuzz_targets -j $(JOBS)
+	fuzz/run.sh $(FUZZ_BUILD) $(FUZZ_SECONDS)
+
 bench: build
 	$(BUILD)/hexsort_bench
 
 clean:
-	rm -rf $(BUILD) out
+	rm -rf $(BUILD) $(ASAN_BUILD) $(FUZZ_BUILD) out

@@ -6,8 +6,11 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <cstring>
+#include <new>
 #include <string>
 #include <unordered_map>
 #include <vector>
@@ -37,43 +40,57 @@ bool write_all(int fd, const void* data, std::size_t bytes) {
   return true;
 }
 
-[[noreturn]] void run_child(int fd, const SurfaceMesh& surface, const DelaunayOptions& options) {
+// The memory the child may use: the option, or three quarters of the machine.
+std::size_t memory_limit(const DelaunayOptions& options) {
   std::size_t limit = options.memory_limit_bytes;
   if (limit == 0) {
     long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
     if (pages > 0 && page > 0) limit = static_cast<std::size_t>(pages) * page / 4 * 3;
   }
+  return limit;
+}
+
+[[noreturn]] void run_child(int fd, const SurfaceMesh& surface, const DelaunayOptions& options) {
+  // A crash in TetGen ends the child by its signal, the same in every build:
+  // default handlers (no sanitizer report for the uninstrumented library) and
+  // no core file.
+  for (int sig : {SIGSEGV, SIGBUS, SIGFPE, SIGILL}) signal(sig, SIG_DFL);
+  rlimit no_core{0, 0};
+  setrlimit(RLIMIT_CORE, &no_core);
 #ifndef HEXSORT_SANITIZE
-  // Address-space limits and AddressSanitizer's shadow memory do not mix.
-  if (limit > 0) {
+  // Address-space limits and AddressSanitizer's shadow memory do not mix; the
+  // parent watches the child's resident size as well, which covers that build.
+  if (const std::size_t limit = memory_limit(options); limit > 0) {
     rlimit rl{limit, limit};
     setrlimit(RLIMIT_AS, &rl);
   }
 #endif
   WireHeader header{0, 0, 0};
   tetgenio in, out;
-  in.firstnumber = 0;
-  in.numberofpoints = static_cast<int>(surface.vertices.size());
-  in.pointlist = new REAL[3 * surface.vertices.size()];
-  for (std::size_t i = 0; i < surface.vertices.size(); ++i)
-    for (int k = 0; k < 3; ++k) in.pointlist[3 * i + k] = surface.vertices[i][k];
-  in.numberoffacets = static_cast<int>(surface.triangles.size());
-  in.facetlist = new tetgenio::facet[surface.triangles.size()];
-  for (std::size_t f = 0; f < surface.triangles.size(); ++f) {
-    tetgenio::facet& facet = in.facetlist[f];
-    tetgenio::init(&facet);
-    facet.numberofpolygons = 1;
-    facet.polygonlist = new tetgenio::polygon[1];
-    tetgenio::init(&facet.polygonlist[0]);
-    facet.polygonlist[0].numberofvertices = 3;
-    facet.polygonlist[0].vertexlist = new int[3];
-    for (int k = 0; k < 3; ++k) facet.polygonlist[0].vertexlist[k] = surface.triangles[f][k];
-  }
   try {
+    in.firstnumber = 0;
+    in.numberofpoints = static_cast<int>(surface.vertices.size());
+    in.pointlist = new REAL[3 * surface.vertices.size()];
+    for (std::size_t i = 0; i < surface.vertices.size(); ++i)
+      for (int k = 0; k < 3; ++k) in.pointlist[3 * i + k] = surface.vertices[i][k];
+    in.numberoffacets = static_cast<int>(surface.triangles.size());
+    in.facetlist = new tetgenio::facet[surface.triangles.size()];
+    for (std::size_t f = 0; f < surface.triangles.size(); ++f) {
+      tetgenio::facet& facet = in.facetlist[f];
+      tetgenio::init(&facet);
+      facet.numberofpolygons = 1;
+      facet.polygonlist = new tetgenio::polygon[1];
+      tetgenio::init(&facet.polygonlist[0]);
+      facet.polygonlist[0].numberofvertices = 3;
+      facet.polygonlist[0].vertexlist = new int[3];
+      for (int k = 0; k < 3; ++k) facet.polygonlist[0].vertexlist[k] = surface.triangles[f][k];
+    }
     std::string switches = options.switches;
     tetrahedralize(switches.data(), &in, &out);
   } catch (int code) {
     header.status = code == 0 ? -1 : code;
+  } catch (const std::bad_alloc&) {
+    header.status = 1;  // TetGen's own out-of-memory code
   } catch (...) {
     header.status = -2;
   }
@@ -91,9 +108,31 @@ bool write_all(int fd, const void* data, std::size_t bytes) {
   _exit(ok ? 0 : 5);  // skip destructors and atexit handlers of the parent's state
 }
 
-std::string tetgen_error(int code) {
+// "12 s", "0.5 s", "1 MB": short numbers for messages.
+std::string amount(double value, const char* unit) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%g %s", value, unit);
+  return buf;
+}
+
+std::string megabytes(std::size_t bytes) { return amount(static_cast<double>(bytes) / (1 << 20), "MB"); }
+
+// Resident size of process `pid` in bytes, 0 when unknown.
+std::size_t resident_bytes(pid_t pid) {
+  char path[64];
+  std::snprintf(path, sizeof path, "/proc/%d/statm", static_cast<int>(pid));
+  FILE* f = std::fopen(path, "r");
+  if (!f) return 0;
+  unsigned long size = 0, resident = 0;
+  const int n = std::fscanf(f, "%lu %lu", &size, &resident);
+  std::fclose(f);
+  const long page = sysconf(_SC_PAGE_SIZE);
+  return n == 2 && page > 0 ? static_cast<std::size_t>(resident) * static_cast<std::size_t>(page) : 0;
+}
+
+std::string tetgen_error(int code, const DelaunayOptions& options) {
   switch (code) {
-    case 1: return "TetGen ran out of memory";
+    case 1: return "TetGen ran out of memory (memory limit of " + megabytes(memory_limit(options)) + ")";
     case 2: return "TetGen hit an internal error";
     case 3: return "TetGen found a self-intersection in the surface";
     case 4: return "TetGen found a very small input feature (below its tolerance)";
@@ -199,11 +238,17 @@ Result<TetMesh> constrained_delaunay(const SurfaceMesh& surface, const DelaunayO
   }
   ::close(fds[1]);
 
-  // Read everything the child sends, within the time limit.
+  // Read everything the child sends, within the time limit, watching its
+  // resident size (the only memory limit of a sanitizer build, where the
+  // address-space limit cannot be used).
   std::vector<char> bytes;
+  // Capped at a day: a larger time_point would overflow the clock's integer.
+  const double seconds = options.time_limit_seconds > 0 ? std::min(options.time_limit_seconds, 86400.0) : 0.0;
   const auto deadline = std::chrono::steady_clock::now() +
-                        std::chrono::duration<double>(options.time_limit_seconds);
-  bool timed_out = false;
+                        std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                            std::chrono::duration<double>(seconds));
+  const std::size_t limit = memory_limit(options);
+  bool timed_out = false, over_memory = false;
   char buffer[1 << 16];
   for (;;) {
     auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
@@ -213,8 +258,12 @@ Result<TetMesh> constrained_delaunay(const SurfaceMesh& surface, const DelaunayO
       timed_out = true;
       break;
     }
+    if (limit > 0 && resident_bytes(pid) > limit) {
+      over_memory = true;
+      break;
+    }
     pollfd pfd{fds[0], POLLIN, 0};
-    int r = poll(&pfd, 1, static_cast<int>(std::min<long long>(left, 1000)));
+    int r = poll(&pfd, 1, static_cast<int>(std::min<long long>(left, 100)));
     if (r < 0 && errno == EINTR) continue;
     if (r == 0) continue;
     ssize_t n = ::read(fds[0], buffer, sizeof buffer);
@@ -223,13 +272,13 @@ Result<TetMesh> constrained_delaunay(const SurfaceMesh& surface, const DelaunayO
     bytes.insert(bytes.end(), buffer, buffer + n);
   }
   ::close(fds[0]);
-  if (timed_out) kill(pid, SIGKILL);
+  if (timed_out || over_memory) kill(pid, SIGKILL);
   int wstatus = 0;
   while (waitpid(pid, &wstatus, 0) < 0 && errno == EINTR) {
   }
-  if (timed_out)
-    return Status::BadInput("tetrahedralization timed out after " +
-                            std::to_string(static_cast<int>(options.time_limit_seconds)) + " s");
+  if (timed_out) return Status::BadInput("tetrahedralization timed out after " + amount(seconds, "s"));
+  if (over_memory)
+    return Status::BadInput("TetGen exceeded the memory limit of " + megabytes(limit) + " and was stopped");
   if (WIFSIGNALED(wstatus)) {
     int sig = WTERMSIG(wstatus);
     return Status::Internal(std::string("TetGen crashed (signal ") + std::to_string(sig) + ", " +
@@ -240,7 +289,7 @@ Result<TetMesh> constrained_delaunay(const SurfaceMesh& surface, const DelaunayO
     return Status::Internal("TetGen's process ended without a result (exit status " +
                             std::to_string(WEXITSTATUS(wstatus)) + ")");
   std::memcpy(&header, bytes.data(), sizeof header);
-  if (header.status != 0) return Status::BadInput(tetgen_error(header.status));
+  if (header.status != 0) return Status::BadInput(tetgen_error(header.status, options));
   const std::size_t np = static_cast<std::size_t>(header.num_points);
   const std::size_t nt = static_cast<std::size_t>(header.num_tets);
   const std::size_t need = sizeof header + np * 3 * sizeof(REAL) + nt * 8 * sizeof(int);

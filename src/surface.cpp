@@ -361,15 +361,23 @@ Result<SurfaceMesh> validate(SurfaceMesh mesh, const ValidateOptions& options,
   // Nesting depth: how many other shells enclose a vertex of this one. Shells are
   // vertex-disjoint (a shared vertex fails check 6), and once step 8 has passed they
   // do not cross, so one vertex stands for the whole shell.
+  // Only shells whose box holds that vertex can enclose it; finding those pairs
+  // by box intersection keeps thousands of separate shells from costing
+  // shells^2 comparisons.
   if (shells.size() > 1) {
-    for (Shell& a : shells) {
-      const Vec3& p = V(mesh.triangles[static_cast<std::size_t>(a.triangles[0])][0]);
-      for (const Shell& b : shells) {
-        if (&a == &b) continue;
-        bool in_box = true;
-        for (std::size_t d = 0; d < 3; ++d) in_box = in_box && p[d] >= b.lo[d] && p[d] <= b.hi[d];
-        if (in_box && std::abs(winding_number(mesh, b.triangles, p)) > 0.5) ++a.depth;
-      }
+    std::vector<Vec3> probes;
+    std::vector<std::pair<Vec3, Vec3>> boxes;
+    probes.reserve(shells.size());
+    boxes.reserve(shells.size());
+    for (const Shell& a : shells) {
+      probes.push_back(V(mesh.triangles[static_cast<std::size_t>(a.triangles[0])][0]));
+      boxes.emplace_back(a.lo, a.hi);
+    }
+    for (const auto& [a, b] : points_in_boxes(probes, boxes)) {
+      if (a == b) continue;
+      const Shell& outer = shells[static_cast<std::size_t>(b)];
+      if (std::abs(winding_number(mesh, outer.triangles, probes[static_cast<std::size_t>(a)])) > 0.5)
+        ++shells[static_cast<std::size_t>(a)].depth;
     }
   }
   int reversed = 0;

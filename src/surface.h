@@ -1,6 +1,9 @@
 // Stage 2: validation of the input surface (and, later, feature edges and resizing).
 #pragma once
 
+#include <utility>
+#include <vector>
+
 #include "status.h"
 #include "types.h"
 
@@ -42,5 +45,11 @@ SurfaceMesh remove_unused_vertices(SurfaceMesh mesh, int* removed = nullptr);
 // (lowest indices) is returned through `a`, `b`. Lives in its own translation unit
 // because CGAL's headers compile slowly.
 bool find_self_intersection(const SurfaceMesh& mesh, int* a, int* b);
+
+// Every (point, box) pair with the point inside the closed box (lo, hi), sorted:
+// the candidate enclosures of the nesting test, without comparing every shell
+// with every other (CGAL's box intersection, same translation unit).
+std::vector<std::pair<int, int>> points_in_boxes(const std::vector<Vec3>& points,
+                                                 const std::vector<std::pair<Vec3, Vec3>>& boxes);
 
 }  // namespace hexsort

@@ -139,4 +139,41 @@ bool find_self_intersection(const SurfaceMesh& mesh, int* a, int* b) {
   return found;
 }
 
+// Bipartite box intersection of the points (as empty closed boxes) with the
+// boxes; ids tell the two sides apart (points first), so the answer does not
+// depend on which side CGAL hands the callback first.
+std::vector<std::pair<int, int>> points_in_boxes(const std::vector<Vec3>& points,
+                                                 const std::vector<std::pair<Vec3, Vec3>>& boxes) {
+  std::vector<TriBox> a, b;
+  a.reserve(points.size());
+  b.reserve(boxes.size());
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    TriBox box{};
+    for (int d = 0; d < 3; ++d) box.lo[d] = box.hi[d] = points[i][static_cast<std::size_t>(d)];
+    box.index = i;
+    a.push_back(box);
+  }
+  for (std::size_t j = 0; j < boxes.size(); ++j) {
+    TriBox box{};
+    for (int d = 0; d < 3; ++d) {
+      box.lo[d] = boxes[j].first[static_cast<std::size_t>(d)];
+      box.hi[d] = boxes[j].second[static_cast<std::size_t>(d)];
+    }
+    box.index = points.size() + j;
+    b.push_back(box);
+  }
+  std::vector<std::pair<int, int>> pairs;
+  const std::size_t n = points.size();
+  auto callback = [&](const TriBox& x, const TriBox& y) {
+    const TriBox& point = x.index < n ? x : y;
+    const TriBox& box = x.index < n ? y : x;
+    pairs.emplace_back(static_cast<int>(point.index), static_cast<int>(box.index - n));
+  };
+  CGAL::box_intersection_d(a.begin(), a.end(), b.begin(), b.end(), callback,
+                           CGAL::Box_intersection_d::Box_traits_d<TriBox>(), 10,
+                           CGAL::Box_intersection_d::CLOSED, CGAL::Box_intersection_d::BIPARTITE);
+  std::sort(pairs.begin(), pairs.end());
+  return pairs;
+}
+
 }  // namespace hexsort

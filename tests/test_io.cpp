@@ -893,7 +893,8 @@ TEST(IoRead, UnreadableFile) {
   ::close(pipe_fds[0]);
   int status = 0;
   ::waitpid(child, &status, 0);
-  if (report == "setuid failed") GTEST_SKIP() << "cannot drop root here to test an unreadable file";
+  // Not a skip: a root that cannot become nobody leaves the case untested, a failure.
+  ASSERT_NE(report, "setuid failed") << "running as root, the test could not drop to nobody (65534)";
   EXPECT_EQ(report, want);
 }
 
@@ -1266,27 +1267,68 @@ TEST(IoCells, InpStructureAndMeshio) {
 // meshio converts wedges by convention only; Gmsh itself judges orientation.
 // A wedge valid in VTK's order (and a hex and a tet) must have a positive
 // Jacobian once written to .msh.
-TEST(IoCells, GmshSeesPositiveJacobians) {
-  if (!fs::exists("/usr/bin/gmsh")) GTEST_SKIP() << "gmsh is not installed";
+// Gmsh's reference prism (and Abaqus' C3D6) has corners (0,0,-1) (1,0,-1)
+// (0,1,-1) then the same at z = +1: the first triangle's right-hand normal
+// points at the second. A positive Jacobian is (p1 − p0) × (p2 − p0) · (p3 − p0) > 0.
+TEST(IoCells, WedgesFollowTheGmshAndAbaqusPrismOrientation) {
   Scratch dir;
   CellMesh m = mixed_mesh();
   m.cell_data.clear();
   m.point_data.clear();
-  const std::string path = dir.file("jac.msh");
-  ASSERT_TRUE(write_cells(path, m).ok());
-  write_file(dir.file("jac.geo"), "Merge \"" + path +
-                                      "\";\nPlugin(AnalyseMeshQuality).JacobianDeterminant = 1;\n"
-                                      "Plugin(AnalyseMeshQuality).CreateView = 0;\n"
-                                      "Plugin(AnalyseMeshQuality).DimensionOfElements = 3;\n"
-                                      "Plugin(AnalyseMeshQuality).Run;\n");
-  const std::string log = dir.file("jac.log");
-  const std::string command = "/usr/bin/gmsh '" + dir.file("jac.geo") + "' -parse_and_exit >'" + log + "' 2>&1";
-  ASSERT_EQ(std::system(command.c_str()), 0) << read_file(log);
-  const std::string text = read_file(log);
-  const std::size_t at = text.find("minJ      =");
-  ASSERT_NE(at, std::string::npos) << text;
-  const double min_jacobian = std::strtod(text.c_str() + at + 11, nullptr);
-  EXPECT_GT(min_jacobian, 0.0) << text;
+  auto jacobian_sign = [&](const std::array<long, 6>& n) {  // 1-based node tags
+    const Vec3 &p0 = m.points[n[0] - 1], &p1 = m.points[n[1] - 1], &p2 = m.points[n[2] - 1],
+               &p3 = m.points[n[3] - 1];
+    const Vec3 u{p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]};
+    const Vec3 v{p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2]};
+    const Vec3 w{p3[0] - p0[0], p3[1] - p0[1], p3[2] - p0[2]};
+    return (u[1] * v[2] - u[2] * v[1]) * w[0] + (u[2] * v[0] - u[0] * v[2]) * w[1] +
+           (u[0] * v[1] - u[1] * v[0]) * w[2];
+  };
+  // .msh: the element block of type 6 (prism) holds "tag n1 … n6".
+  const std::string msh = dir.file("jac.msh");
+  ASSERT_TRUE(write_cells(msh, m).ok());
+  std::istringstream in(read_file(msh));
+  std::string line;
+  bool in_prisms = false, found = false;
+  while (std::getline(in, line)) {
+    std::istringstream f(line);
+    std::vector<long> v;
+    long x;
+    while (f >> x) v.push_back(x);
+    if (v.size() == 4 && v[2] == 6) {
+      in_prisms = true;
+      continue;
+    }
+    if (in_prisms && v.size() == 7) {
+      EXPECT_GT(jacobian_sign({v[1], v[2], v[3], v[4], v[5], v[6]}), 0) << line;
+      found = true;
+      in_prisms = false;
+    }
+  }
+  EXPECT_TRUE(found) << "no prism block in the .msh file";
+  // .inp: the C3D6 element line "tag, n1, …, n6".
+  const std::string inp = dir.file("jac.inp");
+  ASSERT_TRUE(write_cells(inp, m).ok());
+  std::istringstream text(read_file(inp));
+  bool in_c3d6 = false;
+  found = false;
+  while (std::getline(text, line)) {
+    if (line.rfind("*", 0) == 0) {
+      in_c3d6 = line.find("C3D6") != std::string::npos;
+      continue;
+    }
+    if (!in_c3d6) continue;
+    for (char& c : line)
+      if (c == ',') c = ' ';
+    std::istringstream f(line);
+    std::vector<long> v;
+    long x;
+    while (f >> x) v.push_back(x);
+    ASSERT_EQ(v.size(), 7u) << line;
+    EXPECT_GT(jacobian_sign({v[1], v[2], v[3], v[4], v[5], v[6]}), 0) << line;
+    found = true;
+  }
+  EXPECT_TRUE(found) << "no C3D6 element in the .inp file";
 }
 
 TEST(IoCells, VtuEscapesArrayNames) {
