@@ -16,8 +16,8 @@ if "--hexsort" in args:
     del args[i:i + 2]
 folder = args[0] if args else "../shared/models"
 parts = sorted(f for f in os.listdir(folder) if f.endswith(".stl"))
-print("| part | triangles | tets | Steiner | 64 | 54 | 34 | 144 | prisms (face comp.) | reg/loop/deg/knife | <3 tets | patches | ext/edge/capt | pairs | degeneracies left | s |")
-print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+print("| part | triangles | tets | Steiner | 64 | 54 | 34 | 144 | prisms (face comp.) | reg/loop/deg/knife | <3 tets | patches | ext/edge/capt | pairs | repairs | rounds | degeneracies left | s |")
+print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
 with tempfile.TemporaryDirectory() as tmp:
     for part in parts:
         rpath = os.path.join(tmp, part + ".json")
@@ -34,4 +34,5 @@ with tempfile.TemporaryDirectory() as tmp:
               f"{L.get('64', 0)} | {L.get('54', 0):,} | {L.get('34', 0):,} | {L.get('144', 0):,} | "
               f"{P['primary']:,} ({P['face_components']:,}) | {P['regular']}/{P['loop']}/{P['degenerate']}/{P['knife']} | "
               f"{P['under_3_tets']:,} | {Q['total']:,} | {Q['extrusion']}/{Q['edge']}/{Q['captive']} | "
-              f"{d['extrusion_pairs']} | {left:,} | {d['timings']['total']:.2f} |")
+              f"{d['extrusion_pairs']} | {sum(d.get('repairs', {}).values()):,} | {d.get('repair_rounds', 0)} | "
+              f"{left:,} | {d['timings']['total']:.2f} |")
