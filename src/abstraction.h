@@ -112,8 +112,8 @@ struct SmoothOptions {
   // their curve: HC keeps what the Laplacian cannot reach in a few iterations,
   // and the zig-zag of cross-section centroids is several vertices long.
   int curve_reach = 4;
-  // After each iteration, move centre-line vertices and tet centres onto the
-  // tangent planes of the sheets that reach them (see smooth_abstraction).
+  // After each iteration, move centre-line vertices and tet centres that one
+  // sheet only reaches onto its tangent plane (see smooth_abstraction).
   bool project_centre_lines = true;
 };
 
@@ -124,8 +124,14 @@ struct SmoothOptions {
 // centre line move as 1D curves (their two curve neighbours only); vertices where
 // centre lines branch or end, tet centres and vertices of edges shared by more
 // than two triangles away from centre lines stay fixed. A vertex shared by
-// several sheets is one vertex, so every sheet sees the same position. Topology,
-// kinds and rungs are unchanged.
+// several sheets is one vertex, so every sheet sees the same position. Curve
+// vertices average up to curve_reach neighbours each way (HC with the 1-ring
+// alone keeps the zig-zag of the centroids). After each iteration a centre-line
+// vertex or tet centre that only one sheet reaches moves onto that sheet's
+// tangent plane at its rung neighbours (their rung_normal through their
+// positions), the move averaged along the curve: the centroid of a
+// cross-section leans towards the prism's third rail, and this undoes the lean
+// across the sheet. Topology, kinds and rungs are unchanged.
 Abstraction smooth_abstraction(Abstraction abstraction, const SmoothOptions& options = {});
 
 // Step 4: the local wall thickness at every vertex: for a rung vertex

@@ -140,13 +140,21 @@ SheetLinks sheet_links(const Abstraction& a) {
   return out;
 }
 
-// Moves every centre-line vertex and tet centre onto the planes of the sheets
-// that reach it (each sheet's tangent plane through its rung neighbours, at
-// their unsmoothed positions, with their mean rung_normal), least squares,
-// staying close to where the curve smoothing put it: the sheets then meet
-// where each would if continued, whatever side the centroid leant to.
-void project_on_sheets(Abstraction& a, const SheetLinks& links, const std::vector<Vec3>& original) {
-  constexpr double kStay = 1e-3;  // weight of the current position against the planes
+// Moves every centre-line vertex and tet centre that one sheet only reaches
+// towards that sheet's tangent plane through the vertex's rung neighbours, with
+// their mean rung_normal (least squares with the vertex itself at weight
+// kStay). The move is averaged along the centre line over the vertex's curve
+// stencil, so the zig-zag of the rung neighbours does not come back, and never
+// takes a vertex further than half an edge from its original position. Where
+// the centroids all lean to one side of the sheet (a rail running off the
+// mid-plane, as on a side face meshed in rows) this brings the sheet's edge
+// back into the sheet. Where several sheets meet, the curve smoothing alone
+// decides: the intersection of their extrapolated planes is too sensitive to
+// their noise.
+void project_on_sheets(Abstraction& a, const SheetLinks& links, const Neighbours& nb,
+                       const std::vector<Vec3>& original, std::vector<Vec3>& delta,
+                       std::vector<char>& has) {
+  constexpr double kStay = 0.1;
   for (std::size_t i = 0; i < links.vertex.size(); ++i) {
     const int c = links.vertex[i];
     const Vec3 y = a.vertices[c];
@@ -157,7 +165,7 @@ void project_on_sheets(Abstraction& a, const SheetLinks& links, const std::vecto
       Vec3 p{0, 0, 0}, n{0, 0, 0};
       const int count = links.group_start[g + 1] - links.group_start[g];
       for (int k = links.group_start[g]; k < links.group_start[g + 1]; ++k) {
-        p = add(p, original[links.members[k]]);
+        p = add(p, a.vertices[links.members[k]]);
         n = add(n, a.rung_normal[links.members[k]]);
       }
       const double len = abstraction_detail::norm(n);
@@ -169,16 +177,36 @@ void project_on_sheets(Abstraction& a, const SheetLinks& links, const std::vecto
       rhs += ne * dot(n, p);
       ++planes;
     }
-    if (planes == 0) continue;
+    has[c] = 0;
+    // Where several sheets meet, the intersection of their extrapolated planes
+    // is too sensitive to their noise: leave such vertices to the curve smoothing.
+    if (planes != 1) continue;
     Eigen::Vector3d x = m.ldlt().solve(rhs);
-    Vec3 to{x[0], x[1], x[2]};
-    if (!std::isfinite(to[0]) || !std::isfinite(to[1]) || !std::isfinite(to[2])) continue;
-    // Never further than half an edge from the original position.
-    Vec3 d = sub(to, original[c]);
+    const Vec3 d{x[0] - y[0], x[1] - y[1], x[2] - y[2]};
+    if (!std::isfinite(d[0]) || !std::isfinite(d[1]) || !std::isfinite(d[2])) continue;
+    delta[c] = d;
+    has[c] = 1;
+  }
+  std::vector<Vec3> moved(links.vertex.size());
+  for (std::size_t i = 0; i < links.vertex.size(); ++i) {
+    const int c = links.vertex[i];
+    if (!has[c]) continue;
+    Vec3 sum = delta[c];
+    int count = 1;
+    if (a.kind[c] == AbstractionVertexKind::kSectionCentre)
+      for (int k = nb.start[c]; k < nb.start[c + 1]; ++k)
+        if (has[nb.list[k]]) {
+          sum = add(sum, delta[nb.list[k]]);
+          ++count;
+        }
+    Vec3 to = add(a.vertices[c], scale(sum, 1.0 / count));
+    const Vec3 d = sub(to, original[c]);
     const double dist = abstraction_detail::norm(d);
     if (dist > links.limit[i]) to = add(original[c], scale(d, links.limit[i] / dist));
-    a.vertices[c] = to;
+    moved[i] = to;
   }
+  for (std::size_t i = 0; i < links.vertex.size(); ++i)
+    if (has[links.vertex[i]]) a.vertices[links.vertex[i]] = moved[i];
 }
 
 }  // namespace
@@ -188,7 +216,8 @@ Abstraction smooth_abstraction(Abstraction a, const SmoothOptions& options) {
   const Neighbours nb = smoothing_neighbours(a, std::max(1, options.curve_reach));
   const std::vector<Vec3> original = a.vertices;
   const SheetLinks links = sheet_links(a);
-  std::vector<Vec3> q(nv), b(nv);
+  std::vector<Vec3> q(nv), b(nv), delta(nv);
+  std::vector<char> has(nv, 0);
   std::vector<Vec3>& p = a.vertices;
   const double alpha = options.alpha, beta = options.beta;
   for (int it = 0; it < options.iterations; ++it) {
@@ -211,7 +240,7 @@ Abstraction smooth_abstraction(Abstraction a, const SmoothOptions& options) {
       for (int i = nb.start[v]; i < nb.start[v + 1]; ++i) sum = add(sum, b[nb.list[i]]);
       p[v] = sub(p[v], add(scale(b[v], beta), scale(sum, (1.0 - beta) / k)));
     }
-    if (options.project_centre_lines) project_on_sheets(a, links, original);
+    if (options.project_centre_lines) project_on_sheets(a, links, nb, original, delta, has);
   }
   return a;
 }
