@@ -1,0 +1,53 @@
+#!/usr/bin/python3
+"""Rebuilds the small test parts of the abstraction tests (binary STL, Gmsh's
+OpenCASCADE kernel, Debian's python3-gmsh):
+  data/plate_holes_small.stl  a 60 x 40 x 4 plate with four holes of radius 4:
+                              one extrusion pair whose mid-sheet has four holes
+  data/tee_small.stl          a T section (flange 60 x 30 x 6, web 6 x 30 x 24):
+                              three sheets meeting along one prism centre line
+usage: scripts/make-test-parts.py [OUTDIR]   (default: data)"""
+import os
+import sys
+
+import gmsh
+
+
+def plate_holes(occ):
+    plate = occ.addBox(0, 0, 0, 60, 40, 4)
+    holes = [occ.addCylinder(x, y, -1, 0, 0, 6, 4) for x, y in ((14, 11), (46, 11), (14, 29), (46, 29))]
+    occ.cut([(3, plate)], [(3, h) for h in holes])
+    return 1.5
+
+
+def tee(occ):
+    flange = occ.addBox(0, 0, 0, 60, 30, 6)
+    web = occ.addBox(27, 0, 6, 6, 30, 24)
+    occ.fuse([(3, flange)], [(3, web)])
+    return 2.0
+
+
+PARTS = {"plate_holes_small": plate_holes, "tee_small": tee}
+
+
+def build(name, outdir):
+    gmsh.initialize()
+    gmsh.option.setNumber("General.Terminal", 0)
+    gmsh.model.add(name)
+    size = PARTS[name](gmsh.model.occ)
+    gmsh.model.occ.synchronize()
+    gmsh.option.setNumber("Mesh.MeshSizeMax", size)
+    gmsh.option.setNumber("Mesh.MeshSizeMin", 0.5 * size)
+    gmsh.option.setNumber("Mesh.Binary", 1)
+    gmsh.model.mesh.generate(2)
+    path = os.path.join(outdir, name + ".stl")
+    gmsh.write(path)
+    gmsh.finalize()
+    return path
+
+
+if __name__ == "__main__":
+    out = sys.argv[1] if len(sys.argv) > 1 else "data"
+    os.makedirs(out, exist_ok=True)
+    for name in PARTS:
+        path = build(name, out)
+        print(path, os.path.getsize(path), "bytes")
