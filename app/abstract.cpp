@@ -40,8 +40,8 @@ void print_summary(const nlohmann::json& r) {
               a["area"].get<double>());
   std::printf("edges: %d boundary, %d non-manifold (%d off centre lines); thickness %.4g .. %.4g\n",
               a["boundary_edges"].get<int>(), a["nonmanifold_edges"].get<int>(),
-              a["nonmanifold_edges_off_centre_lines"].get<int>(), a["thickness"]["min"].get<double>(),
-              a["thickness"]["max"].get<double>());
+              a["nonmanifold_edges_off_centre_lines"].get<int>(),
+              a["thickness"]["min"].get<double>(), a["thickness"]["max"].get<double>());
 }
 
 }  // namespace
@@ -51,11 +51,13 @@ Command add_abstract_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "abstract",
       "2D abstraction: mid-meshes of the extrusion pairs, extended to the prism centre lines and "
-      "smoothed, with the local wall thickness (.vtu, .obj, .msh, or .inp as an Abaqus shell model)");
+      "smoothed, with the local wall thickness (.vtu, .obj, .msh, or .inp as an Abaqus shell "
+      "model)");
   add_common_options(cmd, options->common);
-  cmd->add_option("-o,--output", options->output,
-                  "the abstraction: .vtu (cell data sheet, point data thickness), .obj, .msh, or .inp "
-                  "(Abaqus S3 shells with nodal thickness)")
+  cmd->add_option(
+         "-o,--output", options->output,
+         "the abstraction: .vtu (cell data sheet, point data thickness), .obj, .msh, or .inp "
+         "(Abaqus S3 shells with nodal thickness)")
       ->required();
   cmd->add_option("--smooth-iterations", options->smooth.iterations,
                   "HC smoothing iterations (default 30; 0 writes the unsmoothed abstraction)")

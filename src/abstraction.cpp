@@ -20,9 +20,12 @@ using abstraction_detail::norm;
 
 const char* abstraction_vertex_kind_name(AbstractionVertexKind kind) {
   switch (kind) {
-    case AbstractionVertexKind::kRungMidpoint: return "rung_midpoint";
-    case AbstractionVertexKind::kSectionCentre: return "section_centre";
-    case AbstractionVertexKind::kTetCentre: break;
+    case AbstractionVertexKind::kRungMidpoint:
+      return "rung_midpoint";
+    case AbstractionVertexKind::kSectionCentre:
+      return "section_centre";
+    case AbstractionVertexKind::kTetCentre:
+      break;
   }
   return "tet_centre";
 }
@@ -49,7 +52,9 @@ struct Incidence {
   int sheet;
   int triangle;
   bool operator<(const Incidence& o) const {
-    return edge != o.edge ? edge < o.edge : sheet != o.sheet ? sheet < o.sheet : triangle < o.triangle;
+    return edge != o.edge     ? edge < o.edge
+           : sheet != o.sheet ? sheet < o.sheet
+                              : triangle < o.triangle;
   }
 };
 
@@ -215,8 +220,9 @@ void compute_thickness(Abstraction& a) {
 Result<AbstractionStages> build_abstraction(const Analysis& analysis,
                                             const AbstractionOptions& options) {
   if (analysis.sorting.extrusion_pairs.empty())
-    return Status::BadInput(analysis.input_path +
-                            ": the sorting found no extrusion pair, so there is nothing to abstract");
+    return Status::BadInput(
+        analysis.input_path +
+        ": the sorting found no extrusion pair, so there is nothing to abstract");
   AbstractionStages out;
   auto clock = [] { return std::chrono::steady_clock::now(); };
   auto seconds = [](auto a, auto b) { return std::chrono::duration<double>(b - a).count(); };
@@ -381,7 +387,8 @@ nlohmann::json abstraction_report(const Abstraction& a) {
   for (int k = 0; k < 3; ++k)
     kinds[abstraction_vertex_kind_name(static_cast<AbstractionVertexKind>(k))] = st.kinds[k];
   r["vertex_kinds"] = kinds;
-  r["thickness"] = {{"min", st.thickness_min}, {"mean", st.thickness_mean}, {"max", st.thickness_max}};
+  r["thickness"] = {
+      {"min", st.thickness_min}, {"mean", st.thickness_mean}, {"max", st.thickness_max}};
   nlohmann::json per = nlohmann::json::array();
   for (const auto& s : st.per_sheet)
     per.push_back({{"sheet", s.id},
@@ -407,7 +414,8 @@ CellMesh abstraction_cells(const Abstraction& a) {
     sheet.values.push_back(a.sheet[f]);
   }
   DataArray thickness{"thickness", false, a.thickness};
-  DataArray kind{"kind", true, {}}, source{"rung_source", true, {}}, target{"rung_target", true, {}};
+  DataArray kind{"kind", true, {}}, source{"rung_source", true, {}},
+      target{"rung_target", true, {}};
   for (std::size_t v = 0; v < a.vertices.size(); ++v) {
     kind.values.push_back(static_cast<int>(a.kind[v]));
     source.values.push_back(a.rung[v][0]);

@@ -10,10 +10,9 @@
 
 #include <array>
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "pipeline.h"
 #include "status.h"
@@ -50,7 +49,7 @@ struct Abstraction {
   std::vector<double> thickness;
 
   std::vector<Tri> triangles;
-  std::vector<int> sheet;         // per triangle: its extrusion pair (index into Sorting::extrusion_pairs)
+  std::vector<int> sheet;  // per triangle: its extrusion pair (index into Sorting::extrusion_pairs)
   std::vector<int> triangle_tet;  // per triangle: the tet it lies in
 
   int sheets = 0;  // number of extrusion pairs: sheet ids are in [0, sheets)
@@ -155,9 +154,9 @@ struct AbstractionOptions {
 
 // What build_abstraction produces: the three stages and their timings.
 struct AbstractionStages {
-  Abstraction midmeshes;  // unsmoothed, unextended
-  Abstraction raw;        // extended, unsmoothed
-  Abstraction smoothed;   // extended, smoothed, with thickness
+  Abstraction midmeshes;                                // unsmoothed, unextended
+  Abstraction raw;                                      // extended, unsmoothed
+  Abstraction smoothed;                                 // extended, smoothed, with thickness
   std::vector<std::pair<std::string, double>> timings;  // midmesh, extension, smoothing, thickness
 };
 
@@ -167,18 +166,18 @@ Result<AbstractionStages> build_abstraction(const Analysis& analysis,
 
 // Figures of an abstraction, as in the report.
 struct AbstractionStats {
-  int sheets = 0;               // sheets with at least one triangle
+  int sheets = 0;  // sheets with at least one triangle
   int vertices = 0, triangles = 0;
-  int nonmanifold_edges = 0;    // edges of more than two triangles
+  int nonmanifold_edges = 0;            // edges of more than two triangles
   int nonmanifold_off_centre_line = 0;  // of those, edges with a rung-midpoint end
-  int boundary_edges = 0;       // edges of one triangle
+  int boundary_edges = 0;               // edges of one triangle
   double area = 0.0;
   int zero_area_triangles = 0;  // area below 1e-12 of the squared bounding-box diagonal
   int duplicate_vertices = 0;   // vertices at exactly the position of an earlier one
   int fold_overs = 0;           // edges where two triangles of one sheet meet at normals > 120°
   double max_normal_angle_degrees = 0.0;  // over the edges two triangles of one sheet share
-  int orientation_conflicts = 0;           // such edges traversed the same way by both
-  std::array<int, 3> kinds{};              // vertex counts per AbstractionVertexKind
+  int orientation_conflicts = 0;          // such edges traversed the same way by both
+  std::array<int, 3> kinds{};             // vertex counts per AbstractionVertexKind
   struct Sheet {
     int id = -1;
     int triangles = 0, vertices = 0, components = 0;

@@ -137,6 +137,8 @@ inline Vec3 midpoint(const Vec3& p, const Vec3& q) {
   return {0.5 * (p[0] + q[0]), 0.5 * (p[1] + q[1]), 0.5 * (p[2] + q[2])};
 }
 
-inline double norm(const Vec3& v) { return std::sqrt(dot(v, v)); }
+inline double norm(const Vec3& v) {
+  return std::sqrt(dot(v, v));
+}
 
 }  // namespace hexsort::abstraction_detail

@@ -81,7 +81,8 @@ class Extender {
     if (kept.vertices.size() == out_.vertices.size()) return;
     for (std::size_t f = 0; f < out_.triangles.size(); ++f) {
       const Tri& t = out_.triangles[f];
-      kept.add_triangle({remap[t[0]], remap[t[1]], remap[t[2]]}, out_.sheet[f], out_.triangle_tet[f]);
+      kept.add_triangle({remap[t[0]], remap[t[1]], remap[t[2]]}, out_.sheet[f],
+                        out_.triangle_tet[f]);
     }
     out_ = std::move(kept);
   }
@@ -149,9 +150,9 @@ class Extender {
           if (k != w.slot_source && k != w.slot_target) continue;
           const int other = k == w.slot_source ? w.slot_target : w.slot_source;
           Tri face{(*c[0])[k], (*c[1])[k], (*c[0])[other]};
-          wall_faces_[face_key(face)].push_back(
-              {w.pair, {(*c[0])[w.slot_source], (*c[0])[w.slot_target]},
-               {(*c[1])[w.slot_source], (*c[1])[w.slot_target]}});
+          wall_faces_[face_key(face)].push_back({w.pair,
+                                                 {(*c[0])[w.slot_source], (*c[0])[w.slot_target]},
+                                                 {(*c[1])[w.slot_source], (*c[1])[w.slot_target]}});
         }
       }
     }
@@ -193,7 +194,8 @@ class Extender {
           const std::size_t segments = rail.closed ? n : (n > 0 ? n - 1 : 0);
           int count = 0;
           for (std::size_t i = 0; i < segments; ++i) {
-            const auto& owners = edge_prisms[edge_key(rail.vertices[i], rail.vertices[(i + 1) % n])];
+            const auto& owners =
+                edge_prisms[edge_key(rail.vertices[i], rail.vertices[(i + 1) % n])];
             count += std::any_of(owners.begin(), owners.end(), [x](int o) { return o != x; });
           }
           shared[k] = {-count, k};
@@ -234,8 +236,9 @@ class Extender {
     if (d[0] < 0) return face_centre(c, x);
     auto [it, fresh] = duct_centres_.try_emplace(edge_key(c[d[0]], c[d[1]]), -1);
     if (fresh)
-      it->second = out_.add_vertex(midpoint(a_.part_point(c[d[0]]), a_.part_point(c[d[1]])),
-                                   AbstractionVertexKind::kSectionCentre, {-1, -1}, {0, 0, 0}, {0, 0, 0}, x);
+      it->second =
+          out_.add_vertex(midpoint(a_.part_point(c[d[0]]), a_.part_point(c[d[1]])),
+                          AbstractionVertexKind::kSectionCentre, {-1, -1}, {0, 0, 0}, {0, 0, 0}, x);
     return it->second;
   }
 
@@ -244,9 +247,8 @@ class Extender {
     if (fresh) {
       Vec3 c{0, 0, 0};
       for (int v : a_.tets.tets[t]) c = add(c, a_.part_point(v));
-      it->second =
-          out_.add_vertex(scale(c, 0.25), AbstractionVertexKind::kTetCentre, {-1, -1}, {0, 0, 0},
-                          {0, 0, 0}, t);
+      it->second = out_.add_vertex(scale(c, 0.25), AbstractionVertexKind::kTetCentre, {-1, -1},
+                                   {0, 0, 0}, {0, 0, 0}, t);
     }
     return it->second;
   }
@@ -371,7 +373,9 @@ class Extender {
         moved = false;
         for (std::size_t k = 0; k < segs.size(); ++k) {
           if (used[k]) continue;
-          int other = segs[k][0] == path.back() ? segs[k][1] : segs[k][1] == path.back() ? segs[k][0] : -1;
+          int other = segs[k][0] == path.back()   ? segs[k][1]
+                      : segs[k][1] == path.back() ? segs[k][0]
+                                                  : -1;
           if (other < 0) continue;
           used[k] = 1;
           if (other != path.front()) {
@@ -426,20 +430,21 @@ class Extender {
       }
       return;
     }
-    for (std::size_t k = 1; k + 1 < n; ++k) out_.add_triangle({poly[0], poly[k], poly[k + 1]}, pair, t);
+    for (std::size_t k = 1; k + 1 < n; ++k)
+      out_.add_triangle({poly[0], poly[k], poly[k + 1]}, pair, t);
   }
 
   const Analysis& a_;
   SurfaceRelations rel_;
   Abstraction out_;
-  std::unordered_map<std::uint64_t, int> rungs_;                 // rung edge → vertex
-  std::unordered_map<FaceKey, int, FaceKeyHash> centres_;        // face → centroid vertex
-  std::unordered_map<std::uint64_t, int> duct_centres_;          // duct wall edge → vertex
-  std::unordered_map<int, int> tet_centres_;                     // tet → centroid vertex
+  std::unordered_map<std::uint64_t, int> rungs_;                   // rung edge → vertex
+  std::unordered_map<FaceKey, int, FaceKeyHash> centres_;          // face → centroid vertex
+  std::unordered_map<std::uint64_t, int> duct_centres_;            // duct wall edge → vertex
+  std::unordered_map<int, int> tet_centres_;                       // tet → centroid vertex
   std::unordered_map<FaceKey, SectionRef, FaceKeyHash> sections_;  // cross-section → prism, index
   std::unordered_map<FaceKey, std::vector<WallTrace>, FaceKeyHash> wall_faces_;
-  std::vector<std::vector<Wall>> walls_;                         // per prism
-  std::vector<std::array<int, 2>> duct_slots_;                   // per prism: shared wall slots
+  std::vector<std::vector<Wall>> walls_;        // per prism
+  std::vector<std::array<int, 2>> duct_slots_;  // per prism: shared wall slots
   std::vector<int> mid_pair_;  // per tet: the pair whose mid-mesh it carries, or -1
   std::vector<int> visited_;   // per tet: the last pair that reached it
 };

@@ -94,7 +94,7 @@ class MidMeshBuilder {
       std::vector<int> poly(3);
       for (int k = 0; k < 3; ++k)
         poly[k] = face_on_source ? rung_vertex(patch->pair, face[k], apex)
-                                : rung_vertex(patch->pair, apex, face[k]);
+                                 : rung_vertex(patch->pair, apex, face[k]);
       emit(std::move(poly), patch->pair, t);
       return;
     }
@@ -141,8 +141,8 @@ class MidMeshBuilder {
       auto [a, b] = x == pair.source ? edges[0] : edges[1];
       auto [c, d] = x == pair.source ? edges[1] : edges[0];
       const int q = patch->pair;
-      emit({rung_vertex(q, a, c), rung_vertex(q, a, d), rung_vertex(q, b, d), rung_vertex(q, b, c)}, q,
-           t);
+      emit({rung_vertex(q, a, c), rung_vertex(q, a, d), rung_vertex(q, b, d), rung_vertex(q, b, c)},
+           q, t);
       return;
     }
   }
@@ -155,6 +155,8 @@ class MidMeshBuilder {
 
 }  // namespace
 
-Abstraction build_midmeshes(const Analysis& analysis) { return MidMeshBuilder(analysis).run(); }
+Abstraction build_midmeshes(const Analysis& analysis) {
+  return MidMeshBuilder(analysis).run();
+}
 
 }  // namespace hexsort

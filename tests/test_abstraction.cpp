@@ -189,7 +189,8 @@ TEST(AbstractionBox, SheetReachesCentreLinesAtMidHeight) {
       EXPECT_NE(s.kind[edge_key_first(key)], AbstractionVertexKind::kRungMidpoint);
       EXPECT_NE(s.kind[edge_key_second(key)], AbstractionVertexKind::kRungMidpoint);
     }
-  auto [share, worst] = closeness(s, [](const Vec3& p) { return std::fabs(p[2] - 20.0); }, 0.1);
+  auto [share, worst] = closeness(
+      s, [](const Vec3& p) { return std::fabs(p[2] - 20.0); }, 0.1);
   EXPECT_GE(share, 0.95);
   EXPECT_LE(worst, 1.0);
   // It covers the middle section: beyond the mid-mesh, short of the side faces.
@@ -245,8 +246,8 @@ TEST(AbstractionPlate, OneSheetWithFourHoles) {
   }
   expect_clean(c.stages.raw, "raw");
   expect_clean(c.stages.smoothed, "smoothed");
-  auto [share, worst] =
-      closeness(c.stages.smoothed, [](const Vec3& p) { return std::fabs(p[2] - 2.0); }, 0.1);
+  auto [share, worst] = closeness(
+      c.stages.smoothed, [](const Vec3& p) { return std::fabs(p[2] - 2.0); }, 0.1);
   EXPECT_GE(share, 0.95);
   EXPECT_LE(worst, 0.5);
   expect_thickness(c.stages.smoothed, 4.0, 0.05);
@@ -383,7 +384,8 @@ TEST_F(AbstractionFiles, ShellInpReadByMeshioWithNodalThickness) {
           "        elements[k] = sum(thick[int(i) + 1] for i in e) / 3.0\n"
           "        k += 1\n"
           "sets = sorted(m.cell_sets.keys())\n"
-          "print(len(m.points), tris, other, len(thick), min(elements), max(elements), ' '.join(sets))\n";
+          "print(len(m.points), tris, other, len(thick), min(elements), max(elements), ' "
+          "'.join(sets))\n";
   }
   // Must fail, not skip, when Debian's python3 or meshio is missing.
   ASSERT_TRUE(fs::exists("/usr/bin/python3")) << "/usr/bin/python3 is required";
@@ -428,7 +430,7 @@ TEST_F(AbstractionFiles, CliWritesAbstractionReportAndStages) {
   const std::string in = std::string(HEXSORT_DATA_DIR) + "/" + kPlate;
   const std::string bin = HEXSORT_BINARY;
   RunResult r = run(bin + " abstract -q " + in + " -o " + path("plate.vtu") + " --report " +
-              path("r.json") + " --stages " + path("st"));
+                    path("r.json") + " --stages " + path("st"));
   ASSERT_EQ(r.code, 0) << r.out;
   std::ifstream f(path("r.json"));
   nlohmann::json j = nlohmann::json::parse(f);
