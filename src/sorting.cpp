@@ -9,6 +9,7 @@
 #include <unordered_set>
 
 #include "geometry.h"
+#include "union_find.h"
 
 namespace hexsort {
 
@@ -39,20 +40,6 @@ const char* patch_kind_name(PatchKind kind) {
 }
 
 namespace {
-
-struct UnionFind {
-  std::vector<int> parent;
-  explicit UnionFind(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
-  int find(int x) {
-    while (parent[x] != x) x = parent[x] = parent[parent[x]];
-    return x;
-  }
-  void unite(int a, int b) {
-    a = find(a);
-    b = find(b);
-    if (a != b) parent[std::max(a, b)] = std::min(a, b);  // smallest index is the root
-  }
-};
 
 int local_index(const Tet& t, int v) {
   for (int i = 0; i < 4; ++i)

@@ -89,9 +89,8 @@ int SurfaceEditor::opposite(int a, int b) const {
   return -1;
 }
 
-bool SurfaceEditor::flip(int a, int b) {
-  if (locked_[a] || locked_[b] || is_feature(a, b)) return false;
-  int fab = -1, fba = -1, c = -1, d = -1;
+bool SurfaceEditor::edge_triangles(int a, int b, int& fab, int& fba, int& c, int& d) const {
+  fab = fba = c = d = -1;
   for (int f : fans_[a]) {
     const Tri& t = mesh_.triangles[f];
     for (int k = 0; k < 3; ++k) {
@@ -99,7 +98,13 @@ bool SurfaceEditor::flip(int a, int b) {
       if (t[k] == b && t[(k + 1) % 3] == a) fba = f, d = t[(k + 2) % 3];
     }
   }
-  if (fab < 0 || fba < 0 || c == d) return false;
+  return fab >= 0 && fba >= 0;
+}
+
+bool SurfaceEditor::flip(int a, int b) {
+  if (locked_[a] || locked_[b] || is_feature(a, b)) return false;
+  int fab, fba, c, d;
+  if (!edge_triangles(a, b, fab, fba, c, d) || c == d) return false;
   for (int u : ring(c))
     if (u == d) return false;  // (c, d) already an edge
   const Vec3 &pa = mesh_.vertices[a], &pb = mesh_.vertices[b], &pc = mesh_.vertices[c],
@@ -216,15 +221,8 @@ bool SurfaceEditor::collapse(int from, int to) {
 
 bool SurfaceEditor::split(int a, int b) {
   if (locked_[a] || locked_[b]) return false;
-  int fab = -1, fba = -1, c = -1, d = -1;
-  for (int f : fans_[a]) {
-    const Tri& t = mesh_.triangles[f];
-    for (int k = 0; k < 3; ++k) {
-      if (t[k] == a && t[(k + 1) % 3] == b) fab = f, c = t[(k + 2) % 3];
-      if (t[k] == b && t[(k + 1) % 3] == a) fba = f, d = t[(k + 2) % 3];
-    }
-  }
-  if (fab < 0 || fba < 0) return false;
+  int fab, fba, c, d;
+  if (!edge_triangles(a, b, fab, fba, c, d)) return false;
   const int m = static_cast<int>(mesh_.vertices.size());
   mesh_.vertices.push_back(scale(add(mesh_.vertices[a], mesh_.vertices[b]), 0.5));
   fans_.emplace_back();

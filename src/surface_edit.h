@@ -49,6 +49,8 @@ class SurfaceEditor {
 
  private:
   bool is_feature(int a, int b) const;
+  // The triangles (a, b, c) and (b, a, d) of edge (a, b); false when either is missing.
+  bool edge_triangles(int a, int b, int& fab, int& fba, int& c, int& d) const;
   int feature_degree(int v) const;
   std::vector<int> ring(int v) const;  // neighbouring vertices
   // Triangles around v (alive only).
