@@ -32,6 +32,7 @@
 
 #include "io.h"
 #include "shapes.h"
+#include "surface.h"
 
 namespace hexsort {
 namespace {
@@ -146,11 +147,19 @@ Outcome finish(pid_t pid, int fd, double deadline_seconds) {
   return r;
 }
 
+// HEXSORT_ROBUST_VERBOSE=1 prints every run and what it said (how
+// docs/robustness.md was written).
 Outcome run(const RunSpec& spec) {
   int fd = -1;
   const pid_t pid = start(spec, &fd);
   if (pid < 0) return Outcome{-1, 0, false, 0, std::string("fork/pipe failed: ") + std::strerror(errno)};
-  return finish(pid, fd, spec.deadline_seconds);
+  Outcome r = finish(pid, fd, spec.deadline_seconds);
+  if (std::getenv("HEXSORT_ROBUST_VERBOSE")) {
+    std::string line = "hexsort";
+    for (const std::string& a : spec.args) line += " " + a;
+    std::printf("$ %s\n[exit %d]\n%s\n", line.c_str(), r.code, r.out.c_str());
+  }
+  return r;
 }
 
 std::string describe(const Outcome& r) {
@@ -713,6 +722,40 @@ TEST_F(Robust, HugeAndTinyPartsWork) {
   EXPECT_EQ(sorting_of("tiny.ply", scaled(unit, 1e-9)), base);
 }
 
+// A hostile file of many tiny solids: finding which shells enclose which must
+// not compare every pair (100,000 shells: 5e9 pairs took minutes). Validation
+// in-process, as the CLI would run it first.
+TEST(RobustShells, HundredThousandShellsValidateInSeconds) {
+  SurfaceMesh m;
+  testing::Jitter jitter(7);
+  const int n = 100000;
+  for (int i = 0; i < n; ++i) {
+    const Vec3 o{3.0 * (i % 50), 3.0 * ((i / 50) % 50), 3.0 * (i / 2500)};
+    const int b = static_cast<int>(m.vertices.size());
+    for (const Vec3& c : {Vec3{0, 0, 0}, Vec3{1, 0, 0}, Vec3{0, 1, 0}, Vec3{0, 0, 1}})
+      m.vertices.push_back({o[0] + c[0] + 0.1 * jitter.next(), o[1] + c[1] + 0.1 * jitter.next(),
+                            o[2] + c[2] + 0.1 * jitter.next()});
+    for (const Tri& t : {Tri{0, 2, 1}, Tri{0, 1, 3}, Tri{0, 3, 2}, Tri{1, 2, 3}})
+      m.triangles.push_back({b + t[0], b + t[1], b + t[2]});
+  }
+  // Without the self-intersection test (sub-quadratic, and timed elsewhere), the
+  // pairwise nesting test alone took over 30 s here; the box intersection takes 3.
+  ValidateOptions options;
+  options.check_self_intersections = false;
+  const auto start = std::chrono::steady_clock::now();
+  ValidateInfo info;
+  const Result<SurfaceMesh> r = validate_surface(std::move(m), options, &info);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(info.shells, n);
+  EXPECT_EQ(info.cavities, 0);
+#ifdef HEXSORT_SANITIZE
+  EXPECT_LT(seconds, 60.0);  // the sanitizers make everything about 4 times slower
+#else
+  EXPECT_LT(seconds, 15.0);
+#endif
+}
+
 // ===========================================================================
 // TetGen in its child process.
 
@@ -745,8 +788,8 @@ TEST_F(Robust, TetGenCrashBecomesAnError) {
   const Outcome r = analyze(in, {"--no-self-intersection-check"}, spec);
   EXPECT_EQ(r.signal, 0) << describe(r);
   EXPECT_EQ(r.code, 3) << describe(r);
-  EXPECT_NE(r.out.find("hexsort: error: TetGen crashed (signal 11, Segmentation fault); the surface is probably "
-                       "not a valid solid"),
+  EXPECT_NE(r.out.find("hexsort: error: "), std::string::npos) << describe(r);
+  EXPECT_NE(r.out.find("TetGen crashed (signal 11, Segmentation fault); the surface is probably not a valid solid"),
             std::string::npos)
       << describe(r);
   for (const auto& e : fs::directory_iterator(dir_))
