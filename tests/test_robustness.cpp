@@ -857,6 +857,18 @@ TEST_F(Robust, OutputsNeverReplaceTheInput) {
     EXPECT_EQ(r.code, 2) << target << ": " << describe(r);
   }
   EXPECT_EQ(read_file(in), before);
+  // `abstract -o` as well (an .obj input, since .obj is an abstraction format).
+  const std::string obj_in = put("part.obj", obj(small_box()));
+  const std::string obj_before = read_file(obj_in);
+  fs::create_symlink(obj_in, path("link.obj"));
+  for (const std::string& target : {obj_in, path("link.obj")}) {
+    RunSpec spec;
+    spec.args = {"abstract", obj_in, "-q", "-o", target};
+    const Outcome r = run(spec);
+    EXPECT_EQ(r.code, 2) << target << ": " << describe(r);
+    EXPECT_NE(r.out.find("the output would overwrite the input"), std::string::npos) << r.out;
+  }
+  EXPECT_EQ(read_file(obj_in), obj_before);
 }
 
 // A full disk, simulated by a file-size limit: the first stage file cannot be
