@@ -167,6 +167,32 @@ Result<SurfaceMesh> validate(SurfaceMesh mesh, const ValidateOptions& options,
                               point_text(p));
     }
   }
+  // Magnitudes the exact predicates (here and in TetGen) evaluate without overflow
+  // or underflow: their determinants raise coordinate differences to the fifth
+  // power. Parts of 1e9 or 1e-9 are far inside; beyond, lengths like 1e200 would
+  // overflow and read as degenerate triangles.
+  {
+    constexpr double kMaxCoordinate = 1e60;
+    constexpr double kMinExtent = 1e-60;
+    Vec3 lo{0, 0, 0}, hi{0, 0, 0};
+    for (std::size_t v = 0; v < nv; ++v) {
+      const Vec3& p = mesh.vertices[v];
+      for (std::size_t d = 0; d < 3; ++d) {
+        if (std::abs(p[d]) > kMaxCoordinate) {
+          return Status::BadInput("vertex " + std::to_string(v) + " at " + point_text(p) +
+                                  " is beyond 1e60 from the origin, outside the range hexsort computes in "
+                                  "(rescale the part)");
+        }
+        lo[d] = v == 0 ? p[d] : std::min(lo[d], p[d]);
+        hi[d] = v == 0 ? p[d] : std::max(hi[d], p[d]);
+      }
+    }
+    const double extent = std::max({hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]});
+    if (extent > 0.0 && extent < kMinExtent) {
+      return Status::BadInput("the part is " + num(extent) +
+                              " across, below 1e-60, outside the range hexsort computes in (rescale the part)");
+    }
+  }
   if (nv > static_cast<std::size_t>(INT32_MAX) || nt > static_cast<std::size_t>(INT32_MAX / 3)) {
     return Status::Internal("surface is larger than 32-bit indices can address");
   }

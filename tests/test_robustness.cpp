@@ -756,6 +756,21 @@ TEST(RobustShells, HundredThousandShellsValidateInSeconds) {
 #endif
 }
 
+// Far beyond any part, squared lengths would overflow (1e200) or underflow
+// (1e-200): refused as out of range, not misread as degenerate triangles.
+TEST_F(Robust, CoordinatesOutOfRange) {
+  const SurfaceMesh unit = small_box();
+  const std::string huge = put("e200.ply", scaled(unit, 1e199));
+  expect_bad_input(analyze(huge), huge + ": vertex ");
+  const Outcome r = analyze(huge);
+  EXPECT_NE(r.out.find("is beyond 1e60 from the origin, outside the range hexsort computes in (rescale the part)"),
+            std::string::npos)
+      << r.out;
+  const std::string tiny = put("em200.ply", scaled(unit, 1e-201));
+  expect_bad_input(analyze(tiny), tiny + ": the part is 1e-200 across, below 1e-60, outside the range hexsort "
+                                         "computes in (rescale the part)");
+}
+
 // ===========================================================================
 // TetGen in its child process.
 
