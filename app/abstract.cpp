@@ -21,6 +21,7 @@ struct AbstractOptions {
   CommonOptions common;
   std::string output;
   SmoothOptions smooth;
+  bool no_projection = false;
 };
 
 bool same_file(const std::string& a, const std::string& b) {
@@ -65,15 +66,17 @@ Command add_abstract_command(CLI::App& app) {
   cmd->add_option("--smooth-alpha", options->smooth.alpha,
                   "HC smoothing: pull towards the original positions (default 0.1)")
       ->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--smooth-beta", options->smooth.beta,
+                  "HC smoothing: weight of a vertex's own correction (default 0.5; below 0.5 "
+                  "HC amplifies the zig-zag it should remove)")
+      ->check(CLI::Range(0.5, 1.0));
   cmd->add_option("--smooth-reach", options->smooth.curve_reach,
                   "HC smoothing: centre-line and boundary vertices average this many curve "
                   "neighbours each way (default 4)")
       ->check(CLI::Range(1, 1000));
-  cmd->add_flag("!--no-centre-line-projection", options->smooth.project_centre_lines,
-                "HC smoothing: do not move centre lines onto the planes of their sheets");
-  cmd->add_option("--smooth-beta", options->smooth.beta,
-                  "HC smoothing: weight of a vertex's own correction (default 0.5)")
-      ->check(CLI::Range(0.0, 1.0));
+  cmd->add_flag("--no-centre-line-projection", options->no_projection,
+                "HC smoothing: leave centre lines where the curve smoothing puts them, not on "
+                "the plane of the one sheet that reaches them");
   return [cmd, options]() -> int {
     if (!cmd->parsed()) return -1;
     const AbstractOptions& o = *options;
@@ -89,6 +92,7 @@ Command add_abstract_command(CLI::App& app) {
     if (po.progress) po.progress("abstraction", -1.0);
     AbstractionOptions ao;
     ao.smooth = o.smooth;
+    ao.smooth.project_centre_lines = !o.no_projection;
     auto abstraction = build_abstraction(*analysis, ao);
     if (!abstraction.ok()) return fail(abstraction.status());
     double seconds = 0;
@@ -103,7 +107,7 @@ Command add_abstract_command(CLI::App& app) {
                                           {"alpha", o.smooth.alpha},
                                           {"beta", o.smooth.beta},
                                           {"curve_reach", o.smooth.curve_reach},
-                                          {"project_centre_lines", o.smooth.project_centre_lines}};
+                                          {"project_centre_lines", !o.no_projection}};
     for (const auto& [name, s] : abstraction->timings) {
       report["timings"][name] = s;
       report["timings"]["total"] = report["timings"]["total"].get<double>() + s;
