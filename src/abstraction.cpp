@@ -253,6 +253,11 @@ AbstractionStats abstraction_stats(const Abstraction& a) {
   st.vertices = static_cast<int>(nv);
   st.triangles = static_cast<int>(nf);
   for (auto k : a.kind) st.kinds[static_cast<int>(k)]++;
+  {
+    std::vector<int> tets(a.triangle_tet);
+    std::sort(tets.begin(), tets.end());
+    st.tets = static_cast<int>(std::unique(tets.begin(), tets.end()) - tets.begin());
+  }
   // Bounding box, areas, zero-area triangles.
   Vec3 lo{0, 0, 0}, hi{0, 0, 0};
   for (std::size_t v = 0; v < nv; ++v)
@@ -377,6 +382,7 @@ nlohmann::json abstraction_report(const Abstraction& a) {
   r["nonmanifold_edges"] = st.nonmanifold_edges;
   r["boundary_edges"] = st.boundary_edges;
   r["area"] = st.area;
+  r["tets"] = st.tets;
   r["nonmanifold_edges_off_centre_lines"] = st.nonmanifold_off_centre_line;
   r["zero_area_triangles"] = st.zero_area_triangles;
   r["duplicate_vertices"] = st.duplicate_vertices;

@@ -178,6 +178,7 @@ struct AbstractionStats {
   double max_normal_angle_degrees = 0.0;  // over the edges two triangles of one sheet share
   int orientation_conflicts = 0;          // such edges traversed the same way by both
   std::array<int, 3> kinds{};             // vertex counts per AbstractionVertexKind
+  int tets = 0;  // distinct tets the triangles lie in (for a mid-mesh: its polygons)
   struct Sheet {
     int id = -1;
     int triangles = 0, vertices = 0, components = 0;
