@@ -44,6 +44,10 @@ int main(int argc, char** argv) {
     }
     const double sorting = out["median_seconds"]["sorting"], delaunay = out["median_seconds"]["delaunay"];
     out["sorting_over_delaunay"] = sorting / delaunay;
+    // Issue 3's budget: preparation + repair against one tetrahedralization.
+    double prepare = out["median_seconds"].value("prepare", 0.0);
+    double repair = out["median_seconds"].value("repair", 0.0);
+    out["prepare_repair_over_delaunay"] = (prepare + repair) / delaunay;
     std::printf("%s\n", out.dump().c_str());
   }
   return 0;
