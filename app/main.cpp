@@ -3,9 +3,11 @@
 #include <vector>
 
 #include "common.h"
+#include "io.h"
 
 int main(int argc, char** argv) {
   using namespace hexsort::cli;
+  hexsort::remove_temporaries_on_signals();  // Ctrl-C mid-write leaves no temporary file
   CLI::App app{"hexsort: block-structured hex meshes and 2D abstractions of closed surfaces, by "
                "sorting a constrained Delaunay tetrahedralization.\nExit codes: 0 ok, 1 bad input, "
                "2 usage, 3 internal failure."};

@@ -52,9 +52,9 @@ std::size_t memory_limit(const DelaunayOptions& options) {
 
 [[noreturn]] void run_child(int fd, const SurfaceMesh& surface, const DelaunayOptions& options) {
   // A crash in TetGen ends the child by its signal, the same in every build:
-  // default handlers (no sanitizer report for the uninstrumented library) and
-  // no core file.
-  for (int sig : {SIGSEGV, SIGBUS, SIGFPE, SIGILL}) signal(sig, SIG_DFL);
+  // default handlers (no sanitizer report for the uninstrumented library, none
+  // of the parent's clean-up handlers) and no core file.
+  for (int sig : {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGINT, SIGTERM, SIGHUP}) signal(sig, SIG_DFL);
   rlimit no_core{0, 0};
   setrlimit(RLIMIT_CORE, &no_core);
 #ifndef HEXSORT_SANITIZE

@@ -36,4 +36,10 @@ Status write_cells(const std::string& path, const CellMesh& mesh);
 // `path` when `write` succeeded and the stream is good; otherwise removes it.
 Status write_atomically(const std::string& path, const std::function<Status(std::ostream&)>& write);
 
+// Installs handlers for SIGINT, SIGTERM and SIGHUP that remove the temporaries
+// write_atomically is writing, then end the process by the same signal: an
+// interrupted run leaves neither a partial file nor a temporary (SIGKILL cannot
+// be caught: it may leave the hidden temporary, never a partial target).
+void remove_temporaries_on_signals();
+
 }  // namespace hexsort

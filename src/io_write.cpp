@@ -10,6 +10,7 @@
 // have (0,1,2) counter-clockwise seen from (3,4,5). The .msh and .inp writers
 // therefore swap corners 1<->2 and 4<->5 of every wedge, as meshio does.
 #include <fcntl.h>
+#include <signal.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -644,7 +645,51 @@ Status write_inp(std::ostream& os, const CellMesh& mesh, const DataShape& shape)
   return Status::Ok();
 }
 
+// Temporaries being written, for the signal handler: fixed slots of atomic
+// pointers (async-signal-safe to read), each owned by one write_atomically call.
+constexpr std::size_t kTemporarySlots = 16;
+std::atomic<const char*> g_temporaries[kTemporarySlots];
+
+// Registers `path` for removal on SIGINT/SIGTERM/SIGHUP while it lives.
+class TemporaryGuard {
+ public:
+  explicit TemporaryGuard(const std::string& path) {
+    for (std::size_t i = 0; i < kTemporarySlots; ++i) {
+      const char* empty = nullptr;
+      if (g_temporaries[i].compare_exchange_strong(empty, path.c_str())) {
+        slot_ = i;
+        return;
+      }
+    }
+  }
+  ~TemporaryGuard() {
+    if (slot_ < kTemporarySlots) g_temporaries[slot_].store(nullptr);
+  }
+  TemporaryGuard(const TemporaryGuard&) = delete;
+  TemporaryGuard& operator=(const TemporaryGuard&) = delete;
+
+ private:
+  std::size_t slot_ = kTemporarySlots;
+};
+
+extern "C" void remove_temporaries_and_die(int sig) {
+  for (auto& slot : g_temporaries) {
+    if (const char* path = slot.load()) ::unlink(path);
+  }
+  ::signal(sig, SIG_DFL);
+  ::raise(sig);
+}
+
 }  // namespace
+
+void remove_temporaries_on_signals() {
+  for (int sig : {SIGINT, SIGTERM, SIGHUP}) {
+    struct sigaction action {};
+    action.sa_handler = remove_temporaries_and_die;
+    sigemptyset(&action.sa_mask);
+    ::sigaction(sig, &action, nullptr);
+  }
+}
 
 Status write_atomically(const std::string& path, const std::function<Status(std::ostream&)>& write) {
   std::string tmp;
@@ -675,6 +720,7 @@ Status write_atomically(const std::string& path, const std::function<Status(std:
     tmp = (dir / ("." + target.filename().string() + ".tmp." + std::to_string(::getpid()) + "." +
                   std::to_string(counter.fetch_add(1))))
               .string();
+    const TemporaryGuard guard(tmp);  // registered before it exists: a signal now removes nothing
     fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
     if (fd < 0) {
       const int err = errno;

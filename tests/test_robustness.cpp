@@ -949,6 +949,42 @@ TEST_F(Robust, KilledMidWriteLeavesNoPartialFile) {
     EXPECT_EQ(fs::path(t).filename().string().rfind(".tets.vtu.tmp.", 0), 0u) << t;
 }
 
+// Interrupted (SIGINT, SIGTERM) while writing tets.vtu: the handler removes the
+// temporary and the run ends by that signal; the earlier file stays.
+TEST_F(Robust, InterruptedMidWriteLeavesNothing) {
+  const std::string in = put("tube.stl", testing::tube_surface(15, 25, 60, 1.0));
+  ASSERT_EQ(analyze(in).code, 0);
+  const std::string complete = read_file(path("stages/tets.vtu"));
+  for (int sig : {SIGINT, SIGTERM}) {
+    SCOPED_TRACE(strsignal(sig));
+    RunSpec spec;
+    spec.args = {"analyze", in, "-q", "--stages", path("stages")};
+    int fd = -1;
+    const pid_t pid = start(spec, &fd);
+    ASSERT_GT(pid, 0);
+    bool sent = false;
+    const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(240);
+    while (!sent && std::chrono::steady_clock::now() < give_up) {
+      if (!temporaries(path("stages")).empty()) {
+        ::kill(pid, sig);  // the main process only, as a terminal's Ctrl-C would reach it
+        sent = true;
+        break;
+      }
+      int status = 0;
+      if (::waitpid(pid, &status, WNOHANG) == pid) {
+        ::close(fd);
+        FAIL() << "the run ended before a temporary file was seen";
+      }
+      std::this_thread::sleep_for(std::chrono::microseconds(200));
+    }
+    const Outcome r = finish(pid, fd, 60);
+    ASSERT_TRUE(sent) << describe(r);
+    EXPECT_EQ(r.signal, sig) << describe(r);
+    EXPECT_EQ(read_file(path("stages/tets.vtu")), complete) << "tets.vtu was replaced by a partial file";
+    EXPECT_TRUE(temporaries(path("stages")).empty()) << temporaries(path("stages")).front();
+  }
+}
+
 // ===========================================================================
 // Determinism.
 
