@@ -23,6 +23,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
@@ -336,6 +337,13 @@ class Robust : public ::testing::Test {
       return json::object();
     }
     return json::parse(f);
+  }
+
+  // Name -> contents of the four stage files (empty when missing).
+  std::map<std::string, std::string> stage_files() const {
+    std::map<std::string, std::string> files;
+    for (const char* f : {"tets.vtu", "prisms.vtu", "patches.vtu", "rails.vtu"}) files[f] = read_file(dir_ / "stages" / f);
+    return files;
   }
 
   // Files in `folder` whose name marks them as temporaries of write_atomically.
@@ -911,15 +919,14 @@ TEST_F(Robust, FullDiskLeavesNoPartialFile) {
   EXPECT_EQ(names, std::set<std::string>{"tets.vtu"});
 }
 
-// Killed (SIGKILL) while writing tets.vtu: the target is never partial; it is
-// the earlier complete file. Only write_atomically's hidden temporary remains,
-// which no reader of tets.vtu sees.
+// Killed (SIGKILL) while writing a stage file: no target is ever partial; each
+// is the earlier complete file or its identical successor. Only
+// write_atomically's hidden temporary may remain, which no reader of the target sees.
 TEST_F(Robust, KilledMidWriteLeavesNoPartialFile) {
   const std::string in = put("tube.stl", testing::tube_surface(15, 25, 60, 1.0));
   ASSERT_EQ(analyze(in).code, 0);
-  const std::string complete = read_file(path("stages/tets.vtu"));
-  ASSERT_GT(complete.size(), 1000000u);
-  ASSERT_NE(complete.find("</VTKFile>"), std::string::npos);
+  const std::map<std::string, std::string> complete = stage_files();
+  ASSERT_GT(complete.at("tets.vtu").size(), 1000000u);
   RunSpec spec;
   spec.args = {"analyze", in, "-q", "--stages", path("stages")};
   int fd = -1;
@@ -944,17 +951,20 @@ TEST_F(Robust, KilledMidWriteLeavesNoPartialFile) {
   const Outcome r = finish(pid, fd, 30);
   ASSERT_TRUE(killed) << describe(r);
   EXPECT_EQ(r.signal, SIGKILL) << describe(r);
-  EXPECT_EQ(read_file(path("stages/tets.vtu")), complete) << "tets.vtu was replaced by a partial file";
-  for (const std::string& t : temporaries(path("stages")))
-    EXPECT_EQ(fs::path(t).filename().string().rfind(".tets.vtu.tmp.", 0), 0u) << t;
+  // Each stage file is the earlier one or its (identical) successor, never partial.
+  EXPECT_TRUE(stage_files() == complete) << "a stage file was replaced by a partial one";
+  for (const std::string& t : temporaries(path("stages"))) {
+    const std::string name = fs::path(t).filename().string();
+    EXPECT_TRUE(name[0] == '.' && complete.count(name.substr(1, name.find(".tmp.") - 1))) << t;
+  }
 }
 
-// Interrupted (SIGINT, SIGTERM) while writing tets.vtu: the handler removes the
-// temporary and the run ends by that signal; the earlier file stays.
+// Interrupted (SIGINT, SIGTERM) while writing a stage file: the handler removes
+// the temporary and the run ends by that signal; the earlier files stay.
 TEST_F(Robust, InterruptedMidWriteLeavesNothing) {
   const std::string in = put("tube.stl", testing::tube_surface(15, 25, 60, 1.0));
   ASSERT_EQ(analyze(in).code, 0);
-  const std::string complete = read_file(path("stages/tets.vtu"));
+  const std::map<std::string, std::string> complete = stage_files();
   for (int sig : {SIGINT, SIGTERM}) {
     SCOPED_TRACE(strsignal(sig));
     RunSpec spec;
@@ -980,7 +990,7 @@ TEST_F(Robust, InterruptedMidWriteLeavesNothing) {
     const Outcome r = finish(pid, fd, 60);
     ASSERT_TRUE(sent) << describe(r);
     EXPECT_EQ(r.signal, sig) << describe(r);
-    EXPECT_EQ(read_file(path("stages/tets.vtu")), complete) << "tets.vtu was replaced by a partial file";
+    EXPECT_TRUE(stage_files() == complete) << "a stage file was replaced by a partial one";
     EXPECT_TRUE(temporaries(path("stages")).empty()) << temporaries(path("stages")).front();
   }
 }
