@@ -30,10 +30,11 @@ test: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
 
 # The whole suite under AddressSanitizer + UndefinedBehaviorSanitizer (g++, -O1,
-# assertions on), in its own tree.
+# our assertions on), in its own tree. CGAL's internal checks stay off as in
+# Release (CGAL_NDEBUG): they multiply the time of its re-meshing several times.
 test-asan: deps
 	@cmake -S . -B $(ASAN_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Asan -DHEXSORT_SANITIZE=ON \
-	  -DCMAKE_CXX_FLAGS_ASAN="-O1 -g" -DCMAKE_C_FLAGS_ASAN="-O1 -g" >/dev/null
+	  -DCMAKE_CXX_FLAGS_ASAN="-O1 -g -DCGAL_NDEBUG" -DCMAKE_C_FLAGS_ASAN="-O1 -g" >/dev/null
 	@cmake --build $(ASAN_BUILD) -j $(JOBS)
 	cd $(ASAN_BUILD) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1 \
 	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 ctest --output-on-failure -j $(JOBS)
