@@ -104,6 +104,10 @@ Status run_stages(Analysis& a, SurfaceMesh surface, const PipelineOptions& optio
   if (a.repair_info.rounds > 0 || !a.repair_info.repairs.empty()) {
     a.surface = std::move(r->surface);
     a.features = find_feature_edges(a.surface, options.resize.feature_angle_degrees);
+    // How far preparation and repair moved the surface, both ways.
+    a.repair_info.distance_to_input = relative_surface_distance(a.input_surface, a.surface);
+  } else {
+    a.repair_info.distance_to_input = a.resize_info.hausdorff;
   }
   a.tets = std::move(r->tets);
   a.sorting = std::move(r->sorting);

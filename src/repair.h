@@ -31,6 +31,9 @@ struct RepairInfo {
   double delaunay_seconds = 0;  // the first tetrahedralization
   double sorting_seconds = 0;   // the first sorting
   double repair_seconds = 0;    // everything else: edits, later rounds, discards
+  // Two-sided distance between the input and the surface sorted in the end,
+  // over the input's bounding-box diagonal (filled by the pipeline).
+  double distance_to_input = 0;
 };
 
 // The result of the loop: the surface it ended with and its sorting.

@@ -72,6 +72,9 @@ TEST_F(Cli, AnalyzeBoxWritesReportAndStages) {
   EXPECT_TRUE(j["timings"].contains("delaunay"));
   EXPECT_TRUE(j["timings"].contains("sorting"));
   EXPECT_TRUE(j["timings"].contains("total"));
+  EXPECT_TRUE(j["timings"].contains("repair"));
+  EXPECT_EQ(j["repair_rounds"], 0);  // the box is clean: nothing to repair
+  EXPECT_EQ(j["surface"]["distance_to_input_relative"], 0.0);
   for (const char* f : {"tets.vtu", "prisms.vtu", "patches.vtu", "rails.vtu"})
     EXPECT_TRUE(fs::exists(dir_ / "st" / f)) << f;
   // Nothing but the outputs: no temporary file left behind.
@@ -107,6 +110,20 @@ TEST_F(Cli, SameInputSameStageFiles) {
     sb << b.rdbuf();
     EXPECT_EQ(sa.str(), sb.str()) << f;
   }
+}
+
+TEST_F(Cli, RepairedTubeStaysCloseToItsInput) {
+  std::string in = write("tube.stl", testing::tube_surface(15, 25, 60, 1.5, 1, 0.2));
+  ASSERT_EQ(run("analyze " + in + " --report " + path("r.json") + " -q").code, 0);
+  std::ifstream f(path("r.json"));
+  nlohmann::json j = nlohmann::json::parse(f);
+  EXPECT_GE(j["repair_rounds"].get<int>(), 1);
+  EXPECT_FALSE(j["repairs"].empty());
+  const double d = j["surface"]["distance_to_input_relative"];
+  EXPECT_GT(d, 0.0);
+  EXPECT_LT(d, 1e-3);  // within 0.1% of the bounding-box diagonal
+  EXPECT_EQ(j["prisms"]["loop"], 2);
+  EXPECT_EQ(j["patches"]["total"], 6);
 }
 
 TEST_F(Cli, UsageErrorsExitTwo) {
