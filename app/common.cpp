@@ -51,11 +51,12 @@ void add_common_options(CLI::App* cmd, CommonOptions& o) {
   cmd->add_option("--feature-angle", o.feature_angle,
                   "feature edges: normals of their two triangles differ by more than DEG degrees "
                   "(default 30)")
+      ->check(kFinite)
       ->check(CLI::Range(0.0, 180.0));
   CLI::Option* size = cmd->add_option(
       "--size", o.size, "re-mesh the surface at edge length H before the tetrahedralization, "
                         "whether or not the automatic rule asks for it");
-  size->check(CLI::PositiveNumber);
+  size->check(kFinite)->check(CLI::PositiveNumber);
   cmd->add_flag("--no-resize", o.no_resize, "never re-mesh the surface")->excludes(size);
   cmd->add_flag("--no-repair", o.no_repair,
                 "no degeneracy repair: sort the first tetrahedralization as it is");

@@ -854,7 +854,9 @@ TEST_F(Robust, OptionValuesOutOfRangeAreUsageErrors) {
                                        {"--timeout", "inf"},
                                        {"--memory-limit", "0"},
                                        {"--memory-limit", "nan"},
-                                       {"--feature-angle", "-1"}}) {
+                                       {"--feature-angle", "-1"},
+                                       {"--feature-angle", "nan"},
+                                       {"--size", "nan"}}) {
     const Outcome r = analyze(in, bad);
     EXPECT_EQ(r.code, 2) << bad[0] << ' ' << bad[1] << ": " << describe(r);
     EXPECT_FALSE(fs::exists(path("report.json")));
