@@ -86,6 +86,14 @@ Command add_abstract_command(CLI::App& app) {
                                 "' (expected .vtu, .obj, .inp or .msh)"));
     if (same_file(o.common.input, o.output))
       return fail(Status::Usage(o.output + ": the output would overwrite the input"));
+    {
+      // Fail before the pipeline runs rather than after.
+      std::error_code ec;
+      const fs::path dir = fs::path(o.output).parent_path();
+      if (!dir.empty() && !fs::is_directory(dir, ec))
+        return fail(Status::BadInput(o.output + ": cannot write: folder '" + dir.string() +
+                                     "' does not exist"));
+    }
     PipelineOptions po = pipeline_options(o.common);
     auto analysis = analyze_file(o.common.input, po);
     if (!analysis.ok()) return fail(analysis.status());

@@ -29,7 +29,7 @@ class MidMeshBuilder {
   }
 
  private:
-  // The extrusion patch's partner and pair, or -1 when `p` is not an extrusion patch.
+  // Patch p when it is an extrusion patch with a partner, else nullptr.
   const Patch* extrusion(int p) const {
     if (p < 0) return nullptr;
     const Patch& patch = a_.sorting.patches[p];
@@ -52,9 +52,10 @@ class MidMeshBuilder {
   void emit(std::vector<int> poly, int sheet, int tet) {
     Vec3 n{0, 0, 0}, dir{0, 0, 0};
     const std::size_t k = poly.size();
+    const Vec3 o = out_.vertices[poly[0]];
     for (std::size_t i = 0; i < k; ++i) {
-      const Vec3& p = out_.vertices[poly[i]];
-      const Vec3& q = out_.vertices[poly[(i + 1) % k]];
+      const Vec3 p = sub(out_.vertices[poly[i]], o);
+      const Vec3 q = sub(out_.vertices[poly[(i + 1) % k]], o);
       n = add(n, cross(p, q));
       dir = add(dir, out_.rung_vector[poly[i]]);
     }
