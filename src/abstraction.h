@@ -90,17 +90,24 @@ Abstraction build_midmeshes(const Analysis& analysis);
 // enters gets the polygon bounded by the sheet's traces on its faces:
 //   * on a cross-section of a prism with a side wall facing the pair: the
 //     segment from the midpoint of the wall's rung to the section's centroid;
+//   * on a face of that side wall: the segment between the wall's rungs in the
+//     two cross-sections of its 54-tet (from the prism's slots, so a rail
+//     vertex off the patch, where a rail folds into an edge patch, still counts);
 //   * on any other face: the segment joining its two rungs, or, on a face with
 //     no exposed edge and one rung, the segment from that rung to the centroid.
 // The traces of a face depend on the face only, so neighbouring tets agree. In a
 // 54-tet the polygon closes along the centre line (centroid to centroid), in a
-// 64-, 34- or 144-tet through the tet's centroid. Only prism tets of prisms
-// facing the pair, 64-tets and 144-tets are entered. The centre-line vertices
+// 64-, 34- or 144-tet through the tet's centroid. The sheet enters, through
+// faces it has a trace on, the prism tets of prisms facing its pair, 64- and
+// 144-tets, and any other tet outside the mid-meshes whose traces close into
+// one polygon of rungs (it fills a hole next to a folded rail). Prisms the
+// sorting could not walk as a chain are not entered. The centre-line vertices
 // are shared by every sheet that reaches them, so the edges between two
 // non-rung vertices are the only edges more than two triangles may share.
-// Prisms in a duct (paper §5.5) take the midpoints of the rungs of the wall the
+// Prisms in a duct (paper §5.5) take the midpoints of the edges of the wall the
 // duct's prisms share as their centre line, so sheets on both sides meet there.
-// The result is oriented like build_midmeshes' output.
+// Vertices no triangle uses are dropped; the result is oriented like
+// build_midmeshes' output.
 Abstraction extend_midmeshes(const Analysis& analysis, Abstraction mid);
 
 struct SmoothOptions {
@@ -120,7 +127,7 @@ struct SmoothOptions {
 // Laplacian with a correction that pushes every vertex back by its and its
 // neighbours' displacement, which keeps the sheets from shrinking. Interior
 // vertices average their 1-ring; vertices on a sheet's free boundary and on a
-// centre line move as 1D curves (their two curve neighbours only); vertices where
+// centre line move as 1D curves (along their own curve only); vertices where
 // centre lines branch or end, tet centres and vertices of edges shared by more
 // than two triangles away from centre lines stay fixed. A vertex shared by
 // several sheets is one vertex, so every sheet sees the same position. Curve
