@@ -138,8 +138,10 @@ Result<Analysis> analyze_file(const std::string& path, const PipelineOptions& op
   }
   Status s = run_stages(a, std::move(surface), options);
   if (!s.ok()) {
-    if (s.code() == ErrorCode::kBadInput && s.message().rfind(path, 0) != 0)
-      return Status::BadInput(path + ": " + s.message());
+    // Every failure names the file, internal ones (a TetGen crash) included.
+    if (s.message().rfind(path, 0) == 0) return s;
+    if (s.code() == ErrorCode::kBadInput) return Status::BadInput(path + ": " + s.message());
+    if (s.code() == ErrorCode::kInternal) return Status::Internal(path + ": " + s.message());
     return s;
   }
   return a;

@@ -178,8 +178,8 @@ Result<SurfaceMesh> resize(const SurfaceMesh& in, const ResizeOptions& options, 
                                           decision.target_size);
     if (options.max_triangles > 0 && needed > 25.0 * static_cast<double>(options.max_triangles))
       return Status::Usage("re-meshing at size " + std::to_string(decision.target_size) +
-                           " would need about " + std::to_string(static_cast<long long>(needed)) +
-                           " triangles");
+                           " would need more than " +
+                           std::to_string(25 * options.max_triangles) + " triangles");
     r.protected_edges = static_cast<int>(kept.edges.size());
     Result<SurfaceMesh> remeshed = remesh(in, kept, decision.target_size, options.iterations);
     if (!remeshed.ok()) return remeshed.status();
