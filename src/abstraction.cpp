@@ -1,5 +1,6 @@
 // Stage 7: the 2D abstraction — orientation, thickness, the driver, figures and writers.
 #include "abstraction.h"
+#include "union_find.h"
 
 #include <algorithm>
 #include <charconv>
@@ -31,20 +32,6 @@ const char* abstraction_vertex_kind_name(AbstractionVertexKind kind) {
 }
 
 namespace {
-
-struct UnionFind {
-  std::vector<int> parent;
-  explicit UnionFind(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
-  int find(int x) {
-    while (parent[x] != x) x = parent[x] = parent[parent[x]];
-    return x;
-  }
-  void unite(int a, int b) {
-    a = find(a);
-    b = find(b);
-    if (a != b) parent[std::max(a, b)] = std::min(a, b);
-  }
-};
 
 // One (edge, sheet, triangle) incidence; sorted, equal edges of one sheet are adjacent.
 struct Incidence {
