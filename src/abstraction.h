@@ -70,6 +70,21 @@ struct Abstraction {
     sheet.push_back(s);
     triangle_tet.push_back(tet);
   }
+  // Quad (q0, q1, q2, q3) as two triangles split along its shorter diagonal (0–2 on a tie).
+  void add_quad(const std::array<int, 4>& q, int s, int tet) {
+    auto d2 = [&](int i, int j) {
+      const Vec3 &a = vertices[q[i]], &b = vertices[q[j]];
+      const double x = a[0] - b[0], y = a[1] - b[1], z = a[2] - b[2];
+      return x * x + y * y + z * z;
+    };
+    if (d2(0, 2) <= d2(1, 3)) {
+      add_triangle({q[0], q[1], q[2]}, s, tet);
+      add_triangle({q[0], q[2], q[3]}, s, tet);
+    } else {
+      add_triangle({q[0], q[1], q[3]}, s, tet);
+      add_triangle({q[1], q[2], q[3]}, s, tet);
+    }
+  }
 };
 
 // Step 1 (paper §3.6, §5.1). Every 33-tet whose surface face lies on one patch of

@@ -417,17 +417,7 @@ class Extender {
     const std::size_t n = poly.size();
     if (n < 3) return;
     if (n == 4) {
-      auto d2 = [&](int i, int j) {
-        Vec3 d = sub(out_.vertices[poly[i]], out_.vertices[poly[j]]);
-        return dot(d, d);
-      };
-      if (d2(0, 2) <= d2(1, 3)) {
-        out_.add_triangle({poly[0], poly[1], poly[2]}, pair, t);
-        out_.add_triangle({poly[0], poly[2], poly[3]}, pair, t);
-      } else {
-        out_.add_triangle({poly[0], poly[1], poly[3]}, pair, t);
-        out_.add_triangle({poly[1], poly[2], poly[3]}, pair, t);
-      }
+      out_.add_quad({poly[0], poly[1], poly[2], poly[3]}, pair, t);
       return;
     }
     for (std::size_t k = 1; k + 1 < n; ++k)

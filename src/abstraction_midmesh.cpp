@@ -64,18 +64,7 @@ class MidMeshBuilder {
       out_.add_triangle({poly[0], poly[1], poly[2]}, sheet, tet);
       return;
     }
-    // A quad: split along its shorter diagonal (0–2 on a tie).
-    auto d2 = [&](int i, int j) {
-      Vec3 d = sub(out_.vertices[poly[i]], out_.vertices[poly[j]]);
-      return dot(d, d);
-    };
-    if (d2(0, 2) <= d2(1, 3)) {
-      out_.add_triangle({poly[0], poly[1], poly[2]}, sheet, tet);
-      out_.add_triangle({poly[0], poly[2], poly[3]}, sheet, tet);
-    } else {
-      out_.add_triangle({poly[0], poly[1], poly[3]}, sheet, tet);
-      out_.add_triangle({poly[1], poly[2], poly[3]}, sheet, tet);
-    }
+    out_.add_quad({poly[0], poly[1], poly[2], poly[3]}, sheet, tet);
   }
 
   // A 33-tet: its surface face on one patch of a pair, its fourth vertex on the other.

@@ -15,19 +15,7 @@
 namespace hexsort {
 namespace {
 
-// A 12-triangle box [0, lx] x [0, ly] x [0, lz], outward oriented.
-SurfaceMesh coarse_box(double lx, double ly, double lz) {
-  SurfaceMesh m;
-  for (int i = 0; i < 8; ++i)
-    m.vertices.push_back({i & 1 ? lx : 0.0, i & 2 ? ly : 0.0, i & 4 ? lz : 0.0});
-  const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
-                           {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
-  for (const auto& q : quads) {
-    m.triangles.push_back({q[0], q[1], q[2]});
-    m.triangles.push_back({q[0], q[2], q[3]});
-  }
-  return m;
-}
+using testing::coarse_box;
 
 // The L-shaped prism {(0,0) (2,0) (2,1) (1,1) (1,2) (0,2)} x [0, 1]: one concave
 // vertical edge, at (1, 1).

@@ -28,19 +28,7 @@
 namespace hexsort {
 namespace {
 
-// A 12-triangle box [0, lx] x [0, ly] x [0, lz], outward oriented.
-SurfaceMesh coarse_box(double lx, double ly, double lz) {
-  SurfaceMesh m;
-  for (int i = 0; i < 8; ++i)
-    m.vertices.push_back({i & 1 ? lx : 0.0, i & 2 ? ly : 0.0, i & 4 ? lz : 0.0});
-  const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
-                           {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
-  for (const auto& q : quads) {
-    m.triangles.push_back({q[0], q[1], q[2]});
-    m.triangles.push_back({q[0], q[2], q[3]});
-  }
-  return m;
-}
+using testing::coarse_box;
 
 // A closed cylinder (radius r, height h, n sides) faceted the way a careless
 // exporter does it: one ring at each end, side quads split into two slivers,
