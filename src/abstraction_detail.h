@@ -11,6 +11,7 @@
 #include <unordered_set>
 #include <vector>
 
+#include "abstraction.h"
 #include "geometry.h"
 #include "pipeline.h"
 
@@ -139,6 +140,19 @@ inline Vec3 midpoint(const Vec3& p, const Vec3& q) {
 
 inline double norm(const Vec3& v) {
   return std::sqrt(dot(v, v));
+}
+
+// The rung-midpoint vertex of rung (s, t) of sheet `pair` in `out`, made on
+// first use and shared after that through `rungs` (rung edge key → vertex).
+inline int rung_vertex(std::unordered_map<std::uint64_t, int>& rungs, const Analysis& a,
+                       const SurfaceRelations& rel, Abstraction& out, int pair, int s, int t) {
+  auto [it, fresh] = rungs.try_emplace(edge_key(s, t), -1);
+  if (fresh) {
+    const Vec3 ps = a.part_point(s), pt = a.part_point(t);
+    it->second = out.add_vertex(midpoint(ps, pt), AbstractionVertexKind::kRungMidpoint, {s, t},
+                                sub(pt, ps), rel.rung_normal(pair, s, t), -1);
+  }
+  return it->second;
 }
 
 }  // namespace hexsort::abstraction_detail

@@ -209,13 +209,7 @@ class Extender {
   }
 
   int rung_vertex(int pair, int s, int t) {
-    auto [it, fresh] = rungs_.try_emplace(edge_key(s, t), -1);
-    if (fresh) {
-      const Vec3 ps = a_.part_point(s), pt = a_.part_point(t);
-      it->second = out_.add_vertex(midpoint(ps, pt), AbstractionVertexKind::kRungMidpoint, {s, t},
-                                   sub(pt, ps), rel_.rung_normal(pair, s, t), -1);
-    }
-    return it->second;
+    return abstraction_detail::rung_vertex(rungs_, a_, rel_, out_, pair, s, t);
   }
 
   int face_centre(const Tri& f, int prism) {
