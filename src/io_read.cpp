@@ -146,16 +146,21 @@ FileData load_file(const std::string& path) {
 // ---------------------------------------------------------------------------
 // Numbers.
 
+// Skips one leading '+' (from_chars takes none); false for an empty token or "+-".
+bool skip_plus_sign(const char*& b, const char* e) {
+  if (b != e && *b == '+') {
+    ++b;
+    if (b != e && *b == '-') return false;
+  }
+  return b != e;
+}
+
 // Parses a whole token as a double (from_chars: fast, locale-free). Accepts a
 // leading '+', which from_chars does not; nan/inf parse and are rejected later.
 bool parse_double(std::string_view token, double& out) {
   const char* b = token.data();
   const char* e = b + token.size();
-  if (b != e && *b == '+') {
-    ++b;
-    if (b != e && *b == '-') return false;
-  }
-  if (b == e) return false;
+  if (!skip_plus_sign(b, e)) return false;
   const auto [p, ec] = std::from_chars(b, e, out);
   if (ec == std::errc::result_out_of_range) {
     // Overflow or underflow: strtod tells which (HUGE_VAL or a tiny value).
@@ -170,11 +175,7 @@ bool parse_double(std::string_view token, double& out) {
 bool parse_int(std::string_view token, long long& out) {
   const char* b = token.data();
   const char* e = b + token.size();
-  if (b != e && *b == '+') {
-    ++b;
-    if (b != e && *b == '-') return false;
-  }
-  if (b == e) return false;
+  if (!skip_plus_sign(b, e)) return false;
   const auto [p, ec] = std::from_chars(b, e, out);
   return ec == std::errc() && p == e;
 }
