@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <unordered_map>
 
 #include "feature_edges.h"
@@ -50,10 +51,41 @@ bool collapse_shortest(SurfaceEditor& editor, const SurfaceMesh& m,
 
 }  // namespace
 
+std::vector<std::pair<int, int>> fused_rail_edges(const Sorting& s) {
+  std::map<std::pair<int, int>, std::vector<std::pair<int, int>>> shared;  // rail pair → edges
+  std::map<std::pair<int, int>, std::vector<int>> rails_at;
+  for (std::size_t r = 0; r < s.rails.size(); ++r) {
+    const auto& v = s.rails[r].vertices;
+    std::size_t n = s.rails[r].closed ? v.size() : (v.empty() ? 0 : v.size() - 1);
+    for (std::size_t i = 0; i < n; ++i) {
+      int a = v[i], b = v[(i + 1) % v.size()];
+      rails_at[{std::min(a, b), std::max(a, b)}].push_back(static_cast<int>(r));
+    }
+  }
+  for (const auto& [edge, rails] : rails_at)
+    for (std::size_t i = 0; i < rails.size(); ++i)
+      for (std::size_t j = i + 1; j < rails.size(); ++j)
+        if (s.rails[rails[i]].prism != s.rails[rails[j]].prism)
+          shared[{std::min(rails[i], rails[j]), std::max(rails[i], rails[j])}].push_back(edge);
+  auto segments = [&](int r) {
+    const Rail& rail = s.rails[r];
+    int n = static_cast<int>(rail.vertices.size());
+    return rail.closed ? n : std::max(0, n - 1);
+  };
+  std::vector<std::pair<int, int>> out;
+  for (const auto& [rr, edges] : shared)
+    if (2 * static_cast<int>(edges.size()) < std::min(segments(rr.first), segments(rr.second)))
+      out.insert(out.end(), edges.begin(), edges.end());
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
+}
+
 int repairable_degeneracies(const Sorting& s) {
-  static const char* kNames[] = {"prisms_under_3_tets", "patches_under_3_faces", "captive_patches",
-                                 "flat_12_tets",        "flat_01_tets",          "folded_rails",
-                                 "rails_with_loose_ends", "irregular_prisms",    "non_chain_prisms"};
+  static const char* kNames[] = {
+      "prisms_under_3_tets", "patches_under_3_faces", "captive_patches",       "flat_12_tets",
+      "flat_01_tets",        "folded_rails",          "rails_with_loose_ends", "irregular_prisms",
+      "non_chain_prisms",    "fused_rail_segments"};
   int n = 0;
   for (const char* name : kNames) {
     auto it = s.degeneracies.find(name);
@@ -149,18 +181,59 @@ SurfaceMesh plan_and_apply_repairs(const SurfaceMesh& surface, const TetMesh& te
       for (const auto& ab : exposed_edges(t)) e.push_back(ab);
     count("collapse_tiny_prisms", collapse_shortest(editor, surface, e));
   }
-  // 4.2.6 and 4.2.11: captive faces between rails (patches of one or two
-  // faces) and captive patches collapse their shortest edge.
-  for (const Patch& patch : s.patches) {
-    if (patch.triangles.size() > 2 && patch.kind != PatchKind::kCaptive) continue;
-    if (patch.triangles.size() > 8) continue;  // a large captive patch needs more than a collapse
+  // 4.2.6: captive faces between rails (patches of one or two faces)
+  // collapse their shortest edge.
+  auto patch_edges = [&](const Patch& patch) {
     std::vector<std::pair<int, int>> e;
     for (int f : patch.triangles) {
       const Tri& t = surface.triangles[f];
-      for (int k = 0; k < 3; ++k) e.push_back({t[k], t[(k + 1) % 3]});
+      for (int k = 0; k < 3; ++k)
+        if (t[k] < t[(k + 1) % 3])
+          e.push_back({t[k], t[(k + 1) % 3]});
+        else
+          e.push_back({t[(k + 1) % 3], t[k]});
     }
-    count("collapse_captive_faces", collapse_shortest(editor, surface, e));
+    std::sort(e.begin(), e.end());
+    e.erase(std::unique(e.begin(), e.end()), e.end());
+    return e;
+  };
+  for (const Patch& patch : s.patches) {
+    if (patch.triangles.size() > 2) continue;
+    count("collapse_captive_faces", collapse_shortest(editor, surface, patch_edges(patch)));
   }
+  // 4.2.11 and 4.2.12: a larger captive patch lies between rails of two
+  // prisms that the surface is too coarse to hold apart (they interleave, one
+  // side of the pair is missing): splitting its edges, longest first, gives
+  // the next tetrahedralization room to peel the rails apart.
+  auto planar = [&](const Patch& patch) {
+    auto normal = [&](int f) {
+      const Tri& t = surface.triangles[f];
+      return cross(sub(surface.vertices[t[1]], surface.vertices[t[0]]),
+                   sub(surface.vertices[t[2]], surface.vertices[t[0]]));
+    };
+    const Vec3 n0 = normal(patch.triangles[0]);
+    for (int f : patch.triangles)
+      if (normal_turn_degrees(n0, normal(f)) > 1.0) return false;
+    return true;
+  };
+  for (const Patch& patch : s.patches) {
+    if (patch.triangles.size() <= 2 || patch.kind != PatchKind::kCaptive) continue;
+    // A large captive patch is a missing pair, not a squeezed strip; on a
+    // curved face, new midpoints would only add curvature degeneracies.
+    if (patch.triangles.size() > 128 || !planar(patch)) continue;
+    std::vector<int> region;
+    std::vector<double> lengths;
+    for (const auto& [a, b] : patch_edges(patch)) {
+      region.push_back(a);
+      region.push_back(b);
+      lengths.push_back(std::sqrt(length2(surface, a, b)));
+    }
+    std::nth_element(lengths.begin(), lengths.begin() + lengths.size() / 2, lengths.end());
+    int n = editor.refine(region, 0.45 * lengths[lengths.size() / 2], 2);
+    if (n > 0) applied["split_captive_patches"] += n;
+  }
+  // 4.2.12: rails of two prisms fused over a short stretch split it.
+  for (const auto& [a, b] : fused_rail_edges(s)) count("split_fused_rails", editor.split(a, b));
   return editor.result(&features);
 }
 
@@ -180,7 +253,8 @@ int peel_flat_tets(TetMesh& m, SurfaceMesh& surface, SurfaceMesh& mapped, double
       if (m.neighbours[t][i] < 0) add_face_edges(tet_face(m.tets[t], i), 1);
   const double limit = std::cos(flat_angle * M_PI / 180.0);
   auto unit_normal = [&](const Tri& f) {
-    Vec3 n = cross(sub(m.vertices[f[1]], m.vertices[f[0]]), sub(m.vertices[f[2]], m.vertices[f[0]]));
+    Vec3 n =
+        cross(sub(m.vertices[f[1]], m.vertices[f[0]]), sub(m.vertices[f[2]], m.vertices[f[0]]));
     double l = std::sqrt(dot(n, n));
     return l > 0 ? scale(n, 1.0 / l) : n;
   };
@@ -197,12 +271,14 @@ int peel_flat_tets(TetMesh& m, SurfaceMesh& surface, SurfaceMesh& mapped, double
       for (std::size_t j = i + 1; j < normals.size(); ++j)
         if (dot(normals[i], normals[j]) < limit) return false;
     const Tet& q = m.tets[t];
-    double volume6 = std::abs(orient3d(m.vertices[q[0]], m.vertices[q[1]], m.vertices[q[2]], m.vertices[q[3]]));
+    double volume6 =
+        std::abs(orient3d(m.vertices[q[0]], m.vertices[q[1]], m.vertices[q[2]], m.vertices[q[3]]));
     // Height over the largest face: how far the boundary moves.
     double largest = 0;
     for (int i = 0; i < 4; ++i) {
       Tri f = tet_face(q, i);
-      Vec3 n = cross(sub(m.vertices[f[1]], m.vertices[f[0]]), sub(m.vertices[f[2]], m.vertices[f[0]]));
+      Vec3 n =
+          cross(sub(m.vertices[f[1]], m.vertices[f[0]]), sub(m.vertices[f[2]], m.vertices[f[0]]));
       largest = std::max(largest, std::sqrt(dot(n, n)));
     }
     if (largest <= 0 || volume6 / largest > tolerance) return false;
@@ -210,7 +286,8 @@ int peel_flat_tets(TetMesh& m, SurfaceMesh& surface, SurfaceMesh& mapped, double
       // The edge shared by the two internal faces becomes a surface edge: it must not be one.
       int in[2], k = 0;
       for (int i = 0; i < 4; ++i)
-        if (m.neighbours[t][i] < 0) in[k++] = i;  // surface faces are opposite vertices in[0], in[1]
+        if (m.neighbours[t][i] < 0)
+          in[k++] = i;  // surface faces are opposite vertices in[0], in[1]
       // The internal faces are opposite the other two vertices; they share edge (q[in0], q[in1]).
       auto it = surface_edge_uses.find(edge_key(q[in[0]], q[in[1]]));
       if (it != surface_edge_uses.end() && it->second > 0) return false;
@@ -286,9 +363,8 @@ int peel_flat_tets(TetMesh& m, SurfaceMesh& surface, SurfaceMesh& mapped, double
     for (int i = 0; i < 4; ++i)
       if (out.neighbours[t][i] < 0) part.triangles.push_back(tet_face(out.tets[t], i));
   // Surface triangles in a canonical order (sorted by vertices) for determinism.
-  std::sort(part.triangles.begin(), part.triangles.end(), [](const Tri& a, const Tri& b) {
-    return face_key(a) < face_key(b);
-  });
+  std::sort(part.triangles.begin(), part.triangles.end(),
+            [](const Tri& a, const Tri& b) { return face_key(a) < face_key(b); });
   phi.triangles = part.triangles;
   m = std::move(out);
   surface = std::move(part);
@@ -316,7 +392,8 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const AffineMap& phi,
     int flips = flip_to_surface_delaunay(surface, features, edit);
     if (flips > 0) info.repairs["surface_delaunay_flips"] = flips;
   }
-  info.repair_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  info.repair_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   using Clock = std::chrono::steady_clock;
   for (int round = 0;; ++round) {
     SurfaceMesh mapped = apply_forward(phi, surface);
@@ -330,7 +407,8 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const AffineMap& phi,
     if (options.enabled) {
       // 4.2.1: flat 12/01-tets are discarded from the tet mesh itself.
       double tolerance = options.tolerance_relative * bbox_diagonal(surface);
-      int peeled = peel_flat_tets(*tets, surface, mapped, sorting_options.flat_angle_degrees, tolerance);
+      int peeled =
+          peel_flat_tets(*tets, surface, mapped, sorting_options.flat_angle_degrees, tolerance);
       if (peeled > 0) info.repairs["discard_flat_tets"] += peeled;
     }
     const auto t2 = Clock::now();

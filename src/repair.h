@@ -6,6 +6,8 @@
 #include <map>
 #include <string>
 #include <unordered_set>
+#include <utility>
+#include <vector>
 
 #include "affine.h"
 #include "delaunay.h"
@@ -25,12 +27,12 @@ struct RepairOptions {
 };
 
 struct RepairInfo {
-  int rounds = 0;                         // repair rounds that led to the surface kept
-  std::map<std::string, int> repairs;     // repair name → edits applied
+  int rounds = 0;                           // repair rounds that led to the surface kept
+  std::map<std::string, int> repairs;       // repair name → edits applied
   std::vector<int> degeneracies_per_round;  // what each sorting left, summed
-  double delaunay_seconds = 0;  // the first tetrahedralization
-  double sorting_seconds = 0;   // the first sorting
-  double repair_seconds = 0;    // everything else: edits, later rounds, discards
+  double delaunay_seconds = 0;              // the first tetrahedralization
+  double sorting_seconds = 0;               // the first sorting
+  double repair_seconds = 0;                // everything else: edits, later rounds, discards
   // Two-sided distance between the input and the surface sorted in the end,
   // over the input's bounding-box diagonal (filled by the pipeline).
   double distance_to_input = 0;
@@ -46,6 +48,11 @@ struct Repaired {
 
 // The degeneracies that count as "left" (a repair targets each).
 int repairable_degeneracies(const Sorting& sorting);
+
+// The rail edges (a < b, sorted) that two rails of different prisms share over
+// less than half of the shorter rail: fused segments, which 4.2.12 peels apart
+// by splitting them (a longer shared stretch makes the prisms a duct).
+std::vector<std::pair<int, int>> fused_rail_edges(const Sorting& sorting);
 
 // Edge keys of the edges whose dihedral angle exceeds `angle_degrees`.
 std::unordered_set<std::uint64_t> dihedral_feature_edges(const SurfaceMesh& surface,

@@ -21,20 +21,28 @@ std::string label_name(int label) {
 
 const char* prism_kind_name(PrismKind kind) {
   switch (kind) {
-    case PrismKind::kRegular: return "regular";
-    case PrismKind::kLoop: return "loop";
-    case PrismKind::kDegenerate: return "degenerate";
-    case PrismKind::kKnife: return "knife";
-    case PrismKind::kIrregular: break;
+    case PrismKind::kRegular:
+      return "regular";
+    case PrismKind::kLoop:
+      return "loop";
+    case PrismKind::kDegenerate:
+      return "degenerate";
+    case PrismKind::kKnife:
+      return "knife";
+    case PrismKind::kIrregular:
+      break;
   }
   return "irregular";
 }
 
 const char* patch_kind_name(PatchKind kind) {
   switch (kind) {
-    case PatchKind::kExtrusion: return "extrusion";
-    case PatchKind::kEdge: return "edge";
-    case PatchKind::kCaptive: break;
+    case PatchKind::kExtrusion:
+      return "extrusion";
+    case PatchKind::kEdge:
+      return "edge";
+    case PatchKind::kCaptive:
+      break;
   }
   return "captive";
 }
@@ -57,6 +65,7 @@ class Sorter {
     label_tets();
     find_prisms();
     partition_patches();
+    find_shared_rails();
     classify_patches();
     find_secondary_prisms();
     find_ducts();
@@ -430,6 +439,11 @@ class Sorter {
   // an edge patch carries two rails of one prism; two extrusion patches pair
   // when the same prisms bound them, one rail each. The 33/44-tets joining two
   // patches confirm a pair and settle the cases the prism sets leave open.
+  //
+  // Two prisms that run together along a rail (a concave edge both lean on)
+  // act as one there: a strip bounded by one rail of each and nothing else is
+  // their edge patch, the wedge between them its secondary prism — not a
+  // captive patch.
   void classify_patches() {
     const std::size_t np = out_.patches.size();
     std::vector<char> candidate(np, 0);
@@ -439,6 +453,9 @@ class Sorter {
       for (int r : patch.rails) ++rails_per_prism[out_.rails[r].prism];
       bool edge = false;
       for (const auto& [prism, count] : rails_per_prism) edge |= count >= 2;
+      if (rails_per_prism.size() == 2)
+        edge |= bonded_prisms_.count({rails_per_prism.begin()->first,
+                                      std::next(rails_per_prism.begin())->first}) > 0;
       if (edge)
         patch.kind = PatchKind::kEdge;
       else if (!patch.rails.empty())
@@ -469,7 +486,8 @@ class Sorter {
       } else if (out_.labels[t] == kLabel44) {
         int found = 0;
         for (const auto& e : kTetEdges)
-          if (exposed(tet[e[0]], tet[e[1]])) (found++ == 0 ? a : b) = edge_patch_of(tet[e[0]], tet[e[1]]);
+          if (exposed(tet[e[0]], tet[e[1]]))
+            (found++ == 0 ? a : b) = edge_patch_of(tet[e[0]], tet[e[1]]);
       }
       if (a >= 0 && b >= 0 && a != b) ++joins[{std::min(a, b), std::max(a, b)}];
     }
@@ -513,26 +531,45 @@ class Sorter {
       SecondaryPrism secondary{static_cast<int>(p), {}};
       for (const auto& [prism, count] : rails_per_prism)
         if (count >= 2) secondary.prisms.push_back(prism);
+      if (secondary.prisms.empty())  // an edge patch between two bonded prisms
+        for (const auto& [a, ca] : rails_per_prism)
+          for (const auto& [b, cb] : rails_per_prism)
+            if (a != b && bonded_prisms_.count({std::min(a, b), std::max(a, b)})) {
+              secondary.prisms.push_back(a);
+              break;
+            }
       patch.secondary = static_cast<int>(out_.secondary_prisms.size());
       out_.secondary_prisms.push_back(std::move(secondary));
     }
   }
 
-  // Step 4.2.13: ducts (prisms sharing two rails) and cables (rails sharing all edges).
-  void find_ducts() {
-    std::map<std::pair<int, int>, int> shared;  // (rail, rail) of different prisms → shared edges
+  int rail_segments(int r) const {
+    const Rail& rail = out_.rails[r];
+    int n = static_cast<int>(rail.vertices.size());
+    return rail.closed ? n : std::max(0, n - 1);
+  }
+
+  // Rails of different prisms sharing edges, and the prisms that run together
+  // along a rail (over at least half of the shorter one).
+  void find_shared_rails() {
     for (const auto& [key, rails] : rail_edges_)
       for (std::size_t i = 0; i < rails.size(); ++i)
         for (std::size_t j = i + 1; j < rails.size(); ++j) {
           int a = rails[i], b = rails[j];
           if (out_.rails[a].prism == out_.rails[b].prism) continue;
-          ++shared[{std::min(a, b), std::max(a, b)}];
+          ++shared_rails_[{std::min(a, b), std::max(a, b)}];
         }
-    auto segments = [&](int r) {
-      const Rail& rail = out_.rails[r];
-      int n = static_cast<int>(rail.vertices.size());
-      return rail.closed ? n : std::max(0, n - 1);
-    };
+    for (const auto& [rr, count] : shared_rails_)
+      if (count >= 3 && 2 * count >= std::min(rail_segments(rr.first), rail_segments(rr.second))) {
+        int pa = out_.rails[rr.first].prism, pb = out_.rails[rr.second].prism;
+        bonded_prisms_.insert({std::min(pa, pb), std::max(pa, pb)});
+      }
+  }
+
+  // Step 4.2.13: ducts (prisms sharing two rails) and cables (rails sharing all edges).
+  void find_ducts() {
+    const auto& shared = shared_rails_;
+    auto segments = [&](int r) { return rail_segments(r); };
     // Rails of two prisms that run together over most of the shorter one make
     // the prisms a duct; a shorter shared stretch is a fused rail segment.
     std::map<std::pair<int, int>, int> prism_shared_rails;
@@ -638,8 +675,9 @@ class Sorter {
     for (const char* name :
          {"prisms_under_3_tets", "patches_under_3_faces", "one_face_patches", "captive_patches",
           "non_chain_prisms", "prisms_without_3_rails", "rails_with_loose_ends", "irregular_prisms",
-          "twisted_loop_prisms", "folded_rails", "rail_edges_inside_patches", "fused_rail_segments", "flat_12_tets", "flat_01_tets",
-          "unusual_tets", "unassigned_tets", "ducts_with_unequal_stacks"})
+          "twisted_loop_prisms", "folded_rails", "rail_edges_inside_patches", "fused_rail_segments",
+          "flat_12_tets", "flat_01_tets", "unusual_tets", "unassigned_tets",
+          "ducts_with_unequal_stacks"})
       d[name] = 0;
     std::unordered_set<int> corner_vertices;  // vertices of 64-, 34- and 144-tets
     for (std::size_t t = 0; t < mesh_.tets.size(); ++t) {
@@ -713,6 +751,9 @@ class Sorter {
   std::unordered_map<std::uint64_t, std::vector<int>> rail_edges_;  // edge → rails through it
   std::unordered_map<std::uint64_t, std::array<int, 2>> edge_faces_;
   std::map<std::pair<int, int>, int> joins_;
+  std::map<std::pair<int, int>, int>
+      shared_rails_;  // (rail, rail) of different prisms → shared edges
+  std::set<std::pair<int, int>> bonded_prisms_;  // (prism, prism) sharing a rail
   int twisted_loops_ = 0;
   int fused_rail_segments_ = 0;
   int inner_rail_edges_ = 0;

@@ -8,9 +8,13 @@
 namespace hexsort {
 namespace {
 
-Vec3 normal(const Vec3& a, const Vec3& b, const Vec3& c) { return cross(sub(b, a), sub(c, a)); }
+Vec3 normal(const Vec3& a, const Vec3& b, const Vec3& c) {
+  return cross(sub(b, a), sub(c, a));
+}
 
-double norm(const Vec3& v) { return std::sqrt(dot(v, v)); }
+double norm(const Vec3& v) {
+  return std::sqrt(dot(v, v));
+}
 
 // Distance from p to triangle (a, b, c).
 double point_triangle_distance(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
@@ -36,7 +40,8 @@ double point_triangle_distance(const Vec3& p, const Vec3& a, const Vec3& b, cons
 
 // A triangle is too thin when its height is below 1e-3 of its longest edge.
 bool too_thin(const Vec3& a, const Vec3& b, const Vec3& c) {
-  double l = std::max({dot(sub(b, a), sub(b, a)), dot(sub(c, b), sub(c, b)), dot(sub(a, c), sub(a, c))});
+  double l =
+      std::max({dot(sub(b, a), sub(b, a)), dot(sub(c, b), sub(c, b)), dot(sub(a, c), sub(a, c))});
   double area2 = norm(normal(a, b, c));
   return area2 <= 1e-3 * l;  // 2·area / longest² = height / longest
 }
@@ -66,8 +71,12 @@ SurfaceEditor::SurfaceEditor(const SurfaceMesh& mesh, std::unordered_set<std::ui
   }
 }
 
-bool SurfaceEditor::is_feature(int a, int b) const { return features_.count(edge_key(a, b)) > 0; }
-int SurfaceEditor::feature_degree(int v) const { return feature_count_[v]; }
+bool SurfaceEditor::is_feature(int a, int b) const {
+  return features_.count(edge_key(a, b)) > 0;
+}
+int SurfaceEditor::feature_degree(int v) const {
+  return feature_count_[v];
+}
 
 std::vector<int> SurfaceEditor::ring(int v) const {
   std::vector<int> r;
@@ -78,7 +87,6 @@ std::vector<int> SurfaceEditor::ring(int v) const {
   r.erase(std::unique(r.begin(), r.end()), r.end());
   return r;
 }
-
 
 int SurfaceEditor::opposite(int a, int b) const {
   for (int f : fans_[a]) {
@@ -91,6 +99,8 @@ int SurfaceEditor::opposite(int a, int b) const {
 
 bool SurfaceEditor::edge_triangles(int a, int b, int& fab, int& fba, int& c, int& d) const {
   fab = fba = c = d = -1;
+  const int n = static_cast<int>(fans_.size());
+  if (a < 0 || b < 0 || a >= n || b >= n) return false;  // not vertices: no edge
   for (int f : fans_[a]) {
     const Tri& t = mesh_.triangles[f];
     for (int k = 0; k < 3; ++k) {
@@ -102,7 +112,7 @@ bool SurfaceEditor::edge_triangles(int a, int b, int& fab, int& fba, int& c, int
 }
 
 bool SurfaceEditor::flip(int a, int b) {
-  if (locked_[a] || locked_[b] || is_feature(a, b)) return false;
+  if (!vertex(a) || !vertex(b) || locked_[a] || locked_[b] || is_feature(a, b)) return false;
   int fab, fba, c, d;
   if (!edge_triangles(a, b, fab, fba, c, d) || c == d) return false;
   for (int u : ring(c))
@@ -137,7 +147,7 @@ bool SurfaceEditor::flip(int a, int b) {
 }
 
 bool SurfaceEditor::collapse(int from, int to) {
-  if (from == to || locked_[from] || locked_[to]) return false;
+  if (from == to || !vertex(from) || !vertex(to) || locked_[from] || locked_[to]) return false;
   // Features: a corner never moves; a feature vertex moves only along its line.
   int fd = feature_degree(from);
   if (fd > 2 || (fd == 1)) return false;
@@ -165,7 +175,8 @@ bool SurfaceEditor::collapse(int from, int to) {
       if (v == from) v = to;
     const Vec3 &a = mesh_.vertices[t[0]], &b = mesh_.vertices[t[1]], &c = mesh_.vertices[t[2]];
     if (too_thin(a, b, c)) return false;
-    if (normal_turn_degrees(n_old, normal(a, b, c)) > options_.max_normal_turn_degrees) return false;
+    if (normal_turn_degrees(n_old, normal(a, b, c)) > options_.max_normal_turn_degrees)
+      return false;
     if (point_triangle_distance(p_from, a, b, c) > allowed) {
       // The removed vertex must stay close to at least the surface that replaces it.
       bool near = false;
@@ -220,7 +231,7 @@ bool SurfaceEditor::collapse(int from, int to) {
 }
 
 bool SurfaceEditor::split(int a, int b) {
-  if (locked_[a] || locked_[b]) return false;
+  if (!vertex(a) || !vertex(b) || locked_[a] || locked_[b]) return false;
   int fab, fba, c, d;
   if (!edge_triangles(a, b, fab, fba, c, d)) return false;
   const int m = static_cast<int>(mesh_.vertices.size());
@@ -259,6 +270,38 @@ bool SurfaceEditor::split(int a, int b) {
   return true;
 }
 
+int SurfaceEditor::refine(std::vector<int>& region, double max_length, int passes) {
+  int splits = 0;
+  for (int pass = 0; pass < passes; ++pass) {
+    std::sort(region.begin(), region.end());
+    region.erase(std::unique(region.begin(), region.end()), region.end());
+    std::vector<std::pair<double, std::pair<int, int>>> edges;
+    for (int v : region)
+      for (int w : ring(v))
+        if (v < w && std::binary_search(region.begin(), region.end(), w)) {
+          Vec3 d = sub(mesh_.vertices[v], mesh_.vertices[w]);
+          double l = std::sqrt(dot(d, d));
+          if (l > max_length) edges.push_back({-l, {v, w}});
+        }
+    if (edges.empty()) break;
+    std::sort(edges.begin(), edges.end());
+    std::vector<int> added;
+    for (const auto& [neg, ab] : edges) {
+      auto [a, b] = ab;
+      if (locked_[a] || locked_[b]) continue;
+      int fab, fba, c, d;
+      if (!edge_triangles(a, b, fab, fba, c, d)) continue;  // split earlier in this pass
+      if (!split(a, b)) continue;
+      ++splits;
+      const int m = static_cast<int>(mesh_.vertices.size()) - 1;
+      added.push_back(m);
+      for (int v : {a, b, c, d, m}) locked_[v] = 0;
+    }
+    region.insert(region.end(), added.begin(), added.end());
+  }
+  return splits;
+}
+
 SurfaceMesh SurfaceEditor::result(std::unordered_set<std::uint64_t>* features) const {
   SurfaceMesh out;
   std::vector<int> index(mesh_.vertices.size(), -1);
@@ -285,7 +328,8 @@ SurfaceMesh SurfaceEditor::result(std::unordered_set<std::uint64_t>* features) c
 int flip_to_surface_delaunay(SurfaceMesh& mesh, std::unordered_set<std::uint64_t>& features,
                              const EditOptions& options, int max_passes) {
   auto angle_at = [&](int apex, int a, int b) {
-    Vec3 u = sub(mesh.vertices[a], mesh.vertices[apex]), v = sub(mesh.vertices[b], mesh.vertices[apex]);
+    Vec3 u = sub(mesh.vertices[a], mesh.vertices[apex]),
+         v = sub(mesh.vertices[b], mesh.vertices[apex]);
     double d = norm(u) * norm(v);
     return d > 0 ? std::acos(std::clamp(dot(u, v) / d, -1.0, 1.0)) : M_PI;
   };

@@ -35,6 +35,12 @@ class SurfaceEditor {
   bool collapse(int from, int to);
   // Inserts the midpoint of edge (a, b), splitting its two triangles.
   bool split(int a, int b);
+  // Splits, longest first, the edges between `region` vertices longer than
+  // `max_length`, again on the new ones, for at most `passes` passes; the new
+  // midpoints join `region`. Refinement needs no lock: a midpoint split is
+  // valid whatever was split before. Locked vertices are left alone (another
+  // edit of the batch owns them). Returns the number of splits.
+  int refine(std::vector<int>& region, double max_length, int passes);
 
   // Vertices touched by an edit are locked until result(): edits of one batch
   // stay apart, so each sees the surface as it was.
@@ -42,12 +48,14 @@ class SurfaceEditor {
   // The third vertex of the triangle that uses the directed edge (a, b), or -1.
   int opposite(int a, int b) const;
   int edits() const { return edits_; }
+  const Vec3& position(int v) const { return mesh_.vertices[v]; }
 
   // The edited surface, compacted (removed vertices dropped, order kept), and
   // its feature edges renumbered alike.
   SurfaceMesh result(std::unordered_set<std::uint64_t>* features = nullptr) const;
 
  private:
+  bool vertex(int v) const { return v >= 0 && v < static_cast<int>(fans_.size()); }
   bool is_feature(int a, int b) const;
   // The triangles (a, b, c) and (b, a, d) of edge (a, b); false when either is missing.
   bool edge_triangles(int a, int b, int& fab, int& fba, int& c, int& d) const;
@@ -60,9 +68,9 @@ class SurfaceEditor {
   std::unordered_set<std::uint64_t> features_;
   EditOptions options_;
   std::vector<std::vector<int>> fans_;
-  std::vector<char> alive_;       // per triangle
-  std::vector<char> removed_;     // per vertex
-  std::vector<char> locked_;      // per vertex
+  std::vector<char> alive_;    // per triangle
+  std::vector<char> removed_;  // per vertex
+  std::vector<char> locked_;   // per vertex
   std::vector<int> feature_count_;
   int edits_ = 0;
 };

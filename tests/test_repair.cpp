@@ -2,10 +2,10 @@
 // degeneracy it targets on a surface that shows it.
 #include <gtest/gtest.h>
 
+#include "affine.h"
+#include "delaunay.h"
 #include "geometry.h"
 #include "repair.h"
-#include "delaunay.h"
-#include "affine.h"
 #include "shapes.h"
 #include "surface.h"
 #include "surface_edit.h"
@@ -21,7 +21,9 @@ int degeneracy(const Sorting& s, const std::string& name) {
 // A flat 4 × 4 grid of unit squares lifted into a closed slab (grid on top,
 // one big fan below) is awkward; an octahedron-like closed surface with a
 // refined top is enough for edit checks: a box of 3 × 3 squares per face.
-SurfaceMesh small_box() { return testing::box_surface(3, 3, 3, 1.0); }
+SurfaceMesh small_box() {
+  return testing::box_surface(3, 3, 3, 1.0);
+}
 
 EditOptions loose() {
   EditOptions o;
@@ -43,7 +45,9 @@ std::pair<int, int> top_interior_edge(const SurfaceMesh& m) {
     for (int k = 0; k < 3; ++k) {
       int a = t[k], b = t[(k + 1) % 3];
       const Vec3 &p = m.vertices[a], &q = m.vertices[b];
-      auto inside = [](const Vec3& x) { return x[2] == 3 && x[0] > 0 && x[0] < 3 && x[1] > 0 && x[1] < 3; };
+      auto inside = [](const Vec3& x) {
+        return x[2] == 3 && x[0] > 0 && x[0] < 3 && x[1] > 0 && x[1] < 3;
+      };
       if (inside(p) && inside(q)) return {a, b};
     }
   return {-1, -1};
@@ -84,7 +88,7 @@ TEST(RepairEdit, CornersAndFeatureLinesStay) {
   for (const Tri& t : m.triangles)
     for (int k = 0; k < 3; ++k) {
       int a = t[k], b = t[(k + 1) % 3];
-      const Vec3 &p = m.vertices[a];
+      const Vec3& p = m.vertices[a];
       if (p[1] == 0 && p[2] == 0 && p[0] > 0 && p[0] < 3 && !features.count(edge_key(a, b))) {
         on_edge = a;
         into_face = b;
@@ -140,6 +144,76 @@ TEST(RepairEdit, SplitOfAFeatureEdgeKeepsTheFeature) {
   SurfaceMesh out = editor.result(&after);
   EXPECT_EQ(after.size(), features.size() + 1);
   EXPECT_EQ(dihedral_feature_edges(out, 30), after);
+}
+
+// Refinement splits only edges between region vertices, again on the new
+// ones, and keeps the surface closed and in place.
+TEST(RepairEdit, RefineSplitsOnlyTheRegion) {
+  SurfaceMesh m = small_box();
+  auto features = dihedral_feature_edges(m, 30);
+  std::vector<int> region;
+  for (std::size_t v = 0; v < m.vertices.size(); ++v)
+    if (m.vertices[v][2] == 3) region.push_back(static_cast<int>(v));  // the top face
+  SurfaceEditor editor(m, features, loose());
+  const int splits = editor.refine(region, 0.3, 3);
+  EXPECT_GT(splits, 0);
+  SurfaceMesh out = editor.result();
+  EXPECT_EQ(out.vertices.size(), m.vertices.size() + static_cast<std::size_t>(splits));
+  ValidateInfo info;
+  ASSERT_TRUE(validate_surface(out, {}, &info).ok());
+  EXPECT_NEAR(info.volume, 27.0, 1e-9);
+  for (std::size_t v = m.vertices.size(); v < out.vertices.size(); ++v)
+    EXPECT_EQ(out.vertices[v][2], 3.0) << "a new vertex off the top face";
+  // Edges elsewhere are untouched: the bottom face keeps its 18 triangles.
+  int bottom = 0;
+  for (const Tri& t : out.triangles)
+    bottom +=
+        out.vertices[t[0]][2] == 0 && out.vertices[t[1]][2] == 0 && out.vertices[t[2]][2] == 0;
+  EXPECT_EQ(bottom, 18);
+  // Three passes at 0.3 bring the top's unit edges down: more triangles there than before.
+  int top = 0;
+  for (const Tri& t : out.triangles)
+    top += out.vertices[t[0]][2] == 3 && out.vertices[t[1]][2] == 3 && out.vertices[t[2]][2] == 3;
+  EXPECT_GT(top, 18 * 4);
+}
+
+// Two rails of different prisms sharing one edge of six are fused there; two
+// sharing most of their length are a duct, not a fused segment.
+TEST(RepairFused, FusedRailEdgesAreTheShortSharedStretches) {
+  Sorting s;
+  s.rails.push_back({0, {0, 1, 2, 3, 4, 5, 6}, false});
+  s.rails.push_back({1, {10, 2, 1, 11, 12, 13, 14}, false});  // shares (1, 2)
+  s.rails.push_back({2, {20, 21, 22, 23}, false});
+  s.rails.push_back({3, {20, 21, 22, 24}, false});  // shares 2 of 3: a duct
+  s.rails.push_back({0, {1, 2, 30}, false});        // same prism: never fused
+  auto fused = fused_rail_edges(s);
+  ASSERT_EQ(fused.size(), 1u);
+  EXPECT_EQ(fused[0], std::make_pair(1, 2));
+}
+
+// 4.2.12: a fused rail segment on the surface is split by the repair round.
+TEST(RepairFused, FusedSegmentIsSplit) {
+  SurfaceMesh m = small_box();
+  auto features = dihedral_feature_edges(m, 30);
+  auto [a, b] = top_interior_edge(m);
+  ASSERT_GE(a, 0);
+  Sorting s;
+  s.rails.push_back({0, {a, b}, false});
+  s.rails.push_back({1, {b, a}, false});
+  // Long enough rails elsewhere make the shared edge a short stretch (the
+  // rails need not be surface paths for the count).
+  std::vector<int> others;
+  for (int v = 0; static_cast<int>(others.size()) < 8; ++v)
+    if (v != a && v != b) others.push_back(v);
+  s.rails[0].vertices = {a, b, others[0], others[1], others[2], others[3]};
+  s.rails[1].vertices = {b, a, others[4], others[5], others[6], others[7]};
+  TetMesh no_tets;
+  RepairOptions options;
+  std::map<std::string, int> applied;
+  SurfaceMesh out = plan_and_apply_repairs(m, no_tets, s, features, options, applied);
+  EXPECT_EQ(applied["split_fused_rails"], 1);
+  EXPECT_EQ(out.vertices.size(), m.vertices.size() + 1);
+  EXPECT_TRUE(validate_surface(out).ok());
 }
 
 // The test tube with a coarse jitter shows flat 12-tets, folding rails and
