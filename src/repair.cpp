@@ -82,10 +82,17 @@ std::vector<std::pair<int, int>> fused_rail_edges(const Sorting& s) {
 }
 
 int repairable_degeneracies(const Sorting& s) {
-  static const char* kNames[] = {
-      "prisms_under_3_tets", "patches_under_3_faces", "captive_patches",       "flat_12_tets",
-      "flat_01_tets",        "folded_rails",          "rails_with_loose_ends", "irregular_prisms",
-      "non_chain_prisms",    "fused_rail_segments"};
+  static const char* kNames[] = {"prisms_under_3_tets",
+                                 "patches_under_3_faces",
+                                 "captive_patches",
+                                 "flat_12_tets",
+                                 "flat_01_tets",
+                                 "folded_rails",
+                                 "rails_with_loose_ends",
+                                 "irregular_prisms",
+                                 "non_chain_prisms",
+                                 "fused_rail_segments",
+                                 "ducts_with_unequal_stacks"};
   int n = 0;
   for (const char* name : kNames) {
     auto it = s.degeneracies.find(name);
@@ -231,6 +238,19 @@ SurfaceMesh plan_and_apply_repairs(const SurfaceMesh& surface, const TetMesh& te
     std::nth_element(lengths.begin(), lengths.begin() + lengths.size() / 2, lengths.end());
     int n = editor.refine(region, 0.45 * lengths[lengths.size() / 2], 2);
     if (n > 0) applied["split_captive_patches"] += n;
+  }
+  // 4.2.14: the prisms of a duct act as one block, so their stacks must match:
+  // each longer one loses a tet by the collapse of its shortest exposed edge.
+  for (const Duct& duct : s.ducts) {
+    std::size_t fewest = std::numeric_limits<std::size_t>::max();
+    for (int p : duct.prisms) fewest = std::min(fewest, s.primary_prisms[p].tets.size());
+    for (int p : duct.prisms) {
+      if (s.primary_prisms[p].tets.size() <= fewest) continue;
+      std::vector<std::pair<int, int>> e;
+      for (int t : s.primary_prisms[p].tets)
+        for (const auto& ab : exposed_edges(t)) e.push_back(ab);
+      count("collapse_duct_stacks", collapse_shortest(editor, surface, e));
+    }
   }
   // 4.2.12: rails of two prisms fused over a short stretch split it.
   for (const auto& [a, b] : fused_rail_edges(s)) count("split_fused_rails", editor.split(a, b));

@@ -216,6 +216,45 @@ TEST(RepairFused, FusedSegmentIsSplit) {
   EXPECT_TRUE(validate_surface(out).ok());
 }
 
+// 4.2.14: of a duct's two prisms, the one with the longer stack loses a tet
+// (a collapse of its shortest exposed edge); the shorter is left alone.
+TEST(RepairDucts, LongerStackOfADuctCollapses) {
+  SurfaceMesh m = small_box();
+  auto features = dihedral_feature_edges(m, 30);
+  // Stand-in tets on surface vertices: only their exposed edges matter here.
+  auto [a, b] = top_interior_edge(m);
+  ASSERT_GE(a, 0);
+  std::vector<int> ring;
+  for (const Tri& t : m.triangles)
+    if (std::count(t.begin(), t.end(), a))
+      for (int v : t)
+        if (v != a && v != b && std::find(ring.begin(), ring.end(), v) == ring.end())
+          ring.push_back(v);
+  ASSERT_GE(ring.size(), 3u);
+  TetMesh tets;
+  // Stacks of 3 and 4 (not tiny prisms, which another repair would take).
+  const Tet far = {b, ring[1], ring[2], ring[0]};
+  tets.tets = {{a, b, ring[0], ring[1]}, {a, ring[0], ring[1], ring[2]}, far, far, far, far, far};
+  Sorting s;
+  s.labels.assign(tets.tets.size(), kLabel54);
+  PrimaryPrism shorter, longer;
+  shorter.tets = {2, 3, 4};
+  longer.tets = {0, 1, 5, 6};
+  s.primary_prisms = {shorter, longer};
+  s.ducts.push_back({{0, 1}});
+  RepairOptions options;
+  std::map<std::string, int> applied;
+  SurfaceMesh out = plan_and_apply_repairs(m, tets, s, features, options, applied);
+  EXPECT_EQ(applied["collapse_duct_stacks"], 1);
+  EXPECT_EQ(out.vertices.size(), m.vertices.size() - 1);
+  ValidateInfo info;
+  ASSERT_TRUE(validate_surface(out, {}, &info).ok());
+  s.primary_prisms[1].tets = {0, 1, 5};  // equal stacks: nothing to do
+  applied.clear();
+  plan_and_apply_repairs(m, tets, s, features, options, applied);
+  EXPECT_EQ(applied.count("collapse_duct_stacks"), 0u);
+}
+
 // The test tube with a coarse jitter shows flat 12-tets, folding rails and
 // one-tet prisms; the loop must remove them and keep its structure.
 TEST(Repair, FlatTetsFoldedRailsTinyPrismsAreRemoved) {
