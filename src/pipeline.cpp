@@ -87,7 +87,11 @@ Status run_stages(Analysis& a, SurfaceMesh surface, const PipelineOptions& optio
   if (options.progress) options.progress("delaunay, sorting and repair", -1.0);
   RepairOptions repair = options.repair;
   repair.feature_angle_degrees = options.resize.feature_angle_degrees;
-  Result<Repaired> r = sort_with_repairs(a.surface, a.phi, repair, options.delaunay, options.sorting);
+  // One budget for re-sizing and repair: the repairs measure against the
+  // input, so they spend what the re-sizing left of it.
+  repair.distance_budget_relative = options.resize.distance_budget_relative;
+  Result<Repaired> r = sort_with_repairs(a.surface, a.input_surface, a.phi, repair,
+                                         options.delaunay, options.sorting);
   if (!r.ok()) return r.status();
   a.repair_info = std::move(r->info);
   a.timings.stages.emplace_back("delaunay", a.repair_info.delaunay_seconds);

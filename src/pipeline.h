@@ -23,7 +23,7 @@ struct PipelineOptions {
   bool affine = true;  // apply Φ before the tetrahedralization (paper §6.1)
   ValidateOptions validate;
   bool resize_enabled = true;  // stage "prepare": re-size when the rule fires or when forced
-  ResizeOptions resize;        // also holds the feature angle
+  ResizeOptions resize;        // also holds the feature angle and the distance budget
   DelaunayOptions delaunay;
   SortingOptions sorting;
   RepairOptions repair;  // stage "repair": the degeneracy loop (paper 4.2.1–4.2.14)

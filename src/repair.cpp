@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <unordered_map>
 
 #include "feature_edges.h"
@@ -28,6 +29,18 @@ double bbox_diagonal(const SurfaceMesh& m) {
 double length2(const SurfaceMesh& m, int a, int b) {
   Vec3 d = sub(m.vertices[a], m.vertices[b]);
   return dot(d, d);
+}
+
+// How far from the input an edit may put the points it checks (absolute).
+double input_limit(const RepairOptions& options, const SurfaceDistance& input) {
+  return options.edit_budget_share * options.distance_budget_relative * input.diagonal();
+}
+
+// Holds the edits of `edit` to the budget around `input` (no check without one).
+void limit_to_input(EditOptions& edit, const RepairOptions& options, const SurfaceDistance* input) {
+  if (!input || !(options.distance_budget_relative > 0)) return;
+  edit.input = input;
+  edit.input_limit = input_limit(options, *input);
 }
 
 // Tries the collapse of edge (a, b) in both directions, the vertex with fewer
@@ -71,9 +84,11 @@ std::unordered_set<std::uint64_t> dihedral_feature_edges(const SurfaceMesh& m, d
 SurfaceMesh plan_and_apply_repairs(const SurfaceMesh& surface, const TetMesh& tets,
                                    const Sorting& s, std::unordered_set<std::uint64_t>& features,
                                    const RepairOptions& options,
-                                   std::map<std::string, int>& applied) {
+                                   std::map<std::string, int>& applied,
+                                   const SurfaceDistance* input) {
   EditOptions edit;
   edit.tolerance = options.tolerance_relative * bbox_diagonal(surface);
+  limit_to_input(edit, options, input);
   SurfaceEditor editor(surface, features, edit);
   std::unordered_set<std::uint64_t> surface_edges;
   for (const Tri& t : surface.triangles)
@@ -165,7 +180,7 @@ SurfaceMesh plan_and_apply_repairs(const SurfaceMesh& surface, const TetMesh& te
 }
 
 int peel_flat_tets(TetMesh& m, SurfaceMesh& surface, SurfaceMesh& mapped, double flat_angle,
-                   double tolerance) {
+                   double tolerance, const SurfaceDistance* input, double input_limit) {
   const std::size_t nt = m.tets.size();
   std::vector<char> removed(nt, 0);
   std::vector<int> tets_at(m.vertices.size(), 0);
@@ -184,8 +199,31 @@ int peel_flat_tets(TetMesh& m, SurfaceMesh& surface, SurfaceMesh& mapped, double
     double l = std::sqrt(dot(n, n));
     return l > 0 ? scale(n, 1.0 / l) : n;
   };
-  // Can tet t go? Its surface faces are flat, it is thin, and removing it keeps
-  // the boundary a closed 2-manifold.
+  // Do the faces tet t would expose stay near the input? Measured in the part
+  // frame (`surface`, same numbering): their centroids and the midpoints of
+  // their edges that are not surface edges yet (the others are measured already).
+  auto exposed_near_input = [&](std::size_t t) {
+    if (!input) return true;
+    const Tet& q = m.tets[t];
+    for (int v : q)
+      if (v < 0 || static_cast<std::size_t>(v) >= surface.vertices.size()) return false;
+    auto at = [&](int v) { return surface.vertices[static_cast<std::size_t>(v)]; };
+    for (int i = 0; i < 4; ++i) {
+      if (m.neighbours[t][i] < 0) continue;
+      const Tri f = tet_face(q, i);
+      const Vec3 c = scale(add(add(at(f[0]), at(f[1])), at(f[2])), 1.0 / 3.0);
+      if ((*input)(c) > input_limit) return false;
+      for (int k = 0; k < 3; ++k) {
+        const int a = f[k], b = f[(k + 1) % 3];
+        auto it = surface_edge_uses.find(edge_key(a, b));
+        if (it != surface_edge_uses.end() && it->second > 0) continue;
+        if ((*input)(scale(add(at(a), at(b)), 0.5)) > input_limit) return false;
+      }
+    }
+    return true;
+  };
+  // Can tet t go? Its surface faces are flat, it is thin, removing it keeps
+  // the boundary a closed 2-manifold and near the input.
   auto peelable = [&](std::size_t t) {
     int surface_faces = 0;
     for (int n : m.neighbours[t]) surface_faces += n < 0;
@@ -214,13 +252,13 @@ int peel_flat_tets(TetMesh& m, SurfaceMesh& surface, SurfaceMesh& mapped, double
       // The internal faces are opposite the other two vertices; they share edge (q[in0], q[in1]).
       auto it = surface_edge_uses.find(edge_key(q[in[0]], q[in[1]]));
       if (it != surface_edge_uses.end() && it->second > 0) return false;
-      return true;
+      return exposed_near_input(t);
     }
     // Three surface faces: their common apex must belong to this tet only.
     int apex = -1;
     for (int i = 0; i < 4; ++i)
       if (m.neighbours[t][i] >= 0) apex = q[i];
-    return apex >= 0 && tets_at[apex] == 1;
+    return apex >= 0 && tets_at[apex] == 1 && exposed_near_input(t);
   };
   int peeled = 0;
   std::vector<std::size_t> queue;
@@ -296,23 +334,33 @@ int peel_flat_tets(TetMesh& m, SurfaceMesh& surface, SurfaceMesh& mapped, double
   return peeled;
 }
 
-Result<Repaired> sort_with_repairs(SurfaceMesh surface, const AffineMap& phi,
-                                   const RepairOptions& options, const DelaunayOptions& delaunay,
+Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input,
+                                   const AffineMap& phi, const RepairOptions& options,
+                                   const DelaunayOptions& delaunay,
                                    const SortingOptions& sorting_options) {
-  // Keeps the best round seen (fewest degeneracies left, earliest on ties):
-  // a repair that makes things worse is never the answer.
+  // Keeps the best round seen (fewest degeneracies left, earliest on ties)
+  // among those within the distance budget: a repair that makes things worse,
+  // or takes the surface too far from the input, is never the answer. Only
+  // while no round is within the budget does the closest one stand in.
   Repaired best;
   int best_left = std::numeric_limits<int>::max();
+  bool best_within = false;
+  double best_distance = std::numeric_limits<double>::infinity();
   int stalled = 0;  // rounds since the best one
   RepairInfo info;
   std::unordered_set<std::uint64_t> features =
       dihedral_feature_edges(surface, options.feature_angle_degrees);
   const auto start = std::chrono::steady_clock::now();
+  const double budget = options.distance_budget_relative;
+  std::optional<SurfaceDistance> to_input;  // built once: every edit and round asks it
+  if (options.enabled && budget > 0) to_input.emplace(input);
+  const SurfaceDistance* oracle = to_input ? &*to_input : nullptr;
   if (options.enabled) {
     // Before the first tetrahedralization: a locally Delaunay surface leaves
     // Delaunay no flat 12-tets between coplanar triangles to make.
     EditOptions edit;
     edit.tolerance = options.tolerance_relative * bbox_diagonal(surface);
+    limit_to_input(edit, options, oracle);
     int flips = flip_to_surface_delaunay(surface, features, edit);
     if (flips > 0) info.repairs["surface_delaunay_flips"] = flips;
   }
@@ -330,7 +378,8 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const AffineMap& phi,
     if (options.enabled) {
       // 4.2.1: flat 12/01-tets are discarded from the tet mesh itself.
       double tolerance = options.tolerance_relative * bbox_diagonal(surface);
-      int peeled = peel_flat_tets(*tets, surface, mapped, sorting_options.flat_angle_degrees, tolerance);
+      int peeled = peel_flat_tets(*tets, surface, mapped, sorting_options.flat_angle_degrees,
+                                  tolerance, oracle, oracle ? input_limit(options, *oracle) : 0);
       if (peeled > 0) info.repairs["discard_flat_tets"] += peeled;
     }
     const auto t2 = Clock::now();
@@ -345,17 +394,26 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const AffineMap& phi,
     }
     int left = repairable_degeneracies(sorting);
     info.degeneracies_per_round.push_back(left);
-    const bool improved = left < best_left;
+    // Two-sided, as the report measures it: the edits check only what they
+    // create, not how far the input's own points end up from the surface.
+    const double distance = oracle ? oracle->relative_distance(surface) : 0;
+    if (oracle) info.distance_per_round.push_back(distance);
+    const bool within = distance <= budget || !oracle;
+    const bool improved =
+        within ? !best_within || left < best_left : !best_within && distance < best_distance;
     stalled = improved ? 0 : stalled + 1;
     bool last = !options.enabled || left == 0 || round >= options.max_rounds ||
                 stalled >= options.stall_rounds;
     std::map<std::string, int> applied;
     SurfaceMesh next;
     const auto t4 = Clock::now();
-    if (!last) next = plan_and_apply_repairs(surface, *tets, sorting, features, options, applied);
+    if (!last)
+      next = plan_and_apply_repairs(surface, *tets, sorting, features, options, applied, oracle);
     info.repair_seconds += std::chrono::duration<double>(Clock::now() - t4).count();
     if (improved) {
       best_left = left;
+      best_within = within;
+      best_distance = distance;
       best.surface = std::move(surface);
       best.tets = std::move(tets.value());
       best.sorting = std::move(sorting);
@@ -367,6 +425,7 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const AffineMap& phi,
     surface = std::move(next);
   }
   best.info.degeneracies_per_round = info.degeneracies_per_round;
+  best.info.distance_per_round = info.distance_per_round;
   best.info.delaunay_seconds = info.delaunay_seconds;
   best.info.sorting_seconds = info.sorting_seconds;
   best.info.repair_seconds = info.repair_seconds;

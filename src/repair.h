@@ -9,6 +9,7 @@
 
 #include "affine.h"
 #include "delaunay.h"
+#include "resize.h"
 #include "sorting.h"
 #include "status.h"
 #include "types.h"
@@ -21,6 +22,14 @@ struct RepairOptions {
   int stall_rounds = 3;  // stop after this many rounds without a new best
   // An edit may move the surface by at most this share of the bounding-box diagonal.
   double tolerance_relative = 5e-4;
+  // The surface kept may be at most this share of the input's bounding-box
+  // diagonal from the input (two-sided), re-sizing included: every edit keeps
+  // the points it creates within edit_budget_share of it, and a round
+  // measured above it is never the one kept. 0: no budget.
+  double distance_budget_relative = 1e-3;
+  // Share of the budget an edit may use at the points it checks: those miss
+  // some of the distance between them, and the input's own points are not checked.
+  double edit_budget_share = 0.8;
   double feature_angle_degrees = 30.0;
 };
 
@@ -28,6 +37,8 @@ struct RepairInfo {
   int rounds = 0;                         // repair rounds that led to the surface kept
   std::map<std::string, int> repairs;     // repair name → edits applied
   std::vector<int> degeneracies_per_round;  // what each sorting left, summed
+  // Each round's two-sided distance to the input over the input's diagonal.
+  std::vector<double> distance_per_round;
   double delaunay_seconds = 0;  // the first tetrahedralization
   double sorting_seconds = 0;   // the first sorting
   double repair_seconds = 0;    // everything else: edits, later rounds, discards
@@ -54,24 +65,33 @@ std::unordered_set<std::uint64_t> dihedral_feature_edges(const SurfaceMesh& surf
 // One round of planning and editing: the edits that the degeneracies in
 // `sorting` (of `surface`, tetrahedralized as `tets`) call for. Returns the
 // edited surface; `applied` counts the edits by repair name, `features` are
-// the feature edges, updated in place.
+// the feature edges, updated in place. `input` (part frame), when given, holds
+// every edit within the distance budget's edit share of it.
 SurfaceMesh plan_and_apply_repairs(const SurfaceMesh& surface, const TetMesh& tets,
                                    const Sorting& sorting,
                                    std::unordered_set<std::uint64_t>& features,
                                    const RepairOptions& options,
-                                   std::map<std::string, int>& applied);
+                                   std::map<std::string, int>& applied,
+                                   const SurfaceDistance* input = nullptr);
 
 // Paper 4.2.1: discards the flat 12- and 01-tets (two or three surface faces
 // whose normals turn by less than `flat_angle_degrees`, no higher than
 // `tolerance`) straight from the tet mesh, again and again as new ones surface.
 // `surface` (part frame) and `mapped` (Φ frame) become the new boundary; the
-// vertex numbering of all three stays shared. Returns how many were discarded.
+// vertex numbering of all three stays shared. With `input` (part frame), a tet
+// is kept when a centroid or a new edge's midpoint of the faces it would
+// expose lies farther than `input_limit` (absolute) from it: each layer is
+// thinner than `tolerance`, but layers add up. Returns how many were discarded.
 int peel_flat_tets(TetMesh& tets, SurfaceMesh& surface, SurfaceMesh& mapped,
-                   double flat_angle_degrees, double tolerance);
+                   double flat_angle_degrees, double tolerance,
+                   const SurfaceDistance* input = nullptr, double input_limit = 0);
 
-// Tetrahedralizes and sorts `surface`, then repairs and repeats.
-Result<Repaired> sort_with_repairs(SurfaceMesh surface, const AffineMap& phi,
-                                   const RepairOptions& options, const DelaunayOptions& delaunay,
+// Tetrahedralizes and sorts `surface` (part frame), then repairs and repeats.
+// `input` is the surface before re-sizing (part frame): the distance budget is
+// measured against it.
+Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input,
+                                   const AffineMap& phi, const RepairOptions& options,
+                                   const DelaunayOptions& delaunay,
                                    const SortingOptions& sorting_options);
 
 }  // namespace hexsort

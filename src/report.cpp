@@ -60,6 +60,7 @@ nlohmann::json make_report(const Analysis& a) {
   r["repair_rounds"] = a.repair_info.rounds;
   r["surface"]["distance_to_input_relative"] = a.repair_info.distance_to_input;
   r["repair_degeneracies_per_round"] = a.repair_info.degeneracies_per_round;
+  r["repair_distance_per_round"] = a.repair_info.distance_per_round;
   json timings = json::object();
   for (const auto& [stage, seconds] : a.timings.stages) timings[stage] = seconds;
   timings["total"] = a.timings.total;

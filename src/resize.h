@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstddef>
+#include <memory>
 #include <string>
 
 #include "feature_edges.h"
@@ -26,6 +27,12 @@ struct ResizeOptions {
   double protect_angle_degrees = 0;
   std::size_t max_triangles = 400000;  // automatic sizes never aim above this many triangles
   bool check_self_intersections = true;  // part of the validation of the output
+  // How far the output may be from the input (two-sided, share of the input's
+  // bounding-box diagonal), shared with the repair loop, which spends the rest.
+  // Above half of it the re-meshing is retried once with the creases above 2/3
+  // of the feature angle protected; an automatic re-sizing still above it keeps
+  // the input. 0: no limit.
+  double distance_budget_relative = 1e-3;
 };
 
 // The figures the automatic rule reads (measure_sizing).
@@ -89,15 +96,44 @@ ResizeDecision decide_resize(const SizingStats& stats, const ResizeOptions& opti
 
 // Re-meshes `in` (a validated surface) when decide_resize says so or when
 // forced: CGAL's isotropic re-meshing at the target size, feature edges
-// (at options.protect_angle_degrees, by default the feature angle) constrained and protected — split
-// beforehand to at most 4/3 of the target, then never collapsed, flipped or
-// moved — their vertices fixed, every other vertex projected back onto the input.
-// The output is validated (closed, manifold, oriented as the input, no
-// degenerate triangle, no self-intersection unless disabled); a failure is
-// Internal. When not resizing, returns `in` unchanged. `info`, when given, is
-// filled on success.
+// (at options.protect_angle_degrees, by default the feature angle) constrained and protected —
+// split beforehand to at most 4/3 of the target, then never collapsed, flipped or moved — their
+// vertices fixed, every other vertex projected back onto the input. The output is validated
+// (closed, manifold, oriented as the input, no degenerate triangle, no self-intersection unless
+// disabled); a failure is Internal. The distance budget (see ResizeOptions) may ask for a second
+// pass with more creases protected, the closer of the two is kept; an automatic re-sizing that
+// still moves the surface by more than the budget returns `in` unchanged (not resized,
+// ResizeInfo::reason says why); a forced one keeps its output and says so. When not resizing,
+// returns `in` unchanged. `info`, when given, is filled on success.
 Result<SurfaceMesh> resize_surface(const SurfaceMesh& in, const ResizeOptions& options = {},
                                    ResizeInfo* info = nullptr);
+
+// Distance to one fixed surface (the pipeline's input), for checking edits
+// against the input rather than against the surface they change, so that
+// their moves cannot add up. A CGAL AABB tree over the surface's triangles,
+// built once by the constructor; queries are exact point-triangle distances
+// and do not change the object. The surface is copied: it need not outlive this.
+class SurfaceDistance {
+ public:
+  explicit SurfaceDistance(const SurfaceMesh& surface);
+  ~SurfaceDistance();
+  SurfaceDistance(SurfaceDistance&&) noexcept;
+  SurfaceDistance& operator=(SurfaceDistance&&) noexcept;
+
+  // Distance from p to the surface (0 for a surface without triangles).
+  double operator()(const Vec3& p) const;
+  // The surface's bounding-box diagonal.
+  double diagonal() const;
+  // Largest distance from a vertex or a triangle centroid of `other` to this surface.
+  double max_distance(const SurfaceMesh& other) const;
+  // Two-sided sampled distance between this surface and `other` over this
+  // surface's diagonal: relative_surface_distance(this surface, other).
+  double relative_distance(const SurfaceMesh& other) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 // Two-sided distance between two surfaces over `a`'s bounding-box diagonal:
 // the largest distance from a vertex or triangle centroid of either surface to

@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstddef>
+#include <cstdio>
 #include <exception>
 #include <string>
 #include <utility>
@@ -36,7 +37,7 @@ using Tree = CGAL::AABB_tree<CGAL::AABB_traits<Kernel, Primitive>>;
 
 Point point(const Vec3& p) { return {p[0], p[1], p[2]}; }
 
-double diagonal(const SurfaceMesh& m) {
+double bbox_diagonal(const SurfaceMesh& m) {
   if (m.vertices.empty()) return 0;
   Vec3 lo = m.vertices[0], hi = lo;
   for (const Vec3& p : m.vertices)
@@ -62,6 +63,7 @@ TriangleList triangles(const SurfaceMesh& m) {
 // Largest distance from a vertex or a triangle centroid of `from` to the
 // surface held by `tree`.
 double one_sided(const SurfaceMesh& from, const Tree& tree) {
+  if (tree.empty()) return 0;
   double worst = 0;
   for (const Vec3& p : from.vertices) worst = std::max(worst, tree.squared_distance(point(p)));
   for (const Tri& t : from.triangles) {
@@ -71,6 +73,19 @@ double one_sided(const SurfaceMesh& from, const Tree& tree) {
     worst = std::max(worst, tree.squared_distance(point(c)));
   }
   return std::sqrt(worst);
+}
+
+std::string number(double x) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", x);
+  return buf;
+}
+
+// A share of the diagonal as a percentage with two significant digits, for reasons.
+std::string percent(double share) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.2g%%", 100 * share);
+  return buf;
 }
 
 // The re-meshing proper, on a validated surface. Exceptions are left to the caller.
@@ -180,24 +195,70 @@ Result<SurfaceMesh> resize(const SurfaceMesh& in, const ResizeOptions& options, 
       return Status::Usage("re-meshing at size " + std::to_string(decision.target_size) +
                            " would need more than " +
                            std::to_string(25 * options.max_triangles) + " triangles");
+    // One pass: re-mesh with `protect` fixed, then validate.
+    auto pass = [&](const FeatureEdges& protect) -> Result<SurfaceMesh> {
+      Result<SurfaceMesh> remeshed = remesh(in, protect, decision.target_size, options.iterations);
+      if (!remeshed.ok()) return remeshed.status();
+      ValidateOptions vo;
+      vo.check_self_intersections = options.check_self_intersections;
+      ValidateInfo vi;
+      Result<SurfaceMesh> valid = validate_surface(std::move(remeshed.value()), vo, &vi);
+      if (!valid.ok())
+        return Status::Internal("re-meshing at size " + std::to_string(decision.target_size) +
+                                " produced an invalid surface: " + valid.status().message());
+      if (vi.reoriented)
+        return Status::Internal("re-meshing reversed the orientation of the surface");
+      return valid;
+    };
+    Result<SurfaceMesh> first = pass(kept);
+    if (!first.ok()) return first.status();
+    out = std::move(first.value());
     r.protected_edges = static_cast<int>(kept.edges.size());
-    Result<SurfaceMesh> remeshed = remesh(in, kept, decision.target_size, options.iterations);
-    if (!remeshed.ok()) return remeshed.status();
-    ValidateOptions vo;
-    vo.check_self_intersections = options.check_self_intersections;
-    ValidateInfo vi;
-    Result<SurfaceMesh> valid = validate_surface(std::move(remeshed.value()), vo, &vi);
-    if (!valid.ok())
-      return Status::Internal("re-meshing at size " + std::to_string(decision.target_size) +
-                              " produced an invalid surface: " + valid.status().message());
-    if (vi.reoriented)
-      return Status::Internal("re-meshing reversed the orientation of the surface");
-    out = std::move(valid.value());
-    r.resized = true;
-    r.target_size = decision.target_size;
-    r.output_feature_edges =
-        static_cast<int>(find_feature_edges(out, options.feature_angle_degrees).edges.size());
-    r.hausdorff = relative_surface_distance(in, out);
+    const SurfaceDistance to_input(in);
+    r.hausdorff = to_input.relative_distance(out);
+    // Most of the move is soft creases cut off (docs/resize.md): above half the
+    // budget, a second pass pins those above 2/3 of the feature angle too,
+    // unless they already were; the closer pass wins.
+    const double budget = options.distance_budget_relative;
+    const double protect_angle = options.protect_angle_degrees > 0 ? options.protect_angle_degrees
+                                                                   : options.feature_angle_degrees;
+    const double retry_angle = 2.0 / 3.0 * options.feature_angle_degrees;
+    if (budget > 0 && r.hausdorff > 0.5 * budget && retry_angle < protect_angle) {
+      const FeatureEdges more = find_feature_edges(in, retry_angle);
+      Result<SurfaceMesh> second = pass(more);
+      // A second pass that fails validation is no worse than none: the first stands.
+      const double h = second.ok() ? to_input.relative_distance(*second) : r.hausdorff;
+      if (second.ok() && h < r.hausdorff) {
+        r.reason += "; re-meshed again with the creases above " + number(retry_angle) +
+                    " deg protected (the first pass moved the surface by " + percent(r.hausdorff) +
+                    " of the diagonal)";
+        out = std::move(second.value());
+        r.hausdorff = h;
+        r.protected_edges = static_cast<int>(more.edges.size());
+      }
+    }
+    bool kept_input = false;
+    if (budget > 0 && r.hausdorff > budget) {
+      const std::string moved = "re-meshing moved the surface by " + percent(r.hausdorff) +
+                                " of the diagonal, above the " + percent(budget) + " budget";
+      if (options.force) {
+        // The size was asked for: keep it, but say what it costs.
+        r.reason += "; " + moved;
+      } else {
+        r.reason = moved + ": kept the input";
+        kept_input = true;
+        r.hausdorff = 0;
+        r.protected_edges = 0;
+        out = in;
+        r.output_feature_edges = r.feature_edges;
+      }
+    }
+    if (!kept_input) {
+      r.resized = true;
+      r.target_size = decision.target_size;
+      r.output_feature_edges =
+          static_cast<int>(find_feature_edges(out, options.feature_angle_degrees).edges.size());
+    }
   } else {
     out = in;
     r.output_feature_edges = r.feature_edges;
@@ -211,16 +272,52 @@ Result<SurfaceMesh> resize(const SurfaceMesh& in, const ResizeOptions& options, 
 
 }  // namespace
 
+struct SurfaceDistance::Impl {
+  SurfaceMesh surface;  // for the samples of the other direction
+  TriangleList list;    // the tree points into it
+  Tree tree;
+  double diag = 0;
+};
+
+SurfaceDistance::SurfaceDistance(const SurfaceMesh& surface) : impl_(std::make_unique<Impl>()) {
+  impl_->surface = surface;
+  impl_->diag = bbox_diagonal(surface);
+  impl_->list = triangles(surface);
+  impl_->tree.insert(impl_->list.begin(), impl_->list.end());
+  if (!impl_->list.empty()) {
+    // Built now, not at the first query: queries then leave the object as it is.
+    impl_->tree.build();
+    impl_->tree.accelerate_distance_queries();
+  }
+}
+
+SurfaceDistance::~SurfaceDistance() = default;
+SurfaceDistance::SurfaceDistance(SurfaceDistance&&) noexcept = default;
+SurfaceDistance& SurfaceDistance::operator=(SurfaceDistance&&) noexcept = default;
+
+double SurfaceDistance::operator()(const Vec3& p) const {
+  if (impl_->tree.empty()) return 0;
+  return std::sqrt(impl_->tree.squared_distance(point(p)));
+}
+
+double SurfaceDistance::diagonal() const {
+  return impl_->diag;
+}
+
+double SurfaceDistance::max_distance(const SurfaceMesh& other) const {
+  return one_sided(other, impl_->tree);
+}
+
+double SurfaceDistance::relative_distance(const SurfaceMesh& other) const {
+  if (impl_->list.empty() || other.triangles.empty() || !(impl_->diag > 0)) return 0;
+  const TriangleList list = triangles(other);
+  Tree tree(list.begin(), list.end());
+  tree.accelerate_distance_queries();
+  return std::max(one_sided(impl_->surface, tree), one_sided(other, impl_->tree)) / impl_->diag;
+}
+
 double relative_surface_distance(const SurfaceMesh& a, const SurfaceMesh& b) {
-  const double diag = diagonal(a);
-  if (a.triangles.empty() || b.triangles.empty() || !(diag > 0)) return 0;
-  const TriangleList ta = triangles(a);
-  const TriangleList tb = triangles(b);
-  Tree tree_a(ta.begin(), ta.end());
-  Tree tree_b(tb.begin(), tb.end());
-  tree_a.accelerate_distance_queries();
-  tree_b.accelerate_distance_queries();
-  return std::max(one_sided(a, tree_b), one_sided(b, tree_a)) / diag;
+  return SurfaceDistance(a).relative_distance(b);
 }
 
 Result<SurfaceMesh> resize_surface(const SurfaceMesh& in, const ResizeOptions& options,

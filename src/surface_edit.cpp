@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "geometry.h"
+#include "resize.h"
 
 namespace hexsort {
 namespace {
@@ -41,6 +42,13 @@ bool too_thin(const Vec3& a, const Vec3& b, const Vec3& c) {
   return area2 <= 1e-3 * l;  // 2·area / longest² = height / longest
 }
 
+Vec3 midpoint(const Vec3& a, const Vec3& b) {
+  return scale(add(a, b), 0.5);
+}
+Vec3 centroid(const Vec3& a, const Vec3& b, const Vec3& c) {
+  return scale(add(add(a, b), c), 1.0 / 3.0);
+}
+
 }  // namespace
 
 double normal_turn_degrees(const Vec3& n0, const Vec3& n1) {
@@ -67,6 +75,13 @@ SurfaceEditor::SurfaceEditor(const SurfaceMesh& mesh, std::unordered_set<std::ui
 }
 
 bool SurfaceEditor::is_feature(int a, int b) const { return features_.count(edge_key(a, b)) > 0; }
+
+bool SurfaceEditor::near_input(std::initializer_list<Vec3> points) const {
+  if (!options_.input) return true;
+  for (const Vec3& p : points)
+    if ((*options_.input)(p) > options_.input_limit) return false;
+  return true;
+}
 int SurfaceEditor::feature_degree(int v) const { return feature_count_[v]; }
 
 std::vector<int> SurfaceEditor::ring(int v) const {
@@ -123,6 +138,7 @@ bool SurfaceEditor::flip(int a, int b) {
                                  point_triangle_distance(mid_cd, pb, pa, pd)));
   // Rounding of an in-plane flip is not a move: allow 1e-9 of the edge length.
   if (gap > options_.tolerance + 1e-9 * std::sqrt(dot(sub(pb, pa), sub(pb, pa)))) return false;
+  if (!near_input({centroid(pa, pd, pc), centroid(pd, pb, pc), mid_cd})) return false;
   mesh_.triangles[fab] = {a, d, c};
   mesh_.triangles[fba] = {d, b, c};
   auto& fa = fans_[a];
@@ -183,6 +199,23 @@ bool SurfaceEditor::collapse(int from, int to) {
   // A feature edge other than (from, to) must not fold onto another one.
   for (int u : rf)
     if (u != to && is_feature(from, u) && is_feature(to, u)) return false;
+  if (options_.input) {
+    const Vec3& p_to = mesh_.vertices[to];
+    for (int f : fans_[from]) {
+      if (f == shared[0] || f == shared[1]) continue;
+      Tri t = mesh_.triangles[f];
+      for (int& v : t)
+        if (v == from) v = to;
+      if (!near_input({centroid(mesh_.vertices[t[0]], mesh_.vertices[t[1]], mesh_.vertices[t[2]])}))
+        return false;
+    }
+    // The new edges join `to` to from's ring; those to the two common
+    // neighbours exist already.
+    for (int u : rf)
+      if (u != to && u != common[0] && u != common[1] &&
+          !near_input({midpoint(p_to, mesh_.vertices[u])}))
+        return false;
+  }
   // Apply.
   for (int f : shared) {
     alive_[f] = 0;
@@ -223,8 +256,17 @@ bool SurfaceEditor::split(int a, int b) {
   if (locked_[a] || locked_[b]) return false;
   int fab, fba, c, d;
   if (!edge_triangles(a, b, fab, fba, c, d)) return false;
+  const Vec3 pm = midpoint(mesh_.vertices[a], mesh_.vertices[b]);
+  if (options_.input) {
+    const Vec3 &pa = mesh_.vertices[a], &pb = mesh_.vertices[b], &pc = mesh_.vertices[c],
+               &pd = mesh_.vertices[d];
+    if (!near_input({pm, midpoint(pa, pm), midpoint(pm, pb), midpoint(pm, pc), midpoint(pm, pd),
+                     centroid(pa, pm, pc), centroid(pm, pb, pc), centroid(pb, pm, pd),
+                     centroid(pm, pa, pd)}))
+      return false;
+  }
   const int m = static_cast<int>(mesh_.vertices.size());
-  mesh_.vertices.push_back(scale(add(mesh_.vertices[a], mesh_.vertices[b]), 0.5));
+  mesh_.vertices.push_back(pm);
   fans_.emplace_back();
   removed_.push_back(0);
   locked_.push_back(0);

@@ -1,16 +1,20 @@
 // Local edits of a closed surface for the repair stage: edge flip, half-edge
 // collapse and edge split, each checked so that it keeps the surface closed,
-// manifold and unfolded, never leaves the input surface by more than a
-// tolerance, and never crosses or bends a feature edge.
+// manifold and unfolded, never leaves the surface it edits by more than a
+// tolerance nor (when given one) the input surface by more than a limit, and
+// never crosses or bends a feature edge.
 #pragma once
 
 #include <cstdint>
+#include <initializer_list>
 #include <unordered_set>
 #include <vector>
 
 #include "types.h"
 
 namespace hexsort {
+
+class SurfaceDistance;  // resize.h
 
 struct EditOptions {
   // Largest distance an edit may move the surface (a removed vertex from the
@@ -19,6 +23,13 @@ struct EditOptions {
   double tolerance = 0.0;
   // Largest angle, in degrees, a triangle's normal may turn in an edit.
   double max_normal_turn_degrees = 30.0;
+  // The input surface, in the frame of the edited one, or nullptr (no check).
+  // The tolerance alone compares each edit with the surface it edits, so the
+  // moves of repeated edits add up; with `input`, the points an edit creates
+  // (centroids of its new triangles, midpoints of its new edges, a split's new
+  // vertex) must also lie within `input_limit` (absolute) of the input.
+  const SurfaceDistance* input = nullptr;
+  double input_limit = 0.0;
 };
 
 class SurfaceEditor {
@@ -49,6 +60,8 @@ class SurfaceEditor {
 
  private:
   bool is_feature(int a, int b) const;
+  // Every point within options_.input_limit of options_.input (true without one).
+  bool near_input(std::initializer_list<Vec3> points) const;
   // The triangles (a, b, c) and (b, a, d) of edge (a, b); false when either is missing.
   bool edge_triangles(int a, int b, int& fab, int& fba, int& c, int& d) const;
   int feature_degree(int v) const;

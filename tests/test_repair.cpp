@@ -2,10 +2,11 @@
 // degeneracy it targets on a surface that shows it.
 #include <gtest/gtest.h>
 
+#include "affine.h"
+#include "delaunay.h"
 #include "geometry.h"
 #include "repair.h"
-#include "delaunay.h"
-#include "affine.h"
+#include "resize.h"
 #include "shapes.h"
 #include "surface.h"
 #include "surface_edit.h"
@@ -111,6 +112,55 @@ TEST(RepairEdit, CollapseThatWouldLeaveTheSurfaceIsRefused) {
   EXPECT_TRUE(editor2.collapse(a, b));
 }
 
+// The tolerance compares an edit with the surface it edits; the input check
+// compares it with the input, here the bumped box itself: flattening the bump
+// is within a generous tolerance but not within a tight input limit.
+TEST(RepairEdit, CollapseTheInputDistanceRefuses) {
+  SurfaceMesh m = small_box();
+  auto [a, b] = top_interior_edge(m);
+  ASSERT_GE(a, 0);
+  m.vertices[a][2] += 0.2;
+  auto features = dihedral_feature_edges(m, 30);
+  const SurfaceDistance input(m);
+  EditOptions o;
+  o.tolerance = 0.5;
+  EXPECT_TRUE(SurfaceEditor(m, features, o).collapse(a, b));  // the current-surface check allows it
+  o.input = &input;
+  o.input_limit = 0.01;
+  SurfaceEditor checked(m, features, o);
+  EXPECT_FALSE(checked.collapse(a, b));
+  EXPECT_FALSE(checked.locked(a));  // a refused edit leaves the surface alone
+  EXPECT_EQ(checked.edits(), 0);
+  o.input_limit = 0.5;
+  EXPECT_TRUE(SurfaceEditor(m, features, o).collapse(a, b));
+}
+
+// Against an input 0.1 above the top face (a different surface), a split of a
+// top edge puts its midpoint 0.1 away, a flip its new diagonal: both refused.
+TEST(RepairEdit, FlipAndSplitTheInputDistanceRefuses) {
+  SurfaceMesh m = small_box();
+  auto features = dihedral_feature_edges(m, 30);
+  SurfaceMesh raised = m;
+  for (Vec3& p : raised.vertices)
+    if (p[2] == 3) p[2] += 0.1;
+  const SurfaceDistance input(raised);
+  EXPECT_NEAR(input(m.vertices[top_interior_edge(m).first]), 0.1, 1e-12);
+  auto [a, b] = top_interior_edge(m);
+  EditOptions o = loose();
+  o.input = &input;
+  o.input_limit = 0.05;
+  SurfaceEditor checked(m, features, o);
+  EXPECT_FALSE(checked.flip(a, b));
+  EXPECT_FALSE(checked.split(a, b));
+  EXPECT_EQ(checked.edits(), 0);
+  o.input_limit = 0.2;
+  SurfaceEditor looser(m, features, o);
+  EXPECT_TRUE(looser.flip(a, b));
+  auto [c, d] = top_interior_edge(looser.result());
+  SurfaceMesh flipped = looser.result();
+  EXPECT_TRUE(SurfaceEditor(flipped, features, o).split(c, d));
+}
+
 TEST(RepairEdit, FlipAndSplitKeepSurfaceClosed) {
   SurfaceMesh m = small_box();
   auto features = dihedral_feature_edges(m, 30);
@@ -149,14 +199,14 @@ TEST(Repair, FlatTetsFoldedRailsTinyPrismsAreRemoved) {
   AffineMap phi = symmetry_breaking_map(s);
   RepairOptions off;
   off.enabled = false;
-  auto before = sort_with_repairs(s, phi, off, {}, {});
+  auto before = sort_with_repairs(s, s, phi, off, {}, {});
   ASSERT_TRUE(before.ok());
   EXPECT_GT(degeneracy(before->sorting, "flat_12_tets"), 0);
   EXPECT_GT(degeneracy(before->sorting, "folded_rails"), 0);
   EXPECT_GT(degeneracy(before->sorting, "prisms_under_3_tets"), 0);
   EXPECT_EQ(before->info.rounds, 0);
 
-  auto after = sort_with_repairs(s, phi, {}, {}, {});
+  auto after = sort_with_repairs(s, s, phi, {}, {}, {});
   ASSERT_TRUE(after.ok()) << after.status().message();
   EXPECT_EQ(repairable_degeneracies(after->sorting), 0);
   EXPECT_EQ(degeneracy(after->sorting, "flat_12_tets"), 0);
@@ -179,7 +229,7 @@ TEST(Repair, FlatTetsFoldedRailsTinyPrismsAreRemoved) {
 
 TEST(Repair, CleanPartsAreLeftAlone) {
   SurfaceMesh s = testing::box_surface(100, 60, 40, 2.0);
-  auto r = sort_with_repairs(s, symmetry_breaking_map(s), {}, {}, {});
+  auto r = sort_with_repairs(s, s, symmetry_breaking_map(s), {}, {}, {});
   ASSERT_TRUE(r.ok());
   EXPECT_EQ(r->info.rounds, 0);
   EXPECT_TRUE(r->info.repairs.empty());
@@ -193,11 +243,38 @@ TEST(Repair, NeverWorseThanNoRepair) {
   AffineMap phi = symmetry_breaking_map(s);
   RepairOptions off;
   off.enabled = false;
-  auto before = sort_with_repairs(s, phi, off, {}, {});
-  auto after = sort_with_repairs(s, phi, {}, {}, {});
+  auto before = sort_with_repairs(s, s, phi, off, {}, {});
+  auto after = sort_with_repairs(s, s, phi, {}, {}, {});
   ASSERT_TRUE(before.ok() && after.ok());
   EXPECT_LE(repairable_degeneracies(after->sorting), repairable_degeneracies(before->sorting));
   EXPECT_LE(after->info.degeneracies_per_round.size(), 13u);  // bounded rounds
+}
+
+// With edits allowed three times the budget, the coarse tube's later rounds
+// end up beyond it: the loop must not keep one of them, though they leave
+// fewer degeneracies than round 0.
+TEST(Repair, NoRoundAboveTheBudgetIsKept) {
+  SurfaceMesh s = testing::tube_surface(15, 25, 60, 3.0, 1, 0.3);
+  RepairOptions o;
+  o.distance_budget_relative = 3e-4;
+  o.edit_budget_share = 3;
+  auto r = sort_with_repairs(s, s, symmetry_breaking_map(s), o, {}, {});
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  const std::vector<double>& distance = r->info.distance_per_round;
+  const std::vector<int>& left = r->info.degeneracies_per_round;
+  ASSERT_EQ(distance.size(), left.size());
+  const auto kept = static_cast<std::size_t>(r->info.rounds);
+  ASSERT_LT(kept, left.size());
+  bool better_but_far = false;
+  for (std::size_t i = 0; i < distance.size(); ++i)
+    if (distance[i] > o.distance_budget_relative) {
+      EXPECT_NE(i, kept);
+      better_but_far |= left[i] < left[kept];
+    }
+  EXPECT_TRUE(better_but_far);  // else the budget decided nothing here
+  EXPECT_LE(distance[kept], o.distance_budget_relative);
+  EXPECT_LE(relative_surface_distance(s, r->surface), o.distance_budget_relative);
+  EXPECT_EQ(repairable_degeneracies(r->sorting), left[kept]);
 }
 
 }  // namespace
@@ -231,6 +308,35 @@ TEST(RepairPeel, FlatTetsAreDiscardedFromTheTetMesh) {
   EXPECT_EQ(boundary, part.triangles.size());
   for (std::size_t v = 0; v < part.vertices.size(); ++v)
     EXPECT_EQ(phi.forward(part.vertices[v])[0], mapped.vertices[v][0]);
+}
+
+// Each flat tet is thinner than the tolerance, but the input check holds back
+// the ones whose exposed faces leave the input by more than the limit.
+TEST(RepairPeel, TetsBeyondTheInputLimitStay) {
+  SurfaceMesh s = testing::tube_surface(15, 25, 60, 1.5, 1, 0.2);
+  AffineMap phi = symmetry_breaking_map(s);
+  const SurfaceMesh mapped0 = apply_forward(phi, s);
+  auto tets = constrained_delaunay(mapped0);
+  ASSERT_TRUE(tets.ok());
+  const SurfaceDistance input(s);
+  auto peel = [&](const SurfaceDistance* oracle, double limit, SurfaceMesh& part) {
+    TetMesh m = *tets;
+    SurfaceMesh mapped = mapped0;
+    part = s;
+    return peel_flat_tets(m, part, mapped, 30.0, 1e-3 * 85.0, oracle, limit);
+  };
+  SurfaceMesh free_part, loose_part, tight_part;
+  const int free = peel(nullptr, 0, free_part);
+  ASSERT_GT(free, 0);
+  const double free_distance = input.max_distance(free_part);
+  ASSERT_GT(free_distance, 0.0);
+  EXPECT_EQ(peel(&input, 2 * free_distance, loose_part), free);  // a loose limit changes nothing
+  const double limit = 0.25 * free_distance;
+  const int tight = peel(&input, limit, tight_part);
+  EXPECT_LT(tight, free);
+  // Every centroid of the new boundary (and its vertices) lies within the limit.
+  EXPECT_LE(input.max_distance(tight_part), limit);
+  ASSERT_TRUE(validate_surface(tight_part).ok());
 }
 
 TEST(RepairPeel, NothingFlatNothingPeeled) {

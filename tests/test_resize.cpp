@@ -321,6 +321,88 @@ TEST(ResizeProtect, LowerProtectAngleKeepsASoftCrease) {
   ASSERT_TRUE(validate_surface(*r).ok());
 }
 
+// Re-meshing at 0.4 cuts the 25-degree ridge, which is no feature at 30:
+// above half the budget, the second pass pins it (protect angle 20).
+TEST(ResizeBudget, SecondPassProtectsSoftCreases) {
+  const SurfaceMesh in = soft_roof();
+  ResizeOptions o = forced(0.4);
+  o.distance_budget_relative = 0;  // no budget: one pass
+  ResizeInfo first;
+  ASSERT_TRUE(resize_surface(in, o, &first).ok());
+  EXPECT_EQ(first.protected_edges, 14);
+  ASSERT_GT(first.hausdorff, 5e-4);
+
+  o.distance_budget_relative = 1e-3;
+  ResizeInfo info;
+  Result<SurfaceMesh> r = resize_surface(in, o, &info);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_TRUE(info.resized);
+  EXPECT_EQ(info.protected_edges, 15);
+  EXPECT_LE(info.hausdorff, 1e-12);
+  EXPECT_NE(info.reason.find("re-meshed again"), std::string::npos) << info.reason;
+  EXPECT_NEAR(relative_surface_distance(in, *r), info.hausdorff, 1e-15);
+}
+
+// An automatic re-sizing that moves the surface by more than the budget keeps
+// the input and says why; a forced one keeps its output and says what it costs.
+TEST(ResizeBudget, AboveTheBudgetKeepsTheInput) {
+  const SurfaceMesh in = sliver_cylinder(1.0, 10.0, 32);
+  ResizeOptions o;
+  o.protect_angle_degrees = 20;  // no second pass: nothing turns by 20 to 30 degrees here
+  ResizeInfo free;
+  Result<SurfaceMesh> first = resize_surface(in, o, &free);
+  ASSERT_TRUE(first.ok());
+  ASSERT_TRUE(free.resized);
+  ASSERT_GT(free.hausdorff, 0.0);
+
+  ResizeOptions tight = o;
+  tight.distance_budget_relative = free.hausdorff / 4;
+  ResizeInfo info;
+  Result<SurfaceMesh> r = resize_surface(in, tight, &info);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_FALSE(info.resized);
+  EXPECT_TRUE(same_bytes(*r, in));
+  EXPECT_EQ(info.hausdorff, 0.0);
+  EXPECT_EQ(info.target_size, 0.0);
+  EXPECT_EQ(info.output_triangles, in.triangles.size());
+  EXPECT_NE(info.reason.find("budget: kept the input"), std::string::npos) << info.reason;
+
+  ResizeOptions forced_tight = tight;
+  forced_tight.force = true;
+  ResizeInfo forced_info;
+  Result<SurfaceMesh> f = resize_surface(in, forced_tight, &forced_info);
+  ASSERT_TRUE(f.ok()) << f.status().message();
+  EXPECT_TRUE(forced_info.resized);
+  EXPECT_GT(forced_info.hausdorff, tight.distance_budget_relative);
+  EXPECT_NE(forced_info.reason.find("above the"), std::string::npos) << forced_info.reason;
+
+  // The pipeline passes its budget to the re-sizing, and to the repairs.
+  PipelineOptions p;
+  p.resize = tight;
+  Result<Analysis> a = analyze_surface(in, p);
+  ASSERT_TRUE(a.ok()) << a.status().message();
+  EXPECT_FALSE(a->resize_info.resized);
+  EXPECT_TRUE(same_bytes(a->input_surface, in));
+  EXPECT_LE(a->repair_info.distance_to_input, tight.distance_budget_relative);
+}
+
+TEST(ResizeDistance, OracleMatchesThePointDistances) {
+  const SurfaceMesh a = coarse_box(2, 2, 2);
+  SurfaceDistance d(a);
+  EXPECT_DOUBLE_EQ(d.diagonal(), std::sqrt(12.0));
+  EXPECT_NEAR(d({1, 1, 1}), 1.0, 1e-12);             // the centre
+  EXPECT_NEAR(d({1, 1, 2.5}), 0.5, 1e-12);           // above the top
+  EXPECT_NEAR(d({3, 3, 1}), std::sqrt(2.0), 1e-12);  // beside an edge
+  EXPECT_EQ(d({0, 0, 0}), 0.0);
+  SurfaceMesh b = a;
+  for (Vec3& p : b.vertices) p[2] += 0.1;
+  EXPECT_NEAR(d.max_distance(b), 0.1, 1e-12);
+  EXPECT_EQ(d.relative_distance(b), relative_surface_distance(a, b));
+  const SurfaceDistance moved = std::move(d);
+  EXPECT_NEAR(moved({1, 1, 2.5}), 0.5, 1e-12);
+  EXPECT_EQ(SurfaceDistance(SurfaceMesh{})({1, 2, 3}), 0.0);
+}
+
 TEST(ResizeDistance, ZeroForTheSameSurfaceAndTheShiftOtherwise) {
   const SurfaceMesh a = coarse_box(1, 1, 1);
   EXPECT_EQ(relative_surface_distance(a, a), 0.0);
