@@ -394,6 +394,7 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     }
     int left = repairable_degeneracies(sorting);
     info.degeneracies_per_round.push_back(left);
+    const auto t4 = Clock::now();
     // Two-sided, as the report measures it: the edits check only what they
     // create, not how far the input's own points end up from the surface.
     const double distance = oracle ? oracle->relative_distance(surface) : 0;
@@ -406,7 +407,6 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
                 stalled >= options.stall_rounds;
     std::map<std::string, int> applied;
     SurfaceMesh next;
-    const auto t4 = Clock::now();
     if (!last)
       next = plan_and_apply_repairs(surface, *tets, sorting, features, options, applied, oracle);
     info.repair_seconds += std::chrono::duration<double>(Clock::now() - t4).count();

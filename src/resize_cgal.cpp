@@ -8,12 +8,15 @@
 #include <CGAL/Surface_mesh.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstddef>
 #include <cstdio>
 #include <exception>
+#include <functional>
 #include <string>
+#include <unordered_set>
 #include <utility>
 #include <vector>
 
@@ -60,18 +63,65 @@ TriangleList triangles(const SurfaceMesh& m) {
   return list;
 }
 
-// Largest distance from a vertex or a triangle centroid of `from` to the
-// surface held by `tree`.
-double one_sided(const SurfaceMesh& from, const Tree& tree) {
-  if (tree.empty()) return 0;
-  double worst = 0;
-  for (const Vec3& p : from.vertices) worst = std::max(worst, tree.squared_distance(point(p)));
+// The exact vertex positions and triangles (corner positions, sorted) of a
+// surface. A sample of another surface on one of these is at distance 0 from
+// it, so the part two surfaces share — most of it between repair rounds —
+// needs no query.
+using Corners = std::array<Vec3, 3>;
+struct ValueHash {
+  template <std::size_t N>
+  std::size_t operator()(const std::array<double, N>& x) const {
+    std::size_t h = 0;
+    for (double v : x) h = h * 1000003u ^ std::hash<double>{}(v + 0.0);  // -0 as 0
+    return h;
+  }
+  std::size_t operator()(const Corners& c) const {
+    return ((*this)(c[0]) * 1000003u ^ (*this)(c[1])) * 1000003u ^ (*this)(c[2]);
+  }
+};
+struct Keys {
+  std::unordered_set<Vec3, ValueHash> vertices;
+  std::unordered_set<Corners, ValueHash> triangles;
+};
+
+Corners corners(const SurfaceMesh& m, const Tri& t) {
+  Corners c{m.vertices[static_cast<std::size_t>(t[0])], m.vertices[static_cast<std::size_t>(t[1])],
+            m.vertices[static_cast<std::size_t>(t[2])]};
+  std::sort(c.begin(), c.end());
+  return c;
+}
+
+Keys keys(const SurfaceMesh& m) {
+  Keys k;
+  k.triangles.reserve(m.triangles.size());
+  for (const Tri& t : m.triangles) {
+    k.triangles.insert(corners(m, t));
+    for (int v : t) k.vertices.insert(m.vertices[static_cast<std::size_t>(v)]);
+  }
+  return k;
+}
+
+// The vertices and triangle centroids of `from` that are not on `on` (the
+// keys of the other surface) by construction.
+std::vector<Vec3> samples(const SurfaceMesh& from, const Keys* on) {
+  std::vector<Vec3> out;
+  for (const Vec3& p : from.vertices)
+    if (!on || !on->vertices.count(p)) out.push_back(p);
   for (const Tri& t : from.triangles) {
+    if (on && on->triangles.count(corners(from, t))) continue;
     Vec3 c{0, 0, 0};
     for (int v : t)
       for (std::size_t d = 0; d < 3; ++d) c[d] += from.vertices[static_cast<std::size_t>(v)][d] / 3;
-    worst = std::max(worst, tree.squared_distance(point(c)));
+    out.push_back(c);
   }
+  return out;
+}
+
+// Largest distance from `points` to the surface held by `tree`.
+double farthest(const std::vector<Vec3>& points, const Tree& tree) {
+  if (tree.empty()) return 0;
+  double worst = 0;
+  for (const Vec3& p : points) worst = std::max(worst, tree.squared_distance(point(p)));
   return std::sqrt(worst);
 }
 
@@ -274,13 +324,15 @@ Result<SurfaceMesh> resize(const SurfaceMesh& in, const ResizeOptions& options, 
 
 struct SurfaceDistance::Impl {
   SurfaceMesh surface;  // for the samples of the other direction
-  TriangleList list;    // the tree points into it
+  Keys keys;
+  TriangleList list;  // the tree points into it
   Tree tree;
   double diag = 0;
 };
 
 SurfaceDistance::SurfaceDistance(const SurfaceMesh& surface) : impl_(std::make_unique<Impl>()) {
   impl_->surface = surface;
+  impl_->keys = keys(surface);
   impl_->diag = bbox_diagonal(surface);
   impl_->list = triangles(surface);
   impl_->tree.insert(impl_->list.begin(), impl_->list.end());
@@ -305,15 +357,24 @@ double SurfaceDistance::diagonal() const {
 }
 
 double SurfaceDistance::max_distance(const SurfaceMesh& other) const {
-  return one_sided(other, impl_->tree);
+  return farthest(samples(other, &impl_->keys), impl_->tree);
 }
 
 double SurfaceDistance::relative_distance(const SurfaceMesh& other) const {
   if (impl_->list.empty() || other.triangles.empty() || !(impl_->diag > 0)) return 0;
-  const TriangleList list = triangles(other);
-  Tree tree(list.begin(), list.end());
-  tree.accelerate_distance_queries();
-  return std::max(one_sided(impl_->surface, tree), one_sided(other, impl_->tree)) / impl_->diag;
+  const double there = max_distance(other);
+  // The other direction needs a tree over `other` only for the samples of
+  // this surface that `other` does not share.
+  const Keys shared = keys(other);
+  const std::vector<Vec3> back = samples(impl_->surface, &shared);
+  double here = 0;
+  if (!back.empty()) {
+    const TriangleList list = triangles(other);
+    Tree tree(list.begin(), list.end());
+    tree.accelerate_distance_queries();
+    here = farthest(back, tree);
+  }
+  return std::max(there, here) / impl_->diag;
 }
 
 double relative_surface_distance(const SurfaceMesh& a, const SurfaceMesh& b) {
