@@ -94,6 +94,39 @@ std::vector<std::pair<int, int>> fused_rail_edges(const Sorting& s) {
   return out;
 }
 
+std::vector<std::pair<int, int>> tet64_corners_beside_concave_nodes(const SurfaceMesh& surface,
+                                                                    const TetMesh& tets,
+                                                                    const Sorting& s,
+                                                                    double feature_angle_degrees) {
+  const FeatureEdges fe = find_feature_edges(surface, feature_angle_degrees);
+  const std::size_t nv = surface.vertices.size();
+  std::vector<char> concave(nv, 0);
+  for (std::size_t e = 0; e < fe.edges.size(); ++e)
+    if (!fe.convex[e]) concave[fe.edges[e][0]] = concave[fe.edges[e][1]] = 1;
+  std::vector<std::vector<int>> ring(nv);
+  for (const Tri& t : surface.triangles)
+    for (int k = 0; k < 3; ++k) ring[t[k]].push_back(t[(k + 1) % 3]);
+  std::vector<std::pair<int, int>> out;
+  std::vector<char> seen(nv, 0);
+  for (std::size_t t = 0; t < tets.tets.size() && t < s.labels.size(); ++t) {
+    if (s.labels[t] != kLabel64) continue;
+    for (int v : tets.tets[t]) {
+      if (v < 0 || static_cast<std::size_t>(v) >= nv || concave[v] || seen[v]) continue;
+      seen[v] = 1;
+      int best = -1;
+      double best_d = std::numeric_limits<double>::infinity();
+      for (int w : ring[v]) {
+        if (!concave[w]) continue;
+        double d = length2(surface, v, w);
+        if (d < best_d || (d == best_d && w < best)) best = w, best_d = d;
+      }
+      if (best >= 0) out.push_back({v, best});
+    }
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
 int repairable_degeneracies(const Sorting& s) {
   static const char* kNames[] = {"prisms_under_3_tets",
                                  "patches_under_3_faces",
@@ -189,6 +222,12 @@ SurfaceMesh plan_and_apply_repairs(const SurfaceMesh& surface, const TetMesh& te
       count("collapse_flat_01_tets", collapse_shortest(editor, surface, e));
     }
   }
+  // 4.2.8: a 64-tet corner one edge away from a concave feature vertex (and
+  // on none itself) moves onto the closest such vertex: block corners belong
+  // in the part's valleys, and a corner beside one leaves a sliver of a rail.
+  for (const auto& [v, w] :
+       tet64_corners_beside_concave_nodes(surface, tets, s, options.feature_angle_degrees))
+    count("collapse_64_corners_to_concave_nodes", editor.collapse(v, w));
   // 4.2.5: folding rails (a rail running a → b → a) collapse the fold.
   for (const Rail& rail : s.rails) {
     const auto& v = rail.vertices;

@@ -65,6 +65,15 @@ int repairable_degeneracies(const Sorting& sorting);
 // by splitting them (a longer shared stretch makes the prisms a duct).
 std::vector<std::pair<int, int>> fused_rail_edges(const Sorting& sorting);
 
+// Paper 4.2.8: (corner, concave node) for every vertex of a 64-tet that is on
+// no concave feature edge but one surface edge away from a vertex that is
+// (the closest one, lowest index on ties), sorted. `tets` shares its vertex
+// numbering with `surface`.
+std::vector<std::pair<int, int>> tet64_corners_beside_concave_nodes(const SurfaceMesh& surface,
+                                                                    const TetMesh& tets,
+                                                                    const Sorting& sorting,
+                                                                    double feature_angle_degrees);
+
 // Edge keys of the edges whose dihedral angle exceeds `angle_degrees`.
 std::unordered_set<std::uint64_t> dihedral_feature_edges(const SurfaceMesh& surface,
                                                          double angle_degrees);

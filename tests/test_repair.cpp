@@ -4,6 +4,7 @@
 
 #include "affine.h"
 #include "delaunay.h"
+#include "feature_edges.h"
 #include "geometry.h"
 #include "repair.h"
 #include "resize.h"
@@ -303,6 +304,58 @@ TEST(RepairDucts, LongerStackOfADuctCollapses) {
   applied.clear();
   plan_and_apply_repairs(m, tets, s, features, options, applied);
   EXPECT_EQ(applied.count("collapse_duct_stacks"), 0u);
+}
+
+// An L-shaped prism, 2 × 2 × 1 less a 1 × 1 corner: its inner vertical edge is
+// concave. The top is a fan around an interior vertex `c` beside the inner
+// corner's top vertex `w` (on the concave edge); the rest is coarse.
+SurfaceMesh l_prism(int& c, int& w) {
+  SurfaceMesh m;
+  const double xy[6][2] = {{0, 0}, {2, 0}, {2, 1}, {1, 1}, {1, 2}, {0, 2}};
+  for (double z : {0.0, 1.0})
+    for (const auto& p : xy) m.vertices.push_back({p[0], p[1], z});
+  c = static_cast<int>(m.vertices.size());
+  m.vertices.push_back({0.6, 0.7, 1.0});
+  w = 6 + 3;
+  for (int i = 0; i < 6; ++i) {  // side walls, outward normals of the L's edges
+    int j = (i + 1) % 6;
+    Vec3 n{xy[j][1] - xy[i][1], xy[i][0] - xy[j][0], 0};
+    testing::add_oriented(m, i, j, 6 + j, n);
+    testing::add_oriented(m, i, 6 + j, 6 + i, n);
+  }
+  for (int i = 0; i < 6; ++i) testing::add_oriented(m, c, 6 + i, 6 + (i + 1) % 6, {0, 0, 1});
+  for (int i : {0, 1, 4, 5})
+    testing::add_oriented(m, 3, i, (i + 1) % 6, {0, 0, -1});  // fan at the reflex corner
+  return m;
+}
+
+// 4.2.8: a 64-tet corner one edge away from a concave node moves onto it.
+TEST(RepairCorners, Tet64CornerBesideAConcaveNodeMovesOntoIt) {
+  int c = -1, w = -1;
+  SurfaceMesh m = l_prism(c, w);
+  ValidateInfo info;
+  ASSERT_TRUE(validate_surface(m, {}, &info).ok());
+  ASSERT_NEAR(info.volume, 3.0, 1e-12);
+  FeatureEdges fe = find_feature_edges(m, 30);
+  ASSERT_EQ(fe.num_concave(), 1);
+  TetMesh tets;  // a stand-in 64-tet: only its corners matter
+  tets.tets = {{c, 6, 7, 11}};
+  Sorting s;
+  s.labels = {kLabel64};
+  auto pairs = tet64_corners_beside_concave_nodes(m, tets, s, 30);
+  // Top corners 6, 7 and 11 have no concave neighbour; c has w.
+  ASSERT_EQ(pairs.size(), 1u);
+  EXPECT_EQ(pairs[0], std::make_pair(c, w));
+  auto features = dihedral_feature_edges(m, 30);
+  RepairOptions options;
+  std::map<std::string, int> applied;
+  SurfaceMesh out = plan_and_apply_repairs(m, tets, s, features, options, applied);
+  EXPECT_EQ(applied["collapse_64_corners_to_concave_nodes"], 1);
+  EXPECT_EQ(out.vertices.size(), m.vertices.size() - 1);
+  ASSERT_TRUE(validate_surface(out, {}, &info).ok());
+  EXPECT_NEAR(info.volume, 3.0, 1e-12);  // a collapse within the flat top moves nothing
+  s.labels = {kLabel54};                 // not a 64-tet: nothing to move
+  EXPECT_TRUE(tet64_corners_beside_concave_nodes(m, tets, s, 30).empty());
 }
 
 // The test tube with a coarse jitter shows flat 12-tets, folding rails and
