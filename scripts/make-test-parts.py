@@ -5,6 +5,9 @@ OpenCASCADE kernel, Debian's python3-gmsh):
                               one extrusion pair whose mid-sheet has four holes
   data/tee_small.stl          a T section (flange 60 x 30 x 6, web 6 x 30 x 24):
                               three sheets meeting along one prism centre line
+  data/fin_small.stl          a 24 x 20 x 8 base with a fin 4 x 14 x 22, 4 from its side
+                              (the heatsink's first fin): the prisms beside and
+                              under the fin root lean on its concave edge
 usage: scripts/make-test-parts.py [OUTDIR]   (default: data)"""
 import os
 import sys
@@ -26,7 +29,14 @@ def tee(occ):
     return 2.0
 
 
-PARTS = {"plate_holes_small": plate_holes, "tee_small": tee}
+def fin(occ):
+    base = occ.addBox(0, 0, 0, 24, 20, 8)
+    web = occ.addBox(4, 3, 8, 4, 14, 22)
+    occ.fuse([(3, base)], [(3, web)])
+    return 1.2
+
+
+PARTS = {"plate_holes_small": plate_holes, "tee_small": tee, "fin_small": fin}
 
 
 def build(name, outdir):

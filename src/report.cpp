@@ -1,5 +1,7 @@
 #include "report.h"
 
+#include <algorithm>
+
 #include "io.h"
 
 namespace hexsort {
@@ -8,7 +10,8 @@ nlohmann::json make_report(const Analysis& a) {
   using nlohmann::json;
   const Sorting& s = a.sorting;
   json r;
-  r["input"] = {{"file", a.input_path}, {"vertices", a.input_vertices}, {"triangles", a.input_triangles}};
+  r["input"] = {
+      {"file", a.input_path}, {"vertices", a.input_vertices}, {"triangles", a.input_triangles}};
   r["validation"] = {{"shells", a.validation.shells},
                      {"cavities", a.validation.cavities},
                      {"reoriented", a.validation.reoriented},
@@ -50,6 +53,8 @@ nlohmann::json make_report(const Analysis& a) {
   json patches = {{"total", s.patches.size()}, {"extrusion", 0}, {"edge", 0}, {"captive", 0}};
   for (const Patch& p : s.patches)
     patches[patch_kind_name(p.kind)] = patches[patch_kind_name(p.kind)].get<int>() + 1;
+  patches["edge_between_bonded_prisms"] = std::count_if(
+      s.patches.begin(), s.patches.end(), [](const Patch& p) { return p.between_bonded_prisms; });
   r["patches"] = patches;
   r["extrusion_pairs"] = s.extrusion_pairs.size();
   r["secondary_prisms"] = s.secondary_prisms.size();

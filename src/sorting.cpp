@@ -435,15 +435,48 @@ class Sorter {
     return it == edge_faces_.end() ? -1 : out_.triangle_patch[it->second[0]];
   }
 
+  // A patch lying between a rail of each of two bonded prisms: its rail
+  // edges are mostly on one of the two only (a patch beside two rails that
+  // run together has most of its rail edges on both).
+  bool bonded_strip(const Patch& patch, const std::map<int, int>& rails_per_prism) const {
+    if (bonded_prisms_.empty()) return false;
+    std::vector<std::uint64_t> boundary;
+    for (int f : patch.triangles) {
+      const Tri& t = surface_.triangles[f];
+      for (int k = 0; k < 3; ++k) {
+        std::uint64_t key = edge_key(t[k], t[(k + 1) % 3]);
+        if (rail_edges_.count(key)) boundary.push_back(key);
+      }
+    }
+    std::sort(boundary.begin(), boundary.end());
+    boundary.erase(std::unique(boundary.begin(), boundary.end()), boundary.end());
+    for (auto i = rails_per_prism.begin(); i != rails_per_prism.end(); ++i)
+      for (auto j = std::next(i); j != rails_per_prism.end(); ++j) {
+        if (!bonded_prisms_.count({i->first, j->first})) continue;
+        int only_a = 0, only_b = 0, both = 0;
+        for (std::uint64_t key : boundary) {
+          bool on_a = false, on_b = false;
+          for (int r : rail_edges_.at(key)) {
+            on_a |= out_.rails[r].prism == i->first;
+            on_b |= out_.rails[r].prism == j->first;
+          }
+          only_a += on_a && !on_b;
+          only_b += on_b && !on_a;
+          both += on_a && on_b;
+        }
+        if (only_a > 0 && only_b > 0 && 2 * both < only_a + only_b) return true;
+      }
+    return false;
+  }
+
   // Step 4.2.10: extrusion pairs and edge patches, classified topologically:
   // an edge patch carries two rails of one prism; two extrusion patches pair
   // when the same prisms bound them, one rail each. The 33/44-tets joining two
   // patches confirm a pair and settle the cases the prism sets leave open.
   //
   // Two prisms that run together along a rail (a concave edge both lean on)
-  // act as one there: a strip bounded by one rail of each and nothing else is
-  // their edge patch, the wedge between them its secondary prism — not a
-  // captive patch.
+  // act as one there: a strip between a rail of each is their edge patch, the
+  // wedge between them its secondary prism — not a captive patch.
   void classify_patches() {
     const std::size_t np = out_.patches.size();
     std::vector<char> candidate(np, 0);
@@ -453,9 +486,7 @@ class Sorter {
       for (int r : patch.rails) ++rails_per_prism[out_.rails[r].prism];
       bool edge = false;
       for (const auto& [prism, count] : rails_per_prism) edge |= count >= 2;
-      if (rails_per_prism.size() == 2)
-        edge |= bonded_prisms_.count({rails_per_prism.begin()->first,
-                                      std::next(rails_per_prism.begin())->first}) > 0;
+      if (!edge && bonded_strip(patch, rails_per_prism)) edge = patch.between_bonded_prisms = true;
       if (edge)
         patch.kind = PatchKind::kEdge;
       else if (!patch.rails.empty())

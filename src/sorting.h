@@ -23,12 +23,12 @@ const char* prism_kind_name(PrismKind kind);
 // A face-connected stack of 54-tets and the 34-tets that end it.
 struct PrimaryPrism {
   PrismKind kind = PrismKind::kIrregular;
-  std::vector<int> tets;           // in stack order when `chain`
-  bool chain = false;              // the stack was walked end to end as one chain
+  std::vector<int> tets;            // in stack order when `chain`
+  bool chain = false;               // the stack was walked end to end as one chain
   std::vector<Tri> cross_sections;  // walked faces, one vertex per rail (slot order); ends included
-  std::vector<int> rails;          // ids into Sorting::rails
-  std::vector<int> end_tets;       // the 64- or 144-tets (or others) the stack opens onto
-  int tets_34 = 0;                 // 34-tets in the stack
+  std::vector<int> rails;           // ids into Sorting::rails
+  std::vector<int> end_tets;        // the 64- or 144-tets (or others) the stack opens onto
+  int tets_34 = 0;                  // 34-tets in the stack
 };
 
 // A chain of exposed edges of one prism lying on one side of it.
@@ -45,11 +45,14 @@ const char* patch_kind_name(PatchKind kind);
 struct Patch {
   PatchKind kind = PatchKind::kCaptive;
   std::vector<int> triangles;
-  std::vector<int> rails;      // rails on its boundary
-  std::vector<int> prisms;     // prisms owning those rails
-  int partner = -1;            // the other patch of its extrusion pair
-  int pair = -1;               // index into Sorting::extrusion_pairs
-  int secondary = -1;          // index into Sorting::secondary_prisms for edge patches
+  std::vector<int> rails;   // rails on its boundary
+  std::vector<int> prisms;  // prisms owning those rails
+  int partner = -1;         // the other patch of its extrusion pair
+  int pair = -1;            // index into Sorting::extrusion_pairs
+  int secondary = -1;       // index into Sorting::secondary_prisms for edge patches
+  // An edge patch between a rail each of two prisms that share a third rail
+  // (the wedge at a fin root between the prisms beside and under it).
+  bool between_bonded_prisms = false;
 };
 
 // Two patches carved out by the same loop of prisms, joined by 33/44-tets.
@@ -72,17 +75,17 @@ struct Duct {
 enum class BlockKind { kTet64, kPrimaryPrism, kExtrusion, kSecondaryPrism };
 
 struct Sorting {
-  std::vector<int> labels;              // per tet
-  std::map<int, int> histogram;         // label → count
-  std::vector<int> tet_prism;           // per tet: its primary prism or -1
+  std::vector<int> labels;       // per tet
+  std::map<int, int> histogram;  // label → count
+  std::vector<int> tet_prism;    // per tet: its primary prism or -1
   std::vector<PrimaryPrism> primary_prisms;
   std::vector<Rail> rails;
-  std::vector<int> triangle_patch;      // per surface triangle
+  std::vector<int> triangle_patch;  // per surface triangle
   std::vector<Patch> patches;
   std::vector<ExtrusionPair> extrusion_pairs;
   std::vector<SecondaryPrism> secondary_prisms;
   std::vector<Duct> ducts;
-  int cables = 0;                       // pairs of rails of different prisms sharing all edges
+  int cables = 0;  // pairs of rails of different prisms sharing all edges
   // Components of 54/34-tets joined through any face, side walls included:
   // stacks that touch side by side count once here (DESIGN.md §3's figure).
   int prism_face_components = 0;
@@ -100,6 +103,7 @@ struct SortingOptions {
 // Sorts the tets of `tets`, a constrained Delaunay tetrahedralization of
 // `surface` without boundary Steiner points (so its surface faces are exactly
 // the surface triangles). Purely combinatorial but for the flatness test.
-Sorting sort_tets(const TetMesh& tets, const SurfaceMesh& surface, const SortingOptions& options = {});
+Sorting sort_tets(const TetMesh& tets, const SurfaceMesh& surface,
+                  const SortingOptions& options = {});
 
 }  // namespace hexsort

@@ -52,7 +52,8 @@ void expect_clean_structure(const Analysis& a) {
     // Every cross-section is a face shared by consecutive tets of the stack.
     for (std::size_t i = 1; i + 1 < prism.tets.size(); ++i) {
       FaceKey f = face_key(prism.cross_sections[i]);
-      std::set<int> a0(a.tets.tets[prism.tets[i - 1]].begin(), a.tets.tets[prism.tets[i - 1]].end());
+      std::set<int> a0(a.tets.tets[prism.tets[i - 1]].begin(),
+                       a.tets.tets[prism.tets[i - 1]].end());
       std::set<int> a1(a.tets.tets[prism.tets[i]].begin(), a.tets.tets[prism.tets[i]].end());
       for (int v : f) {
         EXPECT_TRUE(a0.count(v) && a1.count(v)) << "prism " << p << " section " << i;
@@ -158,6 +159,49 @@ TEST(SortingDeterminism, SameInputSameSorting) {
   EXPECT_EQ(a.sorting.labels, b.sorting.labels);
   EXPECT_EQ(a.sorting.tet_prism, b.sorting.tet_prism);
   EXPECT_EQ(a.sorting.triangle_patch, b.sorting.triangle_patch);
+}
+
+// The heatsink's first fin (data/fin_small.stl, 4 from the base's side): the
+// prism beside the fin root and the one under it both lean on the root's
+// concave edge, and the bottom strip between their rails is their edge patch,
+// not a captive patch. Without repair, so that the sorting sees the surface as
+// Gmsh wrote it.
+TEST(SortingBonded, StripBetweenPrismsSharingARailIsAnEdgePatch) {
+  PipelineOptions options;
+  options.repair.enabled = false;
+  auto a = analyze_file(std::string(HEXSORT_DATA_DIR) + "/fin_small.stl", options);
+  ASSERT_TRUE(a.ok()) << a.status().message();
+  const Sorting& s = a->sorting;
+  int bonded = 0;
+  for (const Patch& patch : s.patches) {
+    if (!patch.between_bonded_prisms) continue;
+    ++bonded;
+    EXPECT_EQ(patch.kind, PatchKind::kEdge);
+    ASSERT_GE(patch.secondary, 0);
+    // Its secondary prism leans on the bonded prisms, which share a rail's edges.
+    const SecondaryPrism& sp = s.secondary_prisms[patch.secondary];
+    ASSERT_FALSE(sp.prisms.empty());
+    std::set<int> on_patch;
+    for (int r : patch.rails) on_patch.insert(s.rails[r].prism);
+    EXPECT_GE(on_patch.size(), 2u);
+    std::set<std::uint64_t> edges_of_first;
+    int shared = 0;
+    for (const Rail& rail : s.rails) {
+      if (rail.prism != sp.prisms[0]) continue;
+      for (std::size_t i = 0; i + 1 < rail.vertices.size(); ++i)
+        edges_of_first.insert(edge_key(rail.vertices[i], rail.vertices[i + 1]));
+    }
+    for (const Rail& rail : s.rails) {
+      if (rail.prism == sp.prisms[0] || !on_patch.count(rail.prism)) continue;
+      for (std::size_t i = 0; i + 1 < rail.vertices.size(); ++i)
+        shared += edges_of_first.count(edge_key(rail.vertices[i], rail.vertices[i + 1])) > 0;
+    }
+    EXPECT_GE(shared, 3) << "the two prisms share no rail";
+  }
+  EXPECT_GE(bonded, 1);
+  // The strips are the only place the rule applies: the clean box has none.
+  Analysis box = analyze_or_die(box_surface(100, 60, 40, 2.0));
+  for (const Patch& patch : box.sorting.patches) EXPECT_FALSE(patch.between_bonded_prisms);
 }
 
 }  // namespace
