@@ -475,8 +475,8 @@ class Sorter {
   // patches confirm a pair and settle the cases the prism sets leave open.
   //
   // Two prisms that run together along a rail (a concave edge both lean on)
-  // act as one there: a strip between a rail of each is their edge patch, the
-  // wedge between them its secondary prism — not a captive patch.
+  // act as one there: an unpaired strip between a rail of each is their edge
+  // patch, the wedge between them its secondary prism — not a captive patch.
   void classify_patches() {
     const std::size_t np = out_.patches.size();
     std::vector<char> candidate(np, 0);
@@ -486,7 +486,6 @@ class Sorter {
       for (int r : patch.rails) ++rails_per_prism[out_.rails[r].prism];
       bool edge = false;
       for (const auto& [prism, count] : rails_per_prism) edge |= count >= 2;
-      if (!edge && bonded_strip(patch, rails_per_prism)) edge = patch.between_bonded_prisms = true;
       if (edge)
         patch.kind = PatchKind::kEdge;
       else if (!patch.rails.empty())
@@ -549,7 +548,15 @@ class Sorter {
     for (const auto& [neg, pq] : ranked)
       if (candidate[pq.first] && candidate[pq.second]) make_pair(pq.first, pq.second);
     for (std::size_t p = 0; p < np; ++p)
-      if (candidate[p]) out_.patches[p].kind = PatchKind::kCaptive;
+      if (candidate[p]) {
+        // Unpaired: a strip between two bonded prisms is their edge patch;
+        // anything else is captive.
+        Patch& patch = out_.patches[p];
+        std::map<int, int> rails_per_prism;
+        for (int r : patch.rails) ++rails_per_prism[out_.rails[r].prism];
+        patch.between_bonded_prisms = bonded_strip(patch, rails_per_prism);
+        patch.kind = patch.between_bonded_prisms ? PatchKind::kEdge : PatchKind::kCaptive;
+      }
     joins_ = std::move(joins);
   }
 
