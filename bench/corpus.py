@@ -16,8 +16,8 @@ if "--hexsort" in args:
     del args[i:i + 2]
 folder = args[0] if args else "../shared/models"
 parts = sorted(f for f in os.listdir(folder) if f.endswith(".stl"))
-print("| part | triangles | tets | Steiner | 64 | 54 | 34 | 144 | prisms (face comp.) | reg/loop/deg/knife | <3 tets | patches | ext/edge/capt | pairs | repairs | rounds | degeneracies left | s |")
-print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+print("| part | triangles | tets | Steiner | 64 | 54 | 34 | 144 | prisms (face comp.) | reg/loop/deg/knife | <3 tets | patches | ext/edge/capt | pairs | repairs | rounds | degeneracies left | distance % | clean | s |")
+print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
 with tempfile.TemporaryDirectory() as tmp:
     for part in parts:
         rpath = os.path.join(tmp, part + ".json")
@@ -30,9 +30,15 @@ with tempfile.TemporaryDirectory() as tmp:
         L = d["labels"]; P = d["prisms"]; Q = d["patches"]
         left = sum(v for k, v in d["degeneracies"].items())
         surf = d.get("surface", {}).get("triangles", d["input"]["triangles"])
+        dist = d.get("surface", {}).get("distance_to_input_relative", 0.0)
+        D = d["degeneracies"]
+        # The acceptance: no captive patch, no prism under 3 tets, every
+        # rail ends on a 64/34/144 vertex or closes, within 0.1% of the input.
+        clean = (Q["captive"] == 0 and P["under_3_tets"] == 0 and D.get("rails_with_loose_ends", 0) == 0
+                 and dist <= 1e-3)
         print(f"| {part[:-4]} | {surf:,} | {d['delaunay']['tets']:,} | {d['delaunay']['steiner_points']} | "
               f"{L.get('64', 0)} | {L.get('54', 0):,} | {L.get('34', 0):,} | {L.get('144', 0):,} | "
               f"{P['primary']:,} ({P['face_components']:,}) | {P['regular']}/{P['loop']}/{P['degenerate']}/{P['knife']} | "
               f"{P['under_3_tets']:,} | {Q['total']:,} | {Q['extrusion']}/{Q['edge']}/{Q['captive']} | "
               f"{d['extrusion_pairs']} | {sum(d.get('repairs', {}).values()):,} | {d.get('repair_rounds', 0)} | "
-              f"{left:,} | {d['timings']['total']:.2f} |")
+              f"{left:,} | {100 * dist:.3f} | {'yes' if clean else 'no'} | {d['timings']['total']:.2f} |")

@@ -8,7 +8,12 @@ OpenCASCADE kernel, Debian's python3-gmsh):
   data/fin_small.stl          a 24 x 20 x 8 base with a fin 4 x 14 x 22, 4 from its side
                               (the heatsink's first fin): the prisms beside and
                               under the fin root lean on its concave edge
-usage: scripts/make-test-parts.py [OUTDIR]   (default: data)"""
+and, on request only (not carried in data/):
+  rounded_box.stl             the 100 x 60 x 40 box with every edge filleted at
+                              radius 3: the smallest part showing the doubly
+                              curved blend degeneracy of the CAD exports
+                              (docs/repair.md)
+usage: scripts/make-test-parts.py [OUTDIR [NAME...]]   (default: data, the carried parts)"""
 import os
 import sys
 
@@ -36,14 +41,22 @@ def fin(occ):
     return 1.2
 
 
+def rounded_box(occ):
+    box = occ.addBox(0, 0, 0, 100, 60, 40)
+    occ.synchronize()
+    occ.fillet([box], [e[1] for e in gmsh.model.getEntities(1)], [3])
+    return 2.5
+
+
 PARTS = {"plate_holes_small": plate_holes, "tee_small": tee, "fin_small": fin}
+ON_REQUEST = {"rounded_box": rounded_box}
 
 
 def build(name, outdir):
     gmsh.initialize()
     gmsh.option.setNumber("General.Terminal", 0)
     gmsh.model.add(name)
-    size = PARTS[name](gmsh.model.occ)
+    size = {**PARTS, **ON_REQUEST}[name](gmsh.model.occ)
     gmsh.model.occ.synchronize()
     gmsh.option.setNumber("Mesh.MeshSizeMax", size)
     gmsh.option.setNumber("Mesh.MeshSizeMin", 0.5 * size)
@@ -58,6 +71,6 @@ def build(name, outdir):
 if __name__ == "__main__":
     out = sys.argv[1] if len(sys.argv) > 1 else "data"
     os.makedirs(out, exist_ok=True)
-    for name in PARTS:
+    for name in sys.argv[2:] or PARTS:
         path = build(name, out)
         print(path, os.path.getsize(path), "bytes")
