@@ -127,6 +127,47 @@ std::vector<std::pair<int, int>> tet64_corners_beside_concave_nodes(const Surfac
   return out;
 }
 
+std::vector<std::pair<int, int>> kissing_rail_edges(const SurfaceMesh& surface, const TetMesh& tets,
+                                                    const Sorting& s) {
+  const std::size_t nv = surface.vertices.size();
+  std::vector<char> corner(nv, 0);  // ends of prisms: vertices of 64-, 34- and 144-tets
+  for (std::size_t t = 0; t < tets.tets.size() && t < s.labels.size(); ++t)
+    if (s.labels[t] == kLabel64 || s.labels[t] == kLabel34 || s.labels[t] == kLabel144)
+      for (int v : tets.tets[t])
+        if (v >= 0 && static_cast<std::size_t>(v) < nv) corner[v] = 1;
+  std::vector<std::vector<int>> prisms_at(nv);
+  std::vector<std::vector<std::pair<int, int>>> rail_edges_at(nv);
+  for (const Rail& rail : s.rails) {
+    const auto& v = rail.vertices;
+    const std::size_t n = rail.closed ? v.size() : (v.empty() ? 0 : v.size() - 1);
+    for (std::size_t i = 0; i < n; ++i) {
+      int a = v[i], b = v[(i + 1) % v.size()];
+      if (a < 0 || b < 0 || static_cast<std::size_t>(a) >= nv || static_cast<std::size_t>(b) >= nv)
+        continue;
+      for (int x : {a, b}) {
+        prisms_at[x].push_back(rail.prism);
+        rail_edges_at[x].push_back({std::min(a, b), std::max(a, b)});
+      }
+    }
+  }
+  std::vector<char> on_captive(nv, 0);
+  for (const Patch& patch : s.patches)
+    if (patch.kind == PatchKind::kCaptive)
+      for (int f : patch.triangles)
+        for (int v : surface.triangles[f]) on_captive[v] = 1;
+  std::vector<std::pair<int, int>> out;
+  for (std::size_t v = 0; v < nv; ++v) {
+    if (!on_captive[v] || corner[v]) continue;
+    auto& p = prisms_at[v];
+    std::sort(p.begin(), p.end());
+    if (std::unique(p.begin(), p.end()) - p.begin() < 2) continue;
+    for (const auto& e : rail_edges_at[v]) out.push_back(e);
+  }
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
+}
+
 int repairable_degeneracies(const Sorting& s) {
   static const char* kNames[] = {"prisms_under_3_tets",
                                  "patches_under_3_faces",
@@ -262,6 +303,11 @@ SurfaceMesh plan_and_apply_repairs(const SurfaceMesh& surface, const TetMesh& te
     if (patch.triangles.size() > 2) continue;
     count("collapse_captive_faces", collapse_shortest(editor, surface, patch_edges(patch)));
   }
+  // 4.2.12, touching rails: two prisms' rails that meet at one vertex pinch the
+  // patch between them in two, and one half is left captive (the bracket's hole
+  // prism on its foot's bottom). The rail edges at that vertex split.
+  for (const auto& [a, b] : kissing_rail_edges(surface, tets, s))
+    count("split_kissing_rails", editor.split(a, b));
   // 4.2.11 and 4.2.12: a larger captive patch lies between rails of two
   // prisms that the surface is too coarse to hold apart (they interleave, one
   // side of the pair is missing): splitting its edges, longest first, gives

@@ -74,6 +74,12 @@ std::vector<std::pair<int, int>> tet64_corners_beside_concave_nodes(const Surfac
                                                                     const Sorting& sorting,
                                                                     double feature_angle_degrees);
 
+// Paper 4.2.12 for rails that touch: the rail edges (a < b, sorted) at every
+// vertex of a captive patch where rails of two prisms meet, unless it is a
+// vertex of a 64-, 34- or 144-tet (where prisms end and rails meet by design).
+std::vector<std::pair<int, int>> kissing_rail_edges(const SurfaceMesh& surface, const TetMesh& tets,
+                                                    const Sorting& sorting);
+
 // Edge keys of the edges whose dihedral angle exceeds `angle_degrees`.
 std::unordered_set<std::uint64_t> dihedral_feature_edges(const SurfaceMesh& surface,
                                                          double angle_degrees);

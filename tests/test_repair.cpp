@@ -358,6 +358,50 @@ TEST(RepairCorners, Tet64CornerBesideAConcaveNodeMovesOntoIt) {
   EXPECT_TRUE(tet64_corners_beside_concave_nodes(m, tets, s, 30).empty());
 }
 
+// 4.2.12, touching rails: rails of two prisms meeting at a vertex of a captive
+// patch split their edges there; where a 64-tet has the vertex, prisms end
+// there by design and nothing is split.
+TEST(RepairFused, TouchingRailsAtACaptivePatchSplit) {
+  SurfaceMesh m = small_box();
+  auto features = dihedral_feature_edges(m, 30);
+  auto [a, b] = top_interior_edge(m);
+  ASSERT_GE(a, 0);
+  std::vector<int> ring;
+  Patch captive;
+  for (std::size_t f = 0; f < m.triangles.size(); ++f) {
+    const Tri& t = m.triangles[f];
+    if (!std::count(t.begin(), t.end(), a)) continue;
+    captive.triangles.push_back(static_cast<int>(f));
+    for (int v : t)
+      if (v != a && std::find(ring.begin(), ring.end(), v) == ring.end()) ring.push_back(v);
+  }
+  ASSERT_GE(ring.size(), 4u);
+  Sorting s;
+  s.rails.push_back({0, {ring[0], a, ring[1]}, false});
+  s.rails.push_back({1, {ring[2], a, ring[3]}, false});
+  captive.kind = PatchKind::kCaptive;
+  s.patches.push_back(captive);
+  TetMesh no_tets;
+  auto edges = kissing_rail_edges(m, no_tets, s);
+  ASSERT_EQ(edges.size(), 4u);  // the four rail edges at a
+  for (const auto& [x, y] : edges) EXPECT_TRUE(x == a || y == a);
+  RepairOptions options;
+  std::map<std::string, int> applied;
+  SurfaceMesh out = plan_and_apply_repairs(m, no_tets, s, features, options, applied);
+  EXPECT_EQ(applied["split_kissing_rails"], 1);           // the first split locks a
+  EXPECT_GE(out.vertices.size(), m.vertices.size() + 1);  // (the refinement of the patch adds more)
+  EXPECT_TRUE(validate_surface(out).ok());
+  // A 64-tet at a: the rails meet where prisms end.
+  TetMesh corner;
+  corner.tets = {{a, ring[0], ring[1], ring[2]}};
+  s.labels = {kLabel64};
+  EXPECT_TRUE(kissing_rail_edges(m, corner, s).empty());
+  // Not on a captive patch: nothing either.
+  s.labels.clear();
+  s.patches[0].kind = PatchKind::kExtrusion;
+  EXPECT_TRUE(kissing_rail_edges(m, no_tets, s).empty());
+}
+
 // The test tube with a coarse jitter shows flat 12-tets, folding rails and
 // one-tet prisms; the loop must remove them and keep its structure.
 TEST(Repair, FlatTetsFoldedRailsTinyPrismsAreRemoved) {
