@@ -555,7 +555,10 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     const auto t1 = Clock::now();
     if (!tets.ok()) {
       if (round == 0) return tets.status();
-      break;  // an edit made a surface TetGen cannot mesh: keep the best so far
+      // An edit made a surface TetGen cannot mesh: keep the best so far.
+      info.stop_reason = "round " + std::to_string(round) + " could not be tetrahedralized (" +
+                         tets.status().message() + ")";
+      break;
     }
     if (options.enabled) {
       // 4.2.1: flat 12/01-tets are discarded from the tet mesh itself.
@@ -585,8 +588,12 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     const bool improved =
         within ? !best_within || left < best_left : !best_within && distance < best_distance;
     stalled = improved ? 0 : stalled + 1;
-    bool last = !options.enabled || left == 0 || round >= options.max_rounds ||
-                stalled >= options.stall_rounds;
+    // Fused rail segments alone do not stop the method (the acceptance allows
+    // them): one round without progress on them is enough.
+    const auto fused = sorting.degeneracies.find("fused_rail_segments");
+    const bool only_fused = fused != sorting.degeneracies.end() && fused->second == left;
+    const int patience = only_fused ? std::min(1, options.stall_rounds) : options.stall_rounds;
+    bool last = !options.enabled || left == 0 || round >= options.max_rounds || stalled >= patience;
     std::map<std::string, int> applied;
     SurfaceMesh next;
     if (!last)
@@ -602,10 +609,19 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
       best.info.rounds = round;
       best.info.repairs = info.repairs;
     }
-    if (last || applied.empty()) break;
+    if (last || applied.empty()) {
+      info.stop_reason = !options.enabled              ? "repair disabled"
+                         : left == 0                   ? "no degeneracy left"
+                         : round >= options.max_rounds ? "round limit"
+                         : stalled >= patience ? "no new best in " + std::to_string(patience) +
+                                                     " round" + (patience == 1 ? "" : "s")
+                                               : "no edit passes the checks";
+      break;
+    }
     for (const auto& [name, n] : applied) info.repairs[name] += n;
     surface = std::move(next);
   }
+  best.info.stop_reason = info.stop_reason;
   best.info.degeneracies_per_round = info.degeneracies_per_round;
   best.info.distance_per_round = info.distance_per_round;
   best.info.delaunay_seconds = info.delaunay_seconds;

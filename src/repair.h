@@ -39,6 +39,7 @@ struct RepairInfo {
   int rounds = 0;                           // repair rounds that led to the surface kept
   std::map<std::string, int> repairs;       // repair name → edits applied
   std::vector<int> degeneracies_per_round;  // what each sorting left, summed
+  std::string stop_reason;                  // why the loop ended (for the report)
   // Each round's two-sided distance to the input over the input's diagonal.
   std::vector<double> distance_per_round;
   double delaunay_seconds = 0;  // the first tetrahedralization

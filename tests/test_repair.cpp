@@ -445,6 +445,16 @@ TEST(Repair, CleanPartsAreLeftAlone) {
   EXPECT_TRUE(r->info.repairs.empty());
   EXPECT_EQ(r->surface.triangles, s.triangles);
   EXPECT_EQ(r->sorting.primary_prisms.size(), 12u);
+  // Only four fused rail segments are left, which one
+  // round of splits does not change: the loop stops after that round.
+  EXPECT_EQ(r->info.stop_reason, "no new best in 1 round");
+  EXPECT_EQ(r->info.degeneracies_per_round.size(), 2u);
+  EXPECT_EQ(repairable_degeneracies(r->sorting), r->sorting.degeneracies.at("fused_rail_segments"));
+  RepairOptions off;
+  off.enabled = false;
+  auto o = sort_with_repairs(s, s, symmetry_breaking_map(s), off, {}, {});
+  ASSERT_TRUE(o.ok());
+  EXPECT_EQ(o->info.stop_reason, "repair disabled");
 }
 
 TEST(Repair, NeverWorseThanNoRepair) {
