@@ -55,6 +55,20 @@ std::pair<int, int> top_interior_edge(const SurfaceMesh& m) {
   return {-1, -1};
 }
 
+// The neighbours of `a` in the order its triangles list them; `fan`, when
+// given, receives the indices of those triangles.
+std::vector<int> ring_of(const SurfaceMesh& m, int a, std::vector<int>* fan = nullptr) {
+  std::vector<int> ring;
+  for (std::size_t f = 0; f < m.triangles.size(); ++f) {
+    const Tri& t = m.triangles[f];
+    if (!std::count(t.begin(), t.end(), a)) continue;
+    if (fan) fan->push_back(static_cast<int>(f));
+    for (int v : t)
+      if (v != a && std::find(ring.begin(), ring.end(), v) == ring.end()) ring.push_back(v);
+  }
+  return ring;
+}
+
 TEST(RepairEdit, CollapseInFlatFaceKeepsSurfaceValid) {
   SurfaceMesh m = small_box();
   auto features = dihedral_feature_edges(m, 30);
@@ -275,12 +289,8 @@ TEST(RepairDucts, LongerStackOfADuctCollapses) {
   // Stand-in tets on surface vertices: only their exposed edges matter here.
   auto [a, b] = top_interior_edge(m);
   ASSERT_GE(a, 0);
-  std::vector<int> ring;
-  for (const Tri& t : m.triangles)
-    if (std::count(t.begin(), t.end(), a))
-      for (int v : t)
-        if (v != a && v != b && std::find(ring.begin(), ring.end(), v) == ring.end())
-          ring.push_back(v);
+  std::vector<int> ring = ring_of(m, a);
+  ring.erase(std::remove(ring.begin(), ring.end(), b), ring.end());
   ASSERT_GE(ring.size(), 3u);
   TetMesh tets;
   // Stacks of 3 and 4 (not tiny prisms, which another repair would take).
@@ -366,15 +376,8 @@ TEST(RepairFused, TouchingRailsAtACaptivePatchSplit) {
   auto features = dihedral_feature_edges(m, 30);
   auto [a, b] = top_interior_edge(m);
   ASSERT_GE(a, 0);
-  std::vector<int> ring;
   Patch captive;
-  for (std::size_t f = 0; f < m.triangles.size(); ++f) {
-    const Tri& t = m.triangles[f];
-    if (!std::count(t.begin(), t.end(), a)) continue;
-    captive.triangles.push_back(static_cast<int>(f));
-    for (int v : t)
-      if (v != a && std::find(ring.begin(), ring.end(), v) == ring.end()) ring.push_back(v);
-  }
+  const std::vector<int> ring = ring_of(m, a, &captive.triangles);
   ASSERT_GE(ring.size(), 4u);
   Sorting s;
   s.rails.push_back({0, {ring[0], a, ring[1]}, false});
