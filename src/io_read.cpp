@@ -824,16 +824,10 @@ double ply_load(PlyType t, const char* p) {
   return 0.0;
 }
 
+// Integer types up to 32 bits are exact in a double.
 long long ply_load_int(PlyType t, const char* p) {
-  switch (t) {
-    case PlyType::kInt8: return load_le<std::int8_t>(p);
-    case PlyType::kUint8: return load_le<std::uint8_t>(p);
-    case PlyType::kInt16: return load_le<std::int16_t>(p);
-    case PlyType::kUint16: return load_le<std::uint16_t>(p);
-    case PlyType::kInt32: return load_le<std::int32_t>(p);
-    case PlyType::kUint32: return load_le<std::uint32_t>(p);
-    default: return 0;  // the header check keeps float types out of here
-  }
+  // The header check keeps float types out of here.
+  return ply_integer(t) ? static_cast<long long>(ply_load(t, p)) : 0;
 }
 
 struct PlyProperty {
