@@ -198,7 +198,8 @@ SurfaceMesh plan_and_apply_repairs(const SurfaceMesh& surface, const TetMesh& te
                                    const Sorting& s, std::unordered_set<std::uint64_t>& features,
                                    const RepairOptions& options,
                                    std::map<std::string, int>& applied,
-                                   const SurfaceDistance* input) {
+                                   const SurfaceDistance* input,
+                                   std::map<std::string, int>* refusals) {
   EditOptions edit;
   edit.tolerance = options.tolerance_relative * bbox_diagonal(surface);
   limit_to_input(edit, options, input);
@@ -354,6 +355,7 @@ SurfaceMesh plan_and_apply_repairs(const SurfaceMesh& surface, const TetMesh& te
   }
   // 4.2.12: rails of two prisms fused over a short stretch split it.
   for (const auto& [a, b] : fused_rail_edges(s)) count("split_fused_rails", editor.split(a, b));
+  if (refusals) *refusals = editor.collapse_refusals();
   return editor.result(&features);
 }
 
@@ -594,10 +596,18 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     const bool only_fused = fused != sorting.degeneracies.end() && fused->second == left;
     const int patience = only_fused ? std::min(1, options.stall_rounds) : options.stall_rounds;
     bool last = !options.enabled || left == 0 || round >= options.max_rounds || stalled >= patience;
-    std::map<std::string, int> applied;
+    std::map<std::string, int> applied, refused;
     SurfaceMesh next;
-    if (!last)
-      next = plan_and_apply_repairs(surface, *tets, sorting, features, options, applied, oracle);
+    if (!last) {
+      next = plan_and_apply_repairs(surface, *tets, sorting, features, options, applied, oracle,
+                                    &refused);
+    } else if (improved && options.enabled && left > 0) {
+      // The loop ends here on this round: plan once more, on a copy, only to
+      // say which checks held back the repairs of what is left.
+      std::unordered_set<std::uint64_t> copy = features;
+      std::map<std::string, int> unused;
+      plan_and_apply_repairs(surface, *tets, sorting, copy, options, unused, oracle, &refused);
+    }
     info.repair_seconds += std::chrono::duration<double>(Clock::now() - t4).count();
     if (improved) {
       best_left = left;
@@ -608,6 +618,7 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
       best.sorting = std::move(sorting);
       best.info.rounds = round;
       best.info.repairs = info.repairs;
+      best.info.collapse_refusals = std::move(refused);
     }
     if (last || applied.empty()) {
       info.stop_reason = !options.enabled              ? "repair disabled"

@@ -40,6 +40,9 @@ struct RepairInfo {
   std::map<std::string, int> repairs;       // repair name → edits applied
   std::vector<int> degeneracies_per_round;  // what each sorting left, summed
   std::string stop_reason;                  // why the loop ended (for the report)
+  // Collapses refused when repairing what the kept round left, by the check
+  // that refused them (SurfaceEditor::collapse_refusals).
+  std::map<std::string, int> collapse_refusals;
   // Each round's two-sided distance to the input over the input's diagonal.
   std::vector<double> distance_per_round;
   double delaunay_seconds = 0;  // the first tetrahedralization
@@ -89,13 +92,15 @@ std::unordered_set<std::uint64_t> dihedral_feature_edges(const SurfaceMesh& surf
 // `sorting` (of `surface`, tetrahedralized as `tets`) call for. Returns the
 // edited surface; `applied` counts the edits by repair name, `features` are
 // the feature edges, updated in place. `input` (part frame), when given, holds
-// every edit within the distance budget's edit share of it.
+// every edit within the distance budget's edit share of it. `refusals`, when
+// given, receives the collapses the editor refused, by check.
 SurfaceMesh plan_and_apply_repairs(const SurfaceMesh& surface, const TetMesh& tets,
                                    const Sorting& sorting,
                                    std::unordered_set<std::uint64_t>& features,
                                    const RepairOptions& options,
                                    std::map<std::string, int>& applied,
-                                   const SurfaceDistance* input = nullptr);
+                                   const SurfaceDistance* input = nullptr,
+                                   std::map<std::string, int>* refusals = nullptr);
 
 // Paper 4.2.1: discards the flat 12- and 01-tets (two or three surface faces
 // whose normals turn by less than `flat_angle_degrees`, no higher than

@@ -79,7 +79,9 @@ SurfaceEditor::SurfaceEditor(const SurfaceMesh& mesh, std::unordered_set<std::ui
   }
 }
 
-bool SurfaceEditor::is_feature(int a, int b) const { return features_.count(edge_key(a, b)) > 0; }
+bool SurfaceEditor::is_feature(int a, int b) const {
+  return features_.count(edge_key(a, b)) > 0;
+}
 
 bool SurfaceEditor::near_input(std::initializer_list<Vec3> points) const {
   if (!options_.input) return true;
@@ -87,7 +89,9 @@ bool SurfaceEditor::near_input(std::initializer_list<Vec3> points) const {
     if ((*options_.input)(p) > options_.input_limit) return false;
   return true;
 }
-int SurfaceEditor::feature_degree(int v) const { return feature_count_[v]; }
+int SurfaceEditor::feature_degree(int v) const {
+  return feature_count_[v];
+}
 
 std::vector<int> SurfaceEditor::ring(int v) const {
   std::vector<int> r;
@@ -159,22 +163,24 @@ bool SurfaceEditor::flip(int a, int b) {
 }
 
 bool SurfaceEditor::collapse(int from, int to) {
-  if (from == to || !vertex(from) || !vertex(to) || locked_[from] || locked_[to]) return false;
+  if (from == to || !vertex(from) || !vertex(to)) return false;
+  if (locked_[from] || locked_[to]) return refuse("locked");
   // Features: a corner never moves; a feature vertex moves only along its line.
   int fd = feature_degree(from);
-  if (fd > 2 || (fd == 1)) return false;
-  if (fd == 2 && !is_feature(from, to)) return false;
+  if (fd > 2 || (fd == 1)) return refuse("corner");
+  if (fd == 2 && !is_feature(from, to)) return refuse("off_feature_line");
   // The edge must exist, with exactly two triangles, and the link condition hold.
   std::vector<int> shared;
   for (int f : fans_[from]) {
     const Tri& t = mesh_.triangles[f];
     if (t[0] == to || t[1] == to || t[2] == to) shared.push_back(f);
   }
-  if (shared.size() != 2) return false;
+  if (shared.size() != 2) return refuse("link_condition");
   std::vector<int> rf = ring(from), rt = ring(to), common;
   std::set_intersection(rf.begin(), rf.end(), rt.begin(), rt.end(), std::back_inserter(common));
-  if (common.size() != 2) return false;
-  if (rf.size() <= 3 && rt.size() <= 3) return false;  // would collapse a tetrahedron
+  if (common.size() != 2) return refuse("link_condition");
+  if (rf.size() <= 3 && rt.size() <= 3)
+    return refuse("link_condition");  // would collapse a tetrahedron
   // New triangles: from's other triangles with `to` in its place.
   const Vec3& p_from = mesh_.vertices[from];
   const Vec3 edge = sub(mesh_.vertices[to], p_from);
@@ -186,9 +192,9 @@ bool SurfaceEditor::collapse(int from, int to) {
     for (int& v : t)
       if (v == from) v = to;
     const Vec3 &a = mesh_.vertices[t[0]], &b = mesh_.vertices[t[1]], &c = mesh_.vertices[t[2]];
-    if (too_thin(a, b, c)) return false;
+    if (too_thin(a, b, c)) return refuse("thin_triangle");
     if (normal_turn_degrees(n_old, normal(a, b, c)) > options_.max_normal_turn_degrees)
-      return false;
+      return refuse("normal_turn");
     if (point_triangle_distance(p_from, a, b, c) > allowed) {
       // The removed vertex must stay close to at least the surface that replaces it.
       bool near = false;
@@ -200,12 +206,12 @@ bool SurfaceEditor::collapse(int from, int to) {
         near |= point_triangle_distance(p_from, mesh_.vertices[s[0]], mesh_.vertices[s[1]],
                                         mesh_.vertices[s[2]]) <= allowed;
       }
-      if (!near) return false;
+      if (!near) return refuse("distance");
     }
   }
   // A feature edge other than (from, to) must not fold onto another one.
   for (int u : rf)
-    if (u != to && is_feature(from, u) && is_feature(to, u)) return false;
+    if (u != to && is_feature(from, u) && is_feature(to, u)) return refuse("feature_fold");
   if (options_.input) {
     const Vec3& p_to = mesh_.vertices[to];
     for (int f : fans_[from]) {
@@ -214,14 +220,14 @@ bool SurfaceEditor::collapse(int from, int to) {
       for (int& v : t)
         if (v == from) v = to;
       if (!near_input({centroid(mesh_.vertices[t[0]], mesh_.vertices[t[1]], mesh_.vertices[t[2]])}))
-        return false;
+        return refuse("input_distance");
     }
     // The new edges join `to` to from's ring; those to the two common
     // neighbours exist already.
     for (int u : rf)
       if (u != to && u != common[0] && u != common[1] &&
           !near_input({midpoint(p_to, mesh_.vertices[u])}))
-        return false;
+        return refuse("input_distance");
   }
   // Apply.
   for (int f : shared) {

@@ -7,6 +7,8 @@
 
 #include <cstdint>
 #include <initializer_list>
+#include <map>
+#include <string>
 #include <unordered_set>
 #include <vector>
 
@@ -59,6 +61,10 @@ class SurfaceEditor {
   // The third vertex of the triangle that uses the directed edge (a, b), or -1.
   int opposite(int a, int b) const;
   int edits() const { return edits_; }
+  // Collapses refused so far, by the check that refused them ("locked",
+  // "corner", "off_feature_line", "link_condition", "thin_triangle",
+  // "normal_turn", "distance", "feature_fold", "input_distance").
+  const std::map<std::string, int>& collapse_refusals() const { return refusals_; }
   const Vec3& position(int v) const { return mesh_.vertices[v]; }
 
   // The edited surface, compacted (removed vertices dropped, order kept), and
@@ -66,6 +72,10 @@ class SurfaceEditor {
   SurfaceMesh result(std::unordered_set<std::uint64_t>* features = nullptr) const;
 
  private:
+  bool refuse(const char* reason) {
+    ++refusals_[reason];
+    return false;
+  }
   bool vertex(int v) const { return v >= 0 && v < static_cast<int>(fans_.size()); }
   bool is_feature(int a, int b) const;
   // Every point within options_.input_limit of options_.input (true without one).
@@ -86,6 +96,7 @@ class SurfaceEditor {
   std::vector<char> locked_;   // per vertex
   std::vector<int> feature_count_;
   int edits_ = 0;
+  std::map<std::string, int> refusals_;
 };
 
 // Lawson flips towards a locally Delaunay surface triangulation: every

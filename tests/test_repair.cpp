@@ -77,6 +77,8 @@ TEST(RepairEdit, CollapseInFlatFaceKeepsSurfaceValid) {
   SurfaceEditor editor(m, features, loose());
   ASSERT_TRUE(editor.collapse(a, b));
   EXPECT_TRUE(editor.locked(b));
+  EXPECT_FALSE(editor.collapse(b, a));  // gone, and b is locked for this batch
+  EXPECT_EQ(editor.collapse_refusals().at("locked"), 1);
   SurfaceMesh out = editor.result();
   EXPECT_EQ(out.triangles.size(), m.triangles.size() - 2);
   EXPECT_EQ(out.vertices.size(), m.vertices.size() - 1);
@@ -112,6 +114,10 @@ TEST(RepairEdit, CornersAndFeatureLinesStay) {
     }
   ASSERT_GE(on_edge, 0);
   EXPECT_FALSE(editor.collapse(on_edge, into_face));
+  // Each refusal is counted under the check that made it.
+  EXPECT_GE(editor.collapse_refusals().at("corner"), 1);
+  EXPECT_EQ(editor.collapse_refusals().at("off_feature_line"), 1);
+  EXPECT_EQ(editor.collapse_refusals().count("locked"), 0u);
   // A feature edge never flips.
   std::uint64_t k = *features.begin();
   EXPECT_FALSE(editor.flip(edge_key_first(k), edge_key_second(k)));
@@ -125,6 +131,7 @@ TEST(RepairEdit, CollapseThatWouldLeaveTheSurfaceIsRefused) {
   auto features = dihedral_feature_edges(m, 30);
   SurfaceEditor editor(m, features, loose());
   EXPECT_FALSE(editor.collapse(a, b));
+  EXPECT_EQ(editor.collapse_refusals().at("distance"), 1);
   EditOptions generous;
   generous.tolerance = 0.5;
   SurfaceEditor editor2(m, features, generous);
