@@ -65,29 +65,9 @@ bool collapse_shortest(SurfaceEditor& editor, const SurfaceMesh& m,
 }  // namespace
 
 std::vector<std::pair<int, int>> fused_rail_edges(const Sorting& s) {
-  std::map<std::pair<int, int>, std::vector<std::pair<int, int>>> shared;  // rail pair → edges
-  std::map<std::pair<int, int>, std::vector<int>> rails_at;
-  for (std::size_t r = 0; r < s.rails.size(); ++r) {
-    const auto& v = s.rails[r].vertices;
-    std::size_t n = s.rails[r].closed ? v.size() : (v.empty() ? 0 : v.size() - 1);
-    for (std::size_t i = 0; i < n; ++i) {
-      int a = v[i], b = v[(i + 1) % v.size()];
-      rails_at[{std::min(a, b), std::max(a, b)}].push_back(static_cast<int>(r));
-    }
-  }
-  for (const auto& [edge, rails] : rails_at)
-    for (std::size_t i = 0; i < rails.size(); ++i)
-      for (std::size_t j = i + 1; j < rails.size(); ++j)
-        if (s.rails[rails[i]].prism != s.rails[rails[j]].prism)
-          shared[{std::min(rails[i], rails[j]), std::max(rails[i], rails[j])}].push_back(edge);
-  auto segments = [&](int r) {
-    const Rail& rail = s.rails[r];
-    int n = static_cast<int>(rail.vertices.size());
-    return rail.closed ? n : std::max(0, n - 1);
-  };
   std::vector<std::pair<int, int>> out;
-  for (const auto& [rr, edges] : shared)
-    if (2 * static_cast<int>(edges.size()) < std::min(segments(rr.first), segments(rr.second)))
+  for (const auto& [rr, edges] : shared_rail_edges(s.rails))
+    if (fused_stretch(static_cast<int>(edges.size()), s.rails[rr.first], s.rails[rr.second]))
       out.insert(out.end(), edges.begin(), edges.end());
   std::sort(out.begin(), out.end());
   out.erase(std::unique(out.begin(), out.end()), out.end());
@@ -130,26 +110,17 @@ std::vector<std::pair<int, int>> tet64_corners_beside_concave_nodes(const Surfac
 std::vector<std::pair<int, int>> kissing_rail_edges(const SurfaceMesh& surface, const TetMesh& tets,
                                                     const Sorting& s) {
   const std::size_t nv = surface.vertices.size();
-  std::vector<char> corner(nv, 0);  // ends of prisms: vertices of 64-, 34- and 144-tets
-  for (std::size_t t = 0; t < tets.tets.size() && t < s.labels.size(); ++t)
-    if (s.labels[t] == kLabel64 || s.labels[t] == kLabel34 || s.labels[t] == kLabel144)
-      for (int v : tets.tets[t])
-        if (v >= 0 && static_cast<std::size_t>(v) < nv) corner[v] = 1;
+  const std::vector<char> corner = prism_end_vertices(tets, s.labels, nv);
   std::vector<std::vector<int>> prisms_at(nv);
   std::vector<std::vector<std::pair<int, int>>> rail_edges_at(nv);
-  for (const Rail& rail : s.rails) {
-    const auto& v = rail.vertices;
-    const std::size_t n = rail.closed ? v.size() : (v.empty() ? 0 : v.size() - 1);
-    for (std::size_t i = 0; i < n; ++i) {
-      int a = v[i], b = v[(i + 1) % v.size()];
-      if (a < 0 || b < 0 || static_cast<std::size_t>(a) >= nv || static_cast<std::size_t>(b) >= nv)
-        continue;
-      for (int x : {a, b}) {
+  for (const Rail& rail : s.rails)
+    for (const auto& e : rail_edges(rail)) {
+      if (e.first < 0 || static_cast<std::size_t>(e.second) >= nv) continue;
+      for (int x : {e.first, e.second}) {
         prisms_at[x].push_back(rail.prism);
-        rail_edges_at[x].push_back({std::min(a, b), std::max(a, b)});
+        rail_edges_at[x].push_back(e);
       }
     }
-  }
   std::vector<char> on_captive(nv, 0);
   for (const Patch& patch : s.patches)
     if (patch.kind == PatchKind::kCaptive)
@@ -207,12 +178,14 @@ SurfaceMesh plan_and_apply_repairs(const SurfaceMesh& surface, const TetMesh& te
   std::unordered_set<std::uint64_t> surface_edges;
   for (const Tri& t : surface.triangles)
     for (int k = 0; k < 3; ++k) surface_edges.insert(edge_key(t[k], t[(k + 1) % 3]));
-  auto exposed_edges = [&](int t) {
+  // The surface edges of a prism's tets.
+  auto exposed_edges = [&](const PrimaryPrism& prism) {
     std::vector<std::pair<int, int>> e;
-    for (const auto& le : kTetEdges) {
-      int a = tets.tets[t][le[0]], b = tets.tets[t][le[1]];
-      if (surface_edges.count(edge_key(a, b))) e.push_back({a, b});
-    }
+    for (int t : prism.tets)
+      for (const auto& le : kTetEdges) {
+        int a = tets.tets[t][le[0]], b = tets.tets[t][le[1]];
+        if (surface_edges.count(edge_key(a, b))) e.push_back({a, b});
+      }
     return e;
   };
   auto surface_faces = [&](int t) {
@@ -279,10 +252,7 @@ SurfaceMesh plan_and_apply_repairs(const SurfaceMesh& surface, const TetMesh& te
   // 4.2.7: tiny prisms (fewer than 3 tets) collapse their shortest exposed edge.
   for (const PrimaryPrism& prism : s.primary_prisms) {
     if (prism.tets.size() >= 3) continue;
-    std::vector<std::pair<int, int>> e;
-    for (int t : prism.tets)
-      for (const auto& ab : exposed_edges(t)) e.push_back(ab);
-    count("collapse_tiny_prisms", collapse_shortest(editor, surface, e));
+    count("collapse_tiny_prisms", collapse_shortest(editor, surface, exposed_edges(prism)));
   }
   // 4.2.6: captive faces between rails (patches of one or two faces)
   // collapse their shortest edge.
@@ -347,10 +317,8 @@ SurfaceMesh plan_and_apply_repairs(const SurfaceMesh& surface, const TetMesh& te
     for (int p : duct.prisms) fewest = std::min(fewest, s.primary_prisms[p].tets.size());
     for (int p : duct.prisms) {
       if (s.primary_prisms[p].tets.size() <= fewest) continue;
-      std::vector<std::pair<int, int>> e;
-      for (int t : s.primary_prisms[p].tets)
-        for (const auto& ab : exposed_edges(t)) e.push_back(ab);
-      count("collapse_duct_stacks", collapse_shortest(editor, surface, e));
+      count("collapse_duct_stacks",
+            collapse_shortest(editor, surface, exposed_edges(s.primary_prisms[p])));
     }
   }
   // 4.2.12: rails of two prisms fused over a short stretch split it.

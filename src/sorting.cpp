@@ -47,6 +47,49 @@ const char* patch_kind_name(PatchKind kind) {
   return "captive";
 }
 
+std::vector<std::pair<int, int>> rail_edges(const Rail& rail) {
+  const auto& v = rail.vertices;
+  const std::size_t n = rail.closed ? v.size() : (v.empty() ? 0 : v.size() - 1);
+  std::vector<std::pair<int, int>> out;
+  out.reserve(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const int a = v[i], b = v[(i + 1) % v.size()];
+    out.push_back({std::min(a, b), std::max(a, b)});
+  }
+  return out;
+}
+
+std::map<std::pair<int, int>, std::vector<std::pair<int, int>>> shared_rail_edges(
+    const std::vector<Rail>& rails) {
+  std::map<std::pair<int, int>, std::vector<int>> rails_at;  // edge → rails through it
+  for (std::size_t r = 0; r < rails.size(); ++r)
+    for (const auto& e : rail_edges(rails[r])) rails_at[e].push_back(static_cast<int>(r));
+  std::map<std::pair<int, int>, std::vector<std::pair<int, int>>> shared;
+  for (const auto& [edge, through] : rails_at)
+    for (std::size_t i = 0; i < through.size(); ++i)
+      for (std::size_t j = i + 1; j < through.size(); ++j) {
+        const int a = through[i], b = through[j];
+        if (rails[a].prism == rails[b].prism) continue;
+        shared[{std::min(a, b), std::max(a, b)}].push_back(edge);
+      }
+  return shared;
+}
+
+bool fused_stretch(int shared, const Rail& a, const Rail& b) {
+  const int shorter = static_cast<int>(std::min(rail_edges(a).size(), rail_edges(b).size()));
+  return 2 * shared < shorter;
+}
+
+std::vector<char> prism_end_vertices(const TetMesh& tets, const std::vector<int>& labels,
+                                     std::size_t num_vertices) {
+  std::vector<char> end(num_vertices, 0);
+  for (std::size_t t = 0; t < tets.tets.size() && t < labels.size(); ++t)
+    if (labels[t] == kLabel64 || labels[t] == kLabel34 || labels[t] == kLabel144)
+      for (int v : tets.tets[t])
+        if (v >= 0 && static_cast<std::size_t>(v) < num_vertices) end[v] = 1;
+  return end;
+}
+
 namespace {
 
 int local_index(const Tet& t, int v) {
@@ -369,14 +412,9 @@ class Sorter {
 
   // Step 4.2.9: patches = triangles connected across edges that are on no rail.
   void partition_patches() {
-    for (std::size_t r = 0; r < out_.rails.size(); ++r) {
-      const Rail& rail = out_.rails[r];
-      const auto& v = rail.vertices;
-      std::size_t n = v.size();
-      std::size_t segments = rail.closed ? n : (n > 0 ? n - 1 : 0);
-      for (std::size_t i = 0; i < segments; ++i)
-        rail_edges_[edge_key(v[i], v[(i + 1) % n])].push_back(static_cast<int>(r));
-    }
+    for (std::size_t r = 0; r < out_.rails.size(); ++r)
+      for (const auto& [a, b] : rail_edges(out_.rails[r]))
+        rail_edges_[edge_key(a, b)].push_back(static_cast<int>(r));
     const std::size_t nf = surface_.triangles.size();
     std::unordered_map<std::uint64_t, std::array<int, 2>> edge_faces;
     edge_faces.reserve(nf * 2);
@@ -581,24 +619,13 @@ class Sorter {
     }
   }
 
-  int rail_segments(int r) const {
-    const Rail& rail = out_.rails[r];
-    int n = static_cast<int>(rail.vertices.size());
-    return rail.closed ? n : std::max(0, n - 1);
-  }
-
   // Rails of different prisms sharing edges, and the prisms that run together
   // along a rail (over at least half of the shorter one).
   void find_shared_rails() {
-    for (const auto& [key, rails] : rail_edges_)
-      for (std::size_t i = 0; i < rails.size(); ++i)
-        for (std::size_t j = i + 1; j < rails.size(); ++j) {
-          int a = rails[i], b = rails[j];
-          if (out_.rails[a].prism == out_.rails[b].prism) continue;
-          ++shared_rails_[{std::min(a, b), std::max(a, b)}];
-        }
+    for (const auto& [rr, edges] : shared_rail_edges(out_.rails))
+      shared_rails_[rr] = static_cast<int>(edges.size());
     for (const auto& [rr, count] : shared_rails_)
-      if (count >= 3 && 2 * count >= std::min(rail_segments(rr.first), rail_segments(rr.second))) {
+      if (count >= 3 && !fused_stretch(count, out_.rails[rr.first], out_.rails[rr.second])) {
         int pa = out_.rails[rr.first].prism, pb = out_.rails[rr.second].prism;
         bonded_prisms_.insert({std::min(pa, pb), std::max(pa, pb)});
       }
@@ -606,15 +633,15 @@ class Sorter {
 
   // Step 4.2.13: ducts (prisms sharing two rails) and cables (rails sharing all edges).
   void find_ducts() {
-    const auto& shared = shared_rails_;
-    auto segments = [&](int r) { return rail_segments(r); };
     // Rails of two prisms that run together over most of the shorter one make
     // the prisms a duct; a shorter shared stretch is a fused rail segment.
     std::map<std::pair<int, int>, int> prism_shared_rails;
-    for (const auto& [rr, count] : shared) {
-      if (count == segments(rr.first) && count == segments(rr.second)) ++out_.cables;
-      int shorter = std::min(segments(rr.first), segments(rr.second));
-      if (2 * count < shorter) {
+    for (const auto& [rr, count] : shared_rails_) {
+      const Rail &ra = out_.rails[rr.first], &rb = out_.rails[rr.second];
+      if (count == static_cast<int>(rail_edges(ra).size()) &&
+          count == static_cast<int>(rail_edges(rb).size()))
+        ++out_.cables;
+      if (fused_stretch(count, ra, rb)) {
         ++fused_rail_segments_;
         continue;
       }
@@ -717,11 +744,10 @@ class Sorter {
           "flat_12_tets", "flat_01_tets", "unusual_tets", "unassigned_tets",
           "ducts_with_unequal_stacks"})
       d[name] = 0;
-    std::unordered_set<int> corner_vertices;  // vertices of 64-, 34- and 144-tets
+    const std::vector<char> corner_vertices =
+        prism_end_vertices(mesh_, out_.labels, mesh_.vertices.size());
     for (std::size_t t = 0; t < mesh_.tets.size(); ++t) {
       int l = out_.labels[t];
-      if (l == kLabel64 || l == kLabel34 || l == kLabel144)
-        for (int v : mesh_.tets[t]) corner_vertices.insert(v);
       if (out_.tet_block[t] < 0) d["unassigned_tets"]++;
       static const std::set<int> kKnown = {kLabel64, kLabel54, kLabel44, kLabel144, kLabel34,
                                            kLabel33, kLabel23, kLabel12, kLabel01};
@@ -738,8 +764,7 @@ class Sorter {
     }
     for (const Rail& rail : out_.rails) {
       if (rail.closed || rail.vertices.empty()) continue;
-      if (!corner_vertices.count(rail.vertices.front()) ||
-          !corner_vertices.count(rail.vertices.back()))
+      if (!corner_vertices[rail.vertices.front()] || !corner_vertices[rail.vertices.back()])
         d["rails_with_loose_ends"]++;
     }
     for (const Patch& patch : out_.patches) {

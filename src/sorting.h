@@ -3,6 +3,7 @@
 
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "types.h"
@@ -99,6 +100,25 @@ struct Sorting {
 struct SortingOptions {
   double flat_angle_degrees = 30.0;  // surface faces of a 12/01-tet closer than this are "flat"
 };
+
+// The edges (a < b) of a rail in rail order; a closed rail's last vertex joins
+// its first. A rail that folds back lists its edge twice.
+std::vector<std::pair<int, int>> rail_edges(const Rail& rail);
+
+// For every pair of rails of different prisms (lower id first), the edges
+// (a < b) they share, once per pair of passes (a folded rail counts twice).
+std::map<std::pair<int, int>, std::vector<std::pair<int, int>>> shared_rail_edges(
+    const std::vector<Rail>& rails);
+
+// Two rails sharing `shared` edges are fused over a short stretch when it
+// covers less than half of the shorter one; a longer stretch makes their
+// prisms run together (a duct, or bonded along one rail).
+bool fused_stretch(int shared, const Rail& a, const Rail& b);
+
+// Per vertex (`num_vertices` of them): 1 on a 64-, 34- or 144-tet, where
+// prisms end and rails may meet.
+std::vector<char> prism_end_vertices(const TetMesh& tets, const std::vector<int>& labels,
+                                     std::size_t num_vertices);
 
 // Sorts the tets of `tets`, a constrained Delaunay tetrahedralization of
 // `surface` without boundary Steiner points (so its surface faces are exactly
