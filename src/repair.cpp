@@ -506,6 +506,8 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
   std::optional<SurfaceDistance> to_input;  // built once: every edit and round asks it
   if (options.enabled && budget > 0) to_input.emplace(input);
   const SurfaceDistance* oracle = to_input ? &*to_input : nullptr;
+  std::optional<RoundDistance> round_distance;  // each round's, querying what changed
+  if (oracle) round_distance.emplace(*oracle);
   if (options.enabled) {
     // Before the first tetrahedralization: a locally Delaunay surface leaves
     // Delaunay no flat 12-tets between coplanar triangles to make.
@@ -517,7 +519,11 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
   }
   info.repair_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  info.repair_step_seconds["surface_flips"] = info.repair_seconds;
   using Clock = std::chrono::steady_clock;
+  const auto seconds = [](Clock::time_point a, Clock::time_point b) {
+    return std::chrono::duration<double>(b - a).count();
+  };
   for (int round = 0;; ++round) {
     SurfaceMesh mapped = apply_forward(phi, surface);
     const auto t0 = Clock::now();
@@ -540,20 +546,26 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     const auto t2 = Clock::now();
     Sorting sorting = sort_tets(*tets, mapped, sorting_options);
     const auto t3 = Clock::now();
+    auto& steps = info.repair_step_seconds;
     if (round == 0) {
-      info.delaunay_seconds = std::chrono::duration<double>(t1 - t0).count();
-      info.sorting_seconds = std::chrono::duration<double>(t3 - t2).count();
-      info.repair_seconds += std::chrono::duration<double>(t2 - t1).count();
+      info.delaunay_seconds = seconds(t0, t1);
+      info.sorting_seconds = seconds(t2, t3);
+      info.repair_seconds += seconds(t1, t2);
     } else {
-      info.repair_seconds += std::chrono::duration<double>(t3 - t0).count();
+      info.repair_seconds += seconds(t0, t3);
+      steps["tetrahedralize"] += seconds(t0, t1);
+      steps["sort"] += seconds(t2, t3);
     }
+    steps["peel"] += seconds(t1, t2);
     int left = repairable_degeneracies(sorting);
     info.degeneracies_per_round.push_back(left);
     const auto t4 = Clock::now();
     // Two-sided, as the report measures it: the edits check only what they
     // create, not how far the input's own points end up from the surface.
-    const double distance = oracle ? oracle->relative_distance(surface) : 0;
+    const double distance = round_distance ? round_distance->relative_distance(surface) : 0;
     if (oracle) info.distance_per_round.push_back(distance);
+    const auto t5 = Clock::now();
+    steps["distance"] += seconds(t4, t5);
     const bool within = distance <= budget || !oracle;
     const bool improved =
         within ? !best_within || left < best_left : !best_within && distance < best_distance;
@@ -576,7 +588,9 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
       std::map<std::string, int> unused;
       plan_and_apply_repairs(surface, *tets, sorting, copy, options, unused, oracle, &refused);
     }
-    info.repair_seconds += std::chrono::duration<double>(Clock::now() - t4).count();
+    const auto t6 = Clock::now();
+    steps["plan_and_edit"] += seconds(t5, t6);
+    info.repair_seconds += seconds(t4, t6);
     if (improved) {
       best_left = left;
       best_within = within;
@@ -606,6 +620,7 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
   best.info.delaunay_seconds = info.delaunay_seconds;
   best.info.sorting_seconds = info.sorting_seconds;
   best.info.repair_seconds = info.repair_seconds;
+  best.info.repair_step_seconds = info.repair_step_seconds;
   return best;
 }
 

@@ -48,6 +48,10 @@ struct RepairInfo {
   double delaunay_seconds = 0;  // the first tetrahedralization
   double sorting_seconds = 0;   // the first sorting
   double repair_seconds = 0;    // everything else: edits, later rounds, discards
+  // Where repair_seconds went: "surface_flips" (before the first round),
+  // "tetrahedralize" and "sort" (rounds after the first), "peel" (4.2.1 discards),
+  // "distance" (each round's two-sided distance to the input), "plan_and_edit".
+  std::map<std::string, double> repair_step_seconds;
   // Two-sided distance between the input and the surface sorted in the end,
   // over the input's bounding-box diagonal (filled by the pipeline).
   double distance_to_input = 0;

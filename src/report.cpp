@@ -71,6 +71,7 @@ nlohmann::json make_report(const Analysis& a) {
   json timings = json::object();
   for (const auto& [stage, seconds] : a.timings.stages) timings[stage] = seconds;
   timings["total"] = a.timings.total;
+  timings["repair_steps"] = a.repair_info.repair_step_seconds;  // where "repair" went
   r["timings"] = timings;
   return r;
 }

@@ -131,6 +131,27 @@ class SurfaceDistance {
   double relative_distance(const SurfaceMesh& other) const;
 
  private:
+  friend class RoundDistance;
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// SurfaceDistance::relative_distance for a sequence of surfaces that differ
+// locally (the repair rounds), the same value each time but cheaper: a point's
+// distance to the input is looked up once, and an input sample keeps the
+// distance to its closest triangle as a bound while that triangle stays, so
+// only samples whose triangle went and those whose bound exceeds the largest
+// exact distance are queried again. `input` must outlive this.
+class RoundDistance {
+ public:
+  explicit RoundDistance(const SurfaceDistance& input);
+  ~RoundDistance();
+  RoundDistance(RoundDistance&&) noexcept;
+  RoundDistance& operator=(RoundDistance&&) noexcept;
+
+  double relative_distance(const SurfaceMesh& other);
+
+ private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

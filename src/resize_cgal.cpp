@@ -16,6 +16,7 @@
 #include <exception>
 #include <functional>
 #include <string>
+#include <unordered_map>
 #include <unordered_set>
 #include <utility>
 #include <vector>
@@ -375,6 +376,92 @@ double SurfaceDistance::relative_distance(const SurfaceMesh& other) const {
     here = farthest(back, tree);
   }
   return std::max(there, here) / impl_->diag;
+}
+
+struct RoundDistance::Impl {
+  const SurfaceDistance::Impl* input = nullptr;
+  // Squared distance to the input of every point of a surface seen so far.
+  std::unordered_map<Vec3, double, ValueHash> to_input;
+  // The input's own samples; per sample, a squared distance to the last
+  // surface that is exact for its triangle `closest` (an upper bound once
+  // other triangles come near), and whether `closest` is set.
+  std::vector<Vec3> samples;
+  std::vector<double> bound;
+  std::vector<Corners> closest;
+  std::vector<char> known;
+};
+
+RoundDistance::RoundDistance(const SurfaceDistance& input) : impl_(std::make_unique<Impl>()) {
+  impl_->input = input.impl_.get();
+  impl_->samples = samples(impl_->input->surface, nullptr);
+  impl_->bound.assign(impl_->samples.size(), 0);
+  impl_->closest.resize(impl_->samples.size());
+  impl_->known.assign(impl_->samples.size(), 0);
+}
+
+RoundDistance::~RoundDistance() = default;
+RoundDistance::RoundDistance(RoundDistance&&) noexcept = default;
+RoundDistance& RoundDistance::operator=(RoundDistance&&) noexcept = default;
+
+double RoundDistance::relative_distance(const SurfaceMesh& other) {
+  const SurfaceDistance::Impl& in = *impl_->input;
+  if (in.list.empty() || other.triangles.empty() || !(in.diag > 0)) return 0;
+  // From `other` to the input: its samples off the input, each queried once ever.
+  double there = 0;
+  for (const Vec3& p : samples(other, &in.keys)) {
+    auto [it, fresh] = impl_->to_input.try_emplace(p, 0.0);
+    if (fresh) it->second = in.tree.squared_distance(point(p));
+    there = std::max(there, it->second);
+  }
+  // From the input to `other`: samples on `other` are at 0 and skipped, as
+  // relative_distance does; the rest keep their bound while its triangle stays.
+  const Keys shared = keys(other);
+  const std::size_t n = impl_->samples.size();
+  const std::size_t num_vertices = in.surface.vertices.size();
+  std::vector<std::size_t> stale, bounded;
+  for (std::size_t i = 0; i < n; ++i) {
+    bool on_other;
+    if (i < num_vertices) {
+      on_other = shared.vertices.count(impl_->samples[i]) > 0;
+    } else {
+      const Tri& t = in.surface.triangles[i - num_vertices];
+      on_other = shared.triangles.count(corners(in.surface, t)) > 0;
+    }
+    if (on_other) continue;
+    if (impl_->known[i] && shared.triangles.count(impl_->closest[i]))
+      bounded.push_back(i);
+    else
+      stale.push_back(i);
+  }
+  double here = 0;
+  if (!stale.empty() || !bounded.empty()) {
+    const TriangleList list = triangles(other);
+    Tree tree(list.begin(), list.end());
+    tree.accelerate_distance_queries();
+    const auto query = [&](std::size_t i) {
+      const Point q = point(impl_->samples[i]);
+      const auto [nearest, primitive] = tree.closest_point_and_primitive(q);
+      const double d = CGAL::squared_distance(q, nearest);
+      const Triangle& t = *primitive;
+      Corners c;
+      for (int k = 0; k < 3; ++k) c[k] = {t[k].x(), t[k].y(), t[k].z()};
+      std::sort(c.begin(), c.end());
+      impl_->bound[i] = d;
+      impl_->closest[i] = c;
+      impl_->known[i] = 1;
+      return d;
+    };
+    for (std::size_t i : stale) here = std::max(here, query(i));
+    // A bound at or below the largest exact distance cannot raise it.
+    std::sort(bounded.begin(), bounded.end(), [&](std::size_t a, std::size_t b) {
+      return impl_->bound[a] > impl_->bound[b] || (impl_->bound[a] == impl_->bound[b] && a < b);
+    });
+    for (std::size_t i : bounded) {
+      if (impl_->bound[i] <= here) break;
+      here = std::max(here, query(i));
+    }
+  }
+  return std::sqrt(std::max(there, here)) / in.diag;
 }
 
 double relative_surface_distance(const SurfaceMesh& a, const SurfaceMesh& b) {

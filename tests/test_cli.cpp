@@ -73,6 +73,8 @@ TEST_F(Cli, AnalyzeBoxWritesReportAndStages) {
   EXPECT_TRUE(j["timings"].contains("sorting"));
   EXPECT_TRUE(j["timings"].contains("total"));
   EXPECT_TRUE(j["timings"].contains("repair"));
+  EXPECT_TRUE(j["timings"]["repair_steps"].contains("distance"));
+  EXPECT_TRUE(j["timings"]["repair_steps"].contains("plan_and_edit"));
   EXPECT_EQ(j["repair_rounds"], 0);  // the box is clean: nothing to repair
   EXPECT_EQ(j["surface"]["distance_to_input_relative"], 0.0);
   for (const char* f : {"tets.vtu", "prisms.vtu", "patches.vtu", "rails.vtu"})

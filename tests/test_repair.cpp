@@ -437,6 +437,18 @@ TEST(Repair, FlatTetsFoldedRailsTinyPrismsAreRemoved) {
   EXPECT_GT(edits, 0);
   EXPECT_GT(after->info.repairs["discard_flat_tets"] + after->info.repairs["flip_flat_12_tets"], 0);
   EXPECT_GE(after->info.rounds, 1);
+  // The repair stage's time is split by step, and the steps add up to it.
+  const auto& steps = after->info.repair_step_seconds;
+  double summed = 0;
+  for (const char* step :
+       {"surface_flips", "tetrahedralize", "peel", "sort", "distance", "plan_and_edit"}) {
+    ASSERT_TRUE(steps.count(step)) << step;
+    EXPECT_GE(steps.at(step), 0) << step;
+    summed += steps.at(step);
+  }
+  EXPECT_EQ(steps.size(), 6u);
+  EXPECT_GT(steps.at("tetrahedralize"), 0);
+  EXPECT_NEAR(summed, after->info.repair_seconds, 1e-6 + 1e-6 * after->info.repair_seconds);
   EXPECT_EQ(after->sorting.primary_prisms.size(), 2u);
   EXPECT_EQ(after->sorting.patches.size(), 6u);
   EXPECT_EQ(after->sorting.extrusion_pairs.size(), 1u);

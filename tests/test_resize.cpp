@@ -412,6 +412,38 @@ TEST(ResizeDistance, ZeroForTheSameSurfaceAndTheShiftOtherwise) {
   EXPECT_NEAR(relative_surface_distance(a, b), 0.1 / std::sqrt(3.0), 1e-12);
 }
 
+// The repair loop's per-round distance: on a run of surfaces that differ
+// locally, then everywhere, then not at all, it equals the full computation.
+TEST(ResizeDistance, RoundDistanceEqualsTheFullOneRoundAfterRound) {
+  const SurfaceMesh input = testing::box_surface(10, 8, 6, 1.0);
+  const SurfaceDistance full(input);
+  RoundDistance rounds(full);
+  std::vector<int> top;
+  for (std::size_t v = 0; v < input.vertices.size(); ++v) {
+    const Vec3& p = input.vertices[v];
+    if (p[2] == 6 && p[0] > 0 && p[0] < 10 && p[1] > 0 && p[1] < 8)
+      top.push_back(static_cast<int>(v));
+  }
+  ASSERT_GE(top.size(), 6u);
+  std::vector<SurfaceMesh> sequence;
+  SurfaceMesh s = input;
+  s.vertices[top[0]][2] -= 0.3;  // a dent
+  sequence.push_back(s);
+  s.vertices[top[3]][2] += 0.2;  // a bump elsewhere, the dent stays
+  sequence.push_back(s);
+  s.vertices[top[0]][2] += 0.3;  // the dent undone
+  sequence.push_back(s);
+  s.vertices[top[5]][2] -= 0.05;  // a smaller dent: the bump's bound still rules
+  sequence.push_back(s);
+  for (Vec3& p : s.vertices) p[0] += 0.01;  // every triangle moves
+  sequence.push_back(s);
+  sequence.push_back(input);
+  for (std::size_t i = 0; i < sequence.size(); ++i)
+    EXPECT_EQ(rounds.relative_distance(sequence[i]), full.relative_distance(sequence[i])) << i;
+  EXPECT_GT(full.relative_distance(sequence[1]), full.relative_distance(sequence[0]) * 0.5);
+  EXPECT_EQ(rounds.relative_distance(input), 0.0);
+}
+
 TEST(ResizePipeline, PrepareStageLeavesTheTestBoxAlone) {
   PipelineOptions no_repair;  // the repair stage may edit the surface; this is about prepare
   no_repair.repair.enabled = false;
