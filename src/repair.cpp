@@ -139,6 +139,30 @@ std::vector<std::pair<int, int>> kissing_rail_edges(const SurfaceMesh& surface, 
   return out;
 }
 
+std::vector<std::pair<int, int>> convex_feature_edges_without_12_tet(const SurfaceMesh& surface,
+                                                                     const TetMesh& tets,
+                                                                     const Sorting& sorting,
+                                                                     double feature_angle_degrees) {
+  const FeatureEdges features = find_feature_edges(surface, feature_angle_degrees);
+  std::unordered_map<std::uint64_t, std::size_t> convex;  // edge key → index
+  for (std::size_t i = 0; i < features.edges.size(); ++i)
+    if (features.convex[i]) convex.emplace(edge_key(features.edges[i][0], features.edges[i][1]), i);
+  std::vector<int> on(features.edges.size(), 0), tet(features.edges.size(), -1);
+  for (std::size_t t = 0; t < tets.tets.size(); ++t)
+    for (const auto& le : kTetEdges) {
+      auto it = convex.find(edge_key(tets.tets[t][le[0]], tets.tets[t][le[1]]));
+      if (it == convex.end()) continue;
+      ++on[it->second];
+      tet[it->second] = static_cast<int>(t);
+    }
+  std::vector<std::pair<int, int>> out;
+  for (const auto& [key, i] : convex)
+    if (on[i] != 1 || sorting.labels[tet[i]] != kLabel12)
+      out.push_back({features.edges[i][0], features.edges[i][1]});
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
 int repairable_degeneracies(const Sorting& s) {
   static const char* kNames[] = {"prisms_under_3_tets",
                                  "patches_under_3_faces",
@@ -545,6 +569,9 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     }
     const auto t2 = Clock::now();
     Sorting sorting = sort_tets(*tets, mapped, sorting_options);
+    sorting.degeneracies["convex_feature_edges_without_12_tet"] = static_cast<int>(
+        convex_feature_edges_without_12_tet(surface, *tets, sorting, options.feature_angle_degrees)
+            .size());
     const auto t3 = Clock::now();
     auto& steps = info.repair_step_seconds;
     if (round == 0) {

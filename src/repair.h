@@ -88,6 +88,14 @@ std::vector<std::pair<int, int>> tet64_corners_beside_concave_nodes(const Surfac
 std::vector<std::pair<int, int>> kissing_rail_edges(const SurfaceMesh& surface, const TetMesh& tets,
                                                     const Sorting& sorting);
 
+// Paper 4.2.2 (§6, degeneracy 5): the convex feature edges (a < b, sorted)
+// that are not on exactly one tet that is a 12-tet (the tet of their two
+// triangles). `tets` shares its vertex numbering with `surface`.
+std::vector<std::pair<int, int>> convex_feature_edges_without_12_tet(const SurfaceMesh& surface,
+                                                                     const TetMesh& tets,
+                                                                     const Sorting& sorting,
+                                                                     double feature_angle_degrees);
+
 // Edge keys of the edges whose dihedral angle exceeds `angle_degrees`.
 std::unordered_set<std::uint64_t> dihedral_feature_edges(const SurfaceMesh& surface,
                                                          double angle_degrees);

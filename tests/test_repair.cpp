@@ -2,6 +2,9 @@
 // degeneracy it targets on a surface that shows it.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+
 #include "affine.h"
 #include "delaunay.h"
 #include "feature_edges.h"
@@ -410,6 +413,60 @@ TEST(RepairFused, TouchingRailsAtACaptivePatchSplit) {
   s.labels.clear();
   s.patches[0].kind = PatchKind::kExtrusion;
   EXPECT_TRUE(kissing_rail_edges(m, no_tets, s).empty());
+}
+
+// A triangular bipyramid: equator A, B, C on the unit circle, poles at ±h.
+SurfaceMesh bipyramid(double h) {
+  SurfaceMesh m;
+  const double pi = 3.14159265358979323846;
+  for (int k = 0; k < 3; ++k) m.vertices.push_back({std::cos(2 * pi * k / 3), std::sin(2 * pi * k / 3), 0});
+  m.vertices.push_back({0, 0, h});
+  m.vertices.push_back({0, 0, -h});
+  for (int k = 0; k < 3; ++k) {
+    const int a = k, b = (k + 1) % 3;
+    m.triangles.push_back({a, b, 3});
+    m.triangles.push_back({b, a, 4});
+  }
+  return m;
+}
+
+// Paper 4.2.2: a convex feature edge belongs on one 12-tet, the tet of its
+// two triangles. A flat bipyramid is Delaunay as three tets around the pole
+// axis: each equator edge is on its 12-tet, each pole edge on two tets. A tall
+// one (h > 1) is two tets on the equator: no edge has its 12-tet.
+TEST(RepairConvexFeatures, EdgesOffTheirTwelveTetAreFound) {
+  for (double h : {0.3, 1.5}) {
+    SurfaceMesh s = bipyramid(h);
+    ASSERT_TRUE(validate_surface(s).ok()) << h;
+    auto tets = constrained_delaunay(s);
+    ASSERT_TRUE(tets.ok()) << tets.status().message();
+    const Sorting sorting = sort_tets(*tets, s);
+    EXPECT_EQ(find_feature_edges(s, 30).num_convex(), 9) << h;
+    const auto found = convex_feature_edges_without_12_tet(s, *tets, sorting, 30);
+    std::vector<std::pair<int, int>> poles, all;
+    for (int k = 0; k < 3; ++k) {
+      poles.push_back({k, 3});
+      poles.push_back({k, 4});
+    }
+    all = poles;
+    all.insert(all.end(), {{0, 1}, {0, 2}, {1, 2}});
+    std::sort(poles.begin(), poles.end());
+    std::sort(all.begin(), all.end());
+    if (h < 1) {
+      EXPECT_EQ(tets->tets.size(), 3u);
+      EXPECT_EQ(found, poles);
+    } else {
+      EXPECT_EQ(tets->tets.size(), 2u);
+      EXPECT_EQ(found, all);
+    }
+    // Above every dihedral angle there is no feature edge to check.
+    EXPECT_TRUE(convex_feature_edges_without_12_tet(s, *tets, sorting, 179).empty());
+  }
+  // The test box's convex edges each sit on their 12-tet.
+  SurfaceMesh box = testing::box_surface(10, 8, 6, 2.0);
+  auto tets = constrained_delaunay(box);
+  ASSERT_TRUE(tets.ok());
+  EXPECT_TRUE(convex_feature_edges_without_12_tet(box, *tets, sort_tets(*tets, box), 30).empty());
 }
 
 // The test tube with a coarse jitter shows flat 12-tets, folding rails and
