@@ -1,7 +1,9 @@
 #include "delaunay.h"
 
+#include <malloc.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/mman.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -9,6 +11,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <new>
 #include <string>
@@ -50,6 +54,28 @@ std::size_t memory_limit(const DelaunayOptions& options) {
   return limit;
 }
 
+// TetGen builds its mesh in many small pools, and every 4 KB page of a fresh
+// heap costs a fault (on rocker, with 2 cores in a VM, a sixth of the run).
+// So the child grows its heap once, by more than TetGen will likely need, asks
+// for transparent huge pages there (madvise: Debian's default mode) and never
+// trims it: a fault then maps 2 MB. Where huge pages are off, nothing changes.
+void back_heap_with_huge_pages(const SurfaceMesh& surface, std::size_t limit) {
+  std::size_t bytes = (64u << 20) + 4096 * surface.triangles.size();
+  if (limit > 0) bytes = std::min(bytes, limit / 4);
+  mallopt(M_MMAP_THRESHOLD, 1 << 30);  // the block below from the heap, not its own map
+  mallopt(M_TRIM_THRESHOLD, -1);       // and the heap keeps it once freed
+  void* start = sbrk(0);
+  void* block = std::malloc(bytes);
+  void* end = sbrk(0);
+  if (block && start != reinterpret_cast<void*>(-1) && end > start) {
+    const std::uintptr_t huge = 2u << 20;
+    const auto lo = (reinterpret_cast<std::uintptr_t>(start) + huge - 1) / huge * huge;
+    const auto hi = reinterpret_cast<std::uintptr_t>(end) / huge * huge;
+    if (hi > lo) madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_HUGEPAGE);
+  }
+  std::free(block);
+}
+
 [[noreturn]] void run_child(int fd, const SurfaceMesh& surface, const DelaunayOptions& options) {
   // A crash in TetGen ends the child by its signal, the same in every build:
   // default handlers (no sanitizer report for the uninstrumented library, none
@@ -64,6 +90,7 @@ std::size_t memory_limit(const DelaunayOptions& options) {
     rlimit rl{limit, limit};
     setrlimit(RLIMIT_AS, &rl);
   }
+  if (options.huge_pages) back_heap_with_huge_pages(surface, memory_limit(options));
 #endif
   WireHeader header{0, 0, 0};
   tetgenio in, out;

@@ -12,6 +12,9 @@ struct DelaunayOptions {
   // TetGen's switches: PLC, no boundary Steiner points, quiet, neighbours. No
   // quality switch: the method needs the Delaunay mesh of the surface points.
   const char* switches = "pYQn";
+  // Back the child's heap with transparent huge pages: the same tets, fewer
+  // page faults (rocker: 0.87 s a run for 1.10 s; the analysis 15.3 s for 19.6 s).
+  bool huge_pages = true;
   double time_limit_seconds = 600.0;  // the child is killed past this
   std::size_t memory_limit_bytes = 0;  // 0: three quarters of the machine's memory
 };

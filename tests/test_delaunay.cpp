@@ -98,6 +98,24 @@ TEST(Delaunay, CavityTetsAreRemoved) {
   EXPECT_NEAR(volume, 20 * 20 * 20 - 6 * 6 * 6, 1e-9);
 }
 
+TEST(Delaunay, HugePagesChangeNothingButTime) {
+  SurfaceMesh s = testing::tube_surface(15, 25, 60, 2.0);
+  DelaunayOptions plain;
+  plain.huge_pages = false;
+  auto a = constrained_delaunay(s);
+  auto b = constrained_delaunay(s, plain);
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_EQ(a->tets, b->tets);
+  EXPECT_EQ(a->neighbours, b->neighbours);
+  EXPECT_EQ(a->vertices, b->vertices);
+  // A memory limit smaller than the heap it would grow caps the growth.
+  DelaunayOptions tight;
+  tight.memory_limit_bytes = 200u << 20;
+  auto c = constrained_delaunay(s, tight);
+  ASSERT_TRUE(c.ok()) << c.status().message();
+  EXPECT_EQ(c->tets, a->tets);
+}
+
 TEST(Delaunay, TwoShellsAreBothMeshed) {
   SurfaceMesh a = testing::box_surface(4, 4, 4, 2.0);
   SurfaceMesh b = shifted(testing::box_surface(4, 4, 4, 2.0), {10, 0, 0});
