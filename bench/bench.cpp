@@ -1,5 +1,6 @@
 // Timed driver: runs the analysis pipeline on parts and prints per-stage
-// seconds (median of --repeat runs) as one JSON line per part.
+// seconds (median of --repeat runs; "repair/…" splits the repair stage by
+// step) as one JSON line per part.
 //   hexsort_bench [--repeat N] PART.stl...
 // Default part: ../shared/models/brick_two_cylinders.stl (the paper's part).
 #include <algorithm>
@@ -34,8 +35,12 @@ int main(int argc, char** argv) {
         return 1;
       }
       for (const auto& [stage, s] : a->timings.stages) seconds[stage].push_back(s);
+      for (const auto& [step, s] : a->repair_info.repair_step_seconds)
+        seconds["repair/" + step].push_back(s);
       seconds["total"].push_back(a->timings.total);
-      last = {{"triangles", a->input_triangles}, {"tets", a->tets.tets.size()}};
+      last = {{"triangles", a->input_triangles},
+              {"tets", a->tets.tets.size()},
+              {"repair_rounds_run", a->repair_info.degeneracies_per_round.size() - 1}};
     }
     nlohmann::json out = {{"part", part}, {"repeat", repeat}, {"size", last}};
     for (auto& [stage, v] : seconds) {
