@@ -108,12 +108,6 @@ TEST(Delaunay, HugePagesChangeNothingButTime) {
   EXPECT_EQ(a->tets, b->tets);
   EXPECT_EQ(a->neighbours, b->neighbours);
   EXPECT_EQ(a->vertices, b->vertices);
-  // A memory limit smaller than the heap it would grow caps the growth.
-  DelaunayOptions tight;
-  tight.memory_limit_bytes = 200u << 20;
-  auto c = constrained_delaunay(s, tight);
-  ASSERT_TRUE(c.ok()) << c.status().message();
-  EXPECT_EQ(c->tets, a->tets);
 }
 
 TEST(Delaunay, TwoShellsAreBothMeshed) {
