@@ -12,7 +12,9 @@
 #include <chrono>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <exception>
 #include <functional>
 #include <string>
@@ -70,11 +72,23 @@ TriangleList triangles(const SurfaceMesh& m) {
 // needs no query.
 using Corners = std::array<Vec3, 3>;
 struct ValueHash {
+  // The bits of each coordinate (-0 as 0), mixed (splitmix64's finalizer):
+  // cheaper than std::hash<double>, and only ever used for lookups.
+  static std::uint64_t mix(std::uint64_t z) {
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    return z ^ (z >> 31);
+  }
   template <std::size_t N>
   std::size_t operator()(const std::array<double, N>& x) const {
-    std::size_t h = 0;
-    for (double v : x) h = h * 1000003u ^ std::hash<double>{}(v + 0.0);  // -0 as 0
-    return h;
+    std::uint64_t h = 0;
+    for (double v : x) {
+      const double w = v + 0.0;
+      std::uint64_t bits;
+      std::memcpy(&bits, &w, sizeof bits);
+      h = mix(h ^ bits);
+    }
+    return static_cast<std::size_t>(h);
   }
   std::size_t operator()(const Corners& c) const {
     return ((*this)(c[0]) * 1000003u ^ (*this)(c[1])) * 1000003u ^ (*this)(c[2]);
@@ -386,6 +400,7 @@ struct RoundDistance::Impl {
   // surface that is exact for its triangle `closest` (an upper bound once
   // other triangles come near), and whether `closest` is set.
   std::vector<Vec3> samples;
+  std::vector<Corners> input_corners;  // per input triangle (the samples after its vertices)
   std::vector<double> bound;
   std::vector<Corners> closest;
   std::vector<char> known;
@@ -394,6 +409,9 @@ struct RoundDistance::Impl {
 RoundDistance::RoundDistance(const SurfaceDistance& input) : impl_(std::make_unique<Impl>()) {
   impl_->input = input.impl_.get();
   impl_->samples = samples(impl_->input->surface, nullptr);
+  const SurfaceMesh& in = impl_->input->surface;
+  impl_->input_corners.reserve(in.triangles.size());
+  for (const Tri& t : in.triangles) impl_->input_corners.push_back(corners(in, t));
   impl_->bound.assign(impl_->samples.size(), 0);
   impl_->closest.resize(impl_->samples.size());
   impl_->known.assign(impl_->samples.size(), 0);
@@ -420,13 +438,9 @@ double RoundDistance::relative_distance(const SurfaceMesh& other) {
   const std::size_t num_vertices = in.surface.vertices.size();
   std::vector<std::size_t> stale, bounded;
   for (std::size_t i = 0; i < n; ++i) {
-    bool on_other;
-    if (i < num_vertices) {
-      on_other = shared.vertices.count(impl_->samples[i]) > 0;
-    } else {
-      const Tri& t = in.surface.triangles[i - num_vertices];
-      on_other = shared.triangles.count(corners(in.surface, t)) > 0;
-    }
+    const bool on_other = i < num_vertices
+                              ? shared.vertices.count(impl_->samples[i]) > 0
+                              : shared.triangles.count(impl_->input_corners[i - num_vertices]) > 0;
     if (on_other) continue;
     if (impl_->known[i] && shared.triangles.count(impl_->closest[i]))
       bounded.push_back(i);
