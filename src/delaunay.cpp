@@ -55,7 +55,7 @@ std::size_t memory_limit(const DelaunayOptions& options) {
 }
 
 // TetGen builds its mesh in many small pools, and every 4 KB page of a fresh
-// heap costs a fault (on rocker, with 2 cores in a VM, a sixth of the run).
+// heap costs a fault (on rocker, in a VM, over a tenth of the run's samples).
 // So the child grows its heap once, by more than TetGen will likely need, asks
 // for transparent huge pages there (madvise: Debian's default mode) and never
 // trims it: a fault then maps 2 MB. Where huge pages are off, nothing changes.
@@ -86,11 +86,12 @@ void back_heap_with_huge_pages(const SurfaceMesh& surface, std::size_t limit) {
 #ifndef HEXSORT_SANITIZE
   // Address-space limits and AddressSanitizer's shadow memory do not mix; the
   // parent watches the child's resident size as well, which covers that build.
-  if (const std::size_t limit = memory_limit(options); limit > 0) {
+  const std::size_t limit = memory_limit(options);
+  if (limit > 0) {
     rlimit rl{limit, limit};
     setrlimit(RLIMIT_AS, &rl);
   }
-  if (options.huge_pages) back_heap_with_huge_pages(surface, memory_limit(options));
+  if (options.huge_pages) back_heap_with_huge_pages(surface, limit);
 #endif
   WireHeader header{0, 0, 0};
   tetgenio in, out;
