@@ -569,21 +569,32 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     }
     const auto t2 = Clock::now();
     Sorting sorting = sort_tets(*tets, mapped, sorting_options);
+    const auto t2b = Clock::now();
+    if (options.enabled && options.tet_flips) {
+      const TetFlipInfo flipped =
+          flip_small_prisms(*tets, mapped, sorting, sorting_options, options.flips);
+      if (flipped.flips_23 > 0) info.repairs["flip_tets_2_3"] += flipped.flips_23;
+      if (flipped.flips_32 > 0) info.repairs["flip_tets_3_2"] += flipped.flips_32;
+    }
+    const auto t2c = Clock::now();
     sorting.degeneracies["convex_feature_edges_without_12_tet"] = static_cast<int>(
         convex_feature_edges_without_12_tet(surface, *tets, sorting, options.feature_angle_degrees)
             .size());
     const auto t3 = Clock::now();
     auto& steps = info.repair_step_seconds;
+    const double sort_seconds = seconds(t2, t2b) + seconds(t2c, t3);
+    const double flip_seconds = seconds(t2b, t2c);
     if (round == 0) {
       info.delaunay_seconds = seconds(t0, t1);
-      info.sorting_seconds = seconds(t2, t3);
-      info.repair_seconds += seconds(t1, t2);
+      info.sorting_seconds = sort_seconds;
+      info.repair_seconds += seconds(t1, t2) + flip_seconds;
     } else {
       info.repair_seconds += seconds(t0, t3);
       steps["tetrahedralize"] += seconds(t0, t1);
-      steps["sort"] += seconds(t2, t3);
+      steps["sort"] += sort_seconds;
     }
     steps["peel"] += seconds(t1, t2);
+    if (options.tet_flips) steps["tet_flips"] += flip_seconds;
     int left = repairable_degeneracies(sorting);
     info.degeneracies_per_round.push_back(left);
     const auto t4 = Clock::now();

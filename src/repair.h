@@ -14,6 +14,7 @@
 #include "resize.h"
 #include "sorting.h"
 #include "status.h"
+#include "tet_flips.h"
 #include "types.h"
 
 namespace hexsort {
@@ -33,6 +34,10 @@ struct RepairOptions {
   // some of the distance between them, and the input's own points are not checked.
   double edit_budget_share = 0.8;
   double feature_angle_degrees = 30.0;
+  // 4.2.7 inside the tet mesh: after each tetrahedralization, flips among
+  // near-cospherical points take small prisms apart (src/tet_flips.h).
+  bool tet_flips = true;
+  TetFlipOptions flips;
 };
 
 struct RepairInfo {

@@ -498,12 +498,12 @@ TEST(Repair, FlatTetsFoldedRailsTinyPrismsAreRemoved) {
   const auto& steps = after->info.repair_step_seconds;
   double summed = 0;
   for (const char* step :
-       {"surface_flips", "tetrahedralize", "peel", "sort", "distance", "plan_and_edit"}) {
+       {"surface_flips", "tetrahedralize", "peel", "tet_flips", "sort", "distance", "plan_and_edit"}) {
     ASSERT_TRUE(steps.count(step)) << step;
     EXPECT_GE(steps.at(step), 0) << step;
     summed += steps.at(step);
   }
-  EXPECT_EQ(steps.size(), 6u);
+  EXPECT_EQ(steps.size(), 7u);
   EXPECT_GT(steps.at("tetrahedralize"), 0);
   EXPECT_NEAR(summed, after->info.repair_seconds, 1e-6 + 1e-6 * after->info.repair_seconds);
   EXPECT_EQ(after->sorting.primary_prisms.size(), 2u);

@@ -1,0 +1,552 @@
+#include "tet_flips.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <unordered_map>
+#include <unordered_set>
+
+#include "geometry.h"
+#include "repair.h"
+
+namespace hexsort {
+namespace {
+
+// Centre and radius of the sphere through a, b, c, d; false when they are flat.
+bool circumsphere(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d, Vec3& centre,
+                  double& radius) {
+  const Vec3 u = sub(b, a), v = sub(c, a), w = sub(d, a);
+  const double det = 2 * dot(u, cross(v, w));
+  if (std::fabs(det) < 1e-300) return false;
+  const Vec3 x = add(add(scale(cross(v, w), dot(u, u)), scale(cross(w, u), dot(v, v))),
+                     scale(cross(u, v), dot(w, w)));
+  const Vec3 o = scale(x, 1 / det);
+  centre = add(a, o);
+  radius = std::sqrt(dot(o, o));
+  return std::isfinite(radius);
+}
+
+double distance(const Vec3& a, const Vec3& b) {
+  const Vec3 d = sub(a, b);
+  return std::sqrt(dot(d, d));
+}
+
+// The in-place flips of one pass, with dead slots compacted at the end and
+// each flip undoable until the next one.
+class Flipper {
+ public:
+  Flipper(TetMesh& mesh, const SurfaceMesh& surface, const Sorting& sorting,
+          const TetFlipOptions& options)
+      : m_(mesh), options_(options) {
+    const std::vector<int>& triangle_patch = sorting.triangle_patch;
+    for (const Patch& p : sorting.patches)
+      keep_.push_back(p.kind != PatchKind::kCaptive && p.triangles.size() >= 3);
+    // Surface edges by their lower vertex (CSR): exposed() scans a handful
+    // of ints, far cheaper than a hash lookup in the search's inner loop.
+    const std::size_t nv = m_.vertices.size();
+    edge_start_.assign(nv + 1, 0);
+    for (const Tri& t : surface.triangles)
+      for (int k = 0; k < 3; ++k) ++edge_start_[std::min(t[k], t[(k + 1) % 3]) + 1];
+    for (std::size_t v = 0; v < nv; ++v) edge_start_[v + 1] += edge_start_[v];
+    edge_other_.assign(edge_start_[nv], -1);  // each edge twice (once per triangle)
+    for (const Tri& t : surface.triangles)
+      for (int k = 0; k < 3; ++k) {
+        const int a = std::min(t[k], t[(k + 1) % 3]), b = std::max(t[k], t[(k + 1) % 3]);
+        int i = edge_start_[a];
+        while (edge_other_[i] != -1 && edge_other_[i] != b) ++i;
+        edge_other_[i] = b;
+      }
+    edge_sides_.assign(edge_other_.size(), {-1, -1});
+    for (std::size_t f = 0; f < surface.triangles.size(); ++f) {
+      const Tri& t = surface.triangles[f];
+      for (int k = 0; k < 3; ++k) {
+        auto& sides = edge_sides_[surface_edge(t[k], t[(k + 1) % 3])];
+        sides[sides[0] < 0 ? 0 : 1] = triangle_patch[f];
+      }
+    }
+    rail_count_.assign(edge_other_.size(), 0);
+    touched_initial_.assign(edge_other_.size(), -1);
+    alive_.assign(m_.tets.size(), 1);
+    labels_.resize(m_.tets.size());
+    double positive = 0;
+    for (std::size_t t = 0; t < m_.tets.size(); ++t) {
+      labels_[t] = label(static_cast<int>(t));
+      positive += volume(m_.tets[t]) > 0 ? 1 : -1;
+    }
+    sign_ = positive >= 0 ? 1 : -1;
+    for (std::size_t t = 0; t < m_.tets.size(); ++t) count_rails(static_cast<int>(t), +1);
+  }
+
+  int flips_23 = 0, flips_32 = 0;
+
+  bool alive(int t) const { return alive_[t] != 0; }
+
+  // One flip: the tets it removes and the ones it puts in their place.
+  struct Flip {
+    std::vector<int> old;
+    std::vector<Tet> made;
+    bool two_three = true;
+  };
+
+  // The valid flips at tet t: 2-3 through each of its inner faces, 3-2 about
+  // each inner edge with three tets around it.
+  std::vector<Flip> flips_at(int t) const {
+    std::vector<Flip> out;
+    if (t < 0 || !alive_[t]) return out;
+    Flip f;
+    for (int i = 0; i < 4; ++i)
+      if (flip_23(t, i, f)) out.push_back(f);
+    for (int e = 0; e < 6; ++e)
+      if (flip_32(t, e, f)) out.push_back(f);
+    return out;
+  }
+
+  // Flips around `seed`, up to options.depth in a row, keeping the first
+  // sequence that leaves fewer small prisms; true when one was kept.
+  bool improve_at(int seed) {
+    std::vector<int> sites = {seed};
+    for (int n : m_.neighbours[seed])
+      if (n >= 0) sites.push_back(n);
+    tried_ = 0;
+    for (int site : sites) {
+      forget_touched();
+      if (search(site, 0, options_.depth)) return true;
+    }
+    return false;
+  }
+
+  // Writes the live tets back, renumbered, with their neighbours.
+  void compact() {
+    std::vector<int> id(m_.tets.size(), -1);
+    int next = 0;
+    for (std::size_t t = 0; t < m_.tets.size(); ++t)
+      if (alive_[t]) id[t] = next++;
+    TetMesh out;
+    out.vertices = std::move(m_.vertices);
+    out.input_vertices = m_.input_vertices;
+    out.tets.reserve(next);
+    out.neighbours.reserve(next);
+    for (std::size_t t = 0; t < m_.tets.size(); ++t) {
+      if (!alive_[t]) continue;
+      out.tets.push_back(m_.tets[t]);
+      Tet nb = m_.neighbours[t];
+      for (int& x : nb) x = x >= 0 ? id[x] : -1;
+      out.neighbours.push_back(nb);
+    }
+    m_ = std::move(out);
+  }
+
+ private:
+  // The index of surface edge (a, b), or -1 when it is not one.
+  int surface_edge(int a, int b) const {
+    if (a > b) std::swap(a, b);
+    for (int i = edge_start_[a]; i < edge_start_[a + 1]; ++i)
+      if (edge_other_[i] == b) return i;
+    return -1;
+  }
+  bool exposed(int a, int b) const { return surface_edge(a, b) >= 0; }
+
+  double volume(const Tet& t) const {
+    return orient3d(m_.vertices[t[0]], m_.vertices[t[1]], m_.vertices[t[2]], m_.vertices[t[3]]);
+  }
+
+  int label(int t) const {
+    const Tet& tet = m_.tets[t];
+    int faces = 0;
+    for (int i = 0; i < 4; ++i) faces += m_.neighbours[t][i] >= 0;
+    int edges = 0, ne = 0, ex[6];
+    for (int e = 0; e < 6; ++e) {
+      if (exposed(tet[kTetEdges[e][0]], tet[kTetEdges[e][1]]))
+        ex[ne++] = e;
+      else
+        ++edges;
+    }
+    int l = 10 * edges + faces;
+    if (l == kLabel44) {
+      const int* p = kTetEdges[ex[0]];
+      const int* q = kTetEdges[ex[1]];
+      if (p[0] == q[0] || p[0] == q[1] || p[1] == q[0] || p[1] == q[1]) l = kLabel144;
+    }
+    return l;
+  }
+
+  bool prism_label(int t) const { return labels_[t] == kLabel54 || labels_[t] == kLabel34; }
+
+  bool cross_section_face(int t, int i) const {
+    const Tri f = tet_face(m_.tets[t], i);
+    return !exposed(f[0], f[1]) && !exposed(f[1], f[2]) && !exposed(f[2], f[0]);
+  }
+
+  // The five points lie near one sphere: the fifth within the tolerance of the
+  // circumsphere of the first four.
+  bool cospherical(const Tet& four, int fifth) const {
+    Vec3 c;
+    double r;
+    const auto& v = m_.vertices;
+    if (!circumsphere(v[four[0]], v[four[1]], v[four[2]], v[four[3]], c, r)) return false;
+    return std::fabs(distance(v[fifth], c) - r) <= options_.cosphere_tolerance * r;
+  }
+
+  // Orients every tet positively (in the mesh's own sense); false when one is
+  // too flat or when they disagree (the flip's region is not convex).
+  bool orient_all(std::vector<Tet>& made) const {
+    int sign = 0;
+    for (Tet& t : made) {
+      const double vol = volume(t);
+      double longest = 0;
+      for (const auto& e : kTetEdges)
+        longest = std::max(longest, distance(m_.vertices[t[e[0]]], m_.vertices[t[e[1]]]));
+      if (std::fabs(vol) <= options_.min_volume_relative * longest * longest * longest)
+        return false;
+      const int s = vol > 0 ? 1 : -1;
+      if (sign == 0) sign = s;
+      if (s != sign) return false;
+    }
+    if (sign != sign_)
+      for (Tet& t : made) std::swap(t[0], t[1]);
+    return true;
+  }
+
+  // The tets around the interior edge (a, b), starting at t, and the vertices
+  // opposite it in the same order; false when the walk meets the surface.
+  bool ring_of_edge(int t, int a, int b, std::vector<int>& ring, std::vector<int>& around) const {
+    int cur = t;
+    int from = -1;
+    for (int step = 0; step < 64; ++step) {
+      ring.push_back(cur);
+      const Tet& q = m_.tets[cur];
+      int others[2], no = 0;
+      for (int v : q)
+        if (v != a && v != b) others[no++] = v;
+      // Leave through the face that holds a, b and the vertex not shared with
+      // the tet we came from.
+      int keep = others[0], drop = others[1];
+      if (from >= 0) {
+        bool first_shared = false;
+        for (int v : m_.tets[from]) first_shared |= v == others[0];
+        if (first_shared) std::swap(keep, drop);
+      }
+      // keep: the vertex on the face we leave through; drop: the one opposite it.
+      around.push_back(drop);
+      int face = -1;
+      for (int i = 0; i < 4; ++i)
+        if (q[i] == drop) face = i;
+      const int next = m_.neighbours[cur][face];
+      if (next < 0) return false;
+      from = cur;
+      cur = next;
+      if (cur == t) return true;
+    }
+    return false;
+  }
+
+  // Distinct prisms of fewer than three tets (components of 54/34-tets through
+  // cross-section faces, as the sorting builds them) with a tet in `region`.
+  int small_prisms_touching(const std::vector<int>& region) {
+    std::vector<int> small, seen, stack;
+    for (int s : region) {
+      if (s < 0 || !alive_[s] || !prism_label(s)) continue;
+      seen.assign(1, s);
+      stack.assign(1, s);
+      bool big = false;
+      while (!stack.empty() && !big) {
+        const int t = stack.back();
+        stack.pop_back();
+        for (int i = 0; i < 4 && !big; ++i) {
+          const int n = m_.neighbours[t][i];
+          if (n < 0 || !prism_label(n) || !cross_section_face(t, i)) continue;
+          if (std::find(seen.begin(), seen.end(), n) != seen.end()) continue;
+          seen.push_back(n);
+          stack.push_back(n);
+          big = seen.size() >= 3;
+        }
+      }
+      if (big) continue;
+      const int id = *std::min_element(seen.begin(), seen.end());
+      if (std::find(small.begin(), small.end(), id) == small.end()) small.push_back(id);
+    }
+    return static_cast<int>(small.size());
+  }
+
+  // Depth-first: a flip at `site`, then (depth allowing) flips at the tets it
+  // made; keeps the first sequence whose total change is negative.
+  bool search(int site, int delta, int depth) {
+    for (const Flip& f : flips_at(site)) {
+      if (++tried_ > options_.max_tries_per_seed) return false;
+      Undo u = apply(f);
+      if (delta + u.delta < 0 && !merges_patches()) {
+        (f.two_three ? flips_23 : flips_32)++;
+        return true;
+      }
+      if (depth > 1)
+        for (int made : u.ids)
+          if (search(made, delta + u.delta, depth - 1)) {
+            (f.two_three ? flips_23 : flips_32)++;
+            return true;
+          }
+      undo(u);
+    }
+    return false;
+  }
+
+  bool flip_23(int t, int i, Flip& flip) const {
+    const int n = m_.neighbours[t][i];
+    if (n < 0) return false;
+    const Tri f = tet_face(m_.tets[t], i);
+    const int d = m_.tets[t][i];
+    int e = -1;
+    for (int v : m_.tets[n])
+      if (v != f[0] && v != f[1] && v != f[2]) e = v;
+    if (e < 0 || exposed(d, e) || !cospherical(m_.tets[t], e)) return false;
+    flip.old = {t, n};
+    flip.made.clear();
+    for (int k = 0; k < 3; ++k) flip.made.push_back({f[k], f[(k + 1) % 3], d, e});
+    flip.two_three = true;
+    return orient_all(flip.made);
+  }
+
+  bool flip_32(int t, int edge, Flip& flip) const {
+    const Tet& tet = m_.tets[t];
+    const int a = tet[kTetEdges[edge][0]], b = tet[kTetEdges[edge][1]];
+    if (exposed(a, b)) return false;
+    std::vector<int> ring, around;
+    if (!ring_of_edge(t, a, b, ring, around) || ring.size() != 3) return false;
+    if (!cospherical({around[0], around[1], around[2], a}, b)) return false;
+    // a and b lie on either side of (p, q, r): swapping p and q in the second
+    // tet gives both the same sign when the flip is valid.
+    flip.old = ring;
+    flip.made = {{around[0], around[1], around[2], a}, {around[1], around[0], around[2], b}};
+    flip.two_three = false;
+    return orient_all(flip.made);
+  }
+
+  // What apply() changed, and by how much it changed the small-prism count.
+  struct Undo {
+    struct Saved {
+      int id;
+      Tet tet, neighbours;
+      int label;
+    };
+    std::vector<Saved> saved;
+    std::vector<std::pair<int, Tet>> saved_outer;
+    std::size_t size_before = 0;
+    std::vector<int> ids;
+    int delta = 0;
+  };
+
+  // Replaces the flip's old tets by its new ones (same outer faces).
+  Undo apply(const Flip& flip) {
+    const std::vector<int>& old = flip.old;
+    Undo u;
+    // The outer faces of the region (at most 4 per old tet), with the tet
+    // outside and the old tet inside; linear scans beat hashing at this size.
+    struct Outer {
+      FaceKey key;
+      int outside, inside;
+    };
+    std::vector<Outer> outer;
+    std::vector<int> region = old;
+    for (int o : old)
+      for (int k = 0; k < 4; ++k) {
+        const int nb = m_.neighbours[o][k];
+        if (std::find(old.begin(), old.end(), nb) != old.end()) continue;
+        outer.push_back({face_key(tet_face(m_.tets[o], k)), nb, o});
+        region.push_back(nb);
+      }
+    const int before = small_prisms_touching(region);
+    for (int o : old) u.saved.push_back({o, m_.tets[o], m_.neighbours[o], labels_[o]});
+    for (const Outer& f : outer)
+      if (f.outside >= 0) u.saved_outer.push_back({f.outside, m_.neighbours[f.outside]});
+    u.size_before = m_.tets.size();
+
+    for (std::size_t j = 0; j < flip.made.size(); ++j) {
+      if (j < old.size()) {
+        u.ids.push_back(old[j]);
+      } else {
+        u.ids.push_back(static_cast<int>(m_.tets.size()));
+        m_.tets.push_back({});
+        m_.neighbours.push_back({-1, -1, -1, -1});
+        labels_.push_back(0);
+        alive_.push_back(1);
+      }
+    }
+    for (std::size_t j = flip.made.size(); j < old.size(); ++j) alive_[old[j]] = 0;
+    for (std::size_t j = 0; j < flip.made.size(); ++j) m_.tets[u.ids[j]] = flip.made[j];
+    struct Inner {
+      FaceKey key;
+      int tet, face;
+    };
+    std::vector<Inner> inner;
+    for (int id : u.ids)
+      for (int k = 0; k < 4; ++k) {
+        const FaceKey key = face_key(tet_face(m_.tets[id], k));
+        auto it = std::find_if(outer.begin(), outer.end(),
+                               [&](const Outer& f) { return f.key == key; });
+        if (it != outer.end()) {
+          const int nb = it->outside;
+          m_.neighbours[id][k] = nb;
+          if (nb >= 0)
+            for (int kk = 0; kk < 4; ++kk)
+              if (m_.neighbours[nb][kk] == it->inside &&
+                  face_key(tet_face(m_.tets[nb], kk)) == key)
+                m_.neighbours[nb][kk] = id;
+          continue;
+        }
+        auto jt = std::find_if(inner.begin(), inner.end(),
+                               [&](const Inner& f) { return f.key == key; });
+        if (jt == inner.end()) {
+          inner.push_back({key, id, k});
+        } else {
+          m_.neighbours[id][k] = jt->tet;
+          m_.neighbours[jt->tet][jt->face] = id;
+        }
+      }
+    for (int o : old) count_rails(o, -1);
+    for (int id : u.ids) labels_[id] = label(id);
+    for (int id : u.ids) count_rails(id, +1);
+    std::vector<int> after_region = u.ids;
+    for (const Outer& f : outer) after_region.push_back(f.outside);
+    u.delta = small_prisms_touching(after_region) - before;
+    return u;
+  }
+
+  void undo(const Undo& u) {
+    for (int id : u.ids) count_rails(id, -1);
+    for (const auto& s : u.saved) {
+      m_.tets[s.id] = s.tet;
+      m_.neighbours[s.id] = s.neighbours;
+      labels_[s.id] = s.label;
+      alive_[s.id] = 1;
+    }
+    for (const auto& s : u.saved) count_rails(s.id, +1);
+    for (const auto& [id, nb] : u.saved_outer) m_.neighbours[id] = nb;
+    m_.tets.resize(u.size_before);
+    m_.neighbours.resize(u.size_before);
+    labels_.resize(u.size_before);
+    alive_.resize(u.size_before);
+  }
+
+  // Rail edges are the exposed edges of 54/34-tets: `sign` adds or removes
+  // tet t's, noting the count each edge had when the search first touched it.
+  void count_rails(int t, int sign) {
+    if (!prism_label(t)) return;
+    const Tet& q = m_.tets[t];
+    for (const auto& e : kTetEdges) {
+      const int edge = surface_edge(q[e[0]], q[e[1]]);
+      if (edge < 0) continue;
+      if (touched_initial_[edge] < 0) {
+        touched_initial_[edge] = rail_count_[edge];
+        touched_.push_back(edge);
+      }
+      rail_count_[edge] += sign;
+    }
+  }
+
+  // The flips since the search began took the last prism tet off a rail edge
+  // between two sound patches (paired or edge patches of three faces or
+  // more): they would merge, and the sorting would lose structure that the
+  // local count of small prisms does not see. A captive or tiny patch may
+  // merge into its neighbour: that is the repair.
+  bool merges_patches() const {
+    for (int edge : touched_) {
+      if (touched_initial_[edge] == 0 || rail_count_[edge] > 0) continue;
+      const auto& sides = edge_sides_[edge];
+      if (sides[0] != sides[1] && keep_[sides[0]] && keep_[sides[1]]) return true;
+    }
+    return false;
+  }
+
+  void forget_touched() {
+    for (int edge : touched_) touched_initial_[edge] = -1;
+    touched_.clear();
+  }
+
+  TetMesh& m_;
+  const TetFlipOptions& options_;
+  int tried_ = 0;           // flips tried from the current seed
+  std::vector<char> keep_;  // per patch: sound (not captive, three faces or more)
+  std::vector<int> edge_start_, edge_other_;  // surface edges, CSR by lower vertex
+  std::vector<std::array<int, 2>> edge_sides_;  // per surface edge: the patch on each side
+  std::vector<int> rail_count_;                 // per surface edge: 54/34-tets on it
+  std::vector<int> touched_initial_;            // its count when the search first touched it
+  std::vector<int> touched_;                    // the edges touched since the search began
+  std::vector<char> alive_;
+  std::vector<int> labels_;
+  int sign_ = 1;
+};
+
+}  // namespace
+
+TetFlipInfo flip_small_prisms(TetMesh& tets, const SurfaceMesh& surface, Sorting& sorting,
+                              const SortingOptions& sorting_options,
+                              const TetFlipOptions& options) {
+  TetFlipInfo info;
+  int left = repairable_degeneracies(sorting);
+  for (int pass = 0; pass < options.max_passes && left > 0; ++pass) {
+    std::vector<int> seeds;
+    for (const PrimaryPrism& p : sorting.primary_prisms)
+      if (p.tets.size() < 3) seeds.insert(seeds.end(), p.tets.begin(), p.tets.end());
+    if (seeds.empty()) break;
+    ++info.passes;
+    // The pass with at most `limit` flip sequences, on a copy of the mesh;
+    // `which` receives the seed of each sequence kept.
+    std::vector<char> banned(tets.tets.size(), 0);
+    const auto run = [&](int limit, TetMesh& out, int& f23, int& f32, std::vector<int>* which) {
+      out = tets;
+      Flipper flipper(out, surface, sorting, options);
+      int kept = 0;
+      for (int t : seeds) {
+        if (kept >= limit) break;
+        if (banned[t] || !flipper.alive(t) || !flipper.improve_at(t)) continue;
+        ++kept;
+        if (which) which->push_back(t);
+      }
+      flipper.compact();
+      f23 = flipper.flips_23;
+      f32 = flipper.flips_32;
+      return kept;
+    };
+    const auto acceptable = [&](const Sorting& s) {
+      return repairable_degeneracies(s) < left;
+    };
+    TetMesh trial;
+    Sorting next;
+    int f23 = 0, f32 = 0;
+    bool found = false;
+    for (int attempt = 0; attempt < options.max_bans_per_pass && !found; ++attempt) {
+      std::vector<int> which;
+      const int kept = run(std::numeric_limits<int>::max(), trial, f23, f32, &which);
+      if (kept == 0) break;
+      next = sort_tets(trial, surface, sorting_options);
+      if (acceptable(next)) {
+        found = true;
+        break;
+      }
+      // Some flip broke what the local count does not see (a pair, a patch):
+      // find the first sequence after which the pass stops being acceptable
+      // (bisection) and ban its seed.
+      int lo = 0, hi = kept;  // the first bad prefix length is in (lo, hi]
+      while (hi - lo > 1) {
+        const int mid = (lo + hi) / 2;
+        TetMesh m;
+        int m23 = 0, m32 = 0;
+        run(mid, m, m23, m32, nullptr);
+        if (acceptable(sort_tets(m, surface, sorting_options)))
+          lo = mid;
+        else
+          hi = mid;
+      }
+      banned[which[hi - 1]] = 1;
+      ++info.bans;
+    }
+    if (!found) break;
+    tets = std::move(trial);
+    info.flips_23 += f23;
+    info.flips_32 += f32;
+    sorting = std::move(next);
+    left = repairable_degeneracies(sorting);
+  }
+  return info;
+}
+
+}  // namespace hexsort

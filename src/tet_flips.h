@@ -1,0 +1,45 @@
+// Stage 6, inside the tet mesh: 2-3 and 3-2 flips among near-cospherical points
+// that take apart the prisms of fewer than three tets (paper 4.2.7) without
+// touching the surface.
+#pragma once
+
+#include "sorting.h"
+#include "types.h"
+
+namespace hexsort {
+
+struct TetFlipOptions {
+  // A flip is tried only when its five points lie within this share of the
+  // circumradius of one sphere: Delaunay could as well have chosen either
+  // tetrahedralization of them, so the choice is the sorting's to make.
+  double cosphere_tolerance = 0.25;
+  int max_passes = 8;
+  // Flips in a row tried from one tet (each at a tet the previous one made).
+  int depth = 4;
+  // Flips tried from one tet before giving it up (the search tree grows fast).
+  int max_tries_per_seed = 100;
+  // Flips that break something only the whole sorting sees are found and
+  // banned, at most this many per pass.
+  int max_bans_per_pass = 16;
+  // New tets must have at least this volume over the cube of their longest edge.
+  double min_volume_relative = 1e-9;
+};
+
+struct TetFlipInfo {
+  int flips_23 = 0, flips_32 = 0;  // flips kept
+  int passes = 0;                  // passes run (a pass that made things worse is undone)
+  int bans = 0;                    // flip sequences banned after the whole sorting refused them
+};
+
+// Flips the tets of the prisms of fewer than three tets in `tets` (a
+// tetrahedralization of `surface` without boundary Steiner points, Φ frame) and
+// their face neighbours, one flip at a time, each kept only when it leaves
+// fewer such prisms around it. After each pass the whole mesh is sorted again;
+// a pass that raises repairable_degeneracies() is undone and ends the search.
+// The surface faces, and so the surface, never change. `sorting` is the
+// sorting of `tets` on entry and is kept current.
+TetFlipInfo flip_small_prisms(TetMesh& tets, const SurfaceMesh& surface, Sorting& sorting,
+                              const SortingOptions& sorting_options,
+                              const TetFlipOptions& options = {});
+
+}  // namespace hexsort

@@ -1,0 +1,125 @@
+// Stage 6 inside the tet mesh: flips among near-cospherical points that take
+// small prisms apart, the surface untouched.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <set>
+
+#include "affine.h"
+#include "delaunay.h"
+#include "geometry.h"
+#include "repair.h"
+#include "shapes.h"
+#include "tet_flips.h"
+
+namespace hexsort {
+namespace {
+
+int small_prisms(const Sorting& s) {
+  int n = 0;
+  for (const PrimaryPrism& p : s.primary_prisms) n += p.tets.size() < 3;
+  return n;
+}
+
+// Every tet positive, every inner face shared by exactly the two tets that say
+// so, and the boundary faces exactly the surface's triangles.
+void expect_valid(const TetMesh& m, const SurfaceMesh& surface) {
+  std::multiset<FaceKey> boundary;
+  for (std::size_t t = 0; t < m.tets.size(); ++t) {
+    const Tet& q = m.tets[t];
+    EXPECT_GT(orient3d(m.vertices[q[0]], m.vertices[q[1]], m.vertices[q[2]], m.vertices[q[3]]), 0)
+        << "tet " << t;
+    for (int i = 0; i < 4; ++i) {
+      const int n = m.neighbours[t][i];
+      const FaceKey key = face_key(tet_face(q, i));
+      if (n < 0) {
+        boundary.insert(key);
+        continue;
+      }
+      int back = 0;
+      for (int j = 0; j < 4; ++j)
+        back += m.neighbours[n][j] == static_cast<int>(t) && face_key(tet_face(m.tets[n], j)) == key;
+      EXPECT_EQ(back, 1) << "tet " << t << " face " << i;
+    }
+  }
+  std::multiset<FaceKey> triangles;
+  for (const Tri& t : surface.triangles) triangles.insert(face_key(t));
+  EXPECT_TRUE(boundary == triangles);
+}
+
+struct Case {
+  SurfaceMesh mapped;
+  TetMesh tets;
+  Sorting sorting;
+};
+
+// A coarse jittered pipe: Delaunay leaves one- and two-tet prisms in it.
+Case coarse_tube() {
+  SurfaceMesh s = testing::tube_surface(15, 25, 60, 1.5, 1, 0.2);
+  Case c;
+  c.mapped = apply_forward(symmetry_breaking_map(s), s);
+  auto tets = constrained_delaunay(c.mapped, {});
+  EXPECT_TRUE(tets.ok());
+  c.tets = std::move(tets.value());
+  c.sorting = sort_tets(c.tets, c.mapped);
+  return c;
+}
+
+TEST(TetFlips, SmallPrismsAreTakenApartAndTheMeshStaysValid) {
+  Case c = coarse_tube();
+  expect_valid(c.tets, c.mapped);
+  const int small_before = small_prisms(c.sorting);
+  const int left_before = repairable_degeneracies(c.sorting);
+  const std::size_t pairs_before = c.sorting.extrusion_pairs.size();
+  const std::size_t vertices = c.tets.vertices.size();
+  ASSERT_GT(small_before, 0);
+
+  const TetFlipInfo info = flip_small_prisms(c.tets, c.mapped, c.sorting, {});
+  EXPECT_GT(info.flips_23 + info.flips_32, 0);
+  EXPECT_LT(small_prisms(c.sorting), small_before);
+  EXPECT_LT(repairable_degeneracies(c.sorting), left_before);
+  EXPECT_GE(c.sorting.extrusion_pairs.size(), pairs_before);
+  // The flips add no point and leave the surface as it was.
+  EXPECT_EQ(c.tets.vertices.size(), vertices);
+  expect_valid(c.tets, c.mapped);
+  // The sorting handed back is the sorting of the mesh handed back.
+  const Sorting again = sort_tets(c.tets, c.mapped);
+  EXPECT_EQ(again.labels, c.sorting.labels);
+  EXPECT_EQ(repairable_degeneracies(again), repairable_degeneracies(c.sorting));
+}
+
+TEST(TetFlips, SameInputSameFlips) {
+  Case a = coarse_tube(), b = coarse_tube();
+  flip_small_prisms(a.tets, a.mapped, a.sorting, {});
+  flip_small_prisms(b.tets, b.mapped, b.sorting, {});
+  EXPECT_EQ(a.tets.tets, b.tets.tets);
+  EXPECT_EQ(a.tets.neighbours, b.tets.neighbours);
+}
+
+TEST(TetFlips, ATightToleranceFlipsLess) {
+  // Only near-ties are the sorting's to break: with the five points of a flip
+  // required on one sphere to 10⁻⁶, (almost) nothing qualifies.
+  Case loose = coarse_tube(), tight = coarse_tube();
+  TetFlipOptions strict;
+  strict.cosphere_tolerance = 1e-6;
+  const TetFlipInfo a = flip_small_prisms(loose.tets, loose.mapped, loose.sorting, {});
+  const TetFlipInfo b = flip_small_prisms(tight.tets, tight.mapped, tight.sorting, {}, strict);
+  EXPECT_LT(b.flips_23 + b.flips_32, a.flips_23 + a.flips_32);
+  expect_valid(tight.tets, tight.mapped);
+}
+
+TEST(TetFlips, CleanSortingIsLeftAlone) {
+  SurfaceMesh s = testing::box_surface(100, 60, 40, 2.0);
+  SurfaceMesh mapped = apply_forward(symmetry_breaking_map(s), s);
+  auto tets = constrained_delaunay(mapped, {});
+  ASSERT_TRUE(tets.ok());
+  Sorting sorting = sort_tets(*tets, mapped);
+  ASSERT_EQ(small_prisms(sorting), 0);
+  const TetMesh copy = *tets;
+  const TetFlipInfo info = flip_small_prisms(*tets, mapped, sorting, {});
+  EXPECT_EQ(info.flips_23 + info.flips_32, 0);
+  EXPECT_EQ(tets->tets, copy.tets);
+}
+
+}  // namespace
+}  // namespace hexsort
