@@ -127,23 +127,8 @@ class Sorter {
       for (int k = 0; k < 3; ++k) surface_edges_.insert(edge_key(t[k], t[(k + 1) % 3]));
     out_.labels.resize(nt);
     for (std::size_t t = 0; t < nt; ++t) {
-      const Tet& tet = mesh_.tets[t];
-      int internal_faces = 0;
-      for (int i = 0; i < 4; ++i) internal_faces += mesh_.neighbours[t][i] >= 0;
-      int internal_edges = 0;
-      int exposed_edges[6], ne = 0;
-      for (int e = 0; e < 6; ++e) {
-        if (exposed(tet[kTetEdges[e][0]], tet[kTetEdges[e][1]]))
-          exposed_edges[ne++] = e;
-        else
-          ++internal_edges;
-      }
-      int label = 10 * internal_edges + internal_faces;
-      if (label == kLabel44) {
-        const int* a = kTetEdges[exposed_edges[0]];
-        const int* b = kTetEdges[exposed_edges[1]];
-        if (a[0] == b[0] || a[0] == b[1] || a[1] == b[0] || a[1] == b[1]) label = kLabel144;
-      }
+      const int label = tet_label(mesh_.tets[t], mesh_.neighbours[t],
+                                  [this](int a, int b) { return exposed(a, b); });
       out_.labels[t] = label;
       ++out_.histogram[label];
     }

@@ -151,23 +151,7 @@ class Flipper {
   }
 
   int label(int t) const {
-    const Tet& tet = m_.tets[t];
-    int faces = 0;
-    for (int i = 0; i < 4; ++i) faces += m_.neighbours[t][i] >= 0;
-    int edges = 0, ne = 0, ex[6];
-    for (int e = 0; e < 6; ++e) {
-      if (exposed(tet[kTetEdges[e][0]], tet[kTetEdges[e][1]]))
-        ex[ne++] = e;
-      else
-        ++edges;
-    }
-    int l = 10 * edges + faces;
-    if (l == kLabel44) {
-      const int* p = kTetEdges[ex[0]];
-      const int* q = kTetEdges[ex[1]];
-      if (p[0] == q[0] || p[0] == q[1] || p[1] == q[0] || p[1] == q[1]) l = kLabel144;
-    }
-    return l;
+    return tet_label(m_.tets[t], m_.neighbours[t], [this](int a, int b) { return exposed(a, b); });
   }
 
   bool prism_label(int t) const { return labels_[t] == kLabel54 || labels_[t] == kLabel34; }
@@ -380,20 +364,19 @@ class Flipper {
     for (int id : u.ids)
       for (int k = 0; k < 4; ++k) {
         const FaceKey key = face_key(tet_face(m_.tets[id], k));
-        auto it = std::find_if(outer.begin(), outer.end(),
-                               [&](const Outer& f) { return f.key == key; });
+        auto it =
+            std::find_if(outer.begin(), outer.end(), [&](const Outer& f) { return f.key == key; });
         if (it != outer.end()) {
           const int nb = it->outside;
           m_.neighbours[id][k] = nb;
           if (nb >= 0)
             for (int kk = 0; kk < 4; ++kk)
-              if (m_.neighbours[nb][kk] == it->inside &&
-                  face_key(tet_face(m_.tets[nb], kk)) == key)
+              if (m_.neighbours[nb][kk] == it->inside && face_key(tet_face(m_.tets[nb], kk)) == key)
                 m_.neighbours[nb][kk] = id;
           continue;
         }
-        auto jt = std::find_if(inner.begin(), inner.end(),
-                               [&](const Inner& f) { return f.key == key; });
+        auto jt =
+            std::find_if(inner.begin(), inner.end(), [&](const Inner& f) { return f.key == key; });
         if (jt == inner.end()) {
           inner.push_back({key, id, k});
         } else {
@@ -463,8 +446,8 @@ class Flipper {
 
   TetMesh& m_;
   const TetFlipOptions& options_;
-  int tried_ = 0;           // flips tried from the current seed
-  std::vector<char> keep_;  // per patch: sound (not captive, three faces or more)
+  int tried_ = 0;                             // flips tried from the current seed
+  std::vector<char> keep_;                    // per patch: sound (not captive, three faces or more)
   std::vector<int> edge_start_, edge_other_;  // surface edges, CSR by lower vertex
   std::vector<std::array<int, 2>> edge_sides_;  // per surface edge: the patch on each side
   std::vector<int> rail_count_;                 // per surface edge: 54/34-tets on it
@@ -506,9 +489,7 @@ TetFlipInfo flip_small_prisms(TetMesh& tets, const SurfaceMesh& surface, Sorting
       f32 = flipper.flips_32;
       return kept;
     };
-    const auto acceptable = [&](const Sorting& s) {
-      return repairable_degeneracies(s) < left;
-    };
+    const auto acceptable = [&](const Sorting& s) { return repairable_degeneracies(s) < left; };
     TetMesh trial;
     Sorting next;
     int f23 = 0, f32 = 0;

@@ -419,7 +419,8 @@ TEST(RepairFused, TouchingRailsAtACaptivePatchSplit) {
 SurfaceMesh bipyramid(double h) {
   SurfaceMesh m;
   const double pi = 3.14159265358979323846;
-  for (int k = 0; k < 3; ++k) m.vertices.push_back({std::cos(2 * pi * k / 3), std::sin(2 * pi * k / 3), 0});
+  for (int k = 0; k < 3; ++k)
+    m.vertices.push_back({std::cos(2 * pi * k / 3), std::sin(2 * pi * k / 3), 0});
   m.vertices.push_back({0, 0, h});
   m.vertices.push_back({0, 0, -h});
   for (int k = 0; k < 3; ++k) {
@@ -497,8 +498,8 @@ TEST(Repair, FlatTetsFoldedRailsTinyPrismsAreRemoved) {
   // The repair stage's time is split by step, and the steps add up to it.
   const auto& steps = after->info.repair_step_seconds;
   double summed = 0;
-  for (const char* step :
-       {"surface_flips", "tetrahedralize", "peel", "tet_flips", "sort", "distance", "plan_and_edit"}) {
+  for (const char* step : {"surface_flips", "tetrahedralize", "peel", "tet_flips", "sort",
+                           "distance", "plan_and_edit"}) {
     ASSERT_TRUE(steps.count(step)) << step;
     EXPECT_GE(steps.at(step), 0) << step;
     summed += steps.at(step);

@@ -38,7 +38,8 @@ void expect_valid(const TetMesh& m, const SurfaceMesh& surface) {
       }
       int back = 0;
       for (int j = 0; j < 4; ++j)
-        back += m.neighbours[n][j] == static_cast<int>(t) && face_key(tet_face(m.tets[n], j)) == key;
+        back +=
+            m.neighbours[n][j] == static_cast<int>(t) && face_key(tet_face(m.tets[n], j)) == key;
       EXPECT_EQ(back, 1) << "tet " << t << " face " << i;
     }
   }
