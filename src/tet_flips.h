@@ -27,15 +27,17 @@ struct TetFlipOptions {
 
 struct TetFlipInfo {
   int flips_23 = 0, flips_32 = 0;  // flips kept
-  int passes = 0;                  // passes run (a pass that made things worse is undone)
+  int passes = 0;                  // passes run
   int bans = 0;                    // flip sequences banned after the whole sorting refused them
 };
 
 // Flips the tets of the prisms of fewer than three tets in `tets` (a
 // tetrahedralization of `surface` without boundary Steiner points, Φ frame) and
-// their face neighbours, one flip at a time, each kept only when it leaves
-// fewer such prisms around it. After each pass the whole mesh is sorted again;
-// a pass that raises repairable_degeneracies() is undone and ends the search.
+// their face neighbours: sequences of up to `depth` flips, each sequence kept
+// only when it leaves fewer such prisms around it and takes the last prism tet
+// off no rail edge between two sound patches. After each pass the whole mesh
+// is sorted again; a pass that does not lower repairable_degeneracies() is cut
+// back to the sequence that spoilt it, whose seed is banned, and tried again.
 // The surface faces, and so the surface, never change. `sorting` is the
 // sorting of `tets` on entry and is kept current.
 TetFlipInfo flip_small_prisms(TetMesh& tets, const SurfaceMesh& surface, Sorting& sorting,
