@@ -65,13 +65,7 @@ class Flipper {
     rail_count_.assign(edge_other_.size(), 0);
     touched_initial_.assign(edge_other_.size(), -1);
     alive_.assign(m_.tets.size(), 1);
-    labels_.resize(m_.tets.size());
-    double positive = 0;
-    for (std::size_t t = 0; t < m_.tets.size(); ++t) {
-      labels_[t] = label(static_cast<int>(t));
-      positive += volume(m_.tets[t]) > 0 ? 1 : -1;
-    }
-    sign_ = positive >= 0 ? 1 : -1;
+    labels_ = sorting.labels;  // the sorting's labels are those of this mesh
     for (std::size_t t = 0; t < m_.tets.size(); ++t) count_rails(static_cast<int>(t), +1);
   }
 
@@ -169,8 +163,8 @@ class Flipper {
     return std::fabs(distance(v[fifth], c) - r) <= options_.cosphere_tolerance * r;
   }
 
-  // Orients every tet positively (in the mesh's own sense); false when one is
-  // too flat or when they disagree (the flip's region is not convex).
+  // Orients every tet positively, as constrained_delaunay leaves them; false
+  // when one is too flat or when they disagree (the flip's region is not convex).
   bool orient_all(std::vector<Tet>& made) const {
     int sign = 0;
     for (Tet& t : made) {
@@ -184,7 +178,7 @@ class Flipper {
       if (sign == 0) sign = s;
       if (s != sign) return false;
     }
-    if (sign != sign_)
+    if (sign < 0)
       for (Tet& t : made) std::swap(t[0], t[1]);
     return true;
   }
@@ -453,7 +447,6 @@ class Flipper {
   std::vector<int> touched_;                    // the edges touched since the search began
   std::vector<char> alive_;
   std::vector<int> labels_;
-  int sign_ = 1;
 };
 
 }  // namespace
@@ -501,7 +494,7 @@ TetFlipInfo flip_small_prisms(TetMesh& tets, const SurfaceMesh& surface, Sorting
         found = true;
         break;
       }
-      // Some flip broke what the local count does not see (a pair, a patch):
+      // Some flip broke what the local count does not see (a patch, a rail):
       // find the first sequence after which the pass stops being acceptable
       // (bisection) and ban its seed.
       int lo = 0, hi = kept;  // the first bad prefix length is in (lo, hi]

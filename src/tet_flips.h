@@ -32,7 +32,8 @@ struct TetFlipInfo {
 };
 
 // Flips the tets of the prisms of fewer than three tets in `tets` (a
-// tetrahedralization of `surface` without boundary Steiner points, Φ frame) and
+// tetrahedralization of `surface` without boundary Steiner points, positively
+// oriented as constrained_delaunay makes it, Φ frame) and
 // their face neighbours: sequences of up to `depth` flips, each sequence kept
 // only when it leaves fewer such prisms around it and takes the last prism tet
 // off no rail edge between two sound patches. After each pass the whole mesh
