@@ -10,6 +10,8 @@
 
 #include "feature_edges.h"
 #include "geometry.h"
+#include "local_retet.h"
+#include "surface.h"
 #include "surface_edit.h"
 
 namespace hexsort {
@@ -63,6 +65,42 @@ bool collapse_shortest(SurfaceEditor& editor, const SurfaceMesh& m,
 }
 
 }  // namespace
+
+SurfaceMesh plan_without_self_intersections(
+    const SurfaceMesh& surface, const TetMesh& tets, const Sorting& sorting,
+    std::unordered_set<std::uint64_t>& features, const RepairOptions& options,
+    std::map<std::string, int>& applied, const SurfaceDistance* input,
+    std::map<std::string, int>* refusals, std::vector<int>& vertex_map, int* replans) {
+  const std::unordered_set<std::uint64_t> features_before = features;
+  std::vector<char> frozen(surface.vertices.size(), 0);
+  std::vector<std::vector<int>> ring(surface.vertices.size());
+  for (const Tri& t : surface.triangles)
+    for (int k = 0; k < 3; ++k) ring[t[k]].push_back(t[(k + 1) % 3]);
+  for (int attempt = 0;; ++attempt) {
+    applied.clear();
+    features = features_before;
+    SurfaceMesh next = plan_and_apply_repairs(surface, tets, sorting, features, options, applied,
+                                              input, refusals, &vertex_map, &frozen);
+    int fa = -1, fb = -1;
+    if (attempt >= options.max_replans || !find_self_intersection(next, &fa, &fb)) return next;
+    // Freeze the old vertices of the two triangles and their neighbours (a
+    // split's new vertex has none: its triangle's old vertices stand for it).
+    std::vector<int> old_of(next.vertices.size(), -1);
+    for (std::size_t v = 0; v < vertex_map.size(); ++v)
+      if (vertex_map[v] >= 0) old_of[vertex_map[v]] = static_cast<int>(v);
+    bool froze = false;
+    for (int f : {fa, fb})
+      for (int w : next.triangles[f]) {
+        const int v = old_of[w];
+        if (v < 0) continue;
+        froze |= !frozen[v];
+        frozen[v] = 1;
+        for (int u : ring[v]) froze |= !frozen[u], frozen[u] = 1;
+      }
+    if (!froze) return next;  // nothing more to hold back: TetGen will say
+    if (replans) ++*replans;
+  }
+}
 
 std::vector<std::pair<int, int>> fused_rail_edges(const Sorting& s) {
   std::vector<std::pair<int, int>> out;
@@ -183,6 +221,16 @@ int repairable_degeneracies(const Sorting& s) {
   return n;
 }
 
+DegeneracyScore degeneracy_score(const Sorting& s) {
+  DegeneracyScore score;
+  for (const char* name : {"prisms_under_3_tets", "captive_patches", "rails_with_loose_ends"}) {
+    auto it = s.degeneracies.find(name);
+    if (it != s.degeneracies.end()) score.structural += it->second;
+  }
+  score.repairable = repairable_degeneracies(s);
+  return score;
+}
+
 std::unordered_set<std::uint64_t> dihedral_feature_edges(const SurfaceMesh& m, double angle) {
   std::unordered_set<std::uint64_t> out;
   for (const auto& e : find_feature_edges(m, angle).edges) out.insert(edge_key(e[0], e[1]));
@@ -194,11 +242,15 @@ SurfaceMesh plan_and_apply_repairs(const SurfaceMesh& surface, const TetMesh& te
                                    const RepairOptions& options,
                                    std::map<std::string, int>& applied,
                                    const SurfaceDistance* input,
-                                   std::map<std::string, int>* refusals) {
+                                   std::map<std::string, int>* refusals,
+                                   std::vector<int>* vertex_map, const std::vector<char>* frozen) {
   EditOptions edit;
   edit.tolerance = options.tolerance_relative * bbox_diagonal(surface);
   limit_to_input(edit, options, input);
   SurfaceEditor editor(surface, features, edit);
+  if (frozen)
+    for (std::size_t v = 0; v < frozen->size(); ++v)
+      if ((*frozen)[v]) editor.lock(static_cast<int>(v));
   std::unordered_set<std::uint64_t> surface_edges;
   for (const Tri& t : surface.triangles)
     for (int k = 0; k < 3; ++k) surface_edges.insert(edge_key(t[k], t[(k + 1) % 3]));
@@ -348,7 +400,7 @@ SurfaceMesh plan_and_apply_repairs(const SurfaceMesh& surface, const TetMesh& te
   // 4.2.12: rails of two prisms fused over a short stretch split it.
   for (const auto& [a, b] : fused_rail_edges(s)) count("split_fused_rails", editor.split(a, b));
   if (refusals) *refusals = editor.collapse_refusals();
-  return editor.result(&features);
+  return editor.result(&features, vertex_map);
 }
 
 int peel_flat_tets(TetMesh& m, SurfaceMesh& surface, SurfaceMesh& mapped, double flat_angle,
@@ -513,15 +565,17 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
                                    const AffineMap& phi, const RepairOptions& options,
                                    const DelaunayOptions& delaunay,
                                    const SortingOptions& sorting_options) {
-  // Keeps the best round seen (fewest degeneracies left, earliest on ties)
+  // Keeps the best round seen (lowest degeneracy_score, earliest on ties)
   // among those within the distance budget: a repair that makes things worse,
   // or takes the surface too far from the input, is never the answer. Only
   // while no round is within the budget does the closest one stand in.
   Repaired best;
-  int best_left = std::numeric_limits<int>::max();
+  DegeneracyScore best_score{std::numeric_limits<int>::max(), std::numeric_limits<int>::max()};
   bool best_within = false;
   double best_distance = std::numeric_limits<double>::infinity();
-  int stalled = 0;  // rounds since the best one
+  int stalled = 0;              // rounds since the best one
+  TetMesh previous;             // the last round's tets (Φ frame), flips included
+  std::vector<int> vertex_map;  // its vertices in the edited surface (-1: removed)
   RepairInfo info;
   std::unordered_set<std::uint64_t> features =
       dihedral_feature_edges(surface, options.feature_angle_degrees);
@@ -551,7 +605,14 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
   for (int round = 0;; ++round) {
     SurfaceMesh mapped = apply_forward(phi, surface);
     const auto t0 = Clock::now();
-    Result<TetMesh> tets = constrained_delaunay(mapped, delaunay);
+    // After the first round, only where the edits reached, when that works.
+    Result<TetMesh> tets = Status::Internal("no local tetrahedralization");
+    if (round > 0 && options.local_tetrahedralization)
+      tets = retetrahedralize_locally(previous, mapped, vertex_map, delaunay);
+    if (tets.ok())
+      ++info.local_tetrahedralizations;
+    else
+      tets = constrained_delaunay(mapped, delaunay);
     const auto t1 = Clock::now();
     if (!tets.ok()) {
       if (round == 0) return tets.status();
@@ -595,8 +656,10 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     }
     steps["peel"] += seconds(t1, t2);
     if (options.tet_flips) steps["tet_flips"] += flip_seconds;
-    int left = repairable_degeneracies(sorting);
+    const DegeneracyScore score = degeneracy_score(sorting);
+    const int left = score.repairable;
     info.degeneracies_per_round.push_back(left);
+    info.structural_per_round.push_back(score.structural);
     const auto t4 = Clock::now();
     // Two-sided, as the report measures it: the edits check only what they
     // create, not how far the input's own points end up from the surface.
@@ -606,7 +669,7 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     steps["distance"] += seconds(t4, t5);
     const bool within = distance <= budget || !oracle;
     const bool improved =
-        within ? !best_within || left < best_left : !best_within && distance < best_distance;
+        within ? !best_within || score < best_score : !best_within && distance < best_distance;
     stalled = improved ? 0 : stalled + 1;
     // Fused rail segments alone do not stop the method (the acceptance allows
     // them): one round without progress on them is enough.
@@ -617,8 +680,9 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     std::map<std::string, int> applied, refused;
     SurfaceMesh next;
     if (!last) {
-      next = plan_and_apply_repairs(surface, *tets, sorting, features, options, applied, oracle,
-                                    &refused);
+      next = plan_without_self_intersections(surface, *tets, sorting, features, options, applied,
+                                             oracle, &refused, vertex_map,
+                                             &info.self_intersection_replans);
     } else if (improved && options.enabled && left > 0) {
       // The loop ends here on this round: plan once more, on a copy, only to
       // say which checks held back the repairs of what is left.
@@ -630,11 +694,11 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     steps["plan_and_edit"] += seconds(t5, t6);
     info.repair_seconds += seconds(t4, t6);
     if (improved) {
-      best_left = left;
+      best_score = score;
       best_within = within;
       best_distance = distance;
       best.surface = std::move(surface);
-      best.tets = std::move(tets.value());
+      best.tets = tets.value();
       best.sorting = std::move(sorting);
       best.info.rounds = round;
       best.info.repairs = info.repairs;
@@ -651,9 +715,13 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     }
     for (const auto& [name, n] : applied) info.repairs[name] += n;
     surface = std::move(next);
+    previous = std::move(tets.value());
   }
   best.info.stop_reason = info.stop_reason;
   best.info.degeneracies_per_round = info.degeneracies_per_round;
+  best.info.structural_per_round = info.structural_per_round;
+  best.info.local_tetrahedralizations = info.local_tetrahedralizations;
+  best.info.self_intersection_replans = info.self_intersection_replans;
   best.info.distance_per_round = info.distance_per_round;
   best.info.delaunay_seconds = info.delaunay_seconds;
   best.info.sorting_seconds = info.sorting_seconds;

@@ -38,12 +38,21 @@ struct RepairOptions {
   // near-cospherical points take small prisms apart (src/tet_flips.h).
   bool tet_flips = true;
   TetFlipOptions flips;
+  // Rounds after the first tetrahedralize only where the edits reached
+  // (src/local_retet.h), falling back to the whole surface when that fails.
+  bool local_tetrahedralization = true;
+  // Times a round is planned again when its edits make the surface intersect
+  // itself (the editor's checks are local), with the vertices there frozen.
+  int max_replans = 8;
 };
 
 struct RepairInfo {
   int rounds = 0;                           // repair rounds that led to the surface kept
   std::map<std::string, int> repairs;       // repair name → edits applied
   std::vector<int> degeneracies_per_round;  // what each sorting left, summed
+  std::vector<int> structural_per_round;    // DegeneracyScore::structural of each
+  int local_tetrahedralizations = 0;        // rounds tetrahedralized only where edited
+  int self_intersection_replans = 0;        // plans redone: see max_replans
   std::string stop_reason;                  // why the loop ended (for the report)
   // Collapses refused when repairing what the kept round left, by the check
   // that refused them (SurfaceEditor::collapse_refusals).
@@ -72,6 +81,18 @@ struct Repaired {
 
 // The degeneracies that count as "left" (a repair targets each).
 int repairable_degeneracies(const Sorting& sorting);
+
+// What the loop minimizes, compared lexicographically. First the structural
+// degeneracies, those that stop the method (prisms of under 3 tets, captive
+// patches, rails with loose ends); then all repairable ones. The plain sum
+// would trade a captive patch for a few flat 12-tets on a curved face, which
+// are far more numerous (rocker: 2,176 of 2,814) and harmless once sorted.
+struct DegeneracyScore {
+  int structural = 0;
+  int repairable = 0;
+  auto operator<=>(const DegeneracyScore&) const = default;
+};
+DegeneracyScore degeneracy_score(const Sorting& sorting);
 
 // The rail edges (a < b, sorted) that two rails of different prisms share over
 // less than half of the shorter rail: fused segments, which 4.2.12 peels apart
@@ -110,14 +131,26 @@ std::unordered_set<std::uint64_t> dihedral_feature_edges(const SurfaceMesh& surf
 // edited surface; `applied` counts the edits by repair name, `features` are
 // the feature edges, updated in place. `input` (part frame), when given, holds
 // every edit within the distance budget's edit share of it. `refusals`, when
-// given, receives the collapses the editor refused, by check.
-SurfaceMesh plan_and_apply_repairs(const SurfaceMesh& surface, const TetMesh& tets,
-                                   const Sorting& sorting,
-                                   std::unordered_set<std::uint64_t>& features,
-                                   const RepairOptions& options,
-                                   std::map<std::string, int>& applied,
-                                   const SurfaceDistance* input = nullptr,
-                                   std::map<std::string, int>* refusals = nullptr);
+// given, receives the collapses the editor refused, by check; `vertex_map`,
+// the new index of each vertex of `surface` (-1: removed). No edit touches a
+// vertex v with (*frozen)[v] set.
+SurfaceMesh plan_and_apply_repairs(
+    const SurfaceMesh& surface, const TetMesh& tets, const Sorting& sorting,
+    std::unordered_set<std::uint64_t>& features, const RepairOptions& options,
+    std::map<std::string, int>& applied, const SurfaceDistance* input = nullptr,
+    std::map<std::string, int>* refusals = nullptr, std::vector<int>* vertex_map = nullptr,
+    const std::vector<char>* frozen = nullptr);
+
+// plan_and_apply_repairs, planned again with the vertices around them frozen
+// while the edits make two triangles intersect (at most options.max_replans
+// times): the editor's checks are local and miss a fold into a nearby part of
+// the surface, which TetGen cannot mesh. `vertex_map` as there; `replans`,
+// when given, counts the plans redone.
+SurfaceMesh plan_without_self_intersections(
+    const SurfaceMesh& surface, const TetMesh& tets, const Sorting& sorting,
+    std::unordered_set<std::uint64_t>& features, const RepairOptions& options,
+    std::map<std::string, int>& applied, const SurfaceDistance* input,
+    std::map<std::string, int>* refusals, std::vector<int>& vertex_map, int* replans = nullptr);
 
 // Paper 4.2.1: discards the flat 12- and 01-tets (two or three surface faces
 // whose normals turn by less than `flat_angle_degrees`, no higher than

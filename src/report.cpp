@@ -67,6 +67,9 @@ nlohmann::json make_report(const Analysis& a) {
   r["repair_refusals"] = a.repair_info.collapse_refusals;
   r["surface"]["distance_to_input_relative"] = a.repair_info.distance_to_input;
   r["repair_degeneracies_per_round"] = a.repair_info.degeneracies_per_round;
+  r["repair_structural_per_round"] = a.repair_info.structural_per_round;
+  r["repair_local_tetrahedralizations"] = a.repair_info.local_tetrahedralizations;
+  r["repair_self_intersection_replans"] = a.repair_info.self_intersection_replans;
   r["repair_distance_per_round"] = a.repair_info.distance_per_round;
   json timings = json::object();
   for (const auto& [stage, seconds] : a.timings.stages) timings[stage] = seconds;

@@ -64,7 +64,10 @@ double normal_turn_degrees(const Vec3& n0, const Vec3& n1) {
 
 SurfaceEditor::SurfaceEditor(const SurfaceMesh& mesh, std::unordered_set<std::uint64_t> features,
                              const EditOptions& options)
-    : mesh_(mesh), features_(std::move(features)), options_(options) {
+    : mesh_(mesh),
+      features_(std::move(features)),
+      options_(options),
+      input_vertices_(static_cast<int>(mesh.vertices.size())) {
   const std::size_t nv = mesh_.vertices.size();
   fans_.resize(nv);
   for (std::size_t f = 0; f < mesh_.triangles.size(); ++f)
@@ -346,7 +349,8 @@ int SurfaceEditor::refine(std::vector<int>& region, double max_length, int passe
   return splits;
 }
 
-SurfaceMesh SurfaceEditor::result(std::unordered_set<std::uint64_t>* features) const {
+SurfaceMesh SurfaceEditor::result(std::unordered_set<std::uint64_t>* features,
+                                  std::vector<int>* vertex_map) const {
   SurfaceMesh out;
   std::vector<int> index(mesh_.vertices.size(), -1);
   for (std::size_t v = 0; v < mesh_.vertices.size(); ++v)
@@ -366,6 +370,7 @@ SurfaceMesh SurfaceEditor::result(std::unordered_set<std::uint64_t>* features) c
       if (a >= 0 && b >= 0) features->insert(edge_key(a, b));
     }
   }
+  if (vertex_map) vertex_map->assign(index.begin(), index.begin() + input_vertices_);
   return out;
 }
 

@@ -58,6 +58,10 @@ class SurfaceEditor {
   // Vertices touched by an edit are locked until result(): edits of one batch
   // stay apart, so each sees the surface as it was.
   bool locked(int v) const { return locked_[v] != 0; }
+  // Keeps every edit of this batch off vertex v.
+  void lock(int v) {
+    if (vertex(v)) locked_[v] = 1;
+  }
   // The third vertex of the triangle that uses the directed edge (a, b), or -1.
   int opposite(int a, int b) const;
   int edits() const { return edits_; }
@@ -68,8 +72,10 @@ class SurfaceEditor {
   const Vec3& position(int v) const { return mesh_.vertices[v]; }
 
   // The edited surface, compacted (removed vertices dropped, order kept), and
-  // its feature edges renumbered alike.
-  SurfaceMesh result(std::unordered_set<std::uint64_t>* features = nullptr) const;
+  // its feature edges renumbered alike. `vertex_map`, when given, receives the
+  // new index of every vertex of the surface the editor was given (-1: removed).
+  SurfaceMesh result(std::unordered_set<std::uint64_t>* features = nullptr,
+                     std::vector<int>* vertex_map = nullptr) const;
 
  private:
   bool refuse(const char* reason) {
@@ -95,6 +101,7 @@ class SurfaceEditor {
   std::vector<char> removed_;  // per vertex
   std::vector<char> locked_;   // per vertex
   std::vector<int> feature_count_;
+  int input_vertices_ = 0;  // vertices of the surface given (splits append more)
   int edits_ = 0;
   std::map<std::string, int> refusals_;
 };

@@ -455,8 +455,8 @@ TetFlipInfo flip_small_prisms(TetMesh& tets, const SurfaceMesh& surface, Sorting
                               const SortingOptions& sorting_options,
                               const TetFlipOptions& options) {
   TetFlipInfo info;
-  int left = repairable_degeneracies(sorting);
-  for (int pass = 0; pass < options.max_passes && left > 0; ++pass) {
+  DegeneracyScore left = degeneracy_score(sorting);
+  for (int pass = 0; pass < options.max_passes && left.repairable > 0; ++pass) {
     std::vector<int> seeds;
     for (const PrimaryPrism& p : sorting.primary_prisms)
       if (p.tets.size() < 3) seeds.insert(seeds.end(), p.tets.begin(), p.tets.end());
@@ -480,7 +480,7 @@ TetFlipInfo flip_small_prisms(TetMesh& tets, const SurfaceMesh& surface, Sorting
       f32 = flipper.flips_32;
       return kept;
     };
-    const auto acceptable = [&](const Sorting& s) { return repairable_degeneracies(s) < left; };
+    const auto acceptable = [&](const Sorting& s) { return degeneracy_score(s) < left; };
     TetMesh trial;
     Sorting next;
     int f23 = 0, f32 = 0;
@@ -516,7 +516,7 @@ TetFlipInfo flip_small_prisms(TetMesh& tets, const SurfaceMesh& surface, Sorting
     info.flips_23 += f23;
     info.flips_32 += f32;
     sorting = std::move(next);
-    left = repairable_degeneracies(sorting);
+    left = degeneracy_score(sorting);
   }
   return info;
 }

@@ -1,0 +1,207 @@
+#include "local_retet.h"
+
+#include <cmath>
+#include <string>
+#include <unordered_map>
+#include <unordered_set>
+
+#include "geometry.h"
+
+namespace hexsort {
+namespace {
+
+using FaceSet = std::unordered_set<FaceKey, FaceKeyHash>;
+
+// Six times the volume inside `s`, about its first vertex (far from the
+// origin, the products would cancel).
+double enclosed_volume6(const SurfaceMesh& s) {
+  if (s.vertices.empty()) return 0;
+  const Vec3 o = s.vertices[0];
+  double v = 0;
+  for (const Tri& t : s.triangles)
+    v += dot(sub(s.vertices[t[0]], o), cross(sub(s.vertices[t[1]], o), sub(s.vertices[t[2]], o)));
+  return v;
+}
+
+// Neighbours by shared faces; false when a face is on more than two tets.
+bool link_neighbours(TetMesh& m) {
+  std::unordered_map<FaceKey, std::pair<int, int>, FaceKeyHash> open;  // face → (tet, face)
+  open.reserve(m.tets.size() * 2);
+  m.neighbours.assign(m.tets.size(), {-1, -1, -1, -1});
+  for (std::size_t t = 0; t < m.tets.size(); ++t)
+    for (int i = 0; i < 4; ++i) {
+      const FaceKey key = face_key(tet_face(m.tets[t], i));
+      auto [it, fresh] = open.try_emplace(key, static_cast<int>(t), i);
+      if (fresh) continue;
+      const auto [u, j] = it->second;
+      if (u < 0 || m.neighbours[u][j] >= 0) return false;  // a third tet on this face
+      m.neighbours[t][i] = u;
+      m.neighbours[u][j] = static_cast<int>(t);
+      it->second = {-1, -1};
+    }
+  return true;
+}
+
+// One attempt with the cavity grown by `rings` surface rings.
+Result<TetMesh> retetrahedralize_with_rings(const TetMesh& old, const SurfaceMesh& edited,
+                                            const std::vector<int>& vertex_map,
+                                            const DelaunayOptions& delaunay, int rings,
+                                            double max_cavity_share, LocalRetetInfo* info) {
+  const int nv = static_cast<int>(edited.vertices.size());
+  if (old.steiner_points() != 0)
+    return Status::Internal("local tetrahedralization: the old mesh has Steiner points");
+  if (vertex_map.size() != old.vertices.size())
+    return Status::Internal("local tetrahedralization: the vertex map does not fit the old mesh");
+  // Vertices the edits changed: new ones, and those whose triangles differ.
+  std::vector<char> changed(static_cast<std::size_t>(nv), 1);
+  std::vector<char> mapped(static_cast<std::size_t>(nv), 0);
+  for (int w : vertex_map) {
+    if (w < -1 || w >= nv || (w >= 0 && mapped[w]))
+      return Status::Internal("local tetrahedralization: the vertex map is not one-to-one");
+    if (w >= 0) changed[w] = 0, mapped[w] = 1;
+  }
+  auto map_face = [&](const Tri& f, Tri& out) {
+    for (int k = 0; k < 3; ++k) out[k] = vertex_map[f[k]];
+    return out[0] >= 0 && out[1] >= 0 && out[2] >= 0;
+  };
+  FaceSet new_faces, old_faces;
+  new_faces.reserve(edited.triangles.size());
+  for (const Tri& t : edited.triangles) new_faces.insert(face_key(t));
+  for (std::size_t t = 0; t < old.tets.size(); ++t)
+    for (int i = 0; i < 4; ++i) {
+      if (old.neighbours[t][i] >= 0) continue;
+      Tri f;
+      if (!map_face(tet_face(old.tets[t], i), f)) {
+        for (int w : f)
+          if (w >= 0) changed[w] = 1;
+        continue;
+      }
+      old_faces.insert(face_key(f));
+      if (!new_faces.count(face_key(f)))
+        for (int w : f) changed[w] = 1;
+    }
+  for (const Tri& t : edited.triangles)
+    if (!old_faces.count(face_key(t)))
+      for (int w : t) changed[w] = 1;
+  LocalRetetInfo local;
+  for (char c : changed) local.changed_vertices += c;
+  // Grow by surface rings: an edited triangle may lean over tets of its neighbours.
+  for (int ring = 0; ring < rings; ++ring) {
+    std::vector<char> grown = changed;
+    for (const Tri& t : edited.triangles)
+      if (changed[t[0]] || changed[t[1]] || changed[t[2]])
+        grown[t[0]] = grown[t[1]] = grown[t[2]] = 1;
+    changed = std::move(grown);
+  }
+  // The cavity: old tets on a removed or changed vertex.
+  std::vector<char> in_cavity(old.tets.size(), 0);
+  for (std::size_t t = 0; t < old.tets.size(); ++t)
+    for (int v : old.tets[t]) {
+      const int w = vertex_map[v];
+      if (w < 0 || changed[w]) in_cavity[t] = 1;
+    }
+  for (char c : in_cavity) local.cavity_tets += c;
+  if (local.cavity_tets > max_cavity_share * static_cast<double>(old.tets.size()))
+    return Status::Internal("local tetrahedralization: the edits reach " +
+                            std::to_string(local.cavity_tets) + " of " +
+                            std::to_string(old.tets.size()) + " tets");
+  // Its boundary: the faces of the kept tets towards it, oriented out of it
+  // (as the removed tet sees them), and the edited triangles no kept tet has.
+  TetMesh out;
+  out.vertices = edited.vertices;
+  out.input_vertices = nv;
+  FaceSet kept_boundary;
+  std::vector<Tri> walls;
+  for (std::size_t t = 0; t < old.tets.size(); ++t) {
+    Tet q;
+    for (int k = 0; k < 4; ++k) q[k] = vertex_map[old.tets[t][k]];
+    for (int i = 0; i < 4; ++i) {
+      const int n = old.neighbours[t][i];
+      if (in_cavity[t]) {
+        Tri f;
+        if (n >= 0 && !in_cavity[n] && map_face(tet_face(old.tets[t], i), f)) walls.push_back(f);
+      } else if (n < 0) {
+        const FaceKey key = face_key(tet_face(q, i));
+        if (!new_faces.count(key))
+          return Status::Internal("local tetrahedralization: a kept tet's surface face is gone");
+        kept_boundary.insert(key);
+      }
+    }
+    if (!in_cavity[t]) out.tets.push_back(q);
+  }
+  for (const Tri& t : edited.triangles)
+    if (!kept_boundary.count(face_key(t))) walls.push_back(t);
+  // Tetrahedralize the cavity (all its pieces in one TetGen run).
+  SurfaceMesh cavity;
+  std::vector<int> local_index(static_cast<std::size_t>(nv), -1), global;
+  for (Tri f : walls) {
+    for (int& w : f) {
+      if (local_index[w] < 0) {
+        local_index[w] = static_cast<int>(global.size());
+        global.push_back(w);
+        cavity.vertices.push_back(edited.vertices[w]);
+      }
+      w = local_index[w];
+    }
+    cavity.triangles.push_back(f);
+  }
+  if (!walls.empty()) {
+    Result<TetMesh> filled = constrained_delaunay(cavity, delaunay);
+    if (!filled.ok())
+      return Status::Internal("local tetrahedralization: " + filled.status().message());
+    if (filled->steiner_points() != 0)
+      return Status::Internal("local tetrahedralization: the cavity needs Steiner points");
+    for (Tet q : filled->tets) {
+      for (int& v : q) v = global[v];
+      out.tets.push_back(q);
+    }
+    local.new_tets = static_cast<int>(filled->tets.size());
+  }
+  // The checks that make the result a tetrahedralization of `edited`.
+  if (!link_neighbours(out))
+    return Status::Internal("local tetrahedralization: a face is on three tets");
+  std::size_t boundary = 0;
+  double volume6 = 0;
+  for (std::size_t t = 0; t < out.tets.size(); ++t) {
+    const Tet& q = out.tets[t];
+    const double o =
+        orient3d(out.vertices[q[0]], out.vertices[q[1]], out.vertices[q[2]], out.vertices[q[3]]);
+    if (!(o > 0)) return Status::Internal("local tetrahedralization: a tet is not positive");
+    volume6 += o;
+    for (int i = 0; i < 4; ++i)
+      if (out.neighbours[t][i] < 0) {
+        if (!new_faces.count(face_key(tet_face(q, i))))
+          return Status::Internal("local tetrahedralization: a boundary face is no triangle");
+        ++boundary;
+      }
+  }
+  if (boundary != edited.triangles.size())
+    return Status::Internal("local tetrahedralization: the boundary is not the surface");
+  const double expected = enclosed_volume6(edited);
+  if (!(std::fabs(volume6 - expected) <= 1e-9 * std::fabs(expected)))
+    return Status::Internal("local tetrahedralization: the tets do not fill the surface once");
+  if (info) *info = local;
+  return out;
+}
+
+}  // namespace
+
+Result<TetMesh> retetrahedralize_locally(const TetMesh& old, const SurfaceMesh& edited,
+                                         const std::vector<int>& vertex_map,
+                                         const DelaunayOptions& delaunay,
+                                         const LocalRetetOptions& options, LocalRetetInfo* info) {
+  LocalRetetInfo local;
+  Result<TetMesh> out = Status::Internal("local tetrahedralization: no attempt");
+  int attempts = 0;
+  for (int rings = options.rings; rings <= options.rings + options.extra_rings; ++rings) {
+    out = retetrahedralize_with_rings(old, edited, vertex_map, delaunay, rings,
+                                      options.max_cavity_share, &local);
+    ++attempts;
+    if (out.ok()) break;
+  }
+  local.attempts = attempts;
+  if (info) *info = local;
+  return out;
+}
+
+}  // namespace hexsort

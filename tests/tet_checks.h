@@ -1,0 +1,40 @@
+// Checks of a tet mesh the tests share.
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <set>
+
+#include "geometry.h"
+#include "types.h"
+
+namespace hexsort::testing {
+
+// Every tet positive, every inner face shared by exactly the two tets that say
+// so, and the boundary faces exactly the surface's triangles.
+inline void expect_valid(const TetMesh& m, const SurfaceMesh& surface) {
+  std::multiset<FaceKey> boundary;
+  for (std::size_t t = 0; t < m.tets.size(); ++t) {
+    const Tet& q = m.tets[t];
+    EXPECT_GT(orient3d(m.vertices[q[0]], m.vertices[q[1]], m.vertices[q[2]], m.vertices[q[3]]), 0)
+        << "tet " << t;
+    for (int i = 0; i < 4; ++i) {
+      const int n = m.neighbours[t][i];
+      const FaceKey key = face_key(tet_face(q, i));
+      if (n < 0) {
+        boundary.insert(key);
+        continue;
+      }
+      int back = 0;
+      for (int j = 0; j < 4; ++j)
+        back +=
+            m.neighbours[n][j] == static_cast<int>(t) && face_key(tet_face(m.tets[n], j)) == key;
+      EXPECT_EQ(back, 1) << "tet " << t << " face " << i;
+    }
+  }
+  std::multiset<FaceKey> triangles;
+  for (const Tri& t : surface.triangles) triangles.insert(face_key(t));
+  EXPECT_TRUE(boundary == triangles);
+}
+
+}  // namespace hexsort::testing
