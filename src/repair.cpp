@@ -74,20 +74,35 @@ SurfaceMesh plan_without_self_intersections(
   const std::unordered_set<std::uint64_t> features_before = features;
   std::vector<char> frozen(surface.vertices.size(), 0);
   std::vector<std::vector<int>> ring(surface.vertices.size());
-  for (const Tri& t : surface.triangles)
+  std::unordered_set<FaceKey, FaceKeyHash> before;
+  for (const Tri& t : surface.triangles) {
+    before.insert(face_key(t));
     for (int k = 0; k < 3; ++k) ring[t[k]].push_back(t[(k + 1) % 3]);
+  }
   for (int attempt = 0;; ++attempt) {
     applied.clear();
     features = features_before;
     SurfaceMesh next = plan_and_apply_repairs(surface, tets, sorting, features, options, applied,
                                               input, refusals, &vertex_map, &frozen);
-    int fa = -1, fb = -1;
-    if (attempt >= options.max_replans || !find_self_intersection(next, &fa, &fb)) return next;
-    // Freeze the old vertices of the two triangles and their neighbours (a
-    // split's new vertex has none: its triangle's old vertices stand for it).
     std::vector<int> old_of(next.vertices.size(), -1);
     for (std::size_t v = 0; v < vertex_map.size(); ++v)
       if (vertex_map[v] >= 0) old_of[vertex_map[v]] = static_cast<int>(v);
+    // Only the triangles the edits made can meet another one.
+    std::vector<int> made;
+    for (std::size_t f = 0; f < next.triangles.size(); ++f) {
+      Tri old = next.triangles[f];
+      bool kept = true;
+      for (int& w : old) {
+        w = w < static_cast<int>(old_of.size()) ? old_of[w] : -1;
+        kept &= w >= 0;
+      }
+      if (!kept || !before.count(face_key(old))) made.push_back(static_cast<int>(f));
+    }
+    int fa = -1, fb = -1;
+    if (attempt >= options.max_replans || !find_self_intersection(next, made, &fa, &fb))
+      return next;
+    // Freeze the old vertices of the two triangles and their neighbours (a
+    // split's new vertex has none: its triangle's old vertices stand for it).
     bool froze = false;
     for (int f : {fa, fb})
       for (int w : next.triangles[f]) {
@@ -576,6 +591,7 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
   int stalled = 0;              // rounds since the best one
   TetMesh previous;             // the last round's tets (Φ frame), flips included
   std::vector<int> vertex_map;  // its vertices in the edited surface (-1: removed)
+  FlipMemo flip_memo;           // flip searches that failed, for the passes and rounds after
   RepairInfo info;
   std::unordered_set<std::uint64_t> features =
       dihedral_feature_edges(surface, options.feature_angle_degrees);
@@ -633,7 +649,7 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     const auto t2b = Clock::now();
     if (options.enabled && options.tet_flips) {
       const TetFlipInfo flipped =
-          flip_small_prisms(*tets, mapped, sorting, sorting_options, options.flips);
+          flip_small_prisms(*tets, mapped, sorting, sorting_options, options.flips, &flip_memo);
       if (flipped.flips_23 > 0) info.repairs["flip_tets_2_3"] += flipped.flips_23;
       if (flipped.flips_32 > 0) info.repairs["flip_tets_3_2"] += flipped.flips_32;
     }

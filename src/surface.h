@@ -45,6 +45,9 @@ SurfaceMesh remove_unused_vertices(SurfaceMesh mesh, int* removed = nullptr);
 // (lowest indices) is returned through `a`, `b`. Lives in its own translation unit
 // because CGAL's headers compile slowly.
 bool find_self_intersection(const SurfaceMesh& mesh, int* a, int* b);
+// The same among the pairs with a triangle in `among` (after local edits, the
+// triangles they made): far cheaper than all pairs when `among` is small.
+bool find_self_intersection(const SurfaceMesh& mesh, const std::vector<int>& among, int* a, int* b);
 
 // Every (point, box) pair with the point inside the closed box (lo, hi), sorted:
 // the candidate enclosures of the nesting test, without comparing every shell

@@ -92,7 +92,11 @@ bool triangles_intersect(const std::vector<Point>& pts, const Tri& s, const Tri&
 // pairs that cannot beat it skip the exact test. Triangles with out-of-range
 // indices or (exactly) collinear corners are skipped: validation rejects them
 // before it gets here, and CGAL's predicates require proper triangles.
-bool find_self_intersection(const SurfaceMesh& mesh, int* a, int* b) {
+namespace {
+
+// All pairs when `among` is null, else the pairs with a triangle in it.
+bool first_self_intersection(const SurfaceMesh& mesh, const std::vector<int>* among, int* a,
+                             int* b) {
   const std::size_t nv = mesh.vertices.size();
   std::vector<Point> pts;
   pts.reserve(nv);
@@ -122,21 +126,44 @@ bool find_self_intersection(const SurfaceMesh& mesh, int* a, int* b) {
   std::pair<std::size_t, std::size_t> best{0, 0};
   auto callback = [&](const TriBox& x, const TriBox& y) {
     const std::pair<std::size_t, std::size_t> pair = std::minmax(x.index, y.index);
-    if (found && pair >= best) return;
+    if (pair.first == pair.second || (found && pair >= best)) return;
     if (triangles_intersect(pts, mesh.triangles[pair.first], mesh.triangles[pair.second])) {
       best = pair;
       found = true;
     }
   };
   // Closed boxes: triangles that merely touch still have touching boxes.
-  CGAL::box_self_intersection_d(boxes.begin(), boxes.end(), callback,
-                                CGAL::Box_intersection_d::Box_traits_d<TriBox>(), 10,
-                                CGAL::Box_intersection_d::CLOSED);
+  if (among) {
+    std::vector<char> wanted(mesh.triangles.size(), 0);
+    for (int t : *among)
+      if (t >= 0 && static_cast<std::size_t>(t) < wanted.size()) wanted[t] = 1;
+    std::vector<TriBox> some;
+    for (const TriBox& box : boxes)
+      if (wanted[box.index]) some.push_back(box);
+    CGAL::box_intersection_d(some.begin(), some.end(), boxes.begin(), boxes.end(), callback,
+                             CGAL::Box_intersection_d::Box_traits_d<TriBox>(), 10,
+                             CGAL::Box_intersection_d::CLOSED);
+  } else {
+    CGAL::box_self_intersection_d(boxes.begin(), boxes.end(), callback,
+                                  CGAL::Box_intersection_d::Box_traits_d<TriBox>(), 10,
+                                  CGAL::Box_intersection_d::CLOSED);
+  }
   if (found) {
     if (a) *a = static_cast<int>(best.first);
     if (b) *b = static_cast<int>(best.second);
   }
   return found;
+}
+
+}  // namespace
+
+bool find_self_intersection(const SurfaceMesh& mesh, int* a, int* b) {
+  return first_self_intersection(mesh, nullptr, a, b);
+}
+
+bool find_self_intersection(const SurfaceMesh& mesh, const std::vector<int>& among, int* a,
+                            int* b) {
+  return first_self_intersection(mesh, &among, a, b);
 }
 
 // Bipartite box intersection of the points (as empty closed boxes) with the

@@ -1,6 +1,7 @@
 #include "tet_flips.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <limits>
 
@@ -27,6 +28,20 @@ bool circumsphere(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d, Ve
 double distance(const Vec3& a, const Vec3& b) {
   const Vec3 d = sub(a, b);
   return std::sqrt(dot(d, d));
+}
+
+// splitmix64's finalizer: spreads every input bit over the output.
+std::uint64_t mix(std::uint64_t x) {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+
+std::uint64_t point_hash(const Vec3& p) {
+  std::uint64_t h = 0;
+  for (double c : p) h = mix(h ^ std::bit_cast<std::uint64_t>(c));
+  return h;
 }
 
 // The in-place flips of one pass, with dead slots compacted at the end and
@@ -105,6 +120,35 @@ class Flipper {
       if (search(site, 0, options_.depth)) return true;
     }
     return false;
+  }
+
+  // A hash of the positions of the live tets within `hops` face steps of t
+  // (order-free): the same neighbourhood gives the same hash whatever the
+  // numbering of its vertices and tets.
+  std::uint64_t neighbourhood(int t, int hops) const {
+    std::vector<int> near = {t};
+    for (std::size_t begin = 0; hops-- > 0;) {
+      const std::size_t end = near.size();
+      for (std::size_t i = begin; i < end; ++i)
+        for (int n : m_.neighbours[near[i]])
+          if (n >= 0 && alive_[n] && std::find(near.begin(), near.end(), n) == near.end())
+            near.push_back(n);
+      begin = end;
+    }
+    std::vector<std::uint64_t> keys;
+    keys.reserve(near.size());
+    for (int q : near) {
+      std::array<std::uint64_t, 4> v;
+      for (int k = 0; k < 4; ++k) v[k] = point_hash(m_.vertices[m_.tets[q][k]]);
+      std::sort(v.begin(), v.end());
+      std::uint64_t h = 0;
+      for (std::uint64_t x : v) h = mix(h ^ x);
+      keys.push_back(h);
+    }
+    std::sort(keys.begin(), keys.end());
+    std::uint64_t h = keys.size();
+    for (std::uint64_t k : keys) h = mix(h ^ k);
+    return h;
   }
 
   // Writes the live tets back, renumbered, with their neighbours.
@@ -452,8 +496,8 @@ class Flipper {
 }  // namespace
 
 TetFlipInfo flip_small_prisms(TetMesh& tets, const SurfaceMesh& surface, Sorting& sorting,
-                              const SortingOptions& sorting_options,
-                              const TetFlipOptions& options) {
+                              const SortingOptions& sorting_options, const TetFlipOptions& options,
+                              FlipMemo* memo) {
   TetFlipInfo info;
   DegeneracyScore left = degeneracy_score(sorting);
   for (int pass = 0; pass < options.max_passes && left.repairable > 0; ++pass) {
@@ -464,14 +508,28 @@ TetFlipInfo flip_small_prisms(TetMesh& tets, const SurfaceMesh& surface, Sorting
     ++info.passes;
     // The pass with at most `limit` flip sequences, on a copy of the mesh;
     // `which` receives the seed of each sequence kept.
-    std::vector<char> banned(tets.tets.size(), 0);
+    std::vector<char> banned(tets.tets.size(), 0), skipped(tets.tets.size(), 0);
     const auto run = [&](int limit, TetMesh& out, int& f23, int& f32, std::vector<int>* which) {
       out = tets;
       Flipper flipper(out, surface, sorting, options);
       int kept = 0;
       for (int t : seeds) {
         if (kept >= limit) break;
-        if (banned[t] || !flipper.alive(t) || !flipper.improve_at(t)) continue;
+        if (banned[t] || !flipper.alive(t)) continue;
+        // Only the full run of a pass reads and writes the memo; the
+        // bisection's shorter runs replay it, skipping the seeds it skipped.
+        if (!which && skipped[t]) continue;
+        const std::uint64_t key = memo && which ? flipper.neighbourhood(t, memo->hops) : 0;
+        if (memo && which && memo->failed.count(key)) {
+          skipped[t] = 1;
+          ++info.remembered;
+          continue;
+        }
+        if (which) ++info.searched;
+        if (!flipper.improve_at(t)) {
+          if (memo && which) memo->failed.insert(key);
+          continue;
+        }
         ++kept;
         if (which) which->push_back(t);
       }
@@ -487,6 +545,7 @@ TetFlipInfo flip_small_prisms(TetMesh& tets, const SurfaceMesh& surface, Sorting
     bool found = false;
     for (int attempt = 0; attempt < options.max_bans_per_pass && !found; ++attempt) {
       std::vector<int> which;
+      std::fill(skipped.begin(), skipped.end(), 0);
       const int kept = run(std::numeric_limits<int>::max(), trial, f23, f32, &which);
       if (kept == 0) break;
       next = sort_tets(trial, surface, sorting_options);

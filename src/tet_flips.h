@@ -3,6 +3,9 @@
 // touching the surface.
 #pragma once
 
+#include <cstdint>
+#include <unordered_set>
+
 #include "sorting.h"
 #include "types.h"
 
@@ -29,6 +32,18 @@ struct TetFlipInfo {
   int flips_23 = 0, flips_32 = 0;  // flips kept
   int passes = 0;                  // passes run
   int bans = 0;                    // flip sequences banned after the whole sorting refused them
+  int searched = 0;                // seeds searched
+  int remembered = 0;              // seeds skipped: they failed before, among the same tets
+};
+
+// Seeds whose search found nothing, by a hash of the positions of the tets
+// within `hops` face steps of them. A later pass, or a later repair round
+// (whose tet mesh keeps the tets away from its edits), skips a seed whose
+// neighbourhood is unchanged: the search there would fail again. Positions,
+// not vertex numbers, so that it survives the renumbering of the edits.
+struct FlipMemo {
+  int hops = 3;
+  std::unordered_set<std::uint64_t> failed;
 };
 
 // Flips the tets of the prisms of fewer than three tets in `tets` (a
@@ -40,9 +55,10 @@ struct TetFlipInfo {
 // is sorted again; a pass that does not lower repairable_degeneracies() is cut
 // back to the sequence that spoilt it, whose seed is banned, and tried again.
 // The surface faces, and so the surface, never change. `sorting` is the
-// sorting of `tets` on entry and is kept current.
+// sorting of `tets` on entry and is kept current. `memo`, when given, is read
+// and added to (see FlipMemo).
 TetFlipInfo flip_small_prisms(TetMesh& tets, const SurfaceMesh& surface, Sorting& sorting,
                               const SortingOptions& sorting_options,
-                              const TetFlipOptions& options = {});
+                              const TetFlipOptions& options = {}, FlipMemo* memo = nullptr);
 
 }  // namespace hexsort

@@ -442,6 +442,19 @@ TEST(SurfaceSelfIntersection, VertexPushedThroughOppositeFace) {
   ASSERT_GE(i, 0);
   expect_bad_input(validate_surface(m), {"self-intersecting surface: triangles " +
                                          std::to_string(i) + " and " + std::to_string(j)});
+  // Among the pairs with a given triangle: found from either of the two, not
+  // from a triangle that meets none.
+  int a = -1, b = -1;
+  EXPECT_TRUE(find_self_intersection(m, std::vector<int>{j}, &a, &b));
+  EXPECT_EQ(std::make_pair(a, b), std::make_pair(i, j));
+  EXPECT_TRUE(find_self_intersection(m, std::vector<int>{i}, nullptr, nullptr));
+  for (int t = 0; t < static_cast<int>(m.triangles.size()); ++t) {
+    if (t == i || t == j) continue;
+    int x = -1, y = -1;
+    if (!find_self_intersection(m, std::vector<int>{t}, &x, &y)) continue;
+    EXPECT_TRUE(x == t || y == t);  // whatever it finds involves t
+  }
+  EXPECT_FALSE(find_self_intersection(m, std::vector<int>{}, nullptr, nullptr));
 }
 
 TEST(SurfaceSelfIntersection, SharedEdgeCases) {

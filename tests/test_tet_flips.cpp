@@ -84,6 +84,44 @@ TEST(TetFlips, ATightToleranceFlipsLess) {
   expect_valid(tight.tets, tight.mapped);
 }
 
+TEST(TetFlips, FailedSearchesAreRememberedByNeighbourhood) {
+  // One flip tried per seed: some searches fail.
+  Case c = coarse_tube();
+  TetFlipOptions tight;
+  tight.depth = 1;
+  tight.max_tries_per_seed = 1;
+  FlipMemo memo;
+  const TetFlipInfo first = flip_small_prisms(c.tets, c.mapped, c.sorting, {}, tight, &memo);
+  ASSERT_GT(first.searched, 0);
+  ASSERT_FALSE(memo.failed.empty());  // small prisms are left that no search could take apart
+  ASSERT_GT(small_prisms(c.sorting), 0);
+  // Again on the result: every seed left failed, among the same tets, so
+  // none is searched and nothing changes; without the memo, all are.
+  const TetMesh before = c.tets;
+  Case plain = c;
+  const TetFlipInfo again = flip_small_prisms(c.tets, c.mapped, c.sorting, {}, tight, &memo);
+  EXPECT_EQ(again.searched, 0);
+  EXPECT_GT(again.remembered, 0);
+  EXPECT_EQ(again.flips_23 + again.flips_32, 0);
+  EXPECT_EQ(c.tets.tets, before.tets);
+  const TetFlipInfo fresh = flip_small_prisms(plain.tets, plain.mapped, plain.sorting, {}, tight);
+  EXPECT_GT(fresh.searched, 0);
+  EXPECT_EQ(fresh.remembered, 0);
+  EXPECT_EQ(fresh.flips_23 + fresh.flips_32, 0);
+  // A renumbering of the same mesh (tets reversed) is the same neighbourhoods.
+  Case shuffled = c;
+  std::reverse(shuffled.tets.tets.begin(), shuffled.tets.tets.end());
+  std::reverse(shuffled.tets.neighbours.begin(), shuffled.tets.neighbours.end());
+  const int n = static_cast<int>(shuffled.tets.tets.size());
+  for (Tet& nb : shuffled.tets.neighbours)
+    for (int& x : nb) x = x >= 0 ? n - 1 - x : -1;
+  shuffled.sorting = sort_tets(shuffled.tets, shuffled.mapped);
+  const TetFlipInfo moved =
+      flip_small_prisms(shuffled.tets, shuffled.mapped, shuffled.sorting, {}, tight, &memo);
+  EXPECT_EQ(moved.searched, 0);
+  EXPECT_GT(moved.remembered, 0);
+}
+
 TEST(TetFlips, CleanSortingIsLeftAlone) {
   SurfaceMesh s = testing::box_surface(100, 60, 40, 2.0);
   SurfaceMesh mapped = apply_forward(symmetry_breaking_map(s), s);
