@@ -64,6 +64,18 @@ bool collapse_shortest(SurfaceEditor& editor, const SurfaceMesh& m,
   return false;
 }
 
+// Tries to split the edges in order of decreasing length.
+bool split_longest(SurfaceEditor& editor, const SurfaceMesh& m,
+                   std::vector<std::pair<int, int>> edges) {
+  std::sort(edges.begin(), edges.end(), [&](const auto& e, const auto& f) {
+    double le = length2(m, e.first, e.second), lf = length2(m, f.first, f.second);
+    return le != lf ? le > lf : e < f;
+  });
+  for (const auto& [a, b] : edges)
+    if (editor.split(a, b)) return true;
+  return false;
+}
+
 }  // namespace
 
 SurfaceMesh plan_without_self_intersections(
@@ -340,10 +352,20 @@ SurfaceMesh plan_and_apply_repairs(const SurfaceMesh& surface, const TetMesh& te
     for (std::size_t i = 0; i + 2 < v.size(); ++i)
       if (v[i] == v[i + 2]) count("collapse_folded_rails", editor.collapse(v[i + 1], v[i]));
   }
-  // 4.2.7: tiny prisms (fewer than 3 tets) collapse their shortest exposed edge.
+  // 4.2.7: tiny prisms (fewer than 3 tets) collapse their shortest exposed
+  // edge, or else split their longest.
   for (const PrimaryPrism& prism : s.primary_prisms) {
     if (prism.tets.size() >= 3) continue;
-    count("collapse_tiny_prisms", collapse_shortest(editor, surface, exposed_edges(prism)));
+    const auto edges = exposed_edges(prism);
+    if (collapse_shortest(editor, surface, edges)) {
+      count("collapse_tiny_prisms", true);
+      continue;
+    }
+    // No collapse passes the checks, which on a curved blend is the rule: a
+    // collapse there moves the surface by the blend's sagitta. A split of the
+    // longest exposed edge moves it by far less, and changes which points
+    // the next tetrahedralization has to choose among.
+    count("split_tiny_prisms", split_longest(editor, surface, edges));
   }
   // 4.2.6: captive faces between rails (patches of one or two faces)
   // collapse their shortest edge.

@@ -1,7 +1,9 @@
 #include "report.h"
 
 #include <algorithm>
+#include <cmath>
 
+#include "geometry.h"
 #include "io.h"
 
 namespace hexsort {
@@ -55,6 +57,23 @@ nlohmann::json make_report(const Analysis& a) {
     patches[patch_kind_name(p.kind)] = patches[patch_kind_name(p.kind)].get<int>() + 1;
   patches["edge_between_bonded_prisms"] = std::count_if(
       s.patches.begin(), s.patches.end(), [](const Patch& p) { return p.between_bonded_prisms; });
+  // The largest patch's share of the surface area: near 1 when the rails
+  // have broken and no longer partition the surface, whatever its kind.
+  {
+    std::vector<double> area(s.patches.size(), 0.0);
+    double total = 0;
+    const SurfaceMesh& m = a.surface;
+    for (std::size_t f = 0; f < m.triangles.size() && f < s.triangle_patch.size(); ++f) {
+      const Tri& t = m.triangles[f];
+      const Vec3 n = cross(sub(m.vertices[t[1]], m.vertices[t[0]]),
+                           sub(m.vertices[t[2]], m.vertices[t[0]]));
+      const double da = 0.5 * std::sqrt(dot(n, n));
+      total += da;
+      if (s.triangle_patch[f] >= 0) area[s.triangle_patch[f]] += da;
+    }
+    const double largest = area.empty() ? 0.0 : *std::max_element(area.begin(), area.end());
+    patches["largest_area_share"] = total > 0 ? largest / total : 0.0;
+  }
   r["patches"] = patches;
   r["extrusion_pairs"] = s.extrusion_pairs.size();
   r["secondary_prisms"] = s.secondary_prisms.size();

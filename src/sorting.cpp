@@ -544,6 +544,20 @@ class Sorter {
       }
       if (a >= 0 && b >= 0 && a != b) ++joins[{std::min(a, b), std::max(a, b)}];
     }
+    // Patch areas, for the balance of a pair.
+    std::vector<double> area(np, 0.0);
+    for (std::size_t f = 0; f < surface_.triangles.size(); ++f) {
+      const Tri& t = surface_.triangles[f];
+      const Vec3 n = cross(sub(surface_.vertices[t[1]], surface_.vertices[t[0]]),
+                           sub(surface_.vertices[t[2]], surface_.vertices[t[0]]));
+      area[out_.triangle_patch[f]] += 0.5 * std::sqrt(dot(n, n));
+    }
+    const auto balanced = [&](int a, int b) {
+      const bool ok =
+          std::min(area[a], area[b]) >= options_.min_pair_area_ratio * std::max(area[a], area[b]);
+      if (!ok) ++unbalanced_pairs_;
+      return ok;
+    };
     // Pairs by identical bounding prism sets.
     std::map<std::vector<int>, std::vector<int>> by_prisms;
     for (std::size_t p = 0; p < np; ++p)
@@ -562,14 +576,15 @@ class Sorter {
       out_.patches[b].partner = a;
     };
     for (const auto& [prisms, group] : by_prisms)
-      if (group.size() == 2) make_pair(group[0], group[1]);
+      if (group.size() == 2 && balanced(group[0], group[1])) make_pair(group[0], group[1]);
     // The rest: mutual best connection by joining tets, most joined first.
     std::vector<std::pair<int, std::pair<int, int>>> ranked;
     for (const auto& [pq, count] : joins)
       if (candidate[pq.first] && candidate[pq.second]) ranked.push_back({-count, pq});
     std::sort(ranked.begin(), ranked.end());
     for (const auto& [neg, pq] : ranked)
-      if (candidate[pq.first] && candidate[pq.second]) make_pair(pq.first, pq.second);
+      if (candidate[pq.first] && candidate[pq.second] && balanced(pq.first, pq.second))
+        make_pair(pq.first, pq.second);
     for (std::size_t p = 0; p < np; ++p)
       if (candidate[p]) {
         // Unpaired: a strip between two bonded prisms is their edge patch;
@@ -763,6 +778,7 @@ class Sorter {
       if (sizes.size() > 1) d["ducts_with_unequal_stacks"]++;
     }
     d["twisted_loop_prisms"] = twisted_loops_;
+    d["unbalanced_pairs_refused"] = unbalanced_pairs_;
     d["rail_edges_inside_patches"] = inner_rail_edges_;
     for (const Rail& rail : out_.rails) {  // a rail running a → b → a folds back on itself
       const auto& v = rail.vertices;
@@ -803,6 +819,7 @@ class Sorter {
       shared_rails_;  // (rail, rail) of different prisms → shared edges
   std::set<std::pair<int, int>> bonded_prisms_;  // (prism, prism) sharing a rail
   int twisted_loops_ = 0;
+  int unbalanced_pairs_ = 0;  // pairings refused by min_pair_area_ratio
   int fused_rail_segments_ = 0;
   int inner_rail_edges_ = 0;
 };

@@ -123,6 +123,11 @@ struct Sorting {
 
 struct SortingOptions {
   double flat_angle_degrees = 30.0;  // surface faces of a 12/01-tet closer than this are "flat"
+  // Two patches pair only when the smaller has at least this share of the
+  // larger's area: the two sides of an extrudable sub-volume are of a size
+  // (generated parts: 0.24 and up). Without it, a rim whose prisms broke
+  // merged the wrench into one patch "paired" with one triangle.
+  double min_pair_area_ratio = 0.1;
 };
 
 // The edges (a < b) of a rail in rail order; a closed rail's last vertex joins

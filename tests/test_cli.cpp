@@ -77,6 +77,14 @@ TEST_F(Cli, AnalyzeBoxWritesReportAndStages) {
   EXPECT_TRUE(j["timings"]["repair_steps"].contains("plan_and_edit"));
   EXPECT_EQ(j["repair_rounds"], 0);  // the box is clean: nothing to repair
   EXPECT_EQ(j["surface"]["distance_to_input_relative"], 0.0);
+  for (const auto& n : j["repair_structural_per_round"]) EXPECT_EQ(n, 0);
+  // Every round after the first was tetrahedralized where its edits reached.
+  EXPECT_EQ(j["repair_local_tetrahedralizations"].get<std::size_t>(),
+            j["repair_structural_per_round"].size() - 1);
+  // The largest patch is the top or the bottom, less the strips at its edges.
+  const double share = j["patches"]["largest_area_share"];
+  EXPECT_GT(share, 0.1);
+  EXPECT_LT(share, 6000.0 / 24800.0);
   for (const char* f : {"tets.vtu", "prisms.vtu", "patches.vtu", "rails.vtu"})
     EXPECT_TRUE(fs::exists(dir_ / "st" / f)) << f;
   // Nothing but the outputs: no temporary file left behind.
@@ -126,6 +134,10 @@ TEST_F(Cli, RepairedTubeStaysCloseToItsInput) {
   EXPECT_LT(d, 1e-3);  // within 0.1% of the bounding-box diagonal
   EXPECT_EQ(j["prisms"]["loop"], 2);
   EXPECT_EQ(j["patches"]["total"], 6);
+  // Rounds after the first were tetrahedralized where the edits reached.
+  EXPECT_GE(j["repair_local_tetrahedralizations"].get<int>(), 1);
+  EXPECT_EQ(j["repair_structural_per_round"].size(), j["repair_degeneracies_per_round"].size());
+  EXPECT_TRUE(j["repair_self_intersection_replans"].is_number_integer());
 }
 
 TEST_F(Cli, UsageErrorsExitTwo) {

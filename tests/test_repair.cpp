@@ -691,3 +691,34 @@ TEST(RepairFlips, SurfaceDelaunayFlipsUndoBadDiagonals) {
 
 }  // namespace
 }  // namespace hexsort
+
+namespace hexsort {
+namespace {
+
+// 4.2.7 when no collapse may move the surface: the tiny prisms of the coarse
+// tube split their longest exposed edge instead, and fewer are left.
+TEST(RepairTinyPrisms, SplitWhenNoCollapsePasses) {
+  SurfaceMesh s = testing::tube_surface(15, 25, 60, 1.5, 1, 0.2);
+  AffineMap phi = symmetry_breaking_map(s);
+  RepairOptions options;
+  options.tolerance_relative = 1e-12;  // every collapse off a flat face is refused
+  options.tet_flips = false;           // leave the small prisms to the surface edits
+  SurfaceMesh mapped = apply_forward(phi, s);
+  auto tets = constrained_delaunay(mapped, {});
+  ASSERT_TRUE(tets.ok());
+  const Sorting sorting = sort_tets(*tets, mapped);
+  const int tiny_before = degeneracy(sorting, "prisms_under_3_tets");
+  ASSERT_GT(tiny_before, 0);
+  auto features = dihedral_feature_edges(s, options.feature_angle_degrees);
+  std::map<std::string, int> applied;
+  SurfaceMesh edited = plan_and_apply_repairs(s, *tets, sorting, features, options, applied);
+  EXPECT_GT(applied["split_tiny_prisms"], 0);
+
+  auto repaired = sort_with_repairs(s, s, phi, options, {}, {});
+  ASSERT_TRUE(repaired.ok()) << repaired.status().message();
+  EXPECT_GT(repaired->info.repairs["split_tiny_prisms"], 0);
+  EXPECT_LT(degeneracy(repaired->sorting, "prisms_under_3_tets"), tiny_before);
+}
+
+}  // namespace
+}  // namespace hexsort

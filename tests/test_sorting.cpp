@@ -130,6 +130,21 @@ TEST(SortingBox, MatchesDesignFigures) {
   }
 }
 
+// Two patches pair only when they are of a size: asking the box's top and
+// bottom (equal areas) for more than equality leaves both captive.
+TEST(SortingBox, UnbalancedPatchesDoNotPair) {
+  Analysis a = analyze_or_die(box_surface(100, 60, 40, 2.0));
+  EXPECT_EQ(a.sorting.degeneracies.at("unbalanced_pairs_refused"), 0);
+  SortingOptions strict;
+  strict.min_pair_area_ratio = 1.5;
+  const Sorting s = sort_tets(a.tets, apply_forward(a.phi, a.surface), strict);
+  EXPECT_TRUE(s.extrusion_pairs.empty());
+  EXPECT_EQ(count_kind(s, PatchKind::kCaptive), 2);
+  EXPECT_GE(s.degeneracies.at("unbalanced_pairs_refused"), 1);
+  EXPECT_EQ(s.labels, a.sorting.labels);  // the labels and prisms do not change
+  EXPECT_EQ(s.primary_prisms.size(), a.sorting.primary_prisms.size());
+}
+
 TEST(SortingTube, MatchesDesignFigures) {
   Analysis a = analyze_or_die(tube_surface(15, 25, 60, 1.5));
   const Sorting& s = a.sorting;
