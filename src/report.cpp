@@ -65,14 +65,15 @@ nlohmann::json make_report(const Analysis& a) {
     const SurfaceMesh& m = a.surface;
     for (std::size_t f = 0; f < m.triangles.size() && f < s.triangle_patch.size(); ++f) {
       const Tri& t = m.triangles[f];
-      const Vec3 n = cross(sub(m.vertices[t[1]], m.vertices[t[0]]),
-                           sub(m.vertices[t[2]], m.vertices[t[0]]));
+      const Vec3 n =
+          cross(sub(m.vertices[t[1]], m.vertices[t[0]]), sub(m.vertices[t[2]], m.vertices[t[0]]));
       const double da = 0.5 * std::sqrt(dot(n, n));
       total += da;
       if (s.triangle_patch[f] >= 0) area[s.triangle_patch[f]] += da;
     }
     const double largest = area.empty() ? 0.0 : *std::max_element(area.begin(), area.end());
-    patches["largest_area_share"] = total > 0 ? largest / total : 0.0;
+    // To 6 decimals: the same part at another scale gives the same figure.
+    patches["largest_area_share"] = total > 0 ? std::round(largest / total * 1e6) / 1e6 : 0.0;
   }
   r["patches"] = patches;
   r["extrusion_pairs"] = s.extrusion_pairs.size();
