@@ -16,8 +16,8 @@ if "--hexsort" in args:
     del args[i:i + 2]
 folder = args[0] if args else "../shared/models"
 parts = sorted(f for f in os.listdir(folder) if f.endswith(".stl"))
-print("| part | triangles | tets | Steiner | 64 | 54 | 34 | 144 | prisms (face comp.) | reg/loop/deg/knife | <3 tets | patches | ext/edge/capt | pairs | repairs | rounds | degeneracies left | distance % | clean | s |")
-print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+print("| part | triangles | tets | Steiner | 64 | 54 | 34 | 144 | prisms (face comp.) | reg/loop/deg/knife | <3 tets | patches | ext/edge/capt | largest patch % | paired % | pairs | repairs | rounds | degeneracies left | distance % | clean | s |")
+print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
 with tempfile.TemporaryDirectory() as tmp:
     for part in parts:
         rpath = os.path.join(tmp, part + ".json")
@@ -40,5 +40,6 @@ with tempfile.TemporaryDirectory() as tmp:
               f"{L.get('64', 0)} | {L.get('54', 0):,} | {L.get('34', 0):,} | {L.get('144', 0):,} | "
               f"{P['primary']:,} ({P['face_components']:,}) | {P['regular']}/{P['loop']}/{P['degenerate']}/{P['knife']} | "
               f"{P['under_3_tets']:,} | {Q['total']:,} | {Q['extrusion']}/{Q['edge']}/{Q['captive']} | "
+              f"{100 * Q.get('largest_area_share', 0):.0f} | {100 * Q.get('paired_area_share', 0):.0f} | "
               f"{d['extrusion_pairs']} | {sum(d.get('repairs', {}).values()):,} | {d.get('repair_rounds', 0)} | "
               f"{left:,} | {100 * dist:.3f} | {'yes' if clean else 'no'} | {d['timings']['total']:.2f} |")

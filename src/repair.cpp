@@ -353,7 +353,7 @@ SurfaceMesh plan_and_apply_repairs(const SurfaceMesh& surface, const TetMesh& te
       if (v[i] == v[i + 2]) count("collapse_folded_rails", editor.collapse(v[i + 1], v[i]));
   }
   // 4.2.7: tiny prisms (fewer than 3 tets) collapse their shortest exposed
-  // edge, or else split their longest.
+  // edge, or else (when asked) split their longest.
   for (const PrimaryPrism& prism : s.primary_prisms) {
     if (prism.tets.size() >= 3) continue;
     const auto edges = exposed_edges(prism);
@@ -365,7 +365,8 @@ SurfaceMesh plan_and_apply_repairs(const SurfaceMesh& surface, const TetMesh& te
     // collapse there moves the surface by the blend's sagitta. A split of the
     // longest exposed edge moves it by far less, and changes which points
     // the next tetrahedralization has to choose among.
-    count("split_tiny_prisms", split_longest(editor, surface, edges));
+    if (options.split_tiny_prisms)
+      count("split_tiny_prisms", split_longest(editor, surface, edges));
   }
   // 4.2.6: captive faces between rails (patches of one or two faces)
   // collapse their shortest edge.

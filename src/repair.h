@@ -41,6 +41,11 @@ struct RepairOptions {
   // Rounds after the first tetrahedralize only where the edits reached
   // (src/local_retet.h), falling back to the whole surface when that fails.
   bool local_tetrahedralization = true;
+  // 4.2.7: a tiny prism none of whose collapses passes splits its longest
+  // exposed edge instead (split_tiny_prisms). Off: it takes most tiny prisms
+  // apart by merging patches (rocker: 255 → 102 tiny prisms, but the paired
+  // share of the surface falls from 16% to 2%; docs/repair.md).
+  bool split_tiny_prisms = false;
   // Times a round is planned again when its edits make the surface intersect
   // itself (the editor's checks are local), with the vertices there frozen.
   int max_replans = 8;

@@ -61,7 +61,7 @@ nlohmann::json make_report(const Analysis& a) {
   // have broken and no longer partition the surface, whatever its kind.
   {
     std::vector<double> area(s.patches.size(), 0.0);
-    double total = 0;
+    double total = 0, paired = 0;
     const SurfaceMesh& m = a.surface;
     for (std::size_t f = 0; f < m.triangles.size() && f < s.triangle_patch.size(); ++f) {
       const Tri& t = m.triangles[f];
@@ -69,11 +69,19 @@ nlohmann::json make_report(const Analysis& a) {
           cross(sub(m.vertices[t[1]], m.vertices[t[0]]), sub(m.vertices[t[2]], m.vertices[t[0]]));
       const double da = 0.5 * std::sqrt(dot(n, n));
       total += da;
-      if (s.triangle_patch[f] >= 0) area[s.triangle_patch[f]] += da;
+      const int p = s.triangle_patch[f];
+      if (p < 0) continue;
+      area[p] += da;
+      if (s.patches[p].kind == PatchKind::kExtrusion) paired += da;
     }
     const double largest = area.empty() ? 0.0 : *std::max_element(area.begin(), area.end());
     // To 6 decimals: the same part at another scale gives the same figure.
-    patches["largest_area_share"] = total > 0 ? std::round(largest / total * 1e6) / 1e6 : 0.0;
+    const auto share = [&](double x) {
+      return total > 0 ? std::round(x / total * 1e6) / 1e6 : 0.0;
+    };
+    patches["largest_area_share"] = share(largest);
+    // The share in extrusion pairs: what the hex mesh can extrude.
+    patches["paired_area_share"] = share(paired);
   }
   r["patches"] = patches;
   r["extrusion_pairs"] = s.extrusion_pairs.size();

@@ -84,6 +84,10 @@ TEST_F(Cli, AnalyzeBoxWritesReportAndStages) {
   // The largest patch is the top or the bottom, less the strips at its edges.
   const double share = j["patches"]["largest_area_share"];
   EXPECT_GT(share, 0.1);
+  // Top and bottom are the pair, where the medial sheet is: at most the
+  // 60 x 20 middle of each (the box less its thickness).
+  EXPECT_GT(j["patches"]["paired_area_share"].get<double>(), 0.03);
+  EXPECT_LT(j["patches"]["paired_area_share"].get<double>(), 2 * 1200.0 / 24800.0);
   EXPECT_LT(share, 6000.0 / 24800.0);
   for (const char* f : {"tets.vtu", "prisms.vtu", "patches.vtu", "rails.vtu"})
     EXPECT_TRUE(fs::exists(dir_ / "st" / f)) << f;

@@ -703,6 +703,7 @@ TEST(RepairTinyPrisms, SplitWhenNoCollapsePasses) {
   RepairOptions options;
   options.tolerance_relative = 1e-12;  // every collapse off a flat face is refused
   options.tet_flips = false;           // leave the small prisms to the surface edits
+  options.split_tiny_prisms = true;
   SurfaceMesh mapped = apply_forward(phi, s);
   auto tets = constrained_delaunay(mapped, {});
   ASSERT_TRUE(tets.ok());
@@ -718,6 +719,13 @@ TEST(RepairTinyPrisms, SplitWhenNoCollapsePasses) {
   ASSERT_TRUE(repaired.ok()) << repaired.status().message();
   EXPECT_GT(repaired->info.repairs["split_tiny_prisms"], 0);
   EXPECT_LT(degeneracy(repaired->sorting, "prisms_under_3_tets"), tiny_before);
+  // Off by default, and then never.
+  options.split_tiny_prisms = RepairOptions{}.split_tiny_prisms;
+  ASSERT_FALSE(options.split_tiny_prisms);
+  std::map<std::string, int> without;
+  features = dihedral_feature_edges(s, options.feature_angle_degrees);
+  plan_and_apply_repairs(s, *tets, sorting, features, options, without);
+  EXPECT_EQ(without.count("split_tiny_prisms"), 0u);
 }
 
 }  // namespace
