@@ -3,12 +3,29 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cstdint>
 #include <functional>
 
 #include "types.h"
 
 namespace hexsort {
+
+// splitmix64's finalizer: spreads every input bit over the output.
+inline std::uint64_t mix_bits(std::uint64_t z) {
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+  return z ^ (z >> 31);
+}
+
+// A hash of exact coordinates (-0 as 0), for looking positions up: cheaper
+// than std::hash<double>.
+template <std::size_t N>
+std::uint64_t coordinates_hash(const std::array<double, N>& x) {
+  std::uint64_t h = 0;
+  for (double v : x) h = mix_bits(h ^ std::bit_cast<std::uint64_t>(v + 0.0));
+  return h;
+}
 
 // An undirected edge as one 64-bit key (smaller vertex in the high half).
 inline std::uint64_t edge_key(int a, int b) {

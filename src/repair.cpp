@@ -52,14 +52,22 @@ bool collapse_edge(SurfaceEditor& editor, int a, int b) {
   return editor.collapse(a, b) || editor.collapse(b, a);
 }
 
+// `edges` by length, shortest first (longest first when asked), ties by index.
+std::vector<std::pair<int, int>> by_length(const SurfaceMesh& m,
+                                           std::vector<std::pair<int, int>> edges,
+                                           bool longest_first) {
+  std::sort(edges.begin(), edges.end(), [&](const auto& e, const auto& f) {
+    double le = length2(m, e.first, e.second), lf = length2(m, f.first, f.second);
+    if (le != lf) return longest_first ? le > lf : le < lf;
+    return e < f;
+  });
+  return edges;
+}
+
 // Tries to collapse the edges in order of increasing length.
 bool collapse_shortest(SurfaceEditor& editor, const SurfaceMesh& m,
                        std::vector<std::pair<int, int>> edges) {
-  std::sort(edges.begin(), edges.end(), [&](const auto& e, const auto& f) {
-    double le = length2(m, e.first, e.second), lf = length2(m, f.first, f.second);
-    return le != lf ? le < lf : e < f;
-  });
-  for (const auto& [a, b] : edges)
+  for (const auto& [a, b] : by_length(m, std::move(edges), false))
     if (collapse_edge(editor, a, b)) return true;
   return false;
 }
@@ -67,11 +75,7 @@ bool collapse_shortest(SurfaceEditor& editor, const SurfaceMesh& m,
 // Tries to split the edges in order of decreasing length.
 bool split_longest(SurfaceEditor& editor, const SurfaceMesh& m,
                    std::vector<std::pair<int, int>> edges) {
-  std::sort(edges.begin(), edges.end(), [&](const auto& e, const auto& f) {
-    double le = length2(m, e.first, e.second), lf = length2(m, f.first, f.second);
-    return le != lf ? le > lf : e < f;
-  });
-  for (const auto& [a, b] : edges)
+  for (const auto& [a, b] : by_length(m, std::move(edges), true))
     if (editor.split(a, b)) return true;
   return false;
 }

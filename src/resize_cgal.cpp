@@ -14,7 +14,6 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
-#include <cstring>
 #include <exception>
 #include <functional>
 #include <string>
@@ -23,6 +22,7 @@
 #include <utility>
 #include <vector>
 
+#include "geometry.h"
 #include "resize.h"
 #include "surface.h"
 
@@ -72,23 +72,9 @@ TriangleList triangles(const SurfaceMesh& m) {
 // needs no query.
 using Corners = std::array<Vec3, 3>;
 struct ValueHash {
-  // The bits of each coordinate (-0 as 0), mixed (splitmix64's finalizer):
-  // cheaper than std::hash<double>, and only ever used for lookups.
-  static std::uint64_t mix(std::uint64_t z) {
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-    return z ^ (z >> 31);
-  }
   template <std::size_t N>
   std::size_t operator()(const std::array<double, N>& x) const {
-    std::uint64_t h = 0;
-    for (double v : x) {
-      const double w = v + 0.0;
-      std::uint64_t bits;
-      std::memcpy(&bits, &w, sizeof bits);
-      h = mix(h ^ bits);
-    }
-    return static_cast<std::size_t>(h);
+    return static_cast<std::size_t>(coordinates_hash(x));
   }
   std::size_t operator()(const Corners& c) const {
     return ((*this)(c[0]) * 1000003u ^ (*this)(c[1])) * 1000003u ^ (*this)(c[2]);

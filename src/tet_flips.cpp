@@ -1,7 +1,6 @@
 #include "tet_flips.h"
 
 #include <algorithm>
-#include <bit>
 #include <cmath>
 #include <limits>
 
@@ -28,20 +27,6 @@ bool circumsphere(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d, Ve
 double distance(const Vec3& a, const Vec3& b) {
   const Vec3 d = sub(a, b);
   return std::sqrt(dot(d, d));
-}
-
-// splitmix64's finalizer: spreads every input bit over the output.
-std::uint64_t mix(std::uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
-
-std::uint64_t point_hash(const Vec3& p) {
-  std::uint64_t h = 0;
-  for (double c : p) h = mix(h ^ std::bit_cast<std::uint64_t>(c));
-  return h;
 }
 
 // The in-place flips of one pass, with dead slots compacted at the end and
@@ -139,15 +124,15 @@ class Flipper {
     keys.reserve(near.size());
     for (int q : near) {
       std::array<std::uint64_t, 4> v;
-      for (int k = 0; k < 4; ++k) v[k] = point_hash(m_.vertices[m_.tets[q][k]]);
+      for (int k = 0; k < 4; ++k) v[k] = coordinates_hash(m_.vertices[m_.tets[q][k]]);
       std::sort(v.begin(), v.end());
       std::uint64_t h = 0;
-      for (std::uint64_t x : v) h = mix(h ^ x);
+      for (std::uint64_t x : v) h = mix_bits(h ^ x);
       keys.push_back(h);
     }
     std::sort(keys.begin(), keys.end());
     std::uint64_t h = keys.size();
-    for (std::uint64_t k : keys) h = mix(h ^ k);
+    for (std::uint64_t k : keys) h = mix_bits(h ^ k);
     return h;
   }
 
