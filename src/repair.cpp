@@ -703,6 +703,7 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     const int left = score.repairable;
     info.degeneracies_per_round.push_back(left);
     info.structural_per_round.push_back(score.structural);
+    info.shares_per_round.push_back(patch_area_shares(surface, sorting));
     const auto t4 = Clock::now();
     // Two-sided, as the report measures it: the edits check only what they
     // create, not how far the input's own points end up from the surface.
@@ -763,6 +764,7 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
   best.info.stop_reason = info.stop_reason;
   best.info.degeneracies_per_round = info.degeneracies_per_round;
   best.info.structural_per_round = info.structural_per_round;
+  best.info.shares_per_round = info.shares_per_round;
   best.info.local_tetrahedralizations = info.local_tetrahedralizations;
   best.info.self_intersection_replans = info.self_intersection_replans;
   best.info.distance_per_round = info.distance_per_round;

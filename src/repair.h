@@ -52,13 +52,14 @@ struct RepairOptions {
 };
 
 struct RepairInfo {
-  int rounds = 0;                           // repair rounds that led to the surface kept
-  std::map<std::string, int> repairs;       // repair name → edits applied
-  std::vector<int> degeneracies_per_round;  // what each sorting left, summed
-  std::vector<int> structural_per_round;    // DegeneracyScore::structural of each
-  int local_tetrahedralizations = 0;        // rounds tetrahedralized only where edited
-  int self_intersection_replans = 0;        // plans redone: see max_replans
-  std::string stop_reason;                  // why the loop ended (for the report)
+  int rounds = 0;                                 // repair rounds that led to the surface kept
+  std::map<std::string, int> repairs;             // repair name → edits applied
+  std::vector<int> degeneracies_per_round;        // what each sorting left, summed
+  std::vector<int> structural_per_round;          // DegeneracyScore::structural of each
+  std::vector<PatchAreaShares> shares_per_round;  // each round's patch_area_shares
+  int local_tetrahedralizations = 0;              // rounds tetrahedralized only where edited
+  int self_intersection_replans = 0;              // plans redone: see max_replans
+  std::string stop_reason;                        // why the loop ended (for the report)
   // Collapses refused when repairing what the kept round left, by the check
   // that refused them (SurfaceEditor::collapse_refusals).
   std::map<std::string, int> collapse_refusals;

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 
-#include "geometry.h"
 #include "io.h"
 
 namespace hexsort {
@@ -57,32 +56,11 @@ nlohmann::json make_report(const Analysis& a) {
     patches[patch_kind_name(p.kind)] = patches[patch_kind_name(p.kind)].get<int>() + 1;
   patches["edge_between_bonded_prisms"] = std::count_if(
       s.patches.begin(), s.patches.end(), [](const Patch& p) { return p.between_bonded_prisms; });
-  // The largest patch's share of the surface area: near 1 when the rails
-  // have broken and no longer partition the surface, whatever its kind.
-  {
-    std::vector<double> area(s.patches.size(), 0.0);
-    double total = 0, paired = 0;
-    const SurfaceMesh& m = a.surface;
-    for (std::size_t f = 0; f < m.triangles.size() && f < s.triangle_patch.size(); ++f) {
-      const Tri& t = m.triangles[f];
-      const Vec3 n =
-          cross(sub(m.vertices[t[1]], m.vertices[t[0]]), sub(m.vertices[t[2]], m.vertices[t[0]]));
-      const double da = 0.5 * std::sqrt(dot(n, n));
-      total += da;
-      const int p = s.triangle_patch[f];
-      if (p < 0) continue;
-      area[p] += da;
-      if (s.patches[p].kind == PatchKind::kExtrusion) paired += da;
-    }
-    const double largest = area.empty() ? 0.0 : *std::max_element(area.begin(), area.end());
-    // To 6 decimals: the same part at another scale gives the same figure.
-    const auto share = [&](double x) {
-      return total > 0 ? std::round(x / total * 1e6) / 1e6 : 0.0;
-    };
-    patches["largest_area_share"] = share(largest);
-    // The share in extrusion pairs: what the hex mesh can extrude.
-    patches["paired_area_share"] = share(paired);
-  }
+  // To 6 decimals: the same part at another scale gives the same figures.
+  const auto six = [](double x) { return std::round(x * 1e6) / 1e6; };
+  const PatchAreaShares shares = patch_area_shares(a.surface, s);
+  patches["largest_area_share"] = six(shares.largest);
+  patches["paired_area_share"] = six(shares.paired);
   r["patches"] = patches;
   r["extrusion_pairs"] = s.extrusion_pairs.size();
   r["secondary_prisms"] = s.secondary_prisms.size();
@@ -97,6 +75,13 @@ nlohmann::json make_report(const Analysis& a) {
   r["repair_degeneracies_per_round"] = a.repair_info.degeneracies_per_round;
   r["repair_structural_per_round"] = a.repair_info.structural_per_round;
   r["repair_local_tetrahedralizations"] = a.repair_info.local_tetrahedralizations;
+  json largest = json::array(), paired = json::array();
+  for (const PatchAreaShares& round : a.repair_info.shares_per_round) {
+    largest.push_back(six(round.largest));
+    paired.push_back(six(round.paired));
+  }
+  r["repair_largest_patch_share_per_round"] = largest;
+  r["repair_paired_share_per_round"] = paired;
   r["repair_self_intersection_replans"] = a.repair_info.self_intersection_replans;
   r["repair_distance_per_round"] = a.repair_info.distance_per_round;
   json timings = json::object();

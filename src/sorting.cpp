@@ -826,6 +826,28 @@ class Sorter {
 
 }  // namespace
 
+PatchAreaShares patch_area_shares(const SurfaceMesh& m, const Sorting& s) {
+  std::vector<double> area(s.patches.size(), 0.0);
+  double total = 0, paired = 0;
+  for (std::size_t f = 0; f < m.triangles.size() && f < s.triangle_patch.size(); ++f) {
+    const Tri& t = m.triangles[f];
+    const Vec3 n =
+        cross(sub(m.vertices[t[1]], m.vertices[t[0]]), sub(m.vertices[t[2]], m.vertices[t[0]]));
+    const double da = 0.5 * std::sqrt(dot(n, n));
+    total += da;
+    const int p = s.triangle_patch[f];
+    if (p < 0 || static_cast<std::size_t>(p) >= area.size()) continue;
+    area[p] += da;
+    if (s.patches[p].kind == PatchKind::kExtrusion) paired += da;
+  }
+  PatchAreaShares out;
+  if (total > 0) {
+    out.largest = *std::max_element(area.begin(), area.end()) / total;
+    out.paired = paired / total;
+  }
+  return out;
+}
+
 Sorting sort_tets(const TetMesh& tets, const SurfaceMesh& surface, const SortingOptions& options) {
   return Sorter(tets, surface, options).run();
 }

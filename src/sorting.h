@@ -149,6 +149,17 @@ bool fused_stretch(int shared, const Rail& a, const Rail& b);
 std::vector<char> prism_end_vertices(const TetMesh& tets, const std::vector<int>& labels,
                                      std::size_t num_vertices);
 
+// How much of the surface the sorting partitions usefully, by area: the
+// largest patch's share (near 1 when the rails have broken and no longer
+// partition the surface, whatever the degeneracy counts say) and the share in
+// extrusion pairs (what the hex mesh can extrude). `surface` is the sorted
+// surface in any frame; the part's own gives the true areas.
+struct PatchAreaShares {
+  double largest = 0;
+  double paired = 0;
+};
+PatchAreaShares patch_area_shares(const SurfaceMesh& surface, const Sorting& sorting);
+
 // Sorts the tets of `tets`, a constrained Delaunay tetrahedralization of
 // `surface` without boundary Steiner points (so its surface faces are exactly
 // the surface triangles). Purely combinatorial but for the flatness test.

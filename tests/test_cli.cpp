@@ -142,6 +142,17 @@ TEST_F(Cli, RepairedTubeStaysCloseToItsInput) {
   EXPECT_GE(j["repair_local_tetrahedralizations"].get<int>(), 1);
   EXPECT_EQ(j["repair_structural_per_round"].size(), j["repair_degeneracies_per_round"].size());
   EXPECT_TRUE(j["repair_self_intersection_replans"].is_number_integer());
+  ASSERT_EQ(j["repair_paired_share_per_round"].size(), j["repair_degeneracies_per_round"].size());
+  ASSERT_EQ(j["repair_largest_patch_share_per_round"].size(),
+            j["repair_degeneracies_per_round"].size());
+  for (const auto& x : j["repair_largest_patch_share_per_round"]) {
+    EXPECT_GT(x.get<double>(), 0.0);
+    EXPECT_LE(x.get<double>(), 1.0);
+  }
+  // The kept round's figures are the report's.
+  const int kept = j["repair_rounds"];
+  EXPECT_EQ(j["repair_paired_share_per_round"][kept], j["patches"]["paired_area_share"]);
+  EXPECT_EQ(j["repair_largest_patch_share_per_round"][kept], j["patches"]["largest_area_share"]);
 }
 
 TEST_F(Cli, UsageErrorsExitTwo) {

@@ -145,6 +145,27 @@ TEST(SortingBox, UnbalancedPatchesDoNotPair) {
   EXPECT_EQ(s.primary_prisms.size(), a.sorting.primary_prisms.size());
 }
 
+TEST(SortingShares, LargestPatchAndPairedAreaByArea) {
+  // Triangles of areas 1, 1 and 2: the first two a paired patch, the third an edge patch.
+  SurfaceMesh m;
+  m.vertices = {{0, 0, 0}, {2, 0, 0}, {0, 1, 0}, {0, 0, 5}, {2, 0, 5},
+                {0, 1, 5}, {0, 0, 9}, {4, 0, 9}, {0, 1, 9}};
+  m.triangles = {{0, 1, 2}, {3, 4, 5}, {6, 7, 8}};
+  Sorting s;
+  s.triangle_patch = {0, 0, 1};
+  s.patches.resize(2);
+  s.patches[0].kind = PatchKind::kExtrusion;
+  s.patches[1].kind = PatchKind::kEdge;
+  PatchAreaShares shares = patch_area_shares(m, s);
+  EXPECT_DOUBLE_EQ(shares.largest, 0.5);
+  EXPECT_DOUBLE_EQ(shares.paired, 0.5);
+  s.patches[0].kind = PatchKind::kCaptive;
+  s.triangle_patch = {0, 1, 1};
+  shares = patch_area_shares(m, s);
+  EXPECT_DOUBLE_EQ(shares.largest, 0.75);
+  EXPECT_DOUBLE_EQ(shares.paired, 0.0);
+}
+
 TEST(SortingTube, MatchesDesignFigures) {
   Analysis a = analyze_or_die(tube_surface(15, 25, 60, 1.5));
   const Sorting& s = a.sorting;
