@@ -92,6 +92,20 @@ std::vector<char> prism_end_vertices(const TetMesh& tets, const std::vector<int>
 
 namespace {
 
+// The area of each patch of `s` on `m` (the surface it sorted, any frame).
+std::vector<double> patch_areas(const SurfaceMesh& m, const Sorting& s) {
+  std::vector<double> area(s.patches.size(), 0.0);
+  for (std::size_t f = 0; f < m.triangles.size() && f < s.triangle_patch.size(); ++f) {
+    const int p = s.triangle_patch[f];
+    if (p < 0 || static_cast<std::size_t>(p) >= area.size()) continue;
+    const Tri& t = m.triangles[f];
+    const Vec3 n =
+        cross(sub(m.vertices[t[1]], m.vertices[t[0]]), sub(m.vertices[t[2]], m.vertices[t[0]]));
+    area[p] += 0.5 * std::sqrt(dot(n, n));
+  }
+  return area;
+}
+
 int local_index(const Tet& t, int v) {
   for (int i = 0; i < 4; ++i)
     if (t[i] == v) return i;
@@ -545,13 +559,7 @@ class Sorter {
       if (a >= 0 && b >= 0 && a != b) ++joins[{std::min(a, b), std::max(a, b)}];
     }
     // Patch areas, for the balance of a pair.
-    std::vector<double> area(np, 0.0);
-    for (std::size_t f = 0; f < surface_.triangles.size(); ++f) {
-      const Tri& t = surface_.triangles[f];
-      const Vec3 n = cross(sub(surface_.vertices[t[1]], surface_.vertices[t[0]]),
-                           sub(surface_.vertices[t[2]], surface_.vertices[t[0]]));
-      area[out_.triangle_patch[f]] += 0.5 * std::sqrt(dot(n, n));
-    }
+    const std::vector<double> area = patch_areas(surface_, out_);
     const auto balanced = [&](int a, int b) {
       const bool ok =
           std::min(area[a], area[b]) >= options_.min_pair_area_ratio * std::max(area[a], area[b]);
@@ -827,18 +835,11 @@ class Sorter {
 }  // namespace
 
 PatchAreaShares patch_area_shares(const SurfaceMesh& m, const Sorting& s) {
-  std::vector<double> area(s.patches.size(), 0.0);
+  const std::vector<double> area = patch_areas(m, s);
   double total = 0, paired = 0;
-  for (std::size_t f = 0; f < m.triangles.size() && f < s.triangle_patch.size(); ++f) {
-    const Tri& t = m.triangles[f];
-    const Vec3 n =
-        cross(sub(m.vertices[t[1]], m.vertices[t[0]]), sub(m.vertices[t[2]], m.vertices[t[0]]));
-    const double da = 0.5 * std::sqrt(dot(n, n));
-    total += da;
-    const int p = s.triangle_patch[f];
-    if (p < 0 || static_cast<std::size_t>(p) >= area.size()) continue;
-    area[p] += da;
-    if (s.patches[p].kind == PatchKind::kExtrusion) paired += da;
+  for (std::size_t p = 0; p < area.size(); ++p) {
+    total += area[p];
+    if (s.patches[p].kind == PatchKind::kExtrusion) paired += area[p];
   }
   PatchAreaShares out;
   if (total > 0) {
