@@ -6,6 +6,7 @@
 #include <limits>
 #include <map>
 #include <optional>
+#include <set>
 #include <unordered_map>
 
 #include "feature_edges.h"
@@ -208,6 +209,130 @@ std::vector<std::pair<int, int>> kissing_rail_edges(const SurfaceMesh& surface, 
   return out;
 }
 
+std::vector<std::vector<int>> captive_patch_rail_gaps(const SurfaceMesh& surface,
+                                                     const TetMesh& tets, const Sorting& s,
+                                                     int max_hops) {
+  const std::size_t nv = surface.vertices.size();
+  const int np = static_cast<int>(s.patches.size());
+  // A vertex inside one patch (on no rail) belongs to it; -2 on a rail.
+  std::vector<int> vertex_patch(nv, -1);
+  for (std::size_t f = 0; f < surface.triangles.size() && f < s.triangle_patch.size(); ++f)
+    for (int v : surface.triangles[f]) {
+      const int p = s.triangle_patch[f];
+      vertex_patch[v] = vertex_patch[v] == -1 || vertex_patch[v] == p ? p : -2;
+    }
+  // The patch each captive patch faces: where the apexes of its 33-tets lie.
+  std::unordered_map<FaceKey, int, FaceKeyHash> face_patch;
+  for (std::size_t f = 0; f < surface.triangles.size() && f < s.triangle_patch.size(); ++f)
+    if (s.patches[s.triangle_patch[f]].kind == PatchKind::kCaptive)
+      face_patch.emplace(face_key(surface.triangles[f]), s.triangle_patch[f]);
+  std::map<int, std::map<int, int>> apexes;  // captive patch → facing patch → 33-tets
+  for (std::size_t t = 0; t < tets.tets.size() && t < s.labels.size(); ++t) {
+    if (s.labels[t] != kLabel33) continue;
+    for (int i = 0; i < 4; ++i) {
+      if (tets.neighbours[t][i] >= 0) continue;
+      auto it = face_patch.find(face_key(tet_face(tets.tets[t], i)));
+      const int apex = tets.tets[t][i];
+      if (it != face_patch.end() && apex >= 0 && static_cast<std::size_t>(apex) < nv &&
+          vertex_patch[apex] >= 0 && vertex_patch[apex] != it->second)
+        ++apexes[it->second][vertex_patch[apex]];
+    }
+  }
+  std::vector<std::vector<int>> ring(nv);
+  for (const Tri& t : surface.triangles)
+    for (int k = 0; k < 3; ++k) ring[t[k]].push_back(t[(k + 1) % 3]);
+  for (auto& r : ring) std::sort(r.begin(), r.end());
+  std::vector<std::vector<int>> gaps;
+  std::set<int> taken;  // rail ends already in a gap
+  std::vector<int> end_prism(nv, -1), hops(nv, -1), parent(nv, -1), on_facing(nv, 0);
+  for (const auto& [captive, facing_counts] : apexes) {
+    // The facing patch holds most of the apexes.
+    int facing = -1, best = 0, total = 0;
+    for (const auto& [p, n] : facing_counts) {
+      total += n;
+      if (n > best) facing = p, best = n;
+    }
+    if (facing < 0 || facing >= np || 2 * best <= total) continue;
+    std::fill(on_facing.begin(), on_facing.end(), 0);
+    for (int f : s.patches[facing].triangles)
+      for (int v : surface.triangles[f]) on_facing[v] = 1;
+    // The open rails of the captive patch's prisms that reach the facing
+    // patch: the far side of the pair, which the gaps between their ends
+    // leave unclosed.
+    const Patch& patch = s.patches[captive];
+    std::vector<std::pair<int, int>> ends;  // (vertex, prism)
+    std::map<int, std::set<int>> prisms_on;  // vertex → prisms with a far-side rail on it
+    for (int q : patch.prisms)
+      for (int r : s.primary_prisms[q].rails) {
+        const Rail& rail = s.rails[r];
+        if (rail.closed || rail.vertices.empty() ||
+            std::count(patch.rails.begin(), patch.rails.end(), r))
+          continue;
+        bool reaches = false, inside = true;
+        for (int v : rail.vertices) {
+          inside &= v >= 0 && static_cast<std::size_t>(v) < nv;
+          reaches |= inside && on_facing[v] != 0;
+        }
+        if (!reaches || !inside) continue;
+        for (int v : rail.vertices) prisms_on[v].insert(q);
+        ends.push_back({rail.vertices.front(), q});
+        ends.push_back({rail.vertices.back(), q});
+      }
+    std::vector<int> loose;  // ends on no far-side rail of another prism
+    for (const auto& [v, q] : ends)
+      if (prisms_on[v].size() == 1 && on_facing[v]) {
+        loose.push_back(v);
+        end_prism[v] = q;
+      }
+    std::sort(loose.begin(), loose.end());
+    loose.erase(std::unique(loose.begin(), loose.end()), loose.end());
+    // From each loose end, the nearest loose end of another prism through
+    // the facing patch (breadth first, ties to the lower index); then the
+    // shortest gaps first, each end in one gap only (a rail's far end is not
+    // a second gap of the near one).
+    std::vector<std::vector<int>> found_paths;
+    for (int u : loose) {
+      std::vector<int> visited{u}, frontier{u};
+      hops[u] = 0;
+      int found = -1;
+      for (int h = 1; h <= max_hops && found < 0 && !frontier.empty(); ++h) {
+        std::vector<int> next;
+        for (int x : frontier)
+          for (int y : ring[x])
+            if (hops[y] < 0 && on_facing[y]) {
+              hops[y] = h;
+              parent[y] = x;
+              visited.push_back(y);
+              next.push_back(y);
+              if (end_prism[y] >= 0 && end_prism[y] != end_prism[u] && (found < 0 || y < found))
+                found = y;
+            }
+        frontier = std::move(next);
+      }
+      if (found >= 0) {
+        std::vector<int> path;
+        for (int x = found; x != u; x = parent[x]) path.push_back(x);
+        path.push_back(u);
+        std::reverse(path.begin(), path.end());
+        found_paths.push_back(std::move(path));
+      }
+      for (int x : visited) hops[x] = parent[x] = -1;
+    }
+    std::sort(found_paths.begin(), found_paths.end(), [](const auto& a, const auto& b) {
+      return a.size() != b.size() ? a.size() < b.size() : a < b;
+    });
+    for (auto& path : found_paths) {
+      const int u = path.front(), v = path.back();
+      if (taken.count(u) || taken.count(v)) continue;
+      taken.insert(u);
+      taken.insert(v);
+      gaps.push_back(std::move(path));
+    }
+    for (int v : loose) end_prism[v] = -1;
+  }
+  return gaps;
+}
+
 std::vector<std::pair<int, int>> convex_feature_edges_without_12_tet(const SurfaceMesh& surface,
                                                                      const TetMesh& tets,
                                                                      const Sorting& sorting,
@@ -397,6 +522,22 @@ SurfaceMesh plan_and_apply_repairs(const SurfaceMesh& surface, const TetMesh& te
   // prism on its foot's bottom). The rail edges at that vertex split.
   for (const auto& [a, b] : kissing_rail_edges(surface, tets, s))
     count("split_kissing_rails", editor.split(a, b));
+  // 4.2.11: the far side of a captive patch closes where its prisms' rails
+  // end one or a few edges apart: the inner vertices of the gap collapse
+  // along it (one per gap and round: the editor locks what it touched), and
+  // a gap of one edge collapses that edge.
+  const std::vector<std::vector<int>> gaps =
+      options.close_captive_gaps ? captive_patch_rail_gaps(surface, tets, s)
+                                 : std::vector<std::vector<int>>{};
+  for (const std::vector<int>& gap : gaps) {
+    bool done = false;
+    for (std::size_t i = 1; i + 1 < gap.size() && !done; ++i)
+      done = editor.collapse(gap[i], gap[i - 1]) || editor.collapse(gap[i], gap[i + 1]);
+    const std::size_t n = gap.size();
+    if (!done && n >= 2)
+      done = editor.collapse(gap[0], gap[1]) || editor.collapse(gap[n - 1], gap[n - 2]);
+    count("collapse_captive_patch_gaps", done);
+  }
   // 4.2.11 and 4.2.12: a larger captive patch lies between rails of two
   // prisms that the surface is too coarse to hold apart (they interleave, one
   // side of the pair is missing): splitting its edges, longest first, gives

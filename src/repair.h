@@ -46,6 +46,9 @@ struct RepairOptions {
   // apart by merging patches (rocker: 255 → 102 tiny prisms, but the paired
   // share of the surface falls from 16% to 2%; docs/repair.md).
   bool split_tiny_prisms = false;
+  // 4.2.11: collapse the gaps between the far-side rails of a captive patch
+  // (captive_patch_rail_gaps), so that its missing partner is cut out.
+  bool close_captive_gaps = true;
   // Times a round is planned again when its edits make the surface intersect
   // itself (the editor's checks are local), with the vertices there frozen.
   int max_replans = 8;
@@ -119,6 +122,18 @@ std::vector<std::pair<int, int>> tet64_corners_beside_concave_nodes(const Surfac
 // vertex of a 64-, 34- or 144-tet (where prisms end and rails meet by design).
 std::vector<std::pair<int, int>> kissing_rail_edges(const SurfaceMesh& surface, const TetMesh& tets,
                                                     const Sorting& sorting);
+
+// Paper 4.2.11: a captive patch is one side of an extrusion pair whose other
+// side is missing: the 33-tets on it mostly reach into one other patch, the
+// facing one, where its prisms' far-side rails end short of each other, so
+// no rail loop cuts the partner out. Returns the surface paths (rail end,
+// …, rail end of another prism; at most `max_hops` edges, through the facing
+// patch) between those loose ends, nearest first from each end, each gap
+// once. Collapsing a gap's edges makes the rails meet. `tets` shares its
+// vertex numbering with `surface`.
+std::vector<std::vector<int>> captive_patch_rail_gaps(const SurfaceMesh& surface,
+                                                     const TetMesh& tets,
+                                                     const Sorting& sorting, int max_hops = 3);
 
 // Paper 4.2.2 (§6, degeneracy 5): the convex feature edges (a < b, sorted)
 // that are not on exactly one tet that is a 12-tet (the tet of their two

@@ -415,6 +415,115 @@ TEST(RepairFused, TouchingRailsAtACaptivePatchSplit) {
   EXPECT_TRUE(kissing_rail_edges(m, no_tets, s).empty());
 }
 
+// 4.2.11, captive patch: the box's bottom is captive, its 33-tets reach the
+// top, and of the three prisms around it two end their top rails one edge
+// apart (u, v). That edge is the gap; collapsing it closes the rail loop.
+TEST(RepairCaptiveGaps, FarSideRailsOneEdgeApartCollapse) {
+  SurfaceMesh m = small_box();
+  auto features = dihedral_feature_edges(m, 30);
+  auto [u, v] = top_interior_edge(m);
+  ASSERT_GE(u, 0);
+  auto on_top = [&](int x) { return m.vertices[x][2] == 3; };
+  auto top_vertices = [&] {
+    int n = 0;
+    for (const Vec3& p : m.vertices) n += p[2] == 3;
+    return n;
+  };
+  // w1 beside u, w2 beside v, both on the top and apart from the other end.
+  const std::vector<int> ru = ring_of(m, u), rv = ring_of(m, v);
+  int w1 = -1, w2 = -1;
+  for (int x : ru)
+    if (on_top(x) && x != v && !std::count(rv.begin(), rv.end(), x)) w1 = x;
+  for (int x : rv)
+    if (on_top(x) && x != u && x != w1 && !std::count(ru.begin(), ru.end(), x)) w2 = x;
+  ASSERT_GE(w1, 0);
+  ASSERT_GE(w2, 0);
+  // The third prism's top rail: a path w2 … w1 over the top that avoids u and v.
+  std::vector<int> parent(m.vertices.size(), -1), frontier{w2};
+  parent[w2] = w2;
+  while (!frontier.empty() && parent[w1] < 0) {
+    std::vector<int> next;
+    for (int x : frontier)
+      for (int y : ring_of(m, x))
+        if (parent[y] < 0 && on_top(y) && y != u && y != v) parent[y] = x, next.push_back(y);
+    frontier = next;
+  }
+  ASSERT_GE(parent[w1], 0);
+  std::vector<int> closing;
+  for (int x = w1; x != w2; x = parent[x]) closing.push_back(x);
+  closing.push_back(w2);
+  std::reverse(closing.begin(), closing.end());
+
+  Sorting s;
+  s.triangle_patch.assign(m.triangles.size(), 2);
+  s.patches.resize(3);
+  s.patches[0].kind = PatchKind::kCaptive;  // the bottom
+  s.patches[1].kind = PatchKind::kEdge;     // the top, facing it
+  s.patches[2].kind = PatchKind::kEdge;     // the sides
+  std::vector<int> bottom_vertices;
+  for (std::size_t f = 0; f < m.triangles.size(); ++f) {
+    int below = 0, above = 0;
+    for (int x : m.triangles[f]) below += m.vertices[x][2] == 0, above += on_top(x);
+    const int p = below == 3 ? 0 : above == 3 ? 1 : 2;
+    s.triangle_patch[f] = p;
+    s.patches[p].triangles.push_back(static_cast<int>(f));
+    if (p == 0)
+      for (int x : m.triangles[f]) bottom_vertices.push_back(x);
+  }
+  std::sort(bottom_vertices.begin(), bottom_vertices.end());
+  bottom_vertices.erase(std::unique(bottom_vertices.begin(), bottom_vertices.end()),
+                        bottom_vertices.end());
+  // Three prisms: a rail each on the bottom (apart), and the far ones on top.
+  const std::vector<std::vector<int>> far = {{w1, u}, {v, w2}, closing};
+  for (int q = 0; q < 3; ++q) {
+    PrimaryPrism prism;
+    prism.rails = {2 * q, 2 * q + 1};
+    s.primary_prisms.push_back(prism);
+    s.rails.push_back({q, {bottom_vertices[3 * q]}, false});
+    s.rails.push_back({q, far[q], false});
+    s.patches[0].rails.push_back(2 * q);
+    s.patches[0].prisms.push_back(q);
+  }
+  // Stand-in 33-tets: a bottom triangle each, their apex inside the top.
+  TetMesh tets;
+  for (int f : s.patches[0].triangles) {
+    const Tri& t = m.triangles[f];
+    tets.tets.push_back({u, t[0], t[1], t[2]});
+    tets.neighbours.push_back({-1, 0, 0, 0});
+    s.labels.push_back(kLabel33);
+  }
+  const auto gaps = captive_patch_rail_gaps(m, tets, s);
+  ASSERT_EQ(gaps.size(), 1u);  // w1 and w2 are joined through the third prism
+  EXPECT_EQ(gaps[0], (std::vector<int>{std::min(u, v), std::max(u, v)}));
+
+  RepairOptions options;
+  std::map<std::string, int> applied;
+  SurfaceMesh out = plan_and_apply_repairs(m, tets, s, features, options, applied);
+  EXPECT_EQ(applied["collapse_captive_patch_gaps"], 1);
+  int top_after = 0;
+  for (const Vec3& p : out.vertices) top_after += p[2] == 3;
+  EXPECT_EQ(top_after, top_vertices() - 1);  // u and v are one vertex now
+  ValidateInfo info;
+  ASSERT_TRUE(validate_surface(out, {}, &info).ok());
+  EXPECT_NEAR(info.volume, 27.0, 1e-9);  // a collapse within the flat top moves nothing
+
+  // Switched off, nothing on top changes.
+  options.close_captive_gaps = false;
+  applied.clear();
+  features = dihedral_feature_edges(m, 30);  // the first plan renumbered them to its output
+  out = plan_and_apply_repairs(m, tets, s, features, options, applied);
+  EXPECT_EQ(applied.count("collapse_captive_patch_gaps"), 0u);
+  top_after = 0;
+  for (const Vec3& p : out.vertices) top_after += p[2] == 3;
+  EXPECT_EQ(top_after, top_vertices());
+  // Rails that already meet leave no gap; nor does a patch that is not captive.
+  s.rails[3].vertices = {u, w2};
+  EXPECT_TRUE(captive_patch_rail_gaps(m, tets, s).empty());
+  s.rails[3].vertices = {v, w2};
+  s.patches[0].kind = PatchKind::kExtrusion;
+  EXPECT_TRUE(captive_patch_rail_gaps(m, tets, s).empty());
+}
+
 // A triangular bipyramid: equator A, B, C on the unit circle, poles at ±h.
 SurfaceMesh bipyramid(double h) {
   SurfaceMesh m;
