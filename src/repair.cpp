@@ -209,6 +209,105 @@ std::vector<std::pair<int, int>> kissing_rail_edges(const SurfaceMesh& surface, 
   return out;
 }
 
+namespace {
+
+// Gaps between loose rail ends: from each end, the nearest end of another
+// prism (breadth first over surface edges, ties to the lower index), then
+// the shortest gaps first, each end in one gap only, so that a rail's far
+// end is not a second gap of its near one.
+class GapSearch {
+ public:
+  explicit GapSearch(const SurfaceMesh& surface)
+      : ring_(surface.vertices.size()),
+        hops_(surface.vertices.size(), -1),
+        parent_(surface.vertices.size(), -1) {
+    for (const Tri& t : surface.triangles)
+      for (int k = 0; k < 3; ++k) ring_[t[k]].push_back(t[(k + 1) % 3]);
+    for (auto& r : ring_) std::sort(r.begin(), r.end());
+  }
+
+  // `end_prism[v]`: the prism of loose end v, else -1. A path steps onto a
+  // vertex that is `passable` or a loose end, and goes on only from a
+  // passable one. Appends to `gaps` the paths (end, …, end) of at most
+  // `max_hops` edges whose ends are not `taken` yet, and takes them.
+  void match(const std::vector<int>& loose, const std::vector<int>& end_prism,
+             const std::vector<char>& passable, int max_hops, std::set<int>& taken,
+             std::vector<std::vector<int>>& gaps) {
+    std::vector<std::vector<int>> found_paths;
+    for (int u : loose) {
+      std::vector<int> visited{u}, frontier{u};
+      hops_[u] = 0;
+      int found = -1;
+      for (int h = 1; h <= max_hops && found < 0 && !frontier.empty(); ++h) {
+        std::vector<int> next;
+        for (int x : frontier)
+          for (int y : ring_[x]) {
+            if (hops_[y] >= 0 || (!passable[y] && end_prism[y] < 0)) continue;
+            hops_[y] = h;
+            parent_[y] = x;
+            visited.push_back(y);
+            if (passable[y]) next.push_back(y);
+            if (end_prism[y] >= 0 && end_prism[y] != end_prism[u] && (found < 0 || y < found))
+              found = y;
+          }
+        frontier = std::move(next);
+      }
+      if (found >= 0) {
+        std::vector<int> path;
+        for (int x = found; x != u; x = parent_[x]) path.push_back(x);
+        path.push_back(u);
+        std::reverse(path.begin(), path.end());
+        found_paths.push_back(std::move(path));
+      }
+      for (int x : visited) hops_[x] = parent_[x] = -1;
+    }
+    std::sort(found_paths.begin(), found_paths.end(), [](const auto& a, const auto& b) {
+      return a.size() != b.size() ? a.size() < b.size() : a < b;
+    });
+    for (auto& path : found_paths) {
+      const int u = path.front(), v = path.back();
+      if (taken.count(u) || taken.count(v)) continue;
+      taken.insert(u);
+      taken.insert(v);
+      gaps.push_back(std::move(path));
+    }
+  }
+
+ private:
+  std::vector<std::vector<int>> ring_;
+  std::vector<int> hops_, parent_;
+};
+
+}  // namespace
+
+std::vector<std::vector<int>> rail_end_gaps(const SurfaceMesh& surface, const Sorting& s,
+                                            int max_hops) {
+  const std::size_t nv = surface.vertices.size();
+  // Per vertex: the prism of its rails, -2 when rails of several prisms pass.
+  std::vector<int> rail_prism(nv, -1);
+  for (const Rail& rail : s.rails)
+    for (int v : rail.vertices)
+      if (v >= 0 && static_cast<std::size_t>(v) < nv)
+        rail_prism[v] = rail_prism[v] == -1 || rail_prism[v] == rail.prism ? rail.prism : -2;
+  std::vector<int> end_prism(nv, -1), loose;
+  for (const Rail& rail : s.rails) {
+    if (rail.closed || rail.vertices.empty()) continue;
+    for (int v : {rail.vertices.front(), rail.vertices.back()})
+      if (v >= 0 && static_cast<std::size_t>(v) < nv && rail_prism[v] >= 0) {
+        end_prism[v] = rail.prism;
+        loose.push_back(v);
+      }
+  }
+  std::sort(loose.begin(), loose.end());
+  loose.erase(std::unique(loose.begin(), loose.end()), loose.end());
+  std::vector<char> off_rails(nv, 0);
+  for (std::size_t v = 0; v < nv; ++v) off_rails[v] = rail_prism[v] == -1;
+  std::set<int> taken;
+  std::vector<std::vector<int>> gaps;
+  GapSearch(surface).match(loose, end_prism, off_rails, max_hops, taken, gaps);
+  return gaps;
+}
+
 std::vector<std::vector<int>> captive_patch_rail_gaps(const SurfaceMesh& surface,
                                                      const TetMesh& tets, const Sorting& s,
                                                      int max_hops) {
@@ -238,13 +337,11 @@ std::vector<std::vector<int>> captive_patch_rail_gaps(const SurfaceMesh& surface
         ++apexes[it->second][vertex_patch[apex]];
     }
   }
-  std::vector<std::vector<int>> ring(nv);
-  for (const Tri& t : surface.triangles)
-    for (int k = 0; k < 3; ++k) ring[t[k]].push_back(t[(k + 1) % 3]);
-  for (auto& r : ring) std::sort(r.begin(), r.end());
   std::vector<std::vector<int>> gaps;
   std::set<int> taken;  // rail ends already in a gap
-  std::vector<int> end_prism(nv, -1), hops(nv, -1), parent(nv, -1), on_facing(nv, 0);
+  std::vector<int> end_prism(nv, -1);
+  std::vector<char> on_facing(nv, 0);
+  GapSearch gap_search(surface);
   for (const auto& [captive, facing_counts] : apexes) {
     // The facing patch holds most of the apexes.
     int facing = -1, best = 0, total = 0;
@@ -286,48 +383,7 @@ std::vector<std::vector<int>> captive_patch_rail_gaps(const SurfaceMesh& surface
       }
     std::sort(loose.begin(), loose.end());
     loose.erase(std::unique(loose.begin(), loose.end()), loose.end());
-    // From each loose end, the nearest loose end of another prism through
-    // the facing patch (breadth first, ties to the lower index); then the
-    // shortest gaps first, each end in one gap only (a rail's far end is not
-    // a second gap of the near one).
-    std::vector<std::vector<int>> found_paths;
-    for (int u : loose) {
-      std::vector<int> visited{u}, frontier{u};
-      hops[u] = 0;
-      int found = -1;
-      for (int h = 1; h <= max_hops && found < 0 && !frontier.empty(); ++h) {
-        std::vector<int> next;
-        for (int x : frontier)
-          for (int y : ring[x])
-            if (hops[y] < 0 && on_facing[y]) {
-              hops[y] = h;
-              parent[y] = x;
-              visited.push_back(y);
-              next.push_back(y);
-              if (end_prism[y] >= 0 && end_prism[y] != end_prism[u] && (found < 0 || y < found))
-                found = y;
-            }
-        frontier = std::move(next);
-      }
-      if (found >= 0) {
-        std::vector<int> path;
-        for (int x = found; x != u; x = parent[x]) path.push_back(x);
-        path.push_back(u);
-        std::reverse(path.begin(), path.end());
-        found_paths.push_back(std::move(path));
-      }
-      for (int x : visited) hops[x] = parent[x] = -1;
-    }
-    std::sort(found_paths.begin(), found_paths.end(), [](const auto& a, const auto& b) {
-      return a.size() != b.size() ? a.size() < b.size() : a < b;
-    });
-    for (auto& path : found_paths) {
-      const int u = path.front(), v = path.back();
-      if (taken.count(u) || taken.count(v)) continue;
-      taken.insert(u);
-      taken.insert(v);
-      gaps.push_back(std::move(path));
-    }
+    gap_search.match(loose, end_prism, on_facing, max_hops, taken, gaps);
     for (int v : loose) end_prism[v] = -1;
   }
   return gaps;
@@ -526,18 +582,18 @@ SurfaceMesh plan_and_apply_repairs(const SurfaceMesh& surface, const TetMesh& te
   // end one or a few edges apart: the inner vertices of the gap collapse
   // along it (one per gap and round: the editor locks what it touched), and
   // a gap of one edge collapses that edge.
-  const std::vector<std::vector<int>> gaps =
-      options.close_captive_gaps ? captive_patch_rail_gaps(surface, tets, s)
-                                 : std::vector<std::vector<int>>{};
-  for (const std::vector<int>& gap : gaps) {
+  auto close_gap = [&](const std::vector<int>& gap) {
     bool done = false;
     for (std::size_t i = 1; i + 1 < gap.size() && !done; ++i)
       done = editor.collapse(gap[i], gap[i - 1]) || editor.collapse(gap[i], gap[i + 1]);
     const std::size_t n = gap.size();
     if (!done && n >= 2)
       done = editor.collapse(gap[0], gap[1]) || editor.collapse(gap[n - 1], gap[n - 2]);
-    count("collapse_captive_patch_gaps", done);
-  }
+    return done;
+  };
+  if (options.close_captive_gaps)
+    for (const std::vector<int>& gap : captive_patch_rail_gaps(surface, tets, s))
+      count("collapse_captive_patch_gaps", close_gap(gap));
   // 4.2.11 and 4.2.12: a larger captive patch lies between rails of two
   // prisms that the surface is too coarse to hold apart (they interleave, one
   // side of the pair is missing): splitting its edges, longest first, gives
@@ -825,6 +881,7 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     sorting.degeneracies["convex_feature_edges_without_12_tet"] = static_cast<int>(
         convex_feature_edges_without_12_tet(surface, *tets, sorting, options.feature_angle_degrees)
             .size());
+    sorting.degeneracies["rail_end_gaps"] = static_cast<int>(rail_end_gaps(surface, sorting).size());
     const auto t3 = Clock::now();
     auto& steps = info.repair_step_seconds;
     const double sort_seconds = seconds(t2, t2b) + seconds(t2c, t3);

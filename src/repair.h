@@ -123,6 +123,16 @@ std::vector<std::pair<int, int>> tet64_corners_beside_concave_nodes(const Surfac
 std::vector<std::pair<int, int>> kissing_rail_edges(const SurfaceMesh& surface, const TetMesh& tets,
                                                     const Sorting& sorting);
 
+// The rail ends on no rail of another prism (loose ends) that lie at most
+// `max_hops` surface edges from a loose end of another prism, through
+// vertices on no rail: rails that stop short of each other, so that the
+// surface between them is one patch where it should be two. The generated
+// parts have none (their rails meet, or end alone at 34-tets); the CAD
+// exports have many (reported as degeneracies.rail_end_gaps). Returns the
+// paths (end, …, end), shortest first, each end in one gap only.
+std::vector<std::vector<int>> rail_end_gaps(const SurfaceMesh& surface, const Sorting& sorting,
+                                            int max_hops = 2);
+
 // Paper 4.2.11: a captive patch is one side of an extrusion pair whose other
 // side is missing: the 33-tets on it mostly reach into one other patch, the
 // facing one, where its prisms' far-side rails end short of each other, so

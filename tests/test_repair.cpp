@@ -524,6 +524,48 @@ TEST(RepairCaptiveGaps, FarSideRailsOneEdgeApartCollapse) {
   EXPECT_TRUE(captive_patch_rail_gaps(m, tets, s).empty());
 }
 
+// Rails of two prisms that stop one edge short of each other leave a gap;
+// rails that meet, rails of one prism, and ends with a third prism's rail
+// between them do not.
+TEST(RailEndGaps, LooseEndsOfTwoPrismsOneEdgeApart) {
+  SurfaceMesh m = small_box();
+  auto [u, v] = top_interior_edge(m);
+  ASSERT_GE(u, 0);
+  const std::vector<int> ru = ring_of(m, u), rv = ring_of(m, v);
+  int w1 = -1, w2 = -1;
+  for (int x : ru)
+    if (x != v && !std::count(rv.begin(), rv.end(), x)) w1 = x;
+  for (int x : rv)
+    if (x != u && x != w1 && !std::count(ru.begin(), ru.end(), x)) w2 = x;
+  ASSERT_GE(w1, 0);
+  ASSERT_GE(w2, 0);
+  Sorting s;
+  s.rails.push_back({0, {w1, u}, false});
+  s.rails.push_back({1, {v, w2}, false});
+  auto gaps = rail_end_gaps(m, s, 1);
+  ASSERT_EQ(gaps.size(), 1u);
+  EXPECT_EQ(gaps[0], (std::vector<int>{std::min(u, v), std::max(u, v)}));
+  // Two hops also join the far ends w1 and w2, through a vertex on no rail:
+  // shortest first.
+  gaps = rail_end_gaps(m, s, 2);
+  ASSERT_EQ(gaps.size(), 2u);
+  EXPECT_EQ(gaps[0].size(), 2u);
+  ASSERT_EQ(gaps[1].size(), 3u);
+  EXPECT_EQ(std::min(gaps[1].front(), gaps[1].back()), std::min(w1, w2));
+  EXPECT_EQ(std::max(gaps[1].front(), gaps[1].back()), std::max(w1, w2));
+  EXPECT_TRUE(rail_end_gaps(m, s, 0).empty());  // no hop allowed
+  // One prism: its own rails' ends are no gap.
+  s.rails[1].prism = 0;
+  EXPECT_TRUE(rail_end_gaps(m, s).empty());
+  // Rails that meet at u.
+  s.rails[1] = {1, {u, w2}, false};
+  EXPECT_TRUE(rail_end_gaps(m, s, 1).empty());
+  // A closed rail has no ends.
+  s.rails[1] = {1, {v, w2}, false};
+  s.rails[0].closed = true;
+  EXPECT_TRUE(rail_end_gaps(m, s, 1).empty());
+}
+
 // A triangular bipyramid: equator A, B, C on the unit circle, poles at ±h.
 SurfaceMesh bipyramid(double h) {
   SurfaceMesh m;
