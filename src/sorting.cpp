@@ -122,6 +122,7 @@ class Sorter {
     label_tets();
     find_prisms();
     partition_patches();
+    if (options_.drop_surface_slivers && drop_surface_slivers()) partition_patches();
     find_shared_rails();
     classify_patches();
     find_secondary_prisms();
@@ -407,6 +408,62 @@ class Sorter {
           add_rail(std::move(chain), closed);
         }
     }
+  }
+
+  // A primary prism is a stack of 54-tets and the 34-tets that end it. A
+  // component of 34-tets alone ends no stack; when its exposed edges also
+  // all lie inside one patch (both sides the same patch), its rail divides
+  // nothing either: it is a sliver lying on a smooth stretch of surface (the
+  // CAD exports' blends have hundreds), inside the extrusion or secondary
+  // prism around it, like the 33-, 44- and 12-tets there. Such components
+  // are dropped from the prisms with their rails; the patches stay the same.
+  // Returns whether any was dropped (the patches are then partitioned again,
+  // for the renumbered rails).
+  bool drop_surface_slivers() {
+    std::vector<char> sliver(out_.primary_prisms.size(), 0);
+    bool any = false;
+    for (std::size_t p = 0; p < out_.primary_prisms.size(); ++p) {
+      const PrimaryPrism& prism = out_.primary_prisms[p];
+      if (prism.tets_34 != static_cast<int>(prism.tets.size()) || prism.rails.empty()) continue;
+      bool inside = true;
+      for (int r : prism.rails)
+        for (const auto& [a, b] : rail_edges(out_.rails[r])) {
+          auto it = edge_faces_.find(edge_key(a, b));
+          inside &= it != edge_faces_.end() && it->second[1] >= 0 &&
+                    out_.triangle_patch[it->second[0]] == out_.triangle_patch[it->second[1]];
+        }
+      if (!inside) continue;
+      sliver[p] = 1;
+      any = true;
+      ++out_.surface_slivers;
+    }
+    if (!any) return false;
+    std::vector<int> prism_index(out_.primary_prisms.size(), -1);
+    std::vector<PrimaryPrism> prisms;
+    for (std::size_t p = 0; p < out_.primary_prisms.size(); ++p)
+      if (!sliver[p]) {
+        prism_index[p] = static_cast<int>(prisms.size());
+        prisms.push_back(std::move(out_.primary_prisms[p]));
+      }
+    for (int& p : out_.tet_prism)
+      if (p >= 0) p = prism_index[p];
+    std::vector<int> rail_index(out_.rails.size(), -1);
+    std::vector<Rail> rails;
+    for (std::size_t r = 0; r < out_.rails.size(); ++r) {
+      const int p = prism_index[out_.rails[r].prism];
+      if (p < 0) continue;
+      rail_index[r] = static_cast<int>(rails.size());
+      rails.push_back(std::move(out_.rails[r]));
+      rails.back().prism = p;
+    }
+    for (PrimaryPrism& prism : prisms)
+      for (int& r : prism.rails) r = rail_index[r];
+    out_.primary_prisms = std::move(prisms);
+    out_.rails = std::move(rails);
+    out_.patches.clear();
+    rail_edges_.clear();
+    inner_rail_edges_ = 0;
+    return true;
   }
 
   // Step 4.2.9: patches = triangles connected across edges that are on no rail.

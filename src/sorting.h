@@ -114,6 +114,9 @@ struct Sorting {
   // Components of 54/34-tets joined through any face, side walls included:
   // stacks that touch side by side count once here (DESIGN.md §3's figure).
   int prism_face_components = 0;
+  // Components of 34-tets alone (no 54-tet) whose exposed edges all lie inside
+  // one patch: slivers on the surface, not prisms (see Sorter::drop_surface_slivers).
+  int surface_slivers = 0;
   // Blocks of paper §4: every tet is in one block (or -1 where the sorting is unclear).
   std::vector<int> tet_block;
   std::vector<BlockKind> block_kinds;
@@ -128,6 +131,9 @@ struct SortingOptions {
   // (generated parts: 0.24 and up). Without it, a rim whose prisms broke
   // merged the wrench into one patch "paired" with one triangle.
   double min_pair_area_ratio = 0.1;
+  // Components of 34-tets alone whose rails run inside one patch are not
+  // prisms (Sorting::surface_slivers); false keeps them as prisms.
+  bool drop_surface_slivers = true;
 };
 
 // The edges (a < b) of a rail in rail order; a closed rail's last vertex joins

@@ -1,6 +1,7 @@
 // Stage 5 tests on surfaces the tests build: labels, prisms, rails, patches, pairs.
 #include <gtest/gtest.h>
 
+#include <map>
 #include <set>
 
 #include "geometry.h"
@@ -238,6 +239,64 @@ TEST(SortingBonded, StripBetweenPrismsSharingARailIsAnEdgePatch) {
   // The strips are the only place the rule applies: the clean box has none.
   Analysis box = analyze_or_die(box_surface(100, 60, 40, 2.0));
   for (const Patch& patch : box.sorting.patches) EXPECT_FALSE(patch.between_bonded_prisms);
+}
+
+// A coarse tube (8 vertices a ring inside) fills its curved walls with lone
+// 34-tets. Those whose exposed edges all lie inside one patch are slivers,
+// not prisms: dropping them leaves the patches exactly as they were, and
+// every prism left has a 54-tet or a rail on a patch boundary.
+TEST(SortingSlivers, Lone34TetsInsideAPatchAreNoPrisms) {
+  PipelineOptions options;
+  options.repair.enabled = false;
+  auto a = analyze_surface(tube_surface(1.0, 2.0, 3.0, 1.0, 1, 0.2), options);
+  ASSERT_TRUE(a.ok()) << a.status().message();
+  const SurfaceMesh mapped = apply_forward(a.value().phi, a.value().surface);
+  SortingOptions keep;
+  keep.drop_surface_slivers = false;
+  const Sorting with = sort_tets(a.value().tets, mapped);
+  const Sorting without = sort_tets(a.value().tets, mapped, keep);
+  EXPECT_GT(with.surface_slivers, 0);
+  EXPECT_EQ(without.surface_slivers, 0);
+  EXPECT_EQ(with.primary_prisms.size() + with.surface_slivers, without.primary_prisms.size());
+  EXPECT_LT(with.degeneracies.at("prisms_under_3_tets"),
+            without.degeneracies.at("prisms_under_3_tets"));
+  // The same patches, of the same kinds.
+  EXPECT_EQ(with.triangle_patch, without.triangle_patch);
+  ASSERT_EQ(with.patches.size(), without.patches.size());
+  for (std::size_t p = 0; p < with.patches.size(); ++p)
+    EXPECT_EQ(with.patches[p].kind, without.patches[p].kind) << "patch " << p;
+  EXPECT_EQ(with.extrusion_pairs.size(), without.extrusion_pairs.size());
+  // No prism left is a sliver; rails point at their own prisms.
+  std::set<std::uint64_t> inside;  // surface edges with one patch on both sides
+  std::map<std::uint64_t, std::vector<int>> edge_patches;
+  for (std::size_t f = 0; f < a.value().surface.triangles.size(); ++f) {
+    const Tri& t = a.value().surface.triangles[f];
+    for (int k = 0; k < 3; ++k)
+      edge_patches[edge_key(t[k], t[(k + 1) % 3])].push_back(with.triangle_patch[f]);
+  }
+  for (const auto& [key, ps] : edge_patches)
+    if (ps.size() == 2 && ps[0] == ps[1]) inside.insert(key);
+  for (std::size_t p = 0; p < with.primary_prisms.size(); ++p) {
+    const PrimaryPrism& prism = with.primary_prisms[p];
+    bool all_34 = prism.tets_34 == static_cast<int>(prism.tets.size()), all_inside = true;
+    for (int r : prism.rails) {
+      EXPECT_EQ(with.rails[r].prism, static_cast<int>(p));
+      for (const auto& [x, y] : rail_edges(with.rails[r])) all_inside &= inside.count(edge_key(x, y)) > 0;
+    }
+    EXPECT_FALSE(all_34 && all_inside && !prism.rails.empty()) << "prism " << p;
+    for (int t : prism.tets) EXPECT_EQ(with.tet_prism[t], static_cast<int>(p));
+  }
+  // The slivers' tets join the blocks around them (a captive patch has none:
+  // then a face neighbour's, as for any tet walled in).
+  int freed = 0;
+  for (std::size_t t = 0; t < with.tet_prism.size(); ++t)
+    if (with.tet_prism[t] < 0 && without.tet_prism[t] >= 0) {
+      ++freed;
+      EXPECT_EQ(with.labels[t], kLabel34);
+      EXPECT_GE(with.tet_block[t], 0);
+    }
+  EXPECT_GE(freed, with.surface_slivers);
+  EXPECT_EQ(with.degeneracies.at("unassigned_tets"), without.degeneracies.at("unassigned_tets"));
 }
 
 }  // namespace
