@@ -48,7 +48,7 @@ nlohmann::json make_report(const Analysis& a) {
   }
   prisms["chains"] = chains;
   prisms["face_components"] = s.prism_face_components;
-  prisms["surface_slivers"] = s.surface_slivers;
+  prisms["lone_34_components"] = s.lone_34_components;
   prisms["under_3_tets"] = under3;
   r["prisms"] = prisms;
   r["rails"] = s.rails.size();

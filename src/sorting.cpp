@@ -121,8 +121,8 @@ class Sorter {
   Sorting run() {
     label_tets();
     find_prisms();
+    if (options_.drop_lone_34_tets) drop_lone_34_tets();
     partition_patches();
-    if (options_.drop_surface_slivers && drop_surface_slivers()) partition_patches();
     find_shared_rails();
     classify_patches();
     find_secondary_prisms();
@@ -411,37 +411,27 @@ class Sorter {
   }
 
   // A primary prism is a stack of 54-tets and the 34-tets that end it. A
-  // component of 34-tets alone ends no stack; when its exposed edges also
-  // all lie inside one patch (both sides the same patch), its rail divides
-  // nothing either: it is a sliver lying on a smooth stretch of surface (the
-  // CAD exports' blends have hundreds), inside the extrusion or secondary
-  // prism around it, like the 33-, 44- and 12-tets there. Such components
-  // are dropped from the prisms with their rails; the patches stay the same.
-  // Returns whether any was dropped (the patches are then partitioned again,
-  // for the renumbered rails).
-  bool drop_surface_slivers() {
-    std::vector<char> sliver(out_.primary_prisms.size(), 0);
+  // component of 34-tets alone is no stack: on the CAD exports' blends it is
+  // a tet lying along the surface, its three exposed edges a path a–b–c–d
+  // (one "rail") inside a patch or between two fragments of one. It joins
+  // the extrusion or secondary prism around it, like the 33-, 44- and 12-tets
+  // there, and its edges stop cutting the surface. Returns whether any was
+  // dropped from the prisms (with their rails, renumbered).
+  bool drop_lone_34_tets() {
+    std::vector<char> lone(out_.primary_prisms.size(), 0);
     bool any = false;
     for (std::size_t p = 0; p < out_.primary_prisms.size(); ++p) {
       const PrimaryPrism& prism = out_.primary_prisms[p];
-      if (prism.tets_34 != static_cast<int>(prism.tets.size()) || prism.rails.empty()) continue;
-      bool inside = true;
-      for (int r : prism.rails)
-        for (const auto& [a, b] : rail_edges(out_.rails[r])) {
-          auto it = edge_faces_.find(edge_key(a, b));
-          inside &= it != edge_faces_.end() && it->second[1] >= 0 &&
-                    out_.triangle_patch[it->second[0]] == out_.triangle_patch[it->second[1]];
-        }
-      if (!inside) continue;
-      sliver[p] = 1;
+      if (prism.tets_34 != static_cast<int>(prism.tets.size())) continue;
+      lone[p] = 1;
       any = true;
-      ++out_.surface_slivers;
+      ++out_.lone_34_components;
     }
     if (!any) return false;
     std::vector<int> prism_index(out_.primary_prisms.size(), -1);
     std::vector<PrimaryPrism> prisms;
     for (std::size_t p = 0; p < out_.primary_prisms.size(); ++p)
-      if (!sliver[p]) {
+      if (!lone[p]) {
         prism_index[p] = static_cast<int>(prisms.size());
         prisms.push_back(std::move(out_.primary_prisms[p]));
       }
@@ -460,9 +450,6 @@ class Sorter {
       for (int& r : prism.rails) r = rail_index[r];
     out_.primary_prisms = std::move(prisms);
     out_.rails = std::move(rails);
-    out_.patches.clear();
-    rail_edges_.clear();
-    inner_rail_edges_ = 0;
     return true;
   }
 
@@ -531,17 +518,26 @@ class Sorter {
 
   // A patch lying between a rail of each of two bonded prisms: its rail
   // edges are mostly on one of the two only (a patch beside two rails that
-  // run together has most of its rail edges on both).
+  // run together has most of its rail edges on both), and it is a strip,
+  // narrow beside its outline (SortingOptions::max_strip_triangles_per_edge).
   bool bonded_strip(const Patch& patch, const std::map<int, int>& rails_per_prism) const {
     if (bonded_prisms_.empty()) return false;
-    std::vector<std::uint64_t> boundary;
+    std::vector<std::uint64_t> boundary, outline;
     for (int f : patch.triangles) {
       const Tri& t = surface_.triangles[f];
       for (int k = 0; k < 3; ++k) {
         std::uint64_t key = edge_key(t[k], t[(k + 1) % 3]);
-        if (rail_edges_.count(key)) boundary.push_back(key);
+        if (!rail_edges_.count(key)) continue;
+        boundary.push_back(key);
+        auto it = edge_faces_.find(key);
+        if (it != edge_faces_.end() && it->second[1] >= 0 &&
+            out_.triangle_patch[it->second[0]] != out_.triangle_patch[it->second[1]])
+          outline.push_back(key);
       }
     }
+    if (static_cast<double>(patch.triangles.size()) >
+        options_.max_strip_triangles_per_edge * static_cast<double>(outline.size()))
+      return false;
     std::sort(boundary.begin(), boundary.end());
     boundary.erase(std::unique(boundary.begin(), boundary.end()), boundary.end());
     for (auto i = rails_per_prism.begin(); i != rails_per_prism.end(); ++i)

@@ -114,9 +114,9 @@ struct Sorting {
   // Components of 54/34-tets joined through any face, side walls included:
   // stacks that touch side by side count once here (DESIGN.md §3's figure).
   int prism_face_components = 0;
-  // Components of 34-tets alone (no 54-tet) whose exposed edges all lie inside
-  // one patch: slivers on the surface, not prisms (see Sorter::drop_surface_slivers).
-  int surface_slivers = 0;
+  // Components of 34-tets alone, without a 54-tet: no stack, so no prism
+  // (SortingOptions::drop_lone_34_tets); their tets join the blocks around them.
+  int lone_34_components = 0;
   // Blocks of paper §4: every tet is in one block (or -1 where the sorting is unclear).
   std::vector<int> tet_block;
   std::vector<BlockKind> block_kinds;
@@ -131,9 +131,14 @@ struct SortingOptions {
   // (generated parts: 0.24 and up). Without it, a rim whose prisms broke
   // merged the wrench into one patch "paired" with one triangle.
   double min_pair_area_ratio = 0.1;
-  // Components of 34-tets alone whose rails run inside one patch are not
-  // prisms (Sorting::surface_slivers); false keeps them as prisms.
-  bool drop_surface_slivers = true;
+  // Components of 34-tets alone are not prisms (Sorting::lone_34_components);
+  // false counts them as prisms of one or two tets, as DESIGN.md §3 did.
+  bool drop_lone_34_tets = true;
+  // An unpaired patch between two bonded prisms is their edge patch only when
+  // it is a strip: at most this many triangles per edge of its outline (the
+  // corpus's strips have 0.3–5.9; wrench's whole surface, one patch around 3
+  // rail edges, had 8,800).
+  double max_strip_triangles_per_edge = 16;
 };
 
 // The edges (a < b) of a rail in rail order; a closed rail's last vertex joins

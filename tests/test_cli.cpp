@@ -63,7 +63,7 @@ TEST_F(Cli, AnalyzeBoxWritesReportAndStages) {
   EXPECT_EQ(j["prisms"]["primary"], 12);
   EXPECT_EQ(j["prisms"]["regular"], 4);
   EXPECT_EQ(j["prisms"]["degenerate"], 8);
-  EXPECT_EQ(j["prisms"]["surface_slivers"], 0);  // the box's 34-tets all end prisms
+  EXPECT_EQ(j["prisms"]["lone_34_components"], 0);  // the box's 34-tets all end prisms
   EXPECT_EQ(j["degeneracies"]["rail_end_gaps"], 0);
   EXPECT_EQ(j["patches"]["total"], 14);
   EXPECT_EQ(j["patches"]["extrusion"], 2);

@@ -236,67 +236,80 @@ TEST(SortingBonded, StripBetweenPrismsSharingARailIsAnEdgePatch) {
     EXPECT_GE(shared, 3) << "the two prisms share no rail";
   }
   EXPECT_GE(bonded, 1);
+  // Only a strip: asked for narrower ones than these, the sorting calls them captive.
+  SortingOptions narrow;
+  narrow.max_strip_triangles_per_edge = 0.1;
+  const Sorting n = sort_tets(a->tets, apply_forward(a->phi, a->surface), narrow);
+  int strips = 0, captive = 0;
+  for (const Patch& patch : n.patches) {
+    strips += patch.between_bonded_prisms;
+    captive += patch.kind == PatchKind::kCaptive;
+  }
+  EXPECT_EQ(strips, 0);
+  EXPECT_GE(captive, bonded);
   // The strips are the only place the rule applies: the clean box has none.
   Analysis box = analyze_or_die(box_surface(100, 60, 40, 2.0));
   for (const Patch& patch : box.sorting.patches) EXPECT_FALSE(patch.between_bonded_prisms);
 }
 
 // A coarse tube (8 vertices a ring inside) fills its curved walls with lone
-// 34-tets. Those whose exposed edges all lie inside one patch are slivers,
-// not prisms: dropping them leaves the patches exactly as they were, and
-// every prism left has a 54-tet or a rail on a patch boundary.
-TEST(SortingSlivers, Lone34TetsInsideAPatchAreNoPrisms) {
+// 34-tets. A component of 34-tets without a 54-tet is no stack, so no prism:
+// its tets join the blocks around them and its edges stop cutting the
+// surface, so every patch of the sorting that keeps them lies inside one
+// patch of the sorting that does not.
+TEST(SortingLone34, ComponentsWithoutA54TetAreNoPrisms) {
   PipelineOptions options;
   options.repair.enabled = false;
   auto a = analyze_surface(tube_surface(1.0, 2.0, 3.0, 1.0, 1, 0.2), options);
   ASSERT_TRUE(a.ok()) << a.status().message();
   const SurfaceMesh mapped = apply_forward(a.value().phi, a.value().surface);
   SortingOptions keep;
-  keep.drop_surface_slivers = false;
+  keep.drop_lone_34_tets = false;
   const Sorting with = sort_tets(a.value().tets, mapped);
   const Sorting without = sort_tets(a.value().tets, mapped, keep);
-  EXPECT_GT(with.surface_slivers, 0);
-  EXPECT_EQ(without.surface_slivers, 0);
-  EXPECT_EQ(with.primary_prisms.size() + with.surface_slivers, without.primary_prisms.size());
+  EXPECT_GT(with.lone_34_components, 0);
+  EXPECT_EQ(without.lone_34_components, 0);
+  EXPECT_EQ(with.primary_prisms.size() + with.lone_34_components, without.primary_prisms.size());
   EXPECT_LT(with.degeneracies.at("prisms_under_3_tets"),
             without.degeneracies.at("prisms_under_3_tets"));
-  // The same patches, of the same kinds.
-  EXPECT_EQ(with.triangle_patch, without.triangle_patch);
-  ASSERT_EQ(with.patches.size(), without.patches.size());
-  for (std::size_t p = 0; p < with.patches.size(); ++p)
-    EXPECT_EQ(with.patches[p].kind, without.patches[p].kind) << "patch " << p;
-  EXPECT_EQ(with.extrusion_pairs.size(), without.extrusion_pairs.size());
-  // No prism left is a sliver; rails point at their own prisms.
-  std::set<std::uint64_t> inside;  // surface edges with one patch on both sides
-  std::map<std::uint64_t, std::vector<int>> edge_patches;
-  for (std::size_t f = 0; f < a.value().surface.triangles.size(); ++f) {
-    const Tri& t = a.value().surface.triangles[f];
-    for (int k = 0; k < 3; ++k)
-      edge_patches[edge_key(t[k], t[(k + 1) % 3])].push_back(with.triangle_patch[f]);
+  // Coarser patches: each patch of `without` lies inside one of `with`.
+  std::vector<int> image(without.patches.size(), -1);
+  for (std::size_t f = 0; f < with.triangle_patch.size(); ++f) {
+    int& target = image[without.triangle_patch[f]];
+    if (target < 0) target = with.triangle_patch[f];
+    EXPECT_EQ(target, with.triangle_patch[f]) << "triangle " << f;
   }
-  for (const auto& [key, ps] : edge_patches)
-    if (ps.size() == 2 && ps[0] == ps[1]) inside.insert(key);
+  EXPECT_LE(with.patches.size(), without.patches.size());
+  // Every prism left has a 54-tet, and its rails and tets point back at it.
   for (std::size_t p = 0; p < with.primary_prisms.size(); ++p) {
     const PrimaryPrism& prism = with.primary_prisms[p];
-    bool all_34 = prism.tets_34 == static_cast<int>(prism.tets.size()), all_inside = true;
-    for (int r : prism.rails) {
-      EXPECT_EQ(with.rails[r].prism, static_cast<int>(p));
-      for (const auto& [x, y] : rail_edges(with.rails[r])) all_inside &= inside.count(edge_key(x, y)) > 0;
-    }
-    EXPECT_FALSE(all_34 && all_inside && !prism.rails.empty()) << "prism " << p;
+    EXPECT_LT(prism.tets_34, static_cast<int>(prism.tets.size())) << "prism " << p;
+    for (int r : prism.rails) EXPECT_EQ(with.rails[r].prism, static_cast<int>(p));
     for (int t : prism.tets) EXPECT_EQ(with.tet_prism[t], static_cast<int>(p));
   }
-  // The slivers' tets join the blocks around them (a captive patch has none:
-  // then a face neighbour's, as for any tet walled in).
+  for (const Rail& rail : with.rails) EXPECT_GE(rail.prism, 0);
+  // The freed tets are 34-tets, in no prism's block. (This tube's "prisms" are
+  // all lone 34-tets: without them it has no prism and one captive patch,
+  // which is the truth about a wall 8 vertices round.)
   int freed = 0;
   for (std::size_t t = 0; t < with.tet_prism.size(); ++t)
     if (with.tet_prism[t] < 0 && without.tet_prism[t] >= 0) {
       ++freed;
       EXPECT_EQ(with.labels[t], kLabel34);
-      EXPECT_GE(with.tet_block[t], 0);
+      const int b = with.tet_block[t];
+      EXPECT_TRUE(b < 0 || with.block_kinds[b] != BlockKind::kPrimaryPrism);
     }
-  EXPECT_GE(freed, with.surface_slivers);
-  EXPECT_EQ(with.degeneracies.at("unassigned_tets"), without.degeneracies.at("unassigned_tets"));
+  EXPECT_GE(freed, with.lone_34_components);
+  // A finer tube has real (loop) prisms and no lone 34-tet: nothing changes.
+  auto fine = analyze_surface(tube_surface(1.0, 2.0, 3.0, 0.6, 1, 0.2), options);
+  ASSERT_TRUE(fine.ok()) << fine.status().message();
+  const SurfaceMesh fine_mapped = apply_forward(fine.value().phi, fine.value().surface);
+  const Sorting f1 = sort_tets(fine.value().tets, fine_mapped);
+  const Sorting f0 = sort_tets(fine.value().tets, fine_mapped, keep);
+  EXPECT_EQ(f1.lone_34_components, 0);
+  EXPECT_EQ(f1.primary_prisms.size(), f0.primary_prisms.size());
+  EXPECT_EQ(f1.triangle_patch, f0.triangle_patch);
+  EXPECT_EQ(f1.extrusion_pairs.size(), 1u);
 }
 
 }  // namespace
