@@ -138,9 +138,9 @@ std::vector<std::vector<int>> rail_end_gaps(const SurfaceMesh& surface, const So
 // facing one, where its prisms' far-side rails end short of each other, so
 // no rail loop cuts the partner out. Returns the surface paths (rail end,
 // …, rail end of another prism; at most `max_hops` edges, through the facing
-// patch) between those loose ends, nearest first from each end, each gap
-// once. Collapsing a gap's edges makes the rails meet. `tets` shares its
-// vertex numbering with `surface`.
+// patch) between those loose ends: the nearest one from each end, shortest
+// first, each end in one gap only. Collapsing a gap's edges makes the rails
+// meet. `tets` shares its vertex numbering with `surface`.
 std::vector<std::vector<int>> captive_patch_rail_gaps(const SurfaceMesh& surface,
                                                      const TetMesh& tets,
                                                      const Sorting& sorting, int max_hops = 3);

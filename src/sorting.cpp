@@ -415,19 +415,17 @@ class Sorter {
   // a tet lying along the surface, its three exposed edges a path a–b–c–d
   // (one "rail") inside a patch or between two fragments of one. It joins
   // the extrusion or secondary prism around it, like the 33-, 44- and 12-tets
-  // there, and its edges stop cutting the surface. Returns whether any was
-  // dropped from the prisms (with their rails, renumbered).
-  bool drop_lone_34_tets() {
+  // there, and its edges stop cutting the surface. Drops them from the
+  // prisms, with their rails; the rest are renumbered.
+  void drop_lone_34_tets() {
     std::vector<char> lone(out_.primary_prisms.size(), 0);
-    bool any = false;
     for (std::size_t p = 0; p < out_.primary_prisms.size(); ++p) {
       const PrimaryPrism& prism = out_.primary_prisms[p];
       if (prism.tets_34 != static_cast<int>(prism.tets.size())) continue;
       lone[p] = 1;
-      any = true;
       ++out_.lone_34_components;
     }
-    if (!any) return false;
+    if (out_.lone_34_components == 0) return;
     std::vector<int> prism_index(out_.primary_prisms.size(), -1);
     std::vector<PrimaryPrism> prisms;
     for (std::size_t p = 0; p < out_.primary_prisms.size(); ++p)
@@ -450,7 +448,6 @@ class Sorter {
       for (int& r : prism.rails) r = rail_index[r];
     out_.primary_prisms = std::move(prisms);
     out_.rails = std::move(rails);
-    return true;
   }
 
   // Step 4.2.9: patches = triangles connected across edges that are on no rail.
