@@ -314,12 +314,7 @@ std::vector<std::vector<int>> captive_patch_rail_gaps(const SurfaceMesh& surface
   const std::size_t nv = surface.vertices.size();
   const int np = static_cast<int>(s.patches.size());
   // A vertex inside one patch (on no rail) belongs to it; -2 on a rail.
-  std::vector<int> vertex_patch(nv, -1);
-  for (std::size_t f = 0; f < surface.triangles.size() && f < s.triangle_patch.size(); ++f)
-    for (int v : surface.triangles[f]) {
-      const int p = s.triangle_patch[f];
-      vertex_patch[v] = vertex_patch[v] == -1 || vertex_patch[v] == p ? p : -2;
-    }
+  const std::vector<int> vertex_patch = vertex_patches(surface, s);
   // The patch each captive patch faces: where the apexes of its 33-tets lie.
   std::unordered_map<FaceKey, int, FaceKeyHash> face_patch;
   for (std::size_t f = 0; f < surface.triangles.size() && f < s.triangle_patch.size(); ++f)

@@ -90,6 +90,16 @@ std::vector<char> prism_end_vertices(const TetMesh& tets, const std::vector<int>
   return end;
 }
 
+std::vector<int> vertex_patches(const SurfaceMesh& surface, const Sorting& s) {
+  std::vector<int> patch(surface.vertices.size(), -1);
+  for (std::size_t f = 0; f < surface.triangles.size() && f < s.triangle_patch.size(); ++f)
+    for (int v : surface.triangles[f]) {
+      const int p = s.triangle_patch[f];
+      patch[v] = patch[v] == -1 || patch[v] == p ? p : -2;
+    }
+  return patch;
+}
+
 namespace {
 
 // The area of each patch of `s` on `m` (the surface it sorted, any frame).
@@ -579,12 +589,7 @@ class Sorter {
         candidate[p] = 1;
     }
     // Vertices inside one patch only (not on a rail).
-    std::vector<int> vertex_patch(surface_.vertices.size(), -1);
-    for (std::size_t f = 0; f < surface_.triangles.size(); ++f)
-      for (int v : surface_.triangles[f]) {
-        int p = out_.triangle_patch[f];
-        vertex_patch[v] = vertex_patch[v] == -1 || vertex_patch[v] == p ? p : -2;
-      }
+    const std::vector<int> vertex_patch = vertex_patches(surface_, out_);
     std::map<std::pair<int, int>, int> joins;  // (patch, patch) → connecting tets
     std::unordered_map<FaceKey, int, FaceKeyHash> face_index;
     for (std::size_t f = 0; f < surface_.triangles.size(); ++f)

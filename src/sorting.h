@@ -160,6 +160,10 @@ bool fused_stretch(int shared, const Rail& a, const Rail& b);
 std::vector<char> prism_end_vertices(const TetMesh& tets, const std::vector<int>& labels,
                                      std::size_t num_vertices);
 
+// Per vertex of `surface`: the patch all its triangles are in, -2 when they
+// are in several (a vertex on a rail), -1 when it has none.
+std::vector<int> vertex_patches(const SurfaceMesh& surface, const Sorting& sorting);
+
 // How much of the surface the sorting partitions usefully, by area: the
 // largest patch's share (near 1 when the rails have broken and no longer
 // partition the surface, whatever the degeneracy counts say) and the share in
