@@ -9,6 +9,7 @@
 #include <unordered_set>
 
 #include "geometry.h"
+#include "sheet_split.h"
 #include "union_find.h"
 
 namespace hexsort {
@@ -102,15 +103,19 @@ std::vector<int> vertex_patches(const SurfaceMesh& surface, const Sorting& s) {
 
 namespace {
 
+// Twice the area of triangle f of `m`, along its normal.
+Vec3 doubled_area_vector(const SurfaceMesh& m, std::size_t f) {
+  const Tri& t = m.triangles[f];
+  return cross(sub(m.vertices[t[1]], m.vertices[t[0]]), sub(m.vertices[t[2]], m.vertices[t[0]]));
+}
+
 // The area of each patch of `s` on `m` (the surface it sorted, any frame).
 std::vector<double> patch_areas(const SurfaceMesh& m, const Sorting& s) {
   std::vector<double> area(s.patches.size(), 0.0);
   for (std::size_t f = 0; f < m.triangles.size() && f < s.triangle_patch.size(); ++f) {
     const int p = s.triangle_patch[f];
     if (p < 0 || static_cast<std::size_t>(p) >= area.size()) continue;
-    const Tri& t = m.triangles[f];
-    const Vec3 n =
-        cross(sub(m.vertices[t[1]], m.vertices[t[0]]), sub(m.vertices[t[2]], m.vertices[t[0]]));
+    const Vec3 n = doubled_area_vector(m, f);
     area[p] += 0.5 * std::sqrt(dot(n, n));
   }
   return area;
@@ -135,6 +140,7 @@ class Sorter {
     partition_patches();
     find_shared_rails();
     classify_patches();
+    if (options_.split_sheets) split_sheets();
     find_secondary_prisms();
     find_ducts();
     assign_blocks();
@@ -489,10 +495,16 @@ class Sorter {
       out_.triangle_patch[f] = root_patch[root];
       out_.patches[root_patch[root]].triangles.push_back(static_cast<int>(f));
     }
-    // Which rails bound which patches (a rail edge with the same patch on both
-    // sides runs inside a patch and bounds nothing).
+    edge_faces_ = std::move(edge_faces);
+    collect_patch_rails();
+  }
+
+  // Which rails bound which patches (a rail edge with the same patch on both
+  // sides runs inside a patch and bounds nothing), and the prisms they belong to.
+  void collect_patch_rails() {
+    inner_rail_edges_ = 0;
     std::vector<std::set<int>> patch_rails(out_.patches.size());
-    for (const auto& [key, faces] : edge_faces) {
+    for (const auto& [key, faces] : edge_faces_) {
       auto it = rail_edges_.find(key);
       if (it == rail_edges_.end() || faces[1] < 0) continue;
       int p0 = out_.triangle_patch[faces[0]], p1 = out_.triangle_patch[faces[1]];
@@ -512,7 +524,6 @@ class Sorter {
       for (int r : patch.rails) prisms.insert(out_.rails[r].prism);
       patch.prisms.assign(prisms.begin(), prisms.end());
     }
-    edge_faces_ = std::move(edge_faces);
   }
 
   int edge_patch_of(int a, int b) const {
@@ -574,23 +585,12 @@ class Sorter {
   // Two prisms that run together along a rail (a concave edge both lean on)
   // act as one there: an unpaired strip between a rail of each is their edge
   // patch, the wedge between them its secondary prism — not a captive patch.
-  void classify_patches() {
-    const std::size_t np = out_.patches.size();
-    std::vector<char> candidate(np, 0);
-    for (std::size_t p = 0; p < np; ++p) {
-      Patch& patch = out_.patches[p];
-      std::map<int, int> rails_per_prism;
-      for (int r : patch.rails) ++rails_per_prism[out_.rails[r].prism];
-      bool edge = false;
-      for (const auto& [prism, count] : rails_per_prism) edge |= count >= 2;
-      if (edge)
-        patch.kind = PatchKind::kEdge;
-      else if (!patch.rails.empty())
-        candidate[p] = 1;
-    }
+  // (patch, patch) → the 33/44-tets joining them: a 33-tet's face on one and
+  // its apex inside the other, or a 44-tet's two exposed edges one in each.
+  std::map<std::pair<int, int>, int> count_joins() const {
     // Vertices inside one patch only (not on a rail).
     const std::vector<int> vertex_patch = vertex_patches(surface_, out_);
-    std::map<std::pair<int, int>, int> joins;  // (patch, patch) → connecting tets
+    std::map<std::pair<int, int>, int> joins;
     std::unordered_map<FaceKey, int, FaceKeyHash> face_index;
     for (std::size_t f = 0; f < surface_.triangles.size(); ++f)
       face_index.emplace(face_key(surface_.triangles[f]), static_cast<int>(f));
@@ -613,6 +613,24 @@ class Sorter {
       }
       if (a >= 0 && b >= 0 && a != b) ++joins[{std::min(a, b), std::max(a, b)}];
     }
+    return joins;
+  }
+
+  void classify_patches() {
+    const std::size_t np = out_.patches.size();
+    std::vector<char> candidate(np, 0);
+    for (std::size_t p = 0; p < np; ++p) {
+      Patch& patch = out_.patches[p];
+      std::map<int, int> rails_per_prism;
+      for (int r : patch.rails) ++rails_per_prism[out_.rails[r].prism];
+      bool edge = false;
+      for (const auto& [prism, count] : rails_per_prism) edge |= count >= 2;
+      if (edge)
+        patch.kind = PatchKind::kEdge;
+      else if (!patch.rails.empty())
+        candidate[p] = 1;
+    }
+    const std::map<std::pair<int, int>, int> joins = count_joins();
     // Patch areas, for the balance of a pair.
     const std::vector<double> area = patch_areas(surface_, out_);
     const auto balanced = [&](int a, int b) {
@@ -626,17 +644,8 @@ class Sorter {
     for (std::size_t p = 0; p < np; ++p)
       if (candidate[p]) by_prisms[out_.patches[p].prisms].push_back(static_cast<int>(p));
     auto make_pair = [&](int a, int b) {
-      if (a > b) std::swap(a, b);
-      int id = static_cast<int>(out_.extrusion_pairs.size());
-      auto it = joins.find({a, b});
-      out_.extrusion_pairs.push_back({a, b, it == joins.end() ? 0 : it->second});
-      for (int p : {a, b}) {
-        out_.patches[p].kind = PatchKind::kExtrusion;
-        out_.patches[p].pair = id;
-        candidate[p] = 0;
-      }
-      out_.patches[a].partner = b;
-      out_.patches[b].partner = a;
+      pair_patches(a, b, joins);
+      candidate[a] = candidate[b] = 0;
     };
     for (const auto& [prisms, group] : by_prisms)
       if (group.size() == 2 && balanced(group[0], group[1])) make_pair(group[0], group[1]);
@@ -658,7 +667,120 @@ class Sorter {
         patch.between_bonded_prisms = bonded_strip(patch, rails_per_prism);
         patch.kind = patch.between_bonded_prisms ? PatchKind::kEdge : PatchKind::kCaptive;
       }
-    joins_ = std::move(joins);
+  }
+
+  void pair_patches(int a, int b, const std::map<std::pair<int, int>, int>& joins) {
+    if (a > b) std::swap(a, b);
+    const int id = static_cast<int>(out_.extrusion_pairs.size());
+    auto it = joins.find({a, b});
+    out_.extrusion_pairs.push_back({a, b, it == joins.end() ? 0 : it->second});
+    for (int p : {a, b}) {
+      out_.patches[p].kind = PatchKind::kExtrusion;
+      out_.patches[p].pair = id;
+    }
+    out_.patches[a].partner = b;
+    out_.patches[b].partner = a;
+  }
+
+  // A captive patch that faces itself is the two sides of a thin sheet whose
+  // rim grew no prism (a rounded rim: paper §6.5's convex curvature, where the
+  // method gives up). Its 33-tets tell the sides apart: a face and its apex are
+  // on opposite sides. Such a patch is split in two along the rim and the
+  // halves paired, when the split agrees with the tets (two_sided_split).
+  void split_sheets() {
+    const std::size_t nf = surface_.triangles.size();
+    const std::vector<int> vertex_patch = vertex_patches(surface_, out_);
+    std::unordered_map<FaceKey, int, FaceKeyHash> face_index;
+    for (std::size_t f = 0; f < nf; ++f)
+      face_index.emplace(face_key(surface_.triangles[f]), static_cast<int>(f));
+    std::vector<int> apex(nf, -1);  // per triangle: the apex of its 33-tet
+    for (std::size_t t = 0; t < mesh_.tets.size(); ++t) {
+      if (out_.labels[t] != kLabel33) continue;
+      for (int i = 0; i < 4; ++i)
+        if (mesh_.neighbours[t][i] < 0) {
+          auto it = face_index.find(face_key(tet_face(mesh_.tets[t], i)));
+          if (it != face_index.end() && mesh_.tets[t][i] < static_cast<int>(vertex_patch.size()))
+            apex[it->second] = mesh_.tets[t][i];
+        }
+    }
+    std::vector<Vec3> normal(nf);
+    std::vector<double> triangle_area(nf);
+    for (std::size_t f = 0; f < nf; ++f) {
+      const Vec3 n = doubled_area_vector(surface_, f);
+      const double len = std::sqrt(dot(n, n));
+      normal[f] = len > 0 ? scale(n, 1.0 / len) : n;
+      triangle_area[f] = 0.5 * len;
+    }
+    std::vector<std::vector<int>> vertex_triangles(surface_.vertices.size());
+    for (std::size_t f = 0; f < nf; ++f)
+      for (int v : surface_.triangles[f]) vertex_triangles[v].push_back(static_cast<int>(f));
+    std::vector<std::pair<int, int>> split_pairs;
+    const std::size_t np = out_.patches.size();
+    for (std::size_t p = 0; p < np; ++p) {
+      if (out_.patches[p].kind != PatchKind::kCaptive) continue;
+      const std::vector<int> tris = out_.patches[p].triangles;  // a copy: patches grow below
+      int facing_tets = 0, self_facing = 0;
+      for (int f : tris)
+        if (apex[f] >= 0 && vertex_patch[apex[f]] != -1) {
+          ++facing_tets;
+          self_facing += vertex_patch[apex[f]] == static_cast<int>(p);
+        }
+      if (facing_tets == 0 || self_facing < options_.min_sheet_self_facing * facing_tets) continue;
+      // The patch as a graph: triangles joined across edges on no rail, and
+      // each 33-tet's face facing the triangles around its apex, by how
+      // squarely their normals oppose.
+      std::unordered_map<int, int> local;
+      for (std::size_t i = 0; i < tris.size(); ++i) local.emplace(tris[i], static_cast<int>(i));
+      std::vector<std::vector<int>> neighbours(tris.size());
+      std::vector<std::vector<std::pair<int, double>>> facing(tris.size());
+      for (std::size_t i = 0; i < tris.size(); ++i) {
+        const Tri& t = surface_.triangles[tris[i]];
+        for (int k = 0; k < 3; ++k) {
+          const std::uint64_t key = edge_key(t[k], t[(k + 1) % 3]);
+          if (rail_edges_.count(key)) continue;
+          const auto& faces = edge_faces_.at(key);
+          const int other = faces[0] == tris[i] ? faces[1] : faces[0];
+          auto it = local.find(other);
+          if (other >= 0 && it != local.end()) neighbours[i].push_back(it->second);
+        }
+        const int v = apex[tris[i]];
+        if (v < 0 || vertex_patch[v] != static_cast<int>(p)) continue;
+        const auto& fan = vertex_triangles[v];
+        for (int u : fan) {
+          const double w = -dot(normal[tris[i]], normal[u]) / static_cast<double>(fan.size());
+          auto it = local.find(u);
+          if (w <= 0 || it == local.end()) continue;
+          facing[i].push_back({it->second, w});
+          facing[it->second].push_back({static_cast<int>(i), w});
+        }
+      }
+      const TwoSidedSplit split = two_sided_split(neighbours, facing);
+      double side_area[2] = {0, 0};
+      for (std::size_t i = 0; i < tris.size(); ++i)
+        side_area[static_cast<int>(split.side[i])] += triangle_area[tris[i]];
+      if (split.agreement < options_.min_sheet_agreement ||
+          std::min(side_area[0], side_area[1]) <
+              options_.min_pair_area_ratio * std::max(side_area[0], side_area[1]))
+        continue;
+      const int q = static_cast<int>(out_.patches.size());
+      out_.patches.emplace_back();
+      std::vector<int> keep;
+      for (std::size_t i = 0; i < tris.size(); ++i) {
+        if (split.side[i] == 0) {
+          keep.push_back(tris[i]);
+        } else {
+          out_.patches[q].triangles.push_back(tris[i]);
+          out_.triangle_patch[tris[i]] = q;
+        }
+      }
+      out_.patches[p].triangles = std::move(keep);
+      split_pairs.push_back({static_cast<int>(p), q});
+    }
+    if (split_pairs.empty()) return;
+    collect_patch_rails();
+    const std::map<std::pair<int, int>, int> joins = count_joins();
+    for (const auto& [a, b] : split_pairs) pair_patches(a, b, joins);
+    out_.sheet_splits = static_cast<int>(split_pairs.size());
   }
 
   void find_secondary_prisms() {
@@ -877,7 +999,6 @@ class Sorter {
   std::unordered_set<std::uint64_t> surface_edges_;
   std::unordered_map<std::uint64_t, std::vector<int>> rail_edges_;  // edge → rails through it
   std::unordered_map<std::uint64_t, std::array<int, 2>> edge_faces_;
-  std::map<std::pair<int, int>, int> joins_;
   std::map<std::pair<int, int>, int>
       shared_rails_;  // (rail, rail) of different prisms → shared edges
   std::set<std::pair<int, int>> bonded_prisms_;  // (prism, prism) sharing a rail

@@ -117,6 +117,8 @@ struct Sorting {
   // Components of 34-tets alone, without a 54-tet: no stack, so no prism
   // (SortingOptions::drop_lone_34_tets); their tets join the blocks around them.
   int lone_34_components = 0;
+  // Captive patches split into the two sides of a sheet (SortingOptions::split_sheets).
+  int sheet_splits = 0;
   // Blocks of paper §4: every tet is in one block (or -1 where the sorting is unclear).
   std::vector<int> tet_block;
   std::vector<BlockKind> block_kinds;
@@ -139,6 +141,14 @@ struct SortingOptions {
   // corpus's strips have 0.3–5.9; wrench's whole surface, one patch around 3
   // rail edges, had 8,800).
   double max_strip_triangles_per_edge = 16;
+  // A captive patch whose 33-tets mostly (this share of them) have their apex
+  // inside it faces itself: it is the two sides of a thin sheet whose rounded
+  // rim grew no prism. It is split in two along the rim and the halves paired,
+  // when at least `min_sheet_agreement` of the facing (by weight) runs across
+  // the split and the halves are of a size (min_pair_area_ratio).
+  bool split_sheets = true;
+  double min_sheet_self_facing = 0.5;
+  double min_sheet_agreement = 0.8;
 };
 
 // The edges (a < b) of a rail in rail order; a closed rail's last vertex joins

@@ -257,4 +257,55 @@ inline SurfaceMesh tube_surface(double r_in, double r_out, double height, double
   return m;
 }
 
+// The ellipsoid x²/a² + y²/b² + z²/c² = 1 on `rings` latitude rings (polar
+// angle steps of π / (rings + 1)) of about `h`-spaced jittered vertices, poles
+// closed by fans; Delaunay flipped as one smooth face. With c ≪ a, b it is a
+// thin lens: a sheet with a rounded rim and no feature edge.
+inline SurfaceMesh ellipsoid_surface(double a, double b, double c, int rings, double h,
+                                     std::uint64_t seed = 3) {
+  SurfaceMesh m;
+  Jitter jitter(seed);
+  const auto point = [&](double theta, double phi) {
+    return Vec3{a * std::sin(theta) * std::cos(phi), b * std::sin(theta) * std::sin(phi),
+                c * std::cos(theta)};
+  };
+  m.vertices.push_back(point(0, 0));
+  const int per_ring = std::max(8, static_cast<int>(std::lround(2 * M_PI * std::max(a, b) / h)));
+  for (int k = 1; k <= rings; ++k) {
+    const double theta = M_PI * k / (rings + 1);
+    for (int i = 0; i < per_ring; ++i) {
+      const double phi = 2 * M_PI * (i + 0.5 * (k % 2) + 0.1 * jitter.next()) / per_ring;
+      m.vertices.push_back(point(theta + 0.1 * M_PI / (rings + 1) * jitter.next(), phi));
+    }
+  }
+  m.vertices.push_back(point(M_PI, 0));
+  const int south = static_cast<int>(m.vertices.size()) - 1;
+  const auto at = [&](int k, int i) { return 1 + (k - 1) * per_ring + (i % per_ring); };
+  const auto outward = [&](int x, int y, int z) {
+    const Vec3 &p = m.vertices[x], &q = m.vertices[y], &r = m.vertices[z];
+    Vec3 g{(p[0] + q[0] + r[0]) / (a * a), (p[1] + q[1] + r[1]) / (b * b),
+           (p[2] + q[2] + r[2]) / (c * c)};
+    return g;
+  };
+  for (int i = 0; i < per_ring; ++i) {
+    add_oriented(m, 0, at(1, i), at(1, i + 1), outward(0, at(1, i), at(1, i + 1)));
+    add_oriented(m, south, at(rings, i), at(rings, i + 1),
+                 outward(south, at(rings, i), at(rings, i + 1)));
+  }
+  for (int k = 1; k < rings; ++k)
+    for (int i = 0; i < per_ring; ++i) {
+      // Odd rings are shifted by half a step: each quad splits into two near-isosceles triangles.
+      const int p = at(k, i), q = at(k, i + 1), r = at(k + 1, i), s = at(k + 1, i + 1);
+      if (k % 2) {
+        add_oriented(m, p, q, s, outward(p, q, s));
+        add_oriented(m, p, s, r, outward(p, s, r));
+      } else {
+        add_oriented(m, p, q, r, outward(p, q, r));
+        add_oriented(m, q, s, r, outward(q, s, r));
+      }
+    }
+  flip_to_delaunay(m, std::vector<int>(m.triangles.size(), 0));
+  return m;
+}
+
 }  // namespace hexsort::testing

@@ -64,6 +64,7 @@ TEST_F(Cli, AnalyzeBoxWritesReportAndStages) {
   EXPECT_EQ(j["prisms"]["regular"], 4);
   EXPECT_EQ(j["prisms"]["degenerate"], 8);
   EXPECT_EQ(j["prisms"]["lone_34_components"], 0);  // the box's 34-tets all end prisms
+  EXPECT_EQ(j["patches"]["sheet_splits"], 0);  // its patches are bounded by rails
   EXPECT_EQ(j["degeneracies"]["rail_end_gaps"], 0);
   EXPECT_EQ(j["patches"]["total"], 14);
   EXPECT_EQ(j["patches"]["extrusion"], 2);

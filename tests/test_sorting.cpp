@@ -263,9 +263,12 @@ TEST(SortingLone34, ComponentsWithoutA54TetAreNoPrisms) {
   auto a = analyze_surface(tube_surface(1.0, 2.0, 3.0, 1.0, 1, 0.2), options);
   ASSERT_TRUE(a.ok()) << a.status().message();
   const SurfaceMesh mapped = apply_forward(a.value().phi, a.value().surface);
-  SortingOptions keep;
+  // Without the sheet split, which would take the coarse tube's one patch
+  // apart (SortingSheets.CoarseTubeWallIsASheet).
+  SortingOptions drop, keep;
+  drop.split_sheets = keep.split_sheets = false;
   keep.drop_lone_34_tets = false;
-  const Sorting with = sort_tets(a.value().tets, mapped);
+  const Sorting with = sort_tets(a.value().tets, mapped, drop);
   const Sorting without = sort_tets(a.value().tets, mapped, keep);
   EXPECT_GT(with.lone_34_components, 0);
   EXPECT_EQ(without.lone_34_components, 0);
@@ -289,8 +292,8 @@ TEST(SortingLone34, ComponentsWithoutA54TetAreNoPrisms) {
   }
   for (const Rail& rail : with.rails) EXPECT_GE(rail.prism, 0);
   // The freed tets are 34-tets, in no prism's block. (This tube's "prisms" are
-  // all lone 34-tets: without them it has no prism and one captive patch,
-  // which is the truth about a wall 8 vertices round.)
+  // all lone 34-tets: without them it has no prism and one patch, captive
+  // until the sheet split takes its two walls apart.)
   int freed = 0;
   for (std::size_t t = 0; t < with.tet_prism.size(); ++t)
     if (with.tet_prism[t] < 0 && without.tet_prism[t] >= 0) {
@@ -304,7 +307,7 @@ TEST(SortingLone34, ComponentsWithoutA54TetAreNoPrisms) {
   auto fine = analyze_surface(tube_surface(1.0, 2.0, 3.0, 0.6, 1, 0.2), options);
   ASSERT_TRUE(fine.ok()) << fine.status().message();
   const SurfaceMesh fine_mapped = apply_forward(fine.value().phi, fine.value().surface);
-  const Sorting f1 = sort_tets(fine.value().tets, fine_mapped);
+  const Sorting f1 = sort_tets(fine.value().tets, fine_mapped, drop);
   const Sorting f0 = sort_tets(fine.value().tets, fine_mapped, keep);
   EXPECT_EQ(f1.lone_34_components, 0);
   EXPECT_EQ(f1.primary_prisms.size(), f0.primary_prisms.size());

@@ -1,0 +1,168 @@
+#include "sheet_split.h"
+
+#include <Eigen/Sparse>
+#include <algorithm>
+#include <cmath>
+#include <deque>
+
+namespace hexsort {
+namespace {
+
+// Components of equal side through neighbour links: component id per node.
+std::vector<int> side_components(const std::vector<std::vector<int>>& neighbours,
+                                 const std::vector<char>& side, std::vector<int>& sizes) {
+  const std::size_t n = neighbours.size();
+  std::vector<int> component(n, -1);
+  sizes.clear();
+  std::deque<int> queue;
+  for (std::size_t s = 0; s < n; ++s) {
+    if (component[s] >= 0) continue;
+    const int id = static_cast<int>(sizes.size());
+    sizes.push_back(0);
+    component[s] = id;
+    queue.push_back(static_cast<int>(s));
+    while (!queue.empty()) {
+      const int i = queue.front();
+      queue.pop_front();
+      ++sizes[id];
+      for (int j : neighbours[i])
+        if (component[j] < 0 && side[j] == side[i]) {
+          component[j] = id;
+          queue.push_back(j);
+        }
+    }
+  }
+  return component;
+}
+
+}  // namespace
+
+TwoSidedSplit two_sided_split(const std::vector<std::vector<int>>& neighbours,
+                              const std::vector<std::vector<std::pair<int, double>>>& facing,
+                              const TwoSidedSplitOptions& options) {
+  const std::size_t n = neighbours.size();
+  TwoSidedSplit out;
+  out.side.assign(n, 0);
+  if (n == 0) return out;
+  // Seed: the node facing the other side most strongly (lowest index on ties).
+  std::vector<double> facing_total(n, 0);
+  for (std::size_t i = 0; i < n; ++i)
+    for (const auto& [j, w] : facing[i]) facing_total[i] += w;
+  const int seed = static_cast<int>(std::max_element(facing_total.begin(), facing_total.end()) -
+                                    facing_total.begin());
+  std::vector<char> assigned(n, 0);
+  std::deque<int> queue{seed};
+  assigned[seed] = 1;
+  while (!queue.empty()) {
+    const int i = queue.front();
+    queue.pop_front();
+    // The facing partners first: the far side grows in step with the near one.
+    for (const auto& [j, w] : facing[i])
+      if (!assigned[j] && w > 0) {
+        assigned[j] = 1;
+        out.side[j] = static_cast<char>(1 - out.side[i]);
+        queue.push_back(j);
+      }
+    for (int j : neighbours[i])
+      if (!assigned[j]) {
+        assigned[j] = 1;
+        out.side[j] = out.side[i];
+        queue.push_back(j);
+      }
+  }
+  // The growth cannot undo a seam where the two fronts crossed over (a side
+  // running from the top onto the bottom round a rim). The global answer is
+  // the eigenvector of the smallest eigenvalue of the signed Laplacian (a
+  // neighbour link pulls two values together, a facing link pulls them to
+  // opposite signs), by inverse iteration from the grown sides.
+  if (options.spectral_iterations > 0) {
+    std::vector<Eigen::Triplet<double>> entries;
+    std::vector<double> diagonal(n, 0);
+    for (std::size_t i = 0; i < n; ++i) {
+      for (int j : neighbours[i]) {
+        entries.emplace_back(static_cast<int>(i), j, -options.neighbour_weight);
+        diagonal[i] += options.neighbour_weight;
+      }
+      for (const auto& [j, w] : facing[i]) {
+        entries.emplace_back(static_cast<int>(i), j, w);
+        diagonal[i] += w;
+      }
+    }
+    double trace = 0;
+    for (double d : diagonal) trace += d;
+    const double shift =
+        1e-9 * trace / static_cast<double>(n) + 1e-12;  // a balanced graph is singular
+    for (std::size_t i = 0; i < n; ++i)
+      entries.emplace_back(static_cast<int>(i), static_cast<int>(i), diagonal[i] + shift);
+    Eigen::SparseMatrix<double> laplacian(static_cast<int>(n), static_cast<int>(n));
+    laplacian.setFromTriplets(entries.begin(), entries.end());
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(laplacian);
+    if (solver.info() == Eigen::Success) {
+      Eigen::VectorXd x(static_cast<int>(n));
+      for (std::size_t i = 0; i < n; ++i) x[static_cast<int>(i)] = out.side[i] ? -1.0 : 1.0;
+      x.normalize();
+      for (int it = 0; it < options.spectral_iterations; ++it) {
+        Eigen::VectorXd y = solver.solve(x);
+        const double norm = y.norm();
+        if (solver.info() != Eigen::Success || !(norm > 0) || !std::isfinite(norm)) break;
+        y /= norm;
+        if (y.dot(x) < 0) y = -y;
+        const double change = (y - x).norm();
+        x = y;
+        if (change < 1e-7) break;
+      }
+      for (std::size_t i = 0; i < n; ++i) out.side[i] = x[static_cast<int>(i)] < 0;
+    }
+  }
+  // Local improvement: each node takes the side that costs it less.
+  const auto cost = [&](std::size_t i, char s) {
+    double c = 0;
+    for (int j : neighbours[i]) c += options.neighbour_weight * (out.side[j] != s);
+    for (const auto& [j, w] : facing[i]) c += w * (out.side[j] == s);
+    return c;
+  };
+  const auto improve = [&] {
+    for (int sweep = 0; sweep < options.max_sweeps; ++sweep) {
+      bool changed = false;
+      for (std::size_t i = 0; i < n; ++i) {
+        const char other = static_cast<char>(1 - out.side[i]);
+        if (cost(i, other) < cost(i, out.side[i])) {
+          out.side[i] = other;
+          changed = true;
+        }
+      }
+      if (!changed) break;
+    }
+  };
+  improve();
+  // One component per side: the smaller pieces go over to the side around them.
+  for (int round = 0; round < 8; ++round) {
+    std::vector<int> sizes;
+    const std::vector<int> component = side_components(neighbours, out.side, sizes);
+    int largest[2] = {-1, -1};
+    for (std::size_t i = 0; i < n; ++i) {
+      int& best = largest[static_cast<int>(out.side[i])];
+      if (best < 0 || sizes[component[i]] > sizes[best]) best = component[i];
+    }
+    bool changed = false;
+    for (std::size_t i = 0; i < n; ++i)
+      if (component[i] != largest[static_cast<int>(out.side[i])]) {
+        out.side[i] = static_cast<char>(1 - out.side[i]);
+        changed = true;
+      }
+    if (!changed) break;
+  }
+  double across = 0, total = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    for (const auto& [j, w] : facing[i]) {
+      total += w;
+      across += w * (out.side[j] != out.side[i]);
+    }
+    for (int j : neighbours[i])
+      out.cut_links += static_cast<int>(j > static_cast<int>(i) && out.side[j] != out.side[i]);
+  }
+  out.agreement = total > 0 ? across / total : 0;
+  return out;
+}
+
+}  // namespace hexsort

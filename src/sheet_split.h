@@ -1,0 +1,36 @@
+// The two sides of a thin sheet whose rim has no prism (an extension of paper
+// §6.5): a captive patch that faces itself through its 33-tets is the top and
+// the bottom of one sheet run together over a rounded rim.
+#pragma once
+
+#include <utility>
+#include <vector>
+
+namespace hexsort {
+
+struct TwoSidedSplitOptions {
+  double neighbour_weight = 0.5;  // cost of two neighbours on different sides
+  int max_sweeps = 50;            // local-improvement sweeps (each stops early when stable)
+  int spectral_iterations = 100;  // inverse iterations on the signed Laplacian (0: none)
+};
+
+struct TwoSidedSplit {
+  std::vector<char> side;  // per node: 0 or 1
+  double agreement = 0;    // facing weight across the two sides over all facing weight
+  int cut_links = 0;       // neighbour links between the sides
+};
+
+// Splits the nodes 0..n-1 of a connected graph into two sides such that
+// `neighbours` (symmetric; the nodes that should share a side, at
+// options.neighbour_weight each) mostly stay together and `facing` (symmetric;
+// (node, weight) pairs that should be on opposite sides) mostly cross. A
+// breadth-first growth from the most strongly facing node (its partners seeded
+// on the other side, so that both sides grow together and meet where the
+// facing stops: the rim), then local improvement, then every component of a
+// side but its largest is given to the other side, so each side is connected.
+// Deterministic; O(links × sweeps).
+TwoSidedSplit two_sided_split(const std::vector<std::vector<int>>& neighbours,
+                              const std::vector<std::vector<std::pair<int, double>>>& facing,
+                              const TwoSidedSplitOptions& options = {});
+
+}  // namespace hexsort

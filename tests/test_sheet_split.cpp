@@ -1,0 +1,208 @@
+// The two sides of a sheet without rim prisms: two_sided_split on small graphs,
+// and the sorting's use of it on a thin lens.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <map>
+
+#include "affine.h"
+#include "pipeline.h"
+#include "shapes.h"
+#include "sheet_split.h"
+#include "sorting.h"
+
+namespace hexsort {
+namespace {
+
+// A closed band of 2k nodes, 0..k-1 on top and k..2k-1 on the bottom, each top
+// node facing the bottom node below it: the cross-section of a sheet whose two
+// rims join top to bottom.
+struct Band {
+  std::vector<std::vector<int>> neighbours;
+  std::vector<std::vector<std::pair<int, double>>> facing;
+};
+Band band(int k) {
+  Band b;
+  const int n = 2 * k;
+  b.neighbours.resize(n);
+  b.facing.resize(n);
+  for (int i = 0; i < n; ++i) {
+    b.neighbours[i].push_back((i + 1) % n);
+    b.neighbours[(i + 1) % n].push_back(i);
+  }
+  for (int i = 0; i < k; ++i) {
+    b.facing[i].push_back({n - 1 - i, 1.0});
+    b.facing[n - 1 - i].push_back({i, 1.0});
+  }
+  return b;
+}
+
+bool side_connected(const Band& b, const std::vector<char>& side, char s) {
+  int first = -1, count = 0;
+  for (std::size_t i = 0; i < side.size(); ++i)
+    if (side[i] == s) {
+      ++count;
+      if (first < 0) first = static_cast<int>(i);
+    }
+  if (first < 0) return false;
+  std::vector<char> seen(side.size(), 0);
+  std::deque<int> queue{first};
+  seen[first] = 1;
+  int reached = 0;
+  while (!queue.empty()) {
+    const int i = queue.front();
+    queue.pop_front();
+    ++reached;
+    for (int j : b.neighbours[i])
+      if (!seen[j] && side[j] == s) {
+        seen[j] = 1;
+        queue.push_back(j);
+      }
+  }
+  return reached == count;
+}
+
+TEST(TwoSidedSplit, BandSplitsIntoItsTopAndBottom) {
+  const Band b = band(20);
+  const TwoSidedSplit split = two_sided_split(b.neighbours, b.facing);
+  ASSERT_EQ(split.side.size(), 40u);
+  for (int i = 1; i < 20; ++i) EXPECT_EQ(split.side[i], split.side[0]) << "top node " << i;
+  for (int i = 20; i < 40; ++i) EXPECT_NE(split.side[i], split.side[0]) << "bottom node " << i;
+  EXPECT_DOUBLE_EQ(split.agreement, 1.0);
+  EXPECT_EQ(split.cut_links, 2);  // once at each rim
+}
+
+TEST(TwoSidedSplit, WrongFacingLinksAreOutvotedAndEachSideStaysConnected) {
+  Band b = band(20);
+  // Two top nodes also "face" their top neighbours, as a 33-tet on a rim might.
+  for (int i : {5, 12}) {
+    b.facing[i].push_back({i + 1, 0.5});
+    b.facing[i + 1].push_back({i, 0.5});
+  }
+  const TwoSidedSplit split = two_sided_split(b.neighbours, b.facing);
+  for (int i = 1; i < 20; ++i) EXPECT_EQ(split.side[i], split.side[0]) << "top node " << i;
+  EXPECT_LT(split.agreement, 1.0);
+  EXPECT_GT(split.agreement, 0.9);
+  EXPECT_TRUE(side_connected(b, split.side, 0));
+  EXPECT_TRUE(side_connected(b, split.side, 1));
+}
+
+TEST(TwoSidedSplit, WithoutFacingThereIsNoAgreement) {
+  Band b = band(10);
+  for (auto& f : b.facing) f.clear();
+  const TwoSidedSplit split = two_sided_split(b.neighbours, b.facing);
+  EXPECT_EQ(split.agreement, 0.0);
+  EXPECT_EQ(split.cut_links, 0);  // nothing to split on: one side
+  EXPECT_EQ(two_sided_split({}, {}).side.size(), 0u);
+}
+
+TEST(TwoSidedSplit, DeterministicAndIndependentOfTheSpectralStepOnACleanBand) {
+  const Band b = band(30);
+  TwoSidedSplitOptions grown_only;
+  grown_only.spectral_iterations = 0;
+  const TwoSidedSplit a = two_sided_split(b.neighbours, b.facing);
+  EXPECT_EQ(a.side, two_sided_split(b.neighbours, b.facing).side);
+  EXPECT_EQ(two_sided_split(b.neighbours, b.facing, grown_only).agreement, a.agreement);
+}
+
+// A 12 × 10 × 2 lens: no feature edge, no rim prism, so its whole surface is
+// one patch facing itself through its 33-tets.
+TEST(SortingSheets, ThinLensIsOnePairOfUpperAndLowerHalves) {
+  PipelineOptions options;
+  options.repair.enabled = false;
+  options.resize_enabled = false;
+  auto a = analyze_surface(testing::ellipsoid_surface(6, 5, 1, 10, 1.0), options);
+  ASSERT_TRUE(a.ok()) << a.status().message();
+  const Analysis& an = a.value();
+  const SurfaceMesh mapped = apply_forward(an.phi, an.surface);
+  SortingOptions no_split;
+  no_split.split_sheets = false;
+  const Sorting before = sort_tets(an.tets, mapped, no_split);
+  ASSERT_EQ(before.patches.size(), 1u);
+  EXPECT_EQ(before.patches[0].kind, PatchKind::kCaptive);
+  EXPECT_EQ(before.sheet_splits, 0);
+
+  const Sorting& s = an.sorting;  // default options split it
+  EXPECT_EQ(s.sheet_splits, 1);
+  ASSERT_EQ(s.patches.size(), 2u);
+  ASSERT_EQ(s.extrusion_pairs.size(), 1u);
+  EXPECT_GT(s.extrusion_pairs[0].connecting_tets, 0);
+  for (const Patch& p : s.patches) EXPECT_EQ(p.kind, PatchKind::kExtrusion);
+  EXPECT_EQ(s.patches[0].partner, 1);
+  EXPECT_EQ(s.degeneracies.at("captive_patches"), 0);
+  // The halves are the upper and the lower side: the split runs round the rim.
+  int upper_patch = -1, lower_patch = -1, off = 0, away_from_rim = 0;
+  for (std::size_t f = 0; f < an.surface.triangles.size(); ++f) {
+    double z = 0;
+    for (int v : an.surface.triangles[f]) z += an.surface.vertices[v][2] / 3;
+    if (std::abs(z) < 0.3) continue;
+    ++away_from_rim;
+    int& expected = z > 0 ? upper_patch : lower_patch;
+    if (expected < 0) expected = s.triangle_patch[f];
+    off += s.triangle_patch[f] != expected;
+  }
+  EXPECT_GT(away_from_rim, 500);
+  EXPECT_NE(upper_patch, lower_patch);
+  EXPECT_EQ(off, 0);
+  const PatchAreaShares shares = patch_area_shares(an.surface, s);
+  EXPECT_NEAR(shares.largest, 0.5, 0.05);
+  EXPECT_DOUBLE_EQ(shares.paired, 1.0);
+  for (int b : s.tet_block) EXPECT_GE(b, 0);
+}
+
+// The coarse tube (a wall 8 vertices round) has no prism once its lone
+// 34-tets are dropped: one patch, inner and outer wall facing each other
+// through its 33-tets. It is split into the two walls.
+TEST(SortingSheets, CoarseTubeWallIsASheet) {
+  PipelineOptions options;
+  options.repair.enabled = false;
+  auto a = analyze_surface(testing::tube_surface(1.0, 2.0, 3.0, 1.0, 1, 0.2), options);
+  ASSERT_TRUE(a.ok()) << a.status().message();
+  const Analysis& an = a.value();
+  const Sorting& s = an.sorting;
+  EXPECT_EQ(s.primary_prisms.size(), 0u);
+  EXPECT_EQ(s.sheet_splits, 1);
+  ASSERT_EQ(s.extrusion_pairs.size(), 1u);
+  EXPECT_EQ(s.degeneracies.at("captive_patches"), 0);
+  // Away from the end annuli, each wall is on one side: the inner (r = 1) and
+  // the outer (r = 2) vertices' triangles are in different patches.
+  std::map<int, int> inner, outer;
+  for (std::size_t f = 0; f < an.surface.triangles.size(); ++f) {
+    double r = 0, z = 0;
+    for (int v : an.surface.triangles[f]) {
+      const Vec3& p = an.surface.vertices[v];
+      r += std::sqrt(p[0] * p[0] + p[1] * p[1]) / 3;
+      z += p[2] / 3;
+    }
+    if (z < 0.2 || z > 2.8) continue;
+    (r < 1.5 ? inner : outer)[s.triangle_patch[f]]++;
+  }
+  ASSERT_FALSE(inner.empty());
+  ASSERT_FALSE(outer.empty());
+  const auto main_patch = [](const std::map<int, int>& m) {
+    return std::max_element(m.begin(), m.end(),
+                            [](const auto& x, const auto& y) { return x.second < y.second; })
+        ->first;
+  };
+  EXPECT_NE(main_patch(inner), main_patch(outer));
+  EXPECT_EQ(inner.size(), 1u);
+  EXPECT_EQ(outer.size(), 1u);
+}
+
+// A patch that faces another patch is not a sheet: the tube's and the box's
+// sortings have no split (their figures are checked in test_sorting.cpp).
+TEST(SortingSheets, PartsWithRimPrismsAreNotSplit) {
+  PipelineOptions options;
+  options.repair.enabled = false;
+  auto tube = analyze_surface(testing::tube_surface(1.0, 2.0, 3.0, 0.6, 1, 0.2), options);
+  ASSERT_TRUE(tube.ok()) << tube.status().message();
+  EXPECT_EQ(tube.value().sorting.sheet_splits, 0);
+  auto box = analyze_surface(testing::box_surface(10, 6, 4, 1.0), options);
+  ASSERT_TRUE(box.ok()) << box.status().message();
+  EXPECT_EQ(box.value().sorting.sheet_splits, 0);
+}
+
+}  // namespace
+}  // namespace hexsort
