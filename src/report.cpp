@@ -58,6 +58,7 @@ nlohmann::json make_report(const Analysis& a) {
   patches["edge_between_bonded_prisms"] = std::count_if(
       s.patches.begin(), s.patches.end(), [](const Patch& p) { return p.between_bonded_prisms; });
   patches["sheet_splits"] = s.sheet_splits;
+  patches["carved_partners"] = s.carved_partners;
   // To 6 decimals: the same part at another scale gives the same figures.
   const auto six = [](double x) { return std::round(x * 1e6) / 1e6; };
   const PatchAreaShares shares = patch_area_shares(a.surface, s);

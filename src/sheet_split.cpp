@@ -165,4 +165,43 @@ TwoSidedSplit two_sided_split(const std::vector<std::vector<int>>& neighbours,
   return out;
 }
 
+std::vector<char> marked_region(const std::vector<std::vector<int>>& neighbours,
+                                const std::vector<double>& weight, int max_sweeps) {
+  const std::size_t n = neighbours.size();
+  std::vector<char> in(n, 0);
+  for (std::size_t i = 0; i < n; ++i) in[i] = weight[i] > 0;
+  for (int sweep = 0; sweep < max_sweeps; ++sweep) {
+    bool changed = false;
+    for (std::size_t i = 0; i < n; ++i) {
+      int inside = 0;
+      for (int j : neighbours[i]) inside += in[j];
+      if (!in[i] && inside >= 2) {
+        in[i] = 1;
+        changed = true;
+      } else if (in[i] && !(weight[i] > 0) && inside <= 1 && neighbours[i].size() >= 2) {
+        in[i] = 0;
+        changed = true;
+      }
+    }
+    if (!changed) break;
+  }
+  std::vector<int> sizes;
+  std::vector<int> component = side_components(neighbours, in, sizes);
+  int largest = -1;
+  for (std::size_t i = 0; i < n; ++i)
+    if (in[i] && (largest < 0 || sizes[component[i]] > sizes[largest])) largest = component[i];
+  if (largest < 0) return std::vector<char>(n, 0);
+  for (std::size_t i = 0; i < n; ++i) in[i] = component[i] == largest;
+  component = side_components(neighbours, in, sizes);
+  int rest = -1;
+  for (std::size_t i = 0; i < n; ++i)
+    if (!in[i] && (rest < 0 || sizes[component[i]] > sizes[rest])) rest = component[i];
+  if (rest < 0) return std::vector<char>(n, 0);  // it would take in everything
+  const int region_size = sizes[component[std::find(in.begin(), in.end(), 1) - in.begin()]];
+  std::vector<char> out = in;
+  for (std::size_t i = 0; i < n; ++i)
+    if (!in[i] && component[i] != rest && 4 * sizes[component[i]] < region_size) out[i] = 1;
+  return out;
+}
+
 }  // namespace hexsort

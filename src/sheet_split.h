@@ -33,4 +33,13 @@ TwoSidedSplit two_sided_split(const std::vector<std::vector<int>>& neighbours,
                               const std::vector<std::vector<std::pair<int, double>>>& facing,
                               const TwoSidedSplitOptions& options = {});
 
+// The region of a graph (nodes 0..n-1 joined by symmetric `neighbours`) that
+// `weight` (>= 0 per node) marks, made whole: a majority filter (a node with
+// two neighbours inside joins; an unmarked node with at most one leaves), then
+// its largest connected piece, with the pieces of the rest that are under a
+// quarter of its size (its holes) filled in. Empty when nothing is marked or
+// the region would take in every node. Deterministic.
+std::vector<char> marked_region(const std::vector<std::vector<int>>& neighbours,
+                                const std::vector<double>& weight, int max_sweeps = 20);
+
 }  // namespace hexsort

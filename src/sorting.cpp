@@ -139,8 +139,8 @@ class Sorter {
     if (options_.drop_lone_34_tets) drop_lone_34_tets();
     partition_patches();
     find_shared_rails();
-    classify_patches();
-    if (options_.split_sheets) split_sheets();
+    classify_patches({});
+    find_partners_by_facing();
     find_secondary_prisms();
     find_ducts();
     assign_blocks();
@@ -616,11 +616,19 @@ class Sorter {
     return joins;
   }
 
-  void classify_patches() {
+  // Kinds and pairs of the patches; `forced` pairs (found by facing) first.
+  void classify_patches(const std::vector<std::pair<int, int>>& forced) {
     const std::size_t np = out_.patches.size();
-    std::vector<char> candidate(np, 0);
+    out_.extrusion_pairs.clear();
+    unbalanced_pairs_ = 0;
+    std::vector<char> candidate(np, 0), is_forced(np, 0);
+    for (const auto& [a, b] : forced) is_forced[a] = is_forced[b] = 1;
     for (std::size_t p = 0; p < np; ++p) {
       Patch& patch = out_.patches[p];
+      patch.kind = PatchKind::kCaptive;
+      patch.pair = patch.partner = -1;
+      patch.between_bonded_prisms = false;
+      if (is_forced[p]) continue;
       std::map<int, int> rails_per_prism;
       for (int r : patch.rails) ++rails_per_prism[out_.rails[r].prism];
       bool edge = false;
@@ -647,6 +655,7 @@ class Sorter {
       pair_patches(a, b, joins);
       candidate[a] = candidate[b] = 0;
     };
+    for (const auto& [a, b] : forced) pair_patches(a, b, joins);
     for (const auto& [prisms, group] : by_prisms)
       if (group.size() == 2 && balanced(group[0], group[1])) make_pair(group[0], group[1]);
     // The rest: mutual best connection by joining tets, most joined first.
@@ -682,105 +691,224 @@ class Sorter {
     out_.patches[b].partner = a;
   }
 
-  // A captive patch that faces itself is the two sides of a thin sheet whose
-  // rim grew no prism (a rounded rim: paper §6.5's convex curvature, where the
-  // method gives up). Its 33-tets tell the sides apart: a face and its apex are
-  // on opposite sides. Such a patch is split in two along the rim and the
-  // halves paired, when the split agrees with the tets (two_sided_split).
-  void split_sheets() {
+  // What the partners by facing read: per surface triangle the apex of its
+  // 33-tet (-1 when it has none), its unit normal and area; per vertex its
+  // triangles.
+  struct Facing {
+    std::vector<int> apex;
+    std::vector<Vec3> normal;
+    std::vector<double> area;
+    std::vector<std::vector<int>> vertex_triangles;
+    // How squarely triangle f faces u across its 33-tet (u around f's apex):
+    // the opposition of their normals, shared over the apex's fan.
+    double weight(int f, int u) const {
+      const auto& fan = vertex_triangles[apex[f]];
+      return std::max(0.0, -dot(normal[f], normal[u])) / static_cast<double>(fan.size());
+    }
+  };
+
+  Facing facing_data() const {
     const std::size_t nf = surface_.triangles.size();
-    const std::vector<int> vertex_patch = vertex_patches(surface_, out_);
+    Facing out;
     std::unordered_map<FaceKey, int, FaceKeyHash> face_index;
     for (std::size_t f = 0; f < nf; ++f)
       face_index.emplace(face_key(surface_.triangles[f]), static_cast<int>(f));
-    std::vector<int> apex(nf, -1);  // per triangle: the apex of its 33-tet
+    out.apex.assign(nf, -1);
+    const int nv = static_cast<int>(surface_.vertices.size());
     for (std::size_t t = 0; t < mesh_.tets.size(); ++t) {
       if (out_.labels[t] != kLabel33) continue;
       for (int i = 0; i < 4; ++i)
         if (mesh_.neighbours[t][i] < 0) {
           auto it = face_index.find(face_key(tet_face(mesh_.tets[t], i)));
-          if (it != face_index.end() && mesh_.tets[t][i] < static_cast<int>(vertex_patch.size()))
-            apex[it->second] = mesh_.tets[t][i];
+          if (it != face_index.end() && mesh_.tets[t][i] < nv) out.apex[it->second] = mesh_.tets[t][i];
         }
     }
-    std::vector<Vec3> normal(nf);
-    std::vector<double> triangle_area(nf);
+    out.normal.resize(nf);
+    out.area.resize(nf);
     for (std::size_t f = 0; f < nf; ++f) {
       const Vec3 n = doubled_area_vector(surface_, f);
       const double len = std::sqrt(dot(n, n));
-      normal[f] = len > 0 ? scale(n, 1.0 / len) : n;
-      triangle_area[f] = 0.5 * len;
+      out.normal[f] = len > 0 ? scale(n, 1.0 / len) : n;
+      out.area[f] = 0.5 * len;
     }
-    std::vector<std::vector<int>> vertex_triangles(surface_.vertices.size());
+    out.vertex_triangles.resize(surface_.vertices.size());
     for (std::size_t f = 0; f < nf; ++f)
-      for (int v : surface_.triangles[f]) vertex_triangles[v].push_back(static_cast<int>(f));
-    std::vector<std::pair<int, int>> split_pairs;
+      for (int v : surface_.triangles[f]) out.vertex_triangles[v].push_back(static_cast<int>(f));
+    return out;
+  }
+
+  // The neighbours of triangle f across edges on no rail, in patch `patch`.
+  template <class Visit>
+  void for_patch_neighbours(int f, int patch, Visit&& visit) const {
+    const Tri& t = surface_.triangles[f];
+    for (int k = 0; k < 3; ++k) {
+      const std::uint64_t key = edge_key(t[k], t[(k + 1) % 3]);
+      if (rail_edges_.count(key)) continue;
+      const auto& faces = edge_faces_.at(key);
+      const int other = faces[0] == f ? faces[1] : faces[0];
+      if (other >= 0 && out_.triangle_patch[other] == patch) visit(other);
+    }
+  }
+
+  // Moves `triangles` of their patch into a new patch; returns its id.
+  int new_patch_of(const std::vector<int>& triangles) {
+    const int q = static_cast<int>(out_.patches.size());
+    const int p = out_.triangle_patch[triangles.front()];
+    out_.patches.emplace_back();
+    out_.patches[q].triangles = triangles;
+    for (int f : triangles) out_.triangle_patch[f] = q;
+    std::vector<int>& keep = out_.patches[p].triangles;
+    keep.erase(std::remove_if(keep.begin(), keep.end(),
+                              [&](int f) { return out_.triangle_patch[f] == q; }),
+               keep.end());
+    return q;
+  }
+
+  // Patches the rails failed to cut out, found through the 33-tets instead
+  // (split_sheets, carve_partners); the sorting is reclassified with them.
+  void find_partners_by_facing() {
+    if (!options_.split_sheets && !options_.carve_partners) return;
+    const Facing facing = facing_data();
+    std::vector<std::pair<int, int>> forced;
+    if (options_.split_sheets) split_sheets(facing, forced);
+    out_.sheet_splits = static_cast<int>(forced.size());
+    if (options_.carve_partners) carve_partners(facing, forced);
+    out_.carved_partners = static_cast<int>(forced.size()) - out_.sheet_splits;
+    if (forced.empty()) return;
+    collect_patch_rails();
+    classify_patches(forced);
+  }
+
+  // A captive patch that faces itself is the two sides of a thin sheet whose
+  // rim grew no prism (a rounded rim: paper §6.5's convex curvature, where the
+  // method gives up). Its 33-tets tell the sides apart: a face and its apex are
+  // on opposite sides. Such a patch is split in two along the rim and the
+  // halves paired, when the split agrees with the tets (two_sided_split).
+  void split_sheets(const Facing& facing, std::vector<std::pair<int, int>>& forced) {
+    const std::vector<int> vertex_patch = vertex_patches(surface_, out_);
     const std::size_t np = out_.patches.size();
     for (std::size_t p = 0; p < np; ++p) {
       if (out_.patches[p].kind != PatchKind::kCaptive) continue;
       const std::vector<int> tris = out_.patches[p].triangles;  // a copy: patches grow below
       int facing_tets = 0, self_facing = 0;
       for (int f : tris)
-        if (apex[f] >= 0 && vertex_patch[apex[f]] != -1) {
+        if (facing.apex[f] >= 0 && vertex_patch[facing.apex[f]] != -1) {
           ++facing_tets;
-          self_facing += vertex_patch[apex[f]] == static_cast<int>(p);
+          self_facing += vertex_patch[facing.apex[f]] == static_cast<int>(p);
         }
       if (facing_tets == 0 || self_facing < options_.min_sheet_self_facing * facing_tets) continue;
       // The patch as a graph: triangles joined across edges on no rail, and
-      // each 33-tet's face facing the triangles around its apex, by how
-      // squarely their normals oppose.
+      // each 33-tet's face facing the triangles around its apex.
       std::unordered_map<int, int> local;
       for (std::size_t i = 0; i < tris.size(); ++i) local.emplace(tris[i], static_cast<int>(i));
       std::vector<std::vector<int>> neighbours(tris.size());
-      std::vector<std::vector<std::pair<int, double>>> facing(tris.size());
+      std::vector<std::vector<std::pair<int, double>>> links(tris.size());
       for (std::size_t i = 0; i < tris.size(); ++i) {
-        const Tri& t = surface_.triangles[tris[i]];
-        for (int k = 0; k < 3; ++k) {
-          const std::uint64_t key = edge_key(t[k], t[(k + 1) % 3]);
-          if (rail_edges_.count(key)) continue;
-          const auto& faces = edge_faces_.at(key);
-          const int other = faces[0] == tris[i] ? faces[1] : faces[0];
-          auto it = local.find(other);
-          if (other >= 0 && it != local.end()) neighbours[i].push_back(it->second);
-        }
-        const int v = apex[tris[i]];
+        for_patch_neighbours(tris[i], static_cast<int>(p),
+                             [&](int other) { neighbours[i].push_back(local.at(other)); });
+        const int v = facing.apex[tris[i]];
         if (v < 0 || vertex_patch[v] != static_cast<int>(p)) continue;
-        const auto& fan = vertex_triangles[v];
-        for (int u : fan) {
-          const double w = -dot(normal[tris[i]], normal[u]) / static_cast<double>(fan.size());
-          auto it = local.find(u);
-          if (w <= 0 || it == local.end()) continue;
-          facing[i].push_back({it->second, w});
-          facing[it->second].push_back({static_cast<int>(i), w});
+        for (int u : facing.vertex_triangles[v]) {
+          const double w = facing.weight(tris[i], u);
+          if (w <= 0) continue;
+          const int j = local.at(u);
+          links[i].push_back({j, w});
+          links[j].push_back({static_cast<int>(i), w});
         }
       }
-      const TwoSidedSplit split = two_sided_split(neighbours, facing);
+      const TwoSidedSplit split = two_sided_split(neighbours, links);
       double side_area[2] = {0, 0};
-      for (std::size_t i = 0; i < tris.size(); ++i)
-        side_area[static_cast<int>(split.side[i])] += triangle_area[tris[i]];
+      std::vector<int> other_side;
+      for (std::size_t i = 0; i < tris.size(); ++i) {
+        side_area[static_cast<int>(split.side[i])] += facing.area[tris[i]];
+        if (split.side[i]) other_side.push_back(tris[i]);
+      }
       if (split.agreement < options_.min_sheet_agreement ||
           std::min(side_area[0], side_area[1]) <
               options_.min_pair_area_ratio * std::max(side_area[0], side_area[1]))
         continue;
-      const int q = static_cast<int>(out_.patches.size());
-      out_.patches.emplace_back();
-      std::vector<int> keep;
-      for (std::size_t i = 0; i < tris.size(); ++i) {
-        if (split.side[i] == 0) {
-          keep.push_back(tris[i]);
-        } else {
-          out_.patches[q].triangles.push_back(tris[i]);
-          out_.triangle_patch[tris[i]] = q;
-        }
-      }
-      out_.patches[p].triangles = std::move(keep);
-      split_pairs.push_back({static_cast<int>(p), q});
+      forced.push_back({static_cast<int>(p), new_patch_of(other_side)});
     }
-    if (split_pairs.empty()) return;
-    collect_patch_rails();
-    const std::map<std::pair<int, int>, int> joins = count_joins();
-    for (const auto& [a, b] : split_pairs) pair_patches(a, b, joins);
-    out_.sheet_splits = static_cast<int>(split_pairs.size());
+  }
+
+  // A captive patch C whose 33-tets mostly reach into one other patch X (an
+  // edge or captive patch) faces its partner there: the rails that should
+  // have cut it out of X stop short (rail_end_gaps). The partner is carved out
+  // of X: the triangles C's 33-tets face and those whose 33-tets face C, made
+  // whole (marked_region), kept when it is of C's size and takes in most of
+  // C's facing.
+  void carve_partners(const Facing& facing, std::vector<std::pair<int, int>>& forced) {
+    const std::size_t np = out_.patches.size();
+    std::vector<char> taken(np, 0);
+    for (const auto& [a, b] : forced) taken[a] = taken[b] = 1;
+    for (std::size_t c = 0; c < np; ++c) {
+      if (taken[c] || out_.patches[c].kind != PatchKind::kCaptive) continue;
+      const int C = static_cast<int>(c);
+      const std::vector<int> vertex_patch = vertex_patches(surface_, out_);
+      std::map<int, int> reach;  // patch → C's 33-tets with their apex inside it
+      int facing_tets = 0;
+      for (int f : out_.patches[c].triangles) {
+        const int v = facing.apex[f];
+        if (v < 0 || vertex_patch[v] < 0) continue;
+        ++facing_tets;
+        ++reach[vertex_patch[v]];
+      }
+      int X = -1, best = 0;
+      for (const auto& [patch, count] : reach)
+        if (count > best) best = count, X = patch;
+      if (X < 0 || X == C || best < options_.min_sheet_self_facing * facing_tets ||
+          taken[X] || out_.patches[X].kind == PatchKind::kExtrusion)
+        continue;
+      // The shadow of C in X, by facing weight both ways.
+      std::unordered_map<int, double> weight;
+      for (int f : out_.patches[c].triangles) {
+        const int v = facing.apex[f];
+        if (v < 0 || vertex_patch[v] != X) continue;
+        for (int u : facing.vertex_triangles[v]) weight[u] += facing.weight(f, u);
+      }
+      for (int u : out_.patches[X].triangles) {
+        const int v = facing.apex[u];
+        if (v < 0 || vertex_patch[v] != C) continue;
+        for (int f : facing.vertex_triangles[v]) weight[u] += facing.weight(u, f);
+      }
+      const std::vector<int> xs = out_.patches[X].triangles;
+      std::unordered_map<int, int> local;
+      for (std::size_t i = 0; i < xs.size(); ++i) local.emplace(xs[i], static_cast<int>(i));
+      std::vector<std::vector<int>> neighbours(xs.size());
+      std::vector<double> marks(xs.size(), 0);
+      for (std::size_t i = 0; i < xs.size(); ++i) {
+        for_patch_neighbours(xs[i], X, [&](int o) { neighbours[i].push_back(local.at(o)); });
+        auto it = weight.find(xs[i]);
+        if (it != weight.end()) marks[i] = it->second;
+      }
+      const std::vector<char> region = marked_region(neighbours, marks);
+      std::unordered_set<int> shadow;
+      for (std::size_t i = 0; i < xs.size(); ++i)
+        if (region[i]) shadow.insert(xs[i]);
+      if (shadow.empty()) continue;
+      // Of C's size, and facing C.
+      double area_c = 0, area_s = 0;
+      for (int f : out_.patches[c].triangles) area_c += facing.area[f];
+      for (int u : shadow) area_s += facing.area[u];
+      int into_shadow = 0;
+      for (int f : out_.patches[c].triangles) {
+        const int v = facing.apex[f];
+        if (v < 0 || vertex_patch[v] < 0) continue;
+        bool on = false;
+        for (int u : facing.vertex_triangles[v]) on |= shadow.count(u) > 0;
+        into_shadow += on;
+      }
+      if (std::min(area_c, area_s) < options_.min_pair_area_ratio * std::max(area_c, area_s) ||
+          into_shadow < options_.min_sheet_agreement * facing_tets)
+        continue;
+      std::vector<int> carved;
+      for (int u : xs)
+        if (shadow.count(u)) carved.push_back(u);
+      const int q = new_patch_of(carved);
+      taken.push_back(1);
+      taken[c] = 1;
+      forced.push_back({C, q});
+    }
   }
 
   void find_secondary_prisms() {

@@ -117,8 +117,11 @@ struct Sorting {
   // Components of 34-tets alone, without a 54-tet: no stack, so no prism
   // (SortingOptions::drop_lone_34_tets); their tets join the blocks around them.
   int lone_34_components = 0;
-  // Captive patches split into the two sides of a sheet (SortingOptions::split_sheets).
+  // Captive patches split into the two sides of a sheet (SortingOptions::split_sheets),
+  // and partners of captive patches carved out of the patch they face
+  // (SortingOptions::carve_partners).
   int sheet_splits = 0;
+  int carved_partners = 0;
   // Blocks of paper §4: every tet is in one block (or -1 where the sorting is unclear).
   std::vector<int> tet_block;
   std::vector<BlockKind> block_kinds;
@@ -149,6 +152,11 @@ struct SortingOptions {
   bool split_sheets = true;
   double min_sheet_self_facing = 0.5;
   double min_sheet_agreement = 0.8;
+  // A captive patch whose 33-tets mostly (min_sheet_self_facing) reach into
+  // one other edge or captive patch faces its partner there, which the rails
+  // failed to cut out: it is carved out and paired, when it is of a size and
+  // takes in min_sheet_agreement of the captive patch's 33-tets.
+  bool carve_partners = true;
 };
 
 // The edges (a < b) of a rail in rail order; a closed rail's last vertex joins

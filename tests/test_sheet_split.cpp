@@ -107,6 +107,54 @@ TEST(TwoSidedSplit, DeterministicAndIndependentOfTheSpectralStepOnACleanBand) {
   EXPECT_EQ(two_sided_split(b.neighbours, b.facing, grown_only).agreement, a.agreement);
 }
 
+// An n × n grid of nodes, 4-connected.
+std::vector<std::vector<int>> grid(int n) {
+  std::vector<std::vector<int>> g(n * n);
+  for (int y = 0; y < n; ++y)
+    for (int x = 0; x < n; ++x) {
+      if (x + 1 < n) g[y * n + x].push_back(y * n + x + 1), g[y * n + x + 1].push_back(y * n + x);
+      if (y + 1 < n)
+        g[y * n + x].push_back((y + 1) * n + x), g[(y + 1) * n + x].push_back(y * n + x);
+    }
+  return g;
+}
+
+TEST(MarkedRegion, OnePieceWithItsHolesFilledAndStrayMarksDropped) {
+  const int n = 12;
+  const auto g = grid(n);
+  std::vector<double> w(n * n, 0);
+  // A 6 × 6 block marked but for two pinholes, and a stray mark far off.
+  for (int y = 2; y < 8; ++y)
+    for (int x = 2; x < 8; ++x) w[y * n + x] = 1;
+  w[4 * n + 4] = w[5 * n + 6] = 0;
+  w[10 * n + 10] = 1;
+  const std::vector<char> r = marked_region(g, w);
+  int inside = 0;
+  for (int y = 0; y < n; ++y)
+    for (int x = 0; x < n; ++x) {
+      const bool block = x >= 2 && x < 8 && y >= 2 && y < 8;
+      EXPECT_EQ(r[y * n + x], block ? 1 : 0) << x << "," << y;
+      inside += r[y * n + x];
+    }
+  EXPECT_EQ(inside, 36);
+}
+
+TEST(MarkedRegion, NothingMarkedOrEverythingMarkedIsNoRegion) {
+  const auto g = grid(5);
+  EXPECT_EQ(marked_region(g, std::vector<double>(25, 0)), std::vector<char>(25, 0));
+  EXPECT_EQ(marked_region(g, std::vector<double>(25, 1)), std::vector<char>(25, 0));
+}
+
+TEST(MarkedRegion, ARingOfMarksEnclosesItsInside) {
+  const int n = 11;
+  const auto g = grid(n);
+  std::vector<double> w(n * n, 0);
+  for (int i = 1; i < 8; ++i) w[1 * n + i] = w[7 * n + i] = w[i * n + 1] = w[i * n + 7] = 1;
+  const std::vector<char> r = marked_region(g, w);
+  EXPECT_EQ(r[4 * n + 4], 1);  // the majority filter grows in from the corners
+  EXPECT_EQ(r[9 * n + 9], 0);
+}
+
 // A 12 × 10 × 2 lens: no feature edge, no rim prism, so its whole surface is
 // one patch facing itself through its 33-tets.
 TEST(SortingSheets, ThinLensIsOnePairOfUpperAndLowerHalves) {
