@@ -166,16 +166,18 @@ TwoSidedSplit two_sided_split(const std::vector<std::vector<int>>& neighbours,
 }
 
 std::vector<char> marked_region(const std::vector<std::vector<int>>& neighbours,
-                                const std::vector<double>& weight, int max_sweeps) {
+                                const std::vector<double>& weight,
+                                const std::vector<char>& anchored, int max_sweeps) {
   const std::size_t n = neighbours.size();
+  const auto anchor = [&](std::size_t i) { return !anchored.empty() && anchored[i]; };
   std::vector<char> in(n, 0);
-  for (std::size_t i = 0; i < n; ++i) in[i] = weight[i] > 0;
+  for (std::size_t i = 0; i < n; ++i) in[i] = weight[i] > 0 && !anchor(i);
   for (int sweep = 0; sweep < max_sweeps; ++sweep) {
     bool changed = false;
     for (std::size_t i = 0; i < n; ++i) {
       int inside = 0;
       for (int j : neighbours[i]) inside += in[j];
-      if (!in[i] && inside >= 2) {
+      if (!in[i] && inside >= 2 && !anchor(i)) {
         in[i] = 1;
         changed = true;
       } else if (in[i] && !(weight[i] > 0) && inside <= 1 && neighbours[i].size() >= 2) {
@@ -191,16 +193,22 @@ std::vector<char> marked_region(const std::vector<std::vector<int>>& neighbours,
   for (std::size_t i = 0; i < n; ++i)
     if (in[i] && (largest < 0 || sizes[component[i]] > sizes[largest])) largest = component[i];
   if (largest < 0) return std::vector<char>(n, 0);
+  const int region_size = sizes[largest];
   for (std::size_t i = 0; i < n; ++i) in[i] = component[i] == largest;
   component = side_components(neighbours, in, sizes);
+  // The pieces of the rest that are no hole: the largest, and those reaching on.
+  std::vector<char> open(sizes.size(), 0);
   int rest = -1;
-  for (std::size_t i = 0; i < n; ++i)
-    if (!in[i] && (rest < 0 || sizes[component[i]] > sizes[rest])) rest = component[i];
+  for (std::size_t i = 0; i < n; ++i) {
+    if (in[i]) continue;
+    if (rest < 0 || sizes[component[i]] > sizes[rest]) rest = component[i];
+    if (anchor(i)) open[component[i]] = 1;
+  }
   if (rest < 0) return std::vector<char>(n, 0);  // it would take in everything
-  const int region_size = sizes[component[std::find(in.begin(), in.end(), 1) - in.begin()]];
+  open[rest] = 1;
   std::vector<char> out = in;
   for (std::size_t i = 0; i < n; ++i)
-    if (!in[i] && component[i] != rest && 4 * sizes[component[i]] < region_size) out[i] = 1;
+    if (!in[i] && !open[component[i]] && 4 * sizes[component[i]] < region_size) out[i] = 1;
   return out;
 }
 

@@ -37,9 +37,12 @@ TwoSidedSplit two_sided_split(const std::vector<std::vector<int>>& neighbours,
 // `weight` (>= 0 per node) marks, made whole: a majority filter (a node with
 // two neighbours inside joins; an unmarked node with at most one leaves), then
 // its largest connected piece, with the pieces of the rest that are under a
-// quarter of its size (its holes) filled in. Empty when nothing is marked or
-// the region would take in every node. Deterministic.
+// quarter of its size (its holes) filled in. `anchored` (empty, or a flag per
+// node) marks nodes that lead on to the graph beyond: they never join, and a
+// piece of the rest holding one is no hole. Empty when nothing is marked or the
+// region would take in every node. Deterministic.
 std::vector<char> marked_region(const std::vector<std::vector<int>>& neighbours,
-                                const std::vector<double>& weight, int max_sweeps = 20);
+                                const std::vector<double>& weight,
+                                const std::vector<char>& anchored = {}, int max_sweeps = 20);
 
 }  // namespace hexsort

@@ -699,6 +699,7 @@ class Sorter {
     std::vector<Vec3> normal;
     std::vector<double> area;
     std::vector<std::vector<int>> vertex_triangles;
+    std::vector<std::vector<int>> apex_of;  // per vertex: the triangles whose 33-tet's apex it is
     // How squarely triangle f faces u across its 33-tet (u around f's apex):
     // the opposition of their normals, shared over the apex's fan.
     double weight(int f, int u) const {
@@ -720,7 +721,8 @@ class Sorter {
       for (int i = 0; i < 4; ++i)
         if (mesh_.neighbours[t][i] < 0) {
           auto it = face_index.find(face_key(tet_face(mesh_.tets[t], i)));
-          if (it != face_index.end() && mesh_.tets[t][i] < nv) out.apex[it->second] = mesh_.tets[t][i];
+          if (it != face_index.end() && mesh_.tets[t][i] < nv)
+            out.apex[it->second] = mesh_.tets[t][i];
         }
     }
     out.normal.resize(nf);
@@ -732,8 +734,11 @@ class Sorter {
       out.area[f] = 0.5 * len;
     }
     out.vertex_triangles.resize(surface_.vertices.size());
-    for (std::size_t f = 0; f < nf; ++f)
+    out.apex_of.resize(surface_.vertices.size());
+    for (std::size_t f = 0; f < nf; ++f) {
       for (int v : surface_.triangles[f]) out.vertex_triangles[v].push_back(static_cast<int>(f));
+      if (out.apex[f] >= 0) out.apex_of[out.apex[f]].push_back(static_cast<int>(f));
+    }
     return out;
   }
 
@@ -841,13 +846,14 @@ class Sorter {
     const std::size_t np = out_.patches.size();
     std::vector<char> taken(np, 0);
     for (const auto& [a, b] : forced) taken[a] = taken[b] = 1;
+    std::vector<int> vertex_patch = vertex_patches(surface_, out_);
     for (std::size_t c = 0; c < np; ++c) {
       if (taken[c] || out_.patches[c].kind != PatchKind::kCaptive) continue;
       const int C = static_cast<int>(c);
-      const std::vector<int> vertex_patch = vertex_patches(surface_, out_);
+      const std::vector<int>& cs = out_.patches[c].triangles;
       std::map<int, int> reach;  // patch → C's 33-tets with their apex inside it
       int facing_tets = 0;
-      for (int f : out_.patches[c].triangles) {
+      for (int f : cs) {
         const int v = facing.apex[f];
         if (v < 0 || vertex_patch[v] < 0) continue;
         ++facing_tets;
@@ -856,42 +862,74 @@ class Sorter {
       int X = -1, best = 0;
       for (const auto& [patch, count] : reach)
         if (count > best) best = count, X = patch;
-      if (X < 0 || X == C || best < options_.min_sheet_self_facing * facing_tets ||
-          taken[X] || out_.patches[X].kind == PatchKind::kExtrusion)
+      if (X < 0 || X == C || best < options_.min_sheet_self_facing * facing_tets || taken[X] ||
+          out_.patches[X].kind == PatchKind::kExtrusion)
         continue;
-      // The shadow of C in X, by facing weight both ways.
+      // The shadow of C in X, by facing weight both ways: C's 33-tets reaching
+      // into X, and X's reaching into C.
       std::unordered_map<int, double> weight;
-      for (int f : out_.patches[c].triangles) {
+      for (int f : cs) {
         const int v = facing.apex[f];
         if (v < 0 || vertex_patch[v] != X) continue;
         for (int u : facing.vertex_triangles[v]) weight[u] += facing.weight(f, u);
       }
-      for (int u : out_.patches[X].triangles) {
-        const int v = facing.apex[u];
-        if (v < 0 || vertex_patch[v] != C) continue;
-        for (int f : facing.vertex_triangles[v]) weight[u] += facing.weight(u, f);
-      }
-      const std::vector<int> xs = out_.patches[X].triangles;
+      std::vector<int> inner;  // C's vertices on no rail
+      for (int f : cs)
+        for (int v : surface_.triangles[f])
+          if (vertex_patch[v] == C) inner.push_back(v);
+      std::sort(inner.begin(), inner.end());
+      inner.erase(std::unique(inner.begin(), inner.end()), inner.end());
+      for (int v : inner)
+        for (int u : facing.apex_of[v])
+          if (out_.triangle_patch[u] == X)
+            for (int g : facing.vertex_triangles[v]) weight[u] += facing.weight(u, g);
+      // The part of X within reach of the shadow (the filter cannot carry it
+      // farther); its edge leads on to the rest of X.
+      constexpr int kReach = 32;
+      std::vector<int> xs;
       std::unordered_map<int, int> local;
+      for (const auto& [u, w] : weight)
+        if (out_.triangle_patch[u] == X && w > 0) xs.push_back(u);
+      std::sort(xs.begin(), xs.end());
       for (std::size_t i = 0; i < xs.size(); ++i) local.emplace(xs[i], static_cast<int>(i));
+      std::vector<int> hops(xs.size(), 0);
+      for (std::size_t i = 0; i < xs.size(); ++i) {
+        if (hops[i] >= kReach) continue;
+        for_patch_neighbours(xs[i], X, [&](int o) {
+          if (local.emplace(o, static_cast<int>(xs.size())).second) {
+            xs.push_back(o);
+            hops.push_back(hops[i] + 1);
+          }
+        });
+      }
+      if (xs.empty()) continue;
       std::vector<std::vector<int>> neighbours(xs.size());
       std::vector<double> marks(xs.size(), 0);
+      std::vector<char> anchored(xs.size(), 0);
       for (std::size_t i = 0; i < xs.size(); ++i) {
-        for_patch_neighbours(xs[i], X, [&](int o) { neighbours[i].push_back(local.at(o)); });
+        for_patch_neighbours(xs[i], X, [&](int o) {
+          auto it = local.find(o);
+          if (it == local.end())
+            anchored[i] = 1;
+          else
+            neighbours[i].push_back(it->second);
+        });
         auto it = weight.find(xs[i]);
         if (it != weight.end()) marks[i] = it->second;
       }
-      const std::vector<char> region = marked_region(neighbours, marks);
+      const std::vector<char> region = marked_region(neighbours, marks, anchored);
+      std::vector<int> carved;
       std::unordered_set<int> shadow;
       for (std::size_t i = 0; i < xs.size(); ++i)
-        if (region[i]) shadow.insert(xs[i]);
-      if (shadow.empty()) continue;
+        if (region[i]) carved.push_back(xs[i]), shadow.insert(xs[i]);
+      if (carved.empty()) continue;
+      std::sort(carved.begin(), carved.end());
       // Of C's size, and facing C.
       double area_c = 0, area_s = 0;
-      for (int f : out_.patches[c].triangles) area_c += facing.area[f];
-      for (int u : shadow) area_s += facing.area[u];
+      for (int f : cs) area_c += facing.area[f];
+      for (int u : carved) area_s += facing.area[u];
       int into_shadow = 0;
-      for (int f : out_.patches[c].triangles) {
+      for (int f : cs) {
         const int v = facing.apex[f];
         if (v < 0 || vertex_patch[v] < 0) continue;
         bool on = false;
@@ -901,13 +939,19 @@ class Sorter {
       if (std::min(area_c, area_s) < options_.min_pair_area_ratio * std::max(area_c, area_s) ||
           into_shadow < options_.min_sheet_agreement * facing_tets)
         continue;
-      std::vector<int> carved;
-      for (int u : xs)
-        if (shadow.count(u)) carved.push_back(u);
       const int q = new_patch_of(carved);
       taken.push_back(1);
       taken[c] = 1;
       forced.push_back({C, q});
+      for (int u : carved)  // the carved triangles' vertices change patch
+        for (int v : surface_.triangles[u]) {
+          int patch = -1;
+          for (int g : facing.vertex_triangles[v]) {
+            const int pg = out_.triangle_patch[g];
+            patch = patch == -1 || patch == pg ? pg : -2;
+          }
+          vertex_patch[v] = patch;
+        }
     }
   }
 
