@@ -155,6 +155,25 @@ TEST(MarkedRegion, ARingOfMarksEnclosesItsInside) {
   EXPECT_EQ(r[9 * n + 9], 0);
 }
 
+TEST(MarkedRegion, APieceLeadingOnBeyondTheGraphIsNoHole) {
+  const int n = 10;
+  const auto g = grid(n);
+  std::vector<double> w(n * n, 0);
+  // Columns 3..9 marked, but for a 2 × 2 pocket in a corner.
+  for (int y = 0; y < n; ++y)
+    for (int x = 3; x < n; ++x) w[y * n + x] = (x >= 8 && y < 2) ? 0 : 1;
+  const int pocket = 0 * n + 9;
+  EXPECT_EQ(marked_region(g, w)[pocket], 1);  // a hole: filled
+  std::vector<char> anchored(n * n, 0);
+  for (int y = 0; y < 2; ++y)  // the pocket opens onto the rest of the patch
+    for (int x = 8; x < n; ++x) anchored[y * n + x] = 1;
+  const std::vector<char> r = marked_region(g, w, anchored);
+  for (int y = 0; y < 2; ++y)
+    for (int x = 8; x < n; ++x) EXPECT_EQ(r[y * n + x], 0) << x << "," << y;
+  EXPECT_EQ(r[5 * n + 5], 1);
+  EXPECT_EQ(r[5 * n + 1], 0);
+}
+
 // A 12 × 10 × 2 lens: no feature edge, no rim prism, so its whole surface is
 // one patch facing itself through its 33-tets.
 TEST(SortingSheets, ThinLensIsOnePairOfUpperAndLowerHalves) {
