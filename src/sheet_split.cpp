@@ -35,6 +35,82 @@ std::vector<int> side_components(const std::vector<std::vector<int>>& neighbours
   return component;
 }
 
+// Groups of the nodes within `radius` links of a seed, seeds taken in index
+// order among the nodes no group has yet: group id per node; returns the count.
+int aggregate(const std::vector<std::vector<int>>& neighbours, int radius,
+              std::vector<int>& group) {
+  const std::size_t n = neighbours.size();
+  group.assign(n, -1);
+  int groups = 0;
+  std::vector<int> frontier, next;
+  for (std::size_t s = 0; s < n; ++s) {
+    if (group[s] >= 0) continue;
+    group[s] = groups;
+    frontier.assign(1, static_cast<int>(s));
+    for (int r = 0; r < radius && !frontier.empty(); ++r) {
+      next.clear();
+      for (int i : frontier)
+        for (int j : neighbours[i])
+          if (group[j] < 0) {
+            group[j] = groups;
+            next.push_back(j);
+          }
+      frontier.swap(next);
+    }
+    ++groups;
+  }
+  return groups;
+}
+
+// The eigenvector of the smallest eigenvalue of the signed Laplacian of the
+// graph whose nodes are `group`s of the fine nodes (links between groups
+// summed, links inside one dropped): a neighbour link pulls two values
+// together, a facing link pulls them to opposite signs. Inverse iteration from
+// `start`; empty when the factorization fails.
+std::vector<double> signed_laplacian_eigenvector(
+    const std::vector<std::vector<int>>& neighbours,
+    const std::vector<std::vector<std::pair<int, double>>>& facing, const std::vector<int>& group,
+    int groups, const std::vector<double>& start, const TwoSidedSplitOptions& options) {
+  std::vector<Eigen::Triplet<double>> entries;
+  std::vector<double> diagonal(groups, 0);
+  for (std::size_t i = 0; i < neighbours.size(); ++i) {
+    const int a = group[i];
+    for (int j : neighbours[i])
+      if (group[j] != a) {
+        entries.emplace_back(a, group[j], -options.neighbour_weight);
+        diagonal[a] += options.neighbour_weight;
+      }
+    for (const auto& [j, w] : facing[i])
+      if (group[j] != a) {
+        entries.emplace_back(a, group[j], w);
+        diagonal[a] += w;
+      }
+  }
+  double trace = 0;
+  for (double d : diagonal) trace += d;
+  const double shift = 1e-9 * trace / groups + 1e-12;  // a balanced graph is singular
+  for (int a = 0; a < groups; ++a) entries.emplace_back(a, a, diagonal[a] + shift);
+  Eigen::SparseMatrix<double> laplacian(groups, groups);
+  laplacian.setFromTriplets(entries.begin(), entries.end());  // duplicates add up
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(laplacian);
+  if (solver.info() != Eigen::Success) return {};
+  Eigen::VectorXd x(groups);
+  for (int a = 0; a < groups; ++a) x[a] = start[a];
+  if (!(x.norm() > 0)) return {};
+  x.normalize();
+  for (int it = 0; it < options.spectral_iterations; ++it) {
+    Eigen::VectorXd y = solver.solve(x);
+    const double norm = y.norm();
+    if (solver.info() != Eigen::Success || !(norm > 0) || !std::isfinite(norm)) break;
+    y /= norm;
+    if (y.dot(x) < 0) y = -y;
+    const double change = (y - x).norm();
+    x = y;
+    if (change < 1e-7) break;
+  }
+  return std::vector<double>(x.data(), x.data() + groups);
+}
+
 }  // namespace
 
 TwoSidedSplit two_sided_split(const std::vector<std::vector<int>>& neighbours,
@@ -76,43 +152,23 @@ TwoSidedSplit two_sided_split(const std::vector<std::vector<int>>& neighbours,
   // neighbour link pulls two values together, a facing link pulls them to
   // opposite signs), by inverse iteration from the grown sides.
   if (options.spectral_iterations > 0) {
-    std::vector<Eigen::Triplet<double>> entries;
-    std::vector<double> diagonal(n, 0);
-    for (std::size_t i = 0; i < n; ++i) {
-      for (int j : neighbours[i]) {
-        entries.emplace_back(static_cast<int>(i), j, -options.neighbour_weight);
-        diagonal[i] += options.neighbour_weight;
-      }
-      for (const auto& [j, w] : facing[i]) {
-        entries.emplace_back(static_cast<int>(i), j, w);
-        diagonal[i] += w;
-      }
+    // On a large patch the eigenvector is taken on aggregates of nearby nodes
+    // (their links summed): the sides are large smooth regions, and the
+    // factorization of the whole graph costs seconds. The local improvement
+    // below settles the rim at full resolution.
+    std::vector<int> group(n);
+    int groups = static_cast<int>(n);
+    if (static_cast<int>(n) > options.aggregate_above) {
+      groups = aggregate(neighbours, options.aggregate_radius, group);
+    } else {
+      for (std::size_t i = 0; i < n; ++i) group[i] = static_cast<int>(i);
     }
-    double trace = 0;
-    for (double d : diagonal) trace += d;
-    const double shift =
-        1e-9 * trace / static_cast<double>(n) + 1e-12;  // a balanced graph is singular
-    for (std::size_t i = 0; i < n; ++i)
-      entries.emplace_back(static_cast<int>(i), static_cast<int>(i), diagonal[i] + shift);
-    Eigen::SparseMatrix<double> laplacian(static_cast<int>(n), static_cast<int>(n));
-    laplacian.setFromTriplets(entries.begin(), entries.end());
-    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(laplacian);
-    if (solver.info() == Eigen::Success) {
-      Eigen::VectorXd x(static_cast<int>(n));
-      for (std::size_t i = 0; i < n; ++i) x[static_cast<int>(i)] = out.side[i] ? -1.0 : 1.0;
-      x.normalize();
-      for (int it = 0; it < options.spectral_iterations; ++it) {
-        Eigen::VectorXd y = solver.solve(x);
-        const double norm = y.norm();
-        if (solver.info() != Eigen::Success || !(norm > 0) || !std::isfinite(norm)) break;
-        y /= norm;
-        if (y.dot(x) < 0) y = -y;
-        const double change = (y - x).norm();
-        x = y;
-        if (change < 1e-7) break;
-      }
-      for (std::size_t i = 0; i < n; ++i) out.side[i] = x[static_cast<int>(i)] < 0;
-    }
+    std::vector<double> start(groups, 0);
+    for (std::size_t i = 0; i < n; ++i) start[group[i]] += out.side[i] ? -1.0 : 1.0;
+    const std::vector<double> x =
+        signed_laplacian_eigenvector(neighbours, facing, group, groups, start, options);
+    if (!x.empty())
+      for (std::size_t i = 0; i < n; ++i) out.side[i] = x[group[i]] < 0;
   }
   // Local improvement: each node takes the side that costs it less.
   const auto cost = [&](std::size_t i, char s) {

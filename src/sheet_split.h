@@ -12,6 +12,10 @@ struct TwoSidedSplitOptions {
   double neighbour_weight = 0.5;  // cost of two neighbours on different sides
   int max_sweeps = 50;            // local-improvement sweeps (each stops early when stable)
   int spectral_iterations = 100;  // inverse iterations on the signed Laplacian (0: none)
+  // Above this many nodes the eigenvector is taken on groups of the nodes
+  // within `aggregate_radius` links of a seed (about 10 triangles each at 2).
+  int aggregate_above = 20000;
+  int aggregate_radius = 2;
 };
 
 struct TwoSidedSplit {

@@ -107,6 +107,16 @@ TEST(TwoSidedSplit, DeterministicAndIndependentOfTheSpectralStepOnACleanBand) {
   EXPECT_EQ(two_sided_split(b.neighbours, b.facing, grown_only).agreement, a.agreement);
 }
 
+TEST(TwoSidedSplit, OnGroupsOfNodesTheBandSplitsTheSame) {
+  const Band b = band(40);
+  TwoSidedSplitOptions grouped;
+  grouped.aggregate_above = 0;  // groups of the nodes within 2 links of a seed
+  const TwoSidedSplit split = two_sided_split(b.neighbours, b.facing, grouped);
+  for (int i = 1; i < 40; ++i) EXPECT_EQ(split.side[i], split.side[0]) << "top node " << i;
+  for (int i = 40; i < 80; ++i) EXPECT_NE(split.side[i], split.side[0]) << "bottom node " << i;
+  EXPECT_DOUBLE_EQ(split.agreement, 1.0);
+}
+
 // An n × n grid of nodes, 4-connected.
 std::vector<std::vector<int>> grid(int n) {
   std::vector<std::vector<int>> g(n * n);
