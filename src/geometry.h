@@ -6,6 +6,7 @@
 #include <bit>
 #include <cstdint>
 #include <functional>
+#include <vector>
 
 #include "types.h"
 
@@ -56,6 +57,39 @@ inline Tri tet_face(const Tet& t, int i) {
   static constexpr int kFace[4][3] = {{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}};
   return {t[kFace[i][0]], t[kFace[i][1]], t[kFace[i][2]]};
 }
+
+// The edges of a triangle surface by their lower vertex (CSR): an edge is found
+// by scanning a handful of ints, far cheaper than a hash lookup in an inner
+// loop. Each edge has one slot (its index); vertices from `num_vertices` on
+// (Steiner points of a tet mesh, say) have none.
+struct SurfaceEdgeIndex {
+  std::vector<int> start, other;  // edges (a, other[i]) for i in [start[a], start[a + 1])
+
+  SurfaceEdgeIndex() = default;
+  SurfaceEdgeIndex(const std::vector<Tri>& triangles, std::size_t num_vertices) {
+    start.assign(num_vertices + 1, 0);
+    for (const Tri& t : triangles)
+      for (int k = 0; k < 3; ++k) ++start[std::min(t[k], t[(k + 1) % 3]) + 1];
+    for (std::size_t v = 0; v < num_vertices; ++v) start[v + 1] += start[v];
+    other.assign(start[num_vertices], -1);  // room counted per triangle side: half stays -1
+    for (const Tri& t : triangles)
+      for (int k = 0; k < 3; ++k) {
+        const int a = std::min(t[k], t[(k + 1) % 3]), b = std::max(t[k], t[(k + 1) % 3]);
+        int i = start[a];
+        while (other[i] != -1 && other[i] != b) ++i;
+        other[i] = b;
+      }
+  }
+  // The slot of edge (a, b), or -1 when it is no surface edge.
+  int find(int a, int b) const {
+    if (a > b) std::swap(a, b);
+    if (a < 0 || static_cast<std::size_t>(a) + 1 >= start.size()) return -1;
+    for (int i = start[a]; i < start[a + 1]; ++i)
+      if (other[i] == b) return i;
+    return -1;
+  }
+  std::size_t slots() const { return other.size(); }
+};
 
 // The six edges of a tet as local vertex pairs.
 inline constexpr int kTetEdges[6][2] = {{0, 1}, {0, 2}, {0, 3}, {1, 2}, {1, 3}, {2, 3}};

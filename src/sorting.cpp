@@ -149,13 +149,39 @@ class Sorter {
   }
 
  private:
-  bool exposed(int a, int b) const { return surface_edges_.count(edge_key(a, b)) > 0; }
+  bool exposed(int a, int b) const { return surface_edges_.find(a, b) >= 0; }
+
+  // The surface triangle that is face i of tet t, or -1.
+  int face_triangle(std::size_t t, int i) const { return face_triangle_[4 * t + i]; }
 
   // Step 4.2.3: labels from internal edge and face counts.
   void label_tets() {
     const std::size_t nt = mesh_.tets.size();
-    for (const Tri& t : surface_.triangles)
-      for (int k = 0; k < 3; ++k) surface_edges_.insert(edge_key(t[k], t[(k + 1) % 3]));
+    surface_edges_ = SurfaceEdgeIndex(surface_.triangles, mesh_.vertices.size());
+    // Each tet face on the surface and its triangle, found among the triangles
+    // around its lowest vertex.
+    std::vector<int> fan_start(surface_.vertices.size() + 1, 0), fan;
+    for (const Tri& t : surface_.triangles) ++fan_start[*std::min_element(t.begin(), t.end()) + 1];
+    for (std::size_t v = 0; v < surface_.vertices.size(); ++v) fan_start[v + 1] += fan_start[v];
+    fan.resize(surface_.triangles.size());
+    std::vector<int> fill(fan_start.begin(), fan_start.end() - 1);
+    for (std::size_t f = 0; f < surface_.triangles.size(); ++f) {
+      const Tri& t = surface_.triangles[f];
+      fan[fill[*std::min_element(t.begin(), t.end())]++] = static_cast<int>(f);
+    }
+    face_triangle_.assign(4 * nt, -1);
+    const int nv = static_cast<int>(surface_.vertices.size());
+    for (std::size_t t = 0; t < nt; ++t)
+      for (int i = 0; i < 4; ++i) {
+        if (mesh_.neighbours[t][i] >= 0) continue;
+        const FaceKey key = face_key(tet_face(mesh_.tets[t], i));
+        if (key[0] < 0 || key[2] >= nv) continue;
+        for (int j = fan_start[key[0]]; j < fan_start[key[0] + 1]; ++j)
+          if (face_key(surface_.triangles[fan[j]]) == key) {
+            face_triangle_[4 * t + i] = fan[j];
+            break;
+          }
+      }
     out_.labels.resize(nt);
     for (std::size_t t = 0; t < nt; ++t) {
       const int label = tet_label(mesh_.tets[t], mesh_.neighbours[t],
@@ -468,22 +494,24 @@ class Sorter {
 
   // Step 4.2.9: patches = triangles connected across edges that are on no rail.
   void partition_patches() {
+    rail_edges_.assign(surface_edges_.slots(), {});
     for (std::size_t r = 0; r < out_.rails.size(); ++r)
-      for (const auto& [a, b] : rail_edges(out_.rails[r]))
-        rail_edges_[edge_key(a, b)].push_back(static_cast<int>(r));
+      for (const auto& [a, b] : rail_edges(out_.rails[r])) {
+        const int e = surface_edges_.find(a, b);
+        if (e >= 0) rail_edges_[e].push_back(static_cast<int>(r));
+      }
     const std::size_t nf = surface_.triangles.size();
-    std::unordered_map<std::uint64_t, std::array<int, 2>> edge_faces;
-    edge_faces.reserve(nf * 2);
+    edge_faces_.assign(surface_edges_.slots(), {-1, -1});
     for (std::size_t f = 0; f < nf; ++f)
       for (int k = 0; k < 3; ++k) {
         const Tri& t = surface_.triangles[f];
-        auto [it, fresh] = edge_faces.try_emplace(edge_key(t[k], t[(k + 1) % 3]),
-                                                  std::array<int, 2>{static_cast<int>(f), -1});
-        if (!fresh) it->second[1] = static_cast<int>(f);
+        auto& faces = edge_faces_[surface_edges_.find(t[k], t[(k + 1) % 3])];
+        faces[faces[0] < 0 ? 0 : 1] = static_cast<int>(f);
       }
     UnionFind uf(nf);
-    for (const auto& [key, faces] : edge_faces)
-      if (faces[1] >= 0 && !rail_edges_.count(key)) uf.unite(faces[0], faces[1]);
+    for (std::size_t e = 0; e < edge_faces_.size(); ++e)
+      if (edge_faces_[e][1] >= 0 && rail_edges_[e].empty())
+        uf.unite(edge_faces_[e][0], edge_faces_[e][1]);
     out_.triangle_patch.assign(nf, -1);
     std::vector<int> root_patch(nf, -1);
     for (std::size_t f = 0; f < nf; ++f) {
@@ -495,7 +523,6 @@ class Sorter {
       out_.triangle_patch[f] = root_patch[root];
       out_.patches[root_patch[root]].triangles.push_back(static_cast<int>(f));
     }
-    edge_faces_ = std::move(edge_faces);
     collect_patch_rails();
   }
 
@@ -504,15 +531,15 @@ class Sorter {
   void collect_patch_rails() {
     inner_rail_edges_ = 0;
     std::vector<std::set<int>> patch_rails(out_.patches.size());
-    for (const auto& [key, faces] : edge_faces_) {
-      auto it = rail_edges_.find(key);
-      if (it == rail_edges_.end() || faces[1] < 0) continue;
+    for (std::size_t e = 0; e < edge_faces_.size(); ++e) {
+      const auto& faces = edge_faces_[e];
+      if (rail_edges_[e].empty() || faces[1] < 0) continue;
       int p0 = out_.triangle_patch[faces[0]], p1 = out_.triangle_patch[faces[1]];
       if (p0 == p1) {
         inner_rail_edges_++;
         continue;
       }
-      for (int r : it->second) {
+      for (int r : rail_edges_[e]) {
         patch_rails[p0].insert(r);
         patch_rails[p1].insert(r);
       }
@@ -528,10 +555,9 @@ class Sorter {
 
   int edge_patch_of(int a, int b) const {
     // The patch of a surface edge that is on no rail, else -1.
-    std::uint64_t k = edge_key(a, b);
-    if (rail_edges_.count(k)) return -1;
-    auto it = edge_faces_.find(k);
-    return it == edge_faces_.end() ? -1 : out_.triangle_patch[it->second[0]];
+    const int e = surface_edges_.find(a, b);
+    if (e < 0 || !rail_edges_[e].empty() || edge_faces_[e][0] < 0) return -1;
+    return out_.triangle_patch[edge_faces_[e][0]];
   }
 
   // A patch lying between a rail of each of two bonded prisms: its rail
@@ -540,17 +566,16 @@ class Sorter {
   // narrow beside its outline (SortingOptions::max_strip_triangles_per_edge).
   bool bonded_strip(const Patch& patch, const std::map<int, int>& rails_per_prism) const {
     if (bonded_prisms_.empty()) return false;
-    std::vector<std::uint64_t> boundary, outline;
+    std::vector<int> boundary, outline;  // rail edges (their slots) on the patch
     for (int f : patch.triangles) {
       const Tri& t = surface_.triangles[f];
       for (int k = 0; k < 3; ++k) {
-        std::uint64_t key = edge_key(t[k], t[(k + 1) % 3]);
-        if (!rail_edges_.count(key)) continue;
-        boundary.push_back(key);
-        auto it = edge_faces_.find(key);
-        if (it != edge_faces_.end() && it->second[1] >= 0 &&
-            out_.triangle_patch[it->second[0]] != out_.triangle_patch[it->second[1]])
-          outline.push_back(key);
+        const int e = surface_edges_.find(t[k], t[(k + 1) % 3]);
+        if (rail_edges_[e].empty()) continue;
+        boundary.push_back(e);
+        const auto& faces = edge_faces_[e];
+        if (faces[1] >= 0 && out_.triangle_patch[faces[0]] != out_.triangle_patch[faces[1]])
+          outline.push_back(e);
       }
     }
     if (static_cast<double>(patch.triangles.size()) >
@@ -562,9 +587,9 @@ class Sorter {
       for (auto j = std::next(i); j != rails_per_prism.end(); ++j) {
         if (!bonded_prisms_.count({i->first, j->first})) continue;
         int only_a = 0, only_b = 0, both = 0;
-        for (std::uint64_t key : boundary) {
+        for (int e : boundary) {
           bool on_a = false, on_b = false;
-          for (int r : rail_edges_.at(key)) {
+          for (int r : rail_edges_[e]) {
             on_a |= out_.rails[r].prism == i->first;
             on_b |= out_.rails[r].prism == j->first;
           }
@@ -591,18 +616,15 @@ class Sorter {
     // Vertices inside one patch only (not on a rail).
     const std::vector<int> vertex_patch = vertex_patches(surface_, out_);
     std::map<std::pair<int, int>, int> joins;
-    std::unordered_map<FaceKey, int, FaceKeyHash> face_index;
-    for (std::size_t f = 0; f < surface_.triangles.size(); ++f)
-      face_index.emplace(face_key(surface_.triangles[f]), static_cast<int>(f));
     for (std::size_t t = 0; t < mesh_.tets.size(); ++t) {
       const Tet& tet = mesh_.tets[t];
       int a = -1, b = -1;
       if (out_.labels[t] == kLabel33) {
         for (int i = 0; i < 4; ++i)
           if (mesh_.neighbours[t][i] < 0) {
-            auto it = face_index.find(face_key(tet_face(tet, i)));
-            if (it == face_index.end()) break;
-            a = out_.triangle_patch[it->second];
+            const int f = face_triangle(t, i);
+            if (f < 0) break;
+            a = out_.triangle_patch[f];
             b = tet[i] < static_cast<int>(vertex_patch.size()) ? vertex_patch[tet[i]] : -1;
           }
       } else if (out_.labels[t] == kLabel44) {
@@ -711,18 +733,14 @@ class Sorter {
   Facing facing_data() const {
     const std::size_t nf = surface_.triangles.size();
     Facing out;
-    std::unordered_map<FaceKey, int, FaceKeyHash> face_index;
-    for (std::size_t f = 0; f < nf; ++f)
-      face_index.emplace(face_key(surface_.triangles[f]), static_cast<int>(f));
     out.apex.assign(nf, -1);
     const int nv = static_cast<int>(surface_.vertices.size());
     for (std::size_t t = 0; t < mesh_.tets.size(); ++t) {
       if (out_.labels[t] != kLabel33) continue;
       for (int i = 0; i < 4; ++i)
         if (mesh_.neighbours[t][i] < 0) {
-          auto it = face_index.find(face_key(tet_face(mesh_.tets[t], i)));
-          if (it != face_index.end() && mesh_.tets[t][i] < nv)
-            out.apex[it->second] = mesh_.tets[t][i];
+          const int f = face_triangle(t, i);
+          if (f >= 0 && mesh_.tets[t][i] < nv) out.apex[f] = mesh_.tets[t][i];
         }
     }
     out.normal.resize(nf);
@@ -747,9 +765,9 @@ class Sorter {
   void for_patch_neighbours(int f, int patch, Visit&& visit) const {
     const Tri& t = surface_.triangles[f];
     for (int k = 0; k < 3; ++k) {
-      const std::uint64_t key = edge_key(t[k], t[(k + 1) % 3]);
-      if (rail_edges_.count(key)) continue;
-      const auto& faces = edge_faces_.at(key);
+      const int e = surface_edges_.find(t[k], t[(k + 1) % 3]);
+      if (!rail_edges_[e].empty()) continue;
+      const auto& faces = edge_faces_[e];
       const int other = faces[0] == f ? faces[1] : faces[0];
       if (other >= 0 && out_.triangle_patch[other] == patch) visit(other);
     }
@@ -1044,9 +1062,6 @@ class Sorter {
       if (patch.kind == PatchKind::kEdge) return secondary_base + patch.secondary;
       return -1;
     };
-    std::unordered_map<FaceKey, int, FaceKeyHash> face_index;
-    for (std::size_t f = 0; f < surface_.triangles.size(); ++f)
-      face_index.emplace(face_key(surface_.triangles[f]), static_cast<int>(f));
     for (std::size_t t = 0; t < nt; ++t) {
       if (tet64_block[t] >= 0) {
         out_.tet_block[t] = tet64_block[t];
@@ -1060,8 +1075,8 @@ class Sorter {
       int block = -1;
       for (int i = 0; i < 4 && block < 0; ++i)  // a surface face tells its patch
         if (mesh_.neighbours[t][i] < 0) {
-          auto it = face_index.find(face_key(tet_face(tet, i)));
-          if (it != face_index.end()) block = patch_block(out_.triangle_patch[it->second]);
+          const int f = face_triangle(t, i);
+          if (f >= 0) block = patch_block(out_.triangle_patch[f]);
         }
       for (const auto& e : kTetEdges) {  // else an exposed edge inside a patch
         if (block >= 0) break;
@@ -1168,9 +1183,10 @@ class Sorter {
   const SurfaceMesh& surface_;
   SortingOptions options_;
   Sorting out_;
-  std::unordered_set<std::uint64_t> surface_edges_;
-  std::unordered_map<std::uint64_t, std::vector<int>> rail_edges_;  // edge → rails through it
-  std::unordered_map<std::uint64_t, std::array<int, 2>> edge_faces_;
+  SurfaceEdgeIndex surface_edges_;
+  std::vector<int> face_triangle_;            // per tet face (4 t + i): its surface triangle or -1
+  std::vector<std::vector<int>> rail_edges_;  // per surface edge slot: the rails through it
+  std::vector<std::array<int, 2>> edge_faces_;  // per surface edge slot: its triangles
   std::map<std::pair<int, int>, int>
       shared_rails_;  // (rail, rail) of different prisms → shared edges
   std::set<std::pair<int, int>> bonded_prisms_;  // (prism, prism) sharing a rail

@@ -39,22 +39,8 @@ class Flipper {
     const std::vector<int>& triangle_patch = sorting.triangle_patch;
     for (const Patch& p : sorting.patches)
       keep_.push_back(p.kind != PatchKind::kCaptive && p.triangles.size() >= 3);
-    // Surface edges by their lower vertex (CSR): exposed() scans a handful
-    // of ints, far cheaper than a hash lookup in the search's inner loop.
-    const std::size_t nv = m_.vertices.size();
-    edge_start_.assign(nv + 1, 0);
-    for (const Tri& t : surface.triangles)
-      for (int k = 0; k < 3; ++k) ++edge_start_[std::min(t[k], t[(k + 1) % 3]) + 1];
-    for (std::size_t v = 0; v < nv; ++v) edge_start_[v + 1] += edge_start_[v];
-    edge_other_.assign(edge_start_[nv], -1);  // each edge twice (once per triangle)
-    for (const Tri& t : surface.triangles)
-      for (int k = 0; k < 3; ++k) {
-        const int a = std::min(t[k], t[(k + 1) % 3]), b = std::max(t[k], t[(k + 1) % 3]);
-        int i = edge_start_[a];
-        while (edge_other_[i] != -1 && edge_other_[i] != b) ++i;
-        edge_other_[i] = b;
-      }
-    edge_sides_.assign(edge_other_.size(), {-1, -1});
+    edges_ = SurfaceEdgeIndex(surface.triangles, m_.vertices.size());
+    edge_sides_.assign(edges_.slots(), {-1, -1});
     for (std::size_t f = 0; f < surface.triangles.size(); ++f) {
       const Tri& t = surface.triangles[f];
       for (int k = 0; k < 3; ++k) {
@@ -62,8 +48,8 @@ class Flipper {
         sides[sides[0] < 0 ? 0 : 1] = triangle_patch[f];
       }
     }
-    rail_count_.assign(edge_other_.size(), 0);
-    touched_initial_.assign(edge_other_.size(), -1);
+    rail_count_.assign(edges_.slots(), 0);
+    touched_initial_.assign(edges_.slots(), -1);
     alive_.assign(m_.tets.size(), 1);
     labels_ = sorting.labels;  // the sorting's labels are those of this mesh
     for (std::size_t t = 0; t < m_.tets.size(); ++t) count_rails(static_cast<int>(t), +1);
@@ -159,12 +145,7 @@ class Flipper {
 
  private:
   // The index of surface edge (a, b), or -1 when it is not one.
-  int surface_edge(int a, int b) const {
-    if (a > b) std::swap(a, b);
-    for (int i = edge_start_[a]; i < edge_start_[a + 1]; ++i)
-      if (edge_other_[i] == b) return i;
-    return -1;
-  }
+  int surface_edge(int a, int b) const { return edges_.find(a, b); }
   bool exposed(int a, int b) const { return surface_edge(a, b) >= 0; }
 
   double volume(const Tet& t) const {
@@ -467,9 +448,9 @@ class Flipper {
 
   TetMesh& m_;
   const TetFlipOptions& options_;
-  int tried_ = 0;                             // flips tried from the current seed
-  std::vector<char> keep_;                    // per patch: sound (not captive, three faces or more)
-  std::vector<int> edge_start_, edge_other_;  // surface edges, CSR by lower vertex
+  int tried_ = 0;           // flips tried from the current seed
+  std::vector<char> keep_;  // per patch: sound (not captive, three faces or more)
+  SurfaceEdgeIndex edges_;  // surface edges by their lower vertex
   std::vector<std::array<int, 2>> edge_sides_;  // per surface edge: the patch on each side
   std::vector<int> rail_count_;                 // per surface edge: 54/34-tets on it
   std::vector<int> touched_initial_;            // its count when the search first touched it
