@@ -91,6 +91,35 @@ struct SurfaceEdgeIndex {
   std::size_t slots() const { return other.size(); }
 };
 
+// Triangles (as vertex sets) by their lowest vertex (CSR): whether a face is
+// one of them is a scan of a handful of keys, not a hash lookup.
+struct TriangleIndex {
+  std::vector<int> start, id;  // triangles id[i] for i in [start[v], start[v + 1])
+  std::vector<FaceKey> keys;   // keys[i]: the vertices of triangle id[i], sorted
+
+  TriangleIndex(const std::vector<Tri>& triangles, std::size_t num_vertices) {
+    start.assign(num_vertices + 1, 0);
+    for (const Tri& t : triangles) ++start[face_key(t)[0] + 1];
+    for (std::size_t v = 0; v < num_vertices; ++v) start[v + 1] += start[v];
+    id.resize(triangles.size());
+    keys.resize(triangles.size());
+    std::vector<int> fill(start.begin(), start.end() - 1);
+    for (std::size_t f = 0; f < triangles.size(); ++f) {
+      const FaceKey k = face_key(triangles[f]);
+      id[fill[k[0]]] = static_cast<int>(f);
+      keys[fill[k[0]]++] = k;
+    }
+  }
+  // The first triangle with the vertices of `key` (sorted), or -1.
+  int find(const FaceKey& key) const {
+    if (key[0] < 0 || static_cast<std::size_t>(key[2]) + 1 >= start.size()) return -1;
+    for (int i = start[key[0]]; i < start[key[0] + 1]; ++i)
+      if (keys[i] == key) return id[i];
+    return -1;
+  }
+  bool contains(const FaceKey& key) const { return find(key) >= 0; }
+};
+
 // The six edges of a tet as local vertex pairs.
 inline constexpr int kTetEdges[6][2] = {{0, 1}, {0, 2}, {0, 3}, {1, 2}, {1, 3}, {2, 3}};
 

@@ -1,16 +1,13 @@
 #include "local_retet.h"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
-#include <unordered_map>
-#include <unordered_set>
 
 #include "geometry.h"
 
 namespace hexsort {
 namespace {
-
-using FaceSet = std::unordered_set<FaceKey, FaceKeyHash>;
 
 // Six times the volume inside `s`, about its first vertex (far from the
 // origin, the products would cancel).
@@ -24,21 +21,32 @@ double enclosed_volume6(const SurfaceMesh& s) {
 }
 
 // Neighbours by shared faces; false when a face is on more than two tets.
+// The faces are sorted rather than hashed: the same pairs, in a fraction of
+// the time.
 bool link_neighbours(TetMesh& m) {
-  std::unordered_map<FaceKey, std::pair<int, int>, FaceKeyHash> open;  // face → (tet, face)
-  open.reserve(m.tets.size() * 2);
-  m.neighbours.assign(m.tets.size(), {-1, -1, -1, -1});
+  struct Slot {
+    FaceKey key;
+    int tet, face;
+  };
+  std::vector<Slot> slots;
+  slots.reserve(m.tets.size() * 4);
   for (std::size_t t = 0; t < m.tets.size(); ++t)
-    for (int i = 0; i < 4; ++i) {
-      const FaceKey key = face_key(tet_face(m.tets[t], i));
-      auto [it, fresh] = open.try_emplace(key, static_cast<int>(t), i);
-      if (fresh) continue;
-      const auto [u, j] = it->second;
-      if (u < 0 || m.neighbours[u][j] >= 0) return false;  // a third tet on this face
-      m.neighbours[t][i] = u;
-      m.neighbours[u][j] = static_cast<int>(t);
-      it->second = {-1, -1};
+    for (int i = 0; i < 4; ++i)
+      slots.push_back({face_key(tet_face(m.tets[t], i)), static_cast<int>(t), i});
+  std::sort(slots.begin(), slots.end(), [](const Slot& a, const Slot& b) {
+    return a.key != b.key ? a.key < b.key : a.tet != b.tet ? a.tet < b.tet : a.face < b.face;
+  });
+  m.neighbours.assign(m.tets.size(), {-1, -1, -1, -1});
+  for (std::size_t k = 0; k < slots.size();) {
+    std::size_t j = k + 1;
+    while (j < slots.size() && slots[j].key == slots[k].key) ++j;
+    if (j - k > 2) return false;  // a third tet on this face
+    if (j - k == 2) {
+      m.neighbours[slots[k].tet][slots[k].face] = slots[k + 1].tet;
+      m.neighbours[slots[k + 1].tet][slots[k + 1].face] = slots[k].tet;
     }
+    k = j;
+  }
   return true;
 }
 
@@ -64,9 +72,8 @@ Result<TetMesh> retetrahedralize_with_rings(const TetMesh& old, const SurfaceMes
     for (int k = 0; k < 3; ++k) out[k] = vertex_map[f[k]];
     return out[0] >= 0 && out[1] >= 0 && out[2] >= 0;
   };
-  FaceSet new_faces, old_faces;
-  new_faces.reserve(edited.triangles.size());
-  for (const Tri& t : edited.triangles) new_faces.insert(face_key(t));
+  const TriangleIndex new_faces(edited.triangles, edited.vertices.size());
+  std::vector<Tri> old_boundary;
   for (std::size_t t = 0; t < old.tets.size(); ++t)
     for (int i = 0; i < 4; ++i) {
       if (old.neighbours[t][i] >= 0) continue;
@@ -76,12 +83,13 @@ Result<TetMesh> retetrahedralize_with_rings(const TetMesh& old, const SurfaceMes
           if (w >= 0) changed[w] = 1;
         continue;
       }
-      old_faces.insert(face_key(f));
-      if (!new_faces.count(face_key(f)))
+      old_boundary.push_back(f);
+      if (!new_faces.contains(face_key(f)))
         for (int w : f) changed[w] = 1;
     }
+  const TriangleIndex old_faces(old_boundary, edited.vertices.size());
   for (const Tri& t : edited.triangles)
-    if (!old_faces.count(face_key(t)))
+    if (!old_faces.contains(face_key(t)))
       for (int w : t) changed[w] = 1;
   LocalRetetInfo local;
   for (char c : changed) local.changed_vertices += c;
@@ -110,7 +118,7 @@ Result<TetMesh> retetrahedralize_with_rings(const TetMesh& old, const SurfaceMes
   TetMesh out;
   out.vertices = edited.vertices;
   out.input_vertices = nv;
-  FaceSet kept_boundary;
+  std::vector<Tri> kept_boundary;
   std::vector<Tri> walls;
   for (std::size_t t = 0; t < old.tets.size(); ++t) {
     Tet q;
@@ -121,16 +129,17 @@ Result<TetMesh> retetrahedralize_with_rings(const TetMesh& old, const SurfaceMes
         Tri f;
         if (n >= 0 && !in_cavity[n] && map_face(tet_face(old.tets[t], i), f)) walls.push_back(f);
       } else if (n < 0) {
-        const FaceKey key = face_key(tet_face(q, i));
-        if (!new_faces.count(key))
+        const Tri f = tet_face(q, i);
+        if (!new_faces.contains(face_key(f)))
           return Status::Internal("local tetrahedralization: a kept tet's surface face is gone");
-        kept_boundary.insert(key);
+        kept_boundary.push_back(f);
       }
     }
     if (!in_cavity[t]) out.tets.push_back(q);
   }
+  const TriangleIndex kept(kept_boundary, edited.vertices.size());
   for (const Tri& t : edited.triangles)
-    if (!kept_boundary.count(face_key(t))) walls.push_back(t);
+    if (!kept.contains(face_key(t))) walls.push_back(t);
   // Tetrahedralize the cavity (all its pieces in one TetGen run).
   SurfaceMesh cavity;
   std::vector<int> local_index(static_cast<std::size_t>(nv), -1), global;
@@ -170,7 +179,7 @@ Result<TetMesh> retetrahedralize_with_rings(const TetMesh& old, const SurfaceMes
     volume6 += o;
     for (int i = 0; i < 4; ++i)
       if (out.neighbours[t][i] < 0) {
-        if (!new_faces.count(face_key(tet_face(q, i))))
+        if (!new_faces.contains(face_key(tet_face(q, i))))
           return Status::Internal("local tetrahedralization: a boundary face is no triangle");
         ++boundary;
       }

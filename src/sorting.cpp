@@ -158,30 +158,13 @@ class Sorter {
   void label_tets() {
     const std::size_t nt = mesh_.tets.size();
     surface_edges_ = SurfaceEdgeIndex(surface_.triangles, mesh_.vertices.size());
-    // Each tet face on the surface and its triangle, found among the triangles
-    // around its lowest vertex.
-    std::vector<int> fan_start(surface_.vertices.size() + 1, 0), fan;
-    for (const Tri& t : surface_.triangles) ++fan_start[*std::min_element(t.begin(), t.end()) + 1];
-    for (std::size_t v = 0; v < surface_.vertices.size(); ++v) fan_start[v + 1] += fan_start[v];
-    fan.resize(surface_.triangles.size());
-    std::vector<int> fill(fan_start.begin(), fan_start.end() - 1);
-    for (std::size_t f = 0; f < surface_.triangles.size(); ++f) {
-      const Tri& t = surface_.triangles[f];
-      fan[fill[*std::min_element(t.begin(), t.end())]++] = static_cast<int>(f);
-    }
+    // Each tet face on the surface and its triangle.
+    const TriangleIndex triangles(surface_.triangles, surface_.vertices.size());
     face_triangle_.assign(4 * nt, -1);
-    const int nv = static_cast<int>(surface_.vertices.size());
     for (std::size_t t = 0; t < nt; ++t)
-      for (int i = 0; i < 4; ++i) {
-        if (mesh_.neighbours[t][i] >= 0) continue;
-        const FaceKey key = face_key(tet_face(mesh_.tets[t], i));
-        if (key[0] < 0 || key[2] >= nv) continue;
-        for (int j = fan_start[key[0]]; j < fan_start[key[0] + 1]; ++j)
-          if (face_key(surface_.triangles[fan[j]]) == key) {
-            face_triangle_[4 * t + i] = fan[j];
-            break;
-          }
-      }
+      for (int i = 0; i < 4; ++i)
+        if (mesh_.neighbours[t][i] < 0)
+          face_triangle_[4 * t + i] = triangles.find(face_key(tet_face(mesh_.tets[t], i)));
     out_.labels.resize(nt);
     for (std::size_t t = 0; t < nt; ++t) {
       const int label = tet_label(mesh_.tets[t], mesh_.neighbours[t],
