@@ -27,12 +27,17 @@ struct TwoSidedSplit {
 // Splits the nodes 0..n-1 of a connected graph into two sides such that
 // `neighbours` (symmetric; the nodes that should share a side, at
 // options.neighbour_weight each) mostly stay together and `facing` (symmetric;
-// (node, weight) pairs that should be on opposite sides) mostly cross. A
-// breadth-first growth from the most strongly facing node (its partners seeded
-// on the other side, so that both sides grow together and meet where the
-// facing stops: the rim), then local improvement, then every component of a
-// side but its largest is given to the other side, so each side is connected.
-// Deterministic; O(links × sweeps).
+// (node, weight) pairs that should be on opposite sides) mostly cross:
+// - a breadth-first growth from the most strongly facing node, its partners
+//   seeded on the other side, so that both sides grow together and meet where
+//   the facing stops (the rim);
+// - the signs of the signed Laplacian's eigenvector of smallest eigenvalue,
+//   by inverse iteration from the grown sides (on groups of nodes above
+//   options.aggregate_above), which undoes seams the growth left;
+// - local improvement, then every component of a side but its largest given
+//   to the other side, so each side is connected.
+// Deterministic. The growth and sweeps are O(links × sweeps); the eigenvector
+// costs a sparse factorization and up to options.spectral_iterations solves.
 TwoSidedSplit two_sided_split(const std::vector<std::vector<int>>& neighbours,
                               const std::vector<std::vector<std::pair<int, double>>>& facing,
                               const TwoSidedSplitOptions& options = {});
