@@ -60,6 +60,9 @@ void add_common_options(CLI::App* cmd, CommonOptions& o) {
   cmd->add_flag("--no-resize", o.no_resize, "never re-mesh the surface")->excludes(size);
   cmd->add_flag("--no-repair", o.no_repair,
                 "no degeneracy repair: sort the first tetrahedralization as it is");
+  cmd->add_flag("--no-facing-pairs", o.no_facing_pairs,
+                "pair patches by their rails only: no sheet split, no partner carved out by "
+                "the 33-tets' facing");
   cmd->add_option("--max-repair-rounds", o.max_repair_rounds,
                   "tetrahedralizations the repair loop may add (default 12)")
       ->check(CLI::Range(0, 100));
@@ -94,6 +97,7 @@ PipelineOptions pipeline_options(const CommonOptions& o) {
   p.resize_enabled = !o.no_resize;
   p.repair.enabled = !o.no_repair;
   p.repair.max_rounds = o.max_repair_rounds;
+  p.sorting.split_sheets = p.sorting.carve_partners = !o.no_facing_pairs;
   p.resize.feature_angle_degrees = o.feature_angle;
   p.resize.target_size = o.size;
   p.resize.force = o.size > 0;

@@ -30,13 +30,15 @@ struct CommonOptions {
   double size = 0;            // --size H: re-size at H whatever the rule says (0: automatic)
   bool no_resize = false;     // --no-resize: never re-size
   bool no_repair = false;     // --no-repair: sort the first tetrahedralization as it is
+  // --no-facing-pairs: pair patches by rails only (docs/facing.md)
+  bool no_facing_pairs = false;
   int max_repair_rounds = 12; // --max-repair-rounds N
 };
 
 // Adds INPUT, --report, --stages, --no-affine, --no-self-intersection-check,
-// --timeout, --max-triangles, --memory-limit, --feature-angle, --size, --no-resize
-// and --quiet to `cmd`. A --report or --stages path that is the input itself is
-// a usage error.
+// --timeout, --max-triangles, --memory-limit, --feature-angle, --size, --no-resize,
+// --no-repair, --no-facing-pairs, --max-repair-rounds and --quiet to `cmd`. A
+// --report or --stages path that is the input itself is a usage error.
 void add_common_options(CLI::App* cmd, CommonOptions& options);
 
 // True when paths `a` and `b` name the same file (or would, once created).

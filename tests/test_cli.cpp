@@ -99,6 +99,23 @@ TEST_F(Cli, AnalyzeBoxWritesReportAndStages) {
     EXPECT_EQ(e.path().extension(), ".vtu") << e.path();
 }
 
+// A thin lens has no rim prism: one patch facing itself, which the sorting
+// splits into the two sides of a sheet unless told to pair by rails only.
+TEST_F(Cli, NoFacingPairsLeavesTheLensOneCaptivePatch) {
+  std::string in = write("lens.stl", testing::ellipsoid_surface(6, 5, 1, 10, 1.0));
+  for (bool facing : {true, false}) {
+    const std::string report = path(facing ? "with.json" : "without.json");
+    RunResult r = run("analyze " + in + " --no-resize --no-repair --report " + report + " -q" +
+                      (facing ? "" : " --no-facing-pairs"));
+    ASSERT_EQ(r.code, 0) << r.out;
+    std::ifstream f(report);
+    nlohmann::json j = nlohmann::json::parse(f);
+    EXPECT_EQ(j["patches"]["sheet_splits"], facing ? 1 : 0);
+    EXPECT_EQ(j["patches"]["captive"], facing ? 0 : 1);
+    EXPECT_EQ(j["extrusion_pairs"], facing ? 1 : 0);
+  }
+}
+
 TEST_F(Cli, StageFilesOpenInMeshio) {
   std::string in = write("tube.stl", testing::tube_surface(15, 25, 60, 3.0));
   ASSERT_EQ(run("analyze " + in + " --stages " + path("st") + " -q").code, 0);
