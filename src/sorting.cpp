@@ -91,13 +91,19 @@ std::vector<char> prism_end_vertices(const TetMesh& tets, const std::vector<int>
   return end;
 }
 
+namespace {
+
+// A vertex's patch so far (-1 none yet, -2 several) once it is seen in patch p.
+int add_vertex_patch(int so_far, int p) {
+  return so_far == -1 || so_far == p ? p : -2;
+}
+
+}  // namespace
+
 std::vector<int> vertex_patches(const SurfaceMesh& surface, const Sorting& s) {
   std::vector<int> patch(surface.vertices.size(), -1);
   for (std::size_t f = 0; f < surface.triangles.size() && f < s.triangle_patch.size(); ++f)
-    for (int v : surface.triangles[f]) {
-      const int p = s.triangle_patch[f];
-      patch[v] = patch[v] == -1 || patch[v] == p ? p : -2;
-    }
+    for (int v : surface.triangles[f]) patch[v] = add_vertex_patch(patch[v], s.triangle_patch[f]);
   return patch;
 }
 
@@ -919,10 +925,13 @@ class Sorter {
         if (it != weight.end()) marks[i] = it->second;
       }
       const std::vector<char> region = marked_region(neighbours, marks, anchored);
+      const auto in_region = [&](int u) {
+        auto it = local.find(u);
+        return it != local.end() && region[it->second];
+      };
       std::vector<int> carved;
-      std::unordered_set<int> shadow;
       for (std::size_t i = 0; i < xs.size(); ++i)
-        if (region[i]) carved.push_back(xs[i]), shadow.insert(xs[i]);
+        if (region[i]) carved.push_back(xs[i]);
       if (carved.empty()) continue;
       std::sort(carved.begin(), carved.end());
       // Of C's size, and facing C.
@@ -934,7 +943,7 @@ class Sorter {
         const int v = facing.apex[f];
         if (v < 0 || vertex_patch[v] < 0) continue;
         bool on = false;
-        for (int u : facing.vertex_triangles[v]) on |= shadow.count(u) > 0;
+        for (int u : facing.vertex_triangles[v]) on |= in_region(u);
         into_shadow += on;
       }
       if (std::min(area_c, area_s) < options_.min_pair_area_ratio * std::max(area_c, area_s) ||
@@ -947,10 +956,8 @@ class Sorter {
       for (int u : carved)  // the carved triangles' vertices change patch
         for (int v : surface_.triangles[u]) {
           int patch = -1;
-          for (int g : facing.vertex_triangles[v]) {
-            const int pg = out_.triangle_patch[g];
-            patch = patch == -1 || patch == pg ? pg : -2;
-          }
+          for (int g : facing.vertex_triangles[v])
+            patch = add_vertex_patch(patch, out_.triangle_patch[g]);
           vertex_patch[v] = patch;
         }
     }
