@@ -27,6 +27,7 @@ find_package(nlohmann_json REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(GTest REQUIRED)
 find_package(benchmark QUIET)
+find_package(Threads REQUIRED)
 find_library(TETGEN_LIBRARY NAMES tet REQUIRED)
 find_path(TETGEN_INCLUDE_DIR tetgen.h REQUIRED)
 
@@ -39,7 +40,7 @@ target_include_directories(hexsort_lib PUBLIC ${CMAKE_SOURCE_DIR}/src)
 target_include_directories(hexsort_lib SYSTEM PRIVATE ${TETGEN_INCLUDE_DIR})
 target_compile_options(hexsort_lib PRIVATE ${HEXSORT_WARNINGS})
 target_compile_definitions(hexsort_lib PRIVATE TETLIBRARY)
-target_link_libraries(hexsort_lib PUBLIC nlohmann_json::nlohmann_json
+target_link_libraries(hexsort_lib PUBLIC nlohmann_json::nlohmann_json Threads::Threads
                       PRIVATE CGAL::CGAL Eigen3::Eigen ${TETGEN_LIBRARY})
 
 # The command-line tool lands at build/hexsort.

@@ -37,6 +37,8 @@ int main(int argc, char** argv) {
       for (const auto& [stage, s] : a->timings.stages) seconds[stage].push_back(s);
       for (const auto& [step, s] : a->repair_info.repair_step_seconds)
         seconds["repair/" + step].push_back(s);
+      for (const auto& [step, s] : a->repair_info.overlapped_step_seconds)
+        seconds["repair/" + step + " (overlapped)"].push_back(s);
       seconds["total"].push_back(a->timings.total);
       last = {{"triangles", a->input_triangles},
               {"tets", a->tets.tets.size()},

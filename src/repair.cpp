@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <future>
 #include <limits>
 #include <map>
 #include <optional>
@@ -837,6 +838,7 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
   const auto seconds = [](Clock::time_point a, Clock::time_point b) {
     return std::chrono::duration<double>(b - a).count();
   };
+  double distance_seconds = 0;  // the last round's distance, timed in its thread
   for (int round = 0;; ++round) {
     SurfaceMesh mapped = apply_forward(phi, surface);
     const auto t0 = Clock::now();
@@ -864,6 +866,18 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
       if (peeled > 0) info.repairs["discard_flat_tets"] += peeled;
     }
     const auto t2 = Clock::now();
+    // The round's distance to the input needs only the peeled surface: it runs
+    // on the other core while this one sorts and flips (both only read the
+    // surface), and is joined before anything changes it again, and before
+    // the next round forks TetGen's child.
+    std::future<double> distance_to_input;
+    if (round_distance)
+      distance_to_input = std::async(std::launch::async, [&] {
+        const auto d0 = Clock::now();
+        const double d = round_distance->relative_distance(surface);
+        distance_seconds = seconds(d0, Clock::now());
+        return d;
+      });
     Sorting sorting = sort_tets(*tets, mapped, sorting_options);
     const auto t2b = Clock::now();
     if (options.enabled && options.tet_flips) {
@@ -900,10 +914,12 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     const auto t4 = Clock::now();
     // Two-sided, as the report measures it: the edits check only what they
     // create, not how far the input's own points end up from the surface.
-    const double distance = round_distance ? round_distance->relative_distance(surface) : 0;
+    const double distance = distance_to_input.valid() ? distance_to_input.get() : 0;
     if (oracle) info.distance_per_round.push_back(distance);
     const auto t5 = Clock::now();
+    // The wait for it here; its own time, on the other core, apart.
     steps["distance"] += seconds(t4, t5);
+    info.overlapped_step_seconds["distance"] += distance_seconds;
     const bool within = distance <= budget || !oracle;
     const bool improved =
         within ? !best_within || score < best_score : !best_within && distance < best_distance;
@@ -965,6 +981,7 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
   best.info.sorting_seconds = info.sorting_seconds;
   best.info.repair_seconds = info.repair_seconds;
   best.info.repair_step_seconds = info.repair_step_seconds;
+  best.info.overlapped_step_seconds = info.overlapped_step_seconds;
   return best;
 }
 

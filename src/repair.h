@@ -75,6 +75,9 @@ struct RepairInfo {
   // "tetrahedralize" and "sort" (rounds after the first), "peel" (4.2.1 discards),
   // "distance" (each round's two-sided distance to the input), "plan_and_edit".
   std::map<std::string, double> repair_step_seconds;
+  // Work done on another thread while the steps above ran, by step (its own
+  // seconds; the wait for it is in repair_step_seconds).
+  std::map<std::string, double> overlapped_step_seconds;
   // Two-sided distance between the input and the surface sorted in the end,
   // over the input's bounding-box diagonal (filled by the pipeline).
   double distance_to_input = 0;

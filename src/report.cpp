@@ -91,6 +91,7 @@ nlohmann::json make_report(const Analysis& a) {
   for (const auto& [stage, seconds] : a.timings.stages) timings[stage] = seconds;
   timings["total"] = a.timings.total;
   timings["repair_steps"] = a.repair_info.repair_step_seconds;  // where "repair" went
+  timings["repair_overlapped"] = a.repair_info.overlapped_step_seconds;  // on another thread
   r["timings"] = timings;
   return r;
 }

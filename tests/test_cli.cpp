@@ -78,6 +78,7 @@ TEST_F(Cli, AnalyzeBoxWritesReportAndStages) {
   EXPECT_TRUE(j["timings"].contains("repair"));
   EXPECT_TRUE(j["timings"]["repair_steps"].contains("distance"));
   EXPECT_TRUE(j["timings"]["repair_steps"].contains("plan_and_edit"));
+  EXPECT_TRUE(j["timings"]["repair_overlapped"].contains("distance"));
   EXPECT_EQ(j["repair_rounds"], 0);  // the box is clean: nothing to repair
   EXPECT_EQ(j["surface"]["distance_to_input_relative"], 0.0);
   for (const auto& n : j["repair_structural_per_round"]) EXPECT_EQ(n, 0);

@@ -658,6 +658,9 @@ TEST(Repair, FlatTetsFoldedRailsTinyPrismsAreRemoved) {
   EXPECT_EQ(steps.size(), 7u);
   EXPECT_GT(steps.at("tetrahedralize"), 0);
   EXPECT_NEAR(summed, after->info.repair_seconds, 1e-6 + 1e-6 * after->info.repair_seconds);
+  // The distance to the input runs on another thread, timed apart.
+  ASSERT_TRUE(after->info.overlapped_step_seconds.count("distance"));
+  EXPECT_GT(after->info.overlapped_step_seconds.at("distance"), 0);
   EXPECT_EQ(after->sorting.primary_prisms.size(), 2u);
   EXPECT_EQ(after->sorting.patches.size(), 6u);
   EXPECT_EQ(after->sorting.extrusion_pairs.size(), 1u);
