@@ -20,34 +20,63 @@ double enclosed_volume6(const SurfaceMesh& s) {
   return v;
 }
 
-// Neighbours by shared faces; false when a face is on more than two tets.
-// The faces are sorted rather than hashed: the same pairs, in a fraction of
-// the time.
-bool link_neighbours(TetMesh& m) {
+// A face of the cavity's boundary: a face of a kept tet towards the cavity
+// (`tet`, `face` in the output mesh) or an edited triangle no kept tet has
+// (`tet` -1).
+struct Wall {
+  FaceKey key;
+  int tet, face;
+};
+
+// Links the tets from `first_new` on (the cavity's) among themselves and to
+// the kept tets through `walls`; the kept tets' other links are set already.
+// False unless the new tets' faces pair up inside the cavity and their
+// unpaired faces are the walls, each once. The faces are sorted rather than
+// hashed, and only the cavity's: the kept tets keep their old links.
+bool link_cavity(TetMesh& m, std::size_t first_new, std::vector<Wall> walls) {
   struct Slot {
     FaceKey key;
     int tet, face;
   };
+  const auto before = [](const auto& a, const auto& b) {
+    return a.key != b.key ? a.key < b.key : a.tet != b.tet ? a.tet < b.tet : a.face < b.face;
+  };
   std::vector<Slot> slots;
-  slots.reserve(m.tets.size() * 4);
-  for (std::size_t t = 0; t < m.tets.size(); ++t)
+  slots.reserve((m.tets.size() - first_new) * 4);
+  for (std::size_t t = first_new; t < m.tets.size(); ++t)
     for (int i = 0; i < 4; ++i)
       slots.push_back({face_key(tet_face(m.tets[t], i)), static_cast<int>(t), i});
-  std::sort(slots.begin(), slots.end(), [](const Slot& a, const Slot& b) {
-    return a.key != b.key ? a.key < b.key : a.tet != b.tet ? a.tet < b.tet : a.face < b.face;
-  });
-  m.neighbours.assign(m.tets.size(), {-1, -1, -1, -1});
+  std::sort(slots.begin(), slots.end(), before);
+  std::sort(walls.begin(), walls.end(), before);
+  std::vector<char> used(walls.size(), 0);
+  const auto wall_of = [&](const FaceKey& key) {
+    auto it = std::lower_bound(walls.begin(), walls.end(), key,
+                               [](const Wall& w, const FaceKey& k) { return w.key < k; });
+    if (it == walls.end() || it->key != key) return -1;
+    if (it + 1 != walls.end() && (it + 1)->key == key) return -2;  // a wall twice
+    return static_cast<int>(it - walls.begin());
+  };
   for (std::size_t k = 0; k < slots.size();) {
     std::size_t j = k + 1;
     while (j < slots.size() && slots[j].key == slots[k].key) ++j;
-    if (j - k > 2) return false;  // a third tet on this face
+    const int w = wall_of(slots[k].key);
+    if (j - k > 2 || w == -2) return false;  // a third tet on this face
     if (j - k == 2) {
+      if (w >= 0) return false;  // two cavity tets and a wall on one face
       m.neighbours[slots[k].tet][slots[k].face] = slots[k + 1].tet;
       m.neighbours[slots[k + 1].tet][slots[k + 1].face] = slots[k].tet;
+    } else {
+      if (w < 0) return false;  // a cavity face on nothing
+      used[w] = 1;
+      const Wall& wall = walls[w];
+      if (wall.tet >= 0) {
+        m.neighbours[slots[k].tet][slots[k].face] = wall.tet;
+        m.neighbours[wall.tet][wall.face] = slots[k].tet;
+      }
     }
     k = j;
   }
-  return true;
+  return std::all_of(used.begin(), used.end(), [](char u) { return u != 0; });
 }
 
 // One attempt with the cavity grown by `rings` surface rings.
@@ -118,8 +147,13 @@ Result<TetMesh> retetrahedralize_with_rings(const TetMesh& old, const SurfaceMes
   TetMesh out;
   out.vertices = edited.vertices;
   out.input_vertices = nv;
+  std::vector<int> kept_id(old.tets.size(), -1);  // old tet → its index in `out`
+  for (std::size_t t = 0; t < old.tets.size(); ++t)
+    if (!in_cavity[t]) kept_id[t] = static_cast<int>(out.tets.size()), out.tets.emplace_back();
+  out.neighbours.assign(out.tets.size(), {-1, -1, -1, -1});
   std::vector<Tri> kept_boundary;
   std::vector<Tri> walls;
+  std::vector<Wall> cavity_walls;
   for (std::size_t t = 0; t < old.tets.size(); ++t) {
     Tet q;
     for (int k = 0; k < 4; ++k) q[k] = vertex_map[old.tets[t][k]];
@@ -127,19 +161,31 @@ Result<TetMesh> retetrahedralize_with_rings(const TetMesh& old, const SurfaceMes
       const int n = old.neighbours[t][i];
       if (in_cavity[t]) {
         Tri f;
-        if (n >= 0 && !in_cavity[n] && map_face(tet_face(old.tets[t], i), f)) walls.push_back(f);
+        if (n >= 0 && !in_cavity[n] && map_face(tet_face(old.tets[t], i), f)) {
+          walls.push_back(f);
+          int back = 0;
+          while (back < 4 && old.neighbours[n][back] != static_cast<int>(t)) ++back;
+          if (back == 4) return Status::Internal("local tetrahedralization: old links disagree");
+          cavity_walls.push_back({face_key(f), kept_id[n], back});
+        }
       } else if (n < 0) {
         const Tri f = tet_face(q, i);
         if (!new_faces.contains(face_key(f)))
           return Status::Internal("local tetrahedralization: a kept tet's surface face is gone");
         kept_boundary.push_back(f);
+      } else if (!in_cavity[n]) {
+        out.neighbours[kept_id[t]][i] = kept_id[n];
       }
     }
-    if (!in_cavity[t]) out.tets.push_back(q);
+    if (!in_cavity[t]) out.tets[kept_id[t]] = q;
   }
   const TriangleIndex kept(kept_boundary, edited.vertices.size());
   for (const Tri& t : edited.triangles)
-    if (!kept.contains(face_key(t))) walls.push_back(t);
+    if (!kept.contains(face_key(t))) {
+      walls.push_back(t);
+      cavity_walls.push_back({face_key(t), -1, -1});
+    }
+  const std::size_t first_new = out.tets.size();
   // Tetrahedralize the cavity (all its pieces in one TetGen run).
   SurfaceMesh cavity;
   std::vector<int> local_index(static_cast<std::size_t>(nv), -1), global;
@@ -167,8 +213,9 @@ Result<TetMesh> retetrahedralize_with_rings(const TetMesh& old, const SurfaceMes
     local.new_tets = static_cast<int>(filled->tets.size());
   }
   // The checks that make the result a tetrahedralization of `edited`.
-  if (!link_neighbours(out))
-    return Status::Internal("local tetrahedralization: a face is on three tets");
+  out.neighbours.resize(out.tets.size(), {-1, -1, -1, -1});
+  if (!link_cavity(out, first_new, std::move(cavity_walls)))
+    return Status::Internal("local tetrahedralization: the cavity's tets do not fit its walls");
   std::size_t boundary = 0;
   double volume6 = 0;
   for (std::size_t t = 0; t < out.tets.size(); ++t) {
