@@ -854,6 +854,12 @@ class Sorter {
     std::vector<char> taken(np, 0);
     for (const auto& [a, b] : forced) taken[a] = taken[b] = 1;
     std::vector<int> vertex_patch = vertex_patches(surface_, out_);
+    // Per triangle, scratch for one C at a time: its facing weight, and its
+    // index among the triangles of X looked at (-1: not looked at).
+    const std::size_t nf = surface_.triangles.size();
+    std::vector<double> weight(nf, 0);
+    std::vector<char> has_weight(nf, 0);
+    std::vector<int> local(nf, -1);
     for (std::size_t c = 0; c < np; ++c) {
       if (taken[c] || out_.patches[c].kind != PatchKind::kCaptive) continue;
       const int C = static_cast<int>(c);
@@ -874,11 +880,15 @@ class Sorter {
         continue;
       // The shadow of C in X, by facing weight both ways: C's 33-tets reaching
       // into X, and X's reaching into C.
-      std::unordered_map<int, double> weight;
+      std::vector<int> weighted;  // the triangles with a weight entry
+      const auto add_weight = [&](int u, double w) {
+        if (!has_weight[u]) has_weight[u] = 1, weighted.push_back(u);
+        weight[u] += w;
+      };
       for (int f : cs) {
         const int v = facing.apex[f];
         if (v < 0 || vertex_patch[v] != X) continue;
-        for (int u : facing.vertex_triangles[v]) weight[u] += facing.weight(f, u);
+        for (int u : facing.vertex_triangles[v]) add_weight(u, facing.weight(f, u));
       }
       std::vector<int> inner;  // C's vertices on no rail
       for (int f : cs)
@@ -889,46 +899,53 @@ class Sorter {
       for (int v : inner)
         for (int u : facing.apex_of[v])
           if (out_.triangle_patch[u] == X)
-            for (int g : facing.vertex_triangles[v]) weight[u] += facing.weight(u, g);
+            for (int g : facing.vertex_triangles[v]) add_weight(u, facing.weight(u, g));
       // The part of X within reach of the shadow (the filter cannot carry it
       // farther); its edge leads on to the rest of X.
       constexpr int kReach = 32;
       std::vector<int> xs;
-      std::unordered_map<int, int> local;
-      for (const auto& [u, w] : weight)
-        if (out_.triangle_patch[u] == X && w > 0) xs.push_back(u);
+      for (int u : weighted)
+        if (out_.triangle_patch[u] == X && weight[u] > 0) xs.push_back(u);
       std::sort(xs.begin(), xs.end());
-      for (std::size_t i = 0; i < xs.size(); ++i) local.emplace(xs[i], static_cast<int>(i));
+      for (std::size_t i = 0; i < xs.size(); ++i) local[xs[i]] = static_cast<int>(i);
       std::vector<int> hops(xs.size(), 0);
       for (std::size_t i = 0; i < xs.size(); ++i) {
         if (hops[i] >= kReach) continue;
         for_patch_neighbours(xs[i], X, [&](int o) {
-          if (local.emplace(o, static_cast<int>(xs.size())).second) {
+          if (local[o] < 0) {
+            local[o] = static_cast<int>(xs.size());
             xs.push_back(o);
             hops.push_back(hops[i] + 1);
           }
         });
       }
+      // The scratch arrays are reset for the next C however this one ends.
+      struct Reset {
+        std::vector<int>& xs;
+        std::vector<int>& weighted;
+        std::vector<int>& local;
+        std::vector<double>& weight;
+        std::vector<char>& has_weight;
+        ~Reset() {
+          for (int u : xs) local[u] = -1;
+          for (int u : weighted) weight[u] = 0, has_weight[u] = 0;
+        }
+      } reset{xs, weighted, local, weight, has_weight};
       if (xs.empty()) continue;
       std::vector<std::vector<int>> neighbours(xs.size());
       std::vector<double> marks(xs.size(), 0);
       std::vector<char> anchored(xs.size(), 0);
       for (std::size_t i = 0; i < xs.size(); ++i) {
         for_patch_neighbours(xs[i], X, [&](int o) {
-          auto it = local.find(o);
-          if (it == local.end())
+          if (local[o] < 0)
             anchored[i] = 1;
           else
-            neighbours[i].push_back(it->second);
+            neighbours[i].push_back(local[o]);
         });
-        auto it = weight.find(xs[i]);
-        if (it != weight.end()) marks[i] = it->second;
+        marks[i] = weight[xs[i]];
       }
       const std::vector<char> region = marked_region(neighbours, marks, anchored);
-      const auto in_region = [&](int u) {
-        auto it = local.find(u);
-        return it != local.end() && region[it->second];
-      };
+      const auto in_region = [&](int u) { return local[u] >= 0 && region[local[u]]; };
       std::vector<int> carved;
       for (std::size_t i = 0; i < xs.size(); ++i)
         if (region[i]) carved.push_back(xs[i]);
