@@ -5,7 +5,6 @@
 #include <cmath>
 #include <cstddef>
 #include <numbers>
-#include <unordered_map>
 
 #include "geometry.h"
 
@@ -40,19 +39,22 @@ FeatureEdges find_feature_edges(const SurfaceMesh& mesh, double angle_degrees) {
   }
 
   // Each undirected edge: the triangle that traverses it first (and in which
-  // direction), the second one, and how many use it.
+  // direction), the second one, and how many use it; by edge slot.
   struct Use {
     int t0 = -1, t1 = -1, count = 0;
     int from = 0, to = 0;  // direction in t0
   };
-  std::unordered_map<std::uint64_t, Use> uses;
-  uses.reserve(nt * 3 / 2 + 1);
+  std::size_t num_vertices = nv;
+  for (const Tri& f : mesh.triangles)
+    for (int v : f) num_vertices = std::max(num_vertices, static_cast<std::size_t>(v) + 1);
+  const SurfaceEdgeIndex index(mesh.triangles, num_vertices);
+  std::vector<Use> uses(index.slots());
   for (std::size_t t = 0; t < nt; ++t) {
     const Tri& f = mesh.triangles[t];
     for (int i = 0; i < 3; ++i) {
       const int u = f[static_cast<std::size_t>(i)];
       const int w = f[static_cast<std::size_t>((i + 1) % 3)];
-      Use& e = uses[edge_key(u, w)];
+      Use& e = uses[static_cast<std::size_t>(index.find(u, w))];
       if (e.count == 0) {
         e.t0 = static_cast<int>(t);
         e.from = u;
@@ -70,19 +72,23 @@ FeatureEdges find_feature_edges(const SurfaceMesh& mesh, double angle_degrees) {
     double angle;
   };
   std::vector<Found> found;
-  for (const auto& [key, e] : uses) {
-    if (e.count != 2) continue;
-    const Vec3& n0 = normal[static_cast<std::size_t>(e.t0)];
-    const Vec3& n1 = normal[static_cast<std::size_t>(e.t1)];
-    const Vec3 c = cross(n0, n1);
-    const double angle =
-        std::atan2(std::sqrt(dot(c, c)), dot(n0, n1)) * (180.0 / std::numbers::pi);
-    if (!(angle > angle_degrees)) continue;
-    // t0 runs from -> to with its inside on the left; the solid bends away
-    // from the outward normals (a ridge) exactly when n0 x n1 points along it.
-    const bool convex = dot(c, sub(P(e.to), P(e.from))) > 0.0;
-    found.push_back({{edge_key_first(key), edge_key_second(key)}, convex, angle});
-  }
+  for (std::size_t a = 0; a < num_vertices; ++a)
+    for (int slot = index.start[a]; slot < index.start[a + 1]; ++slot) {
+      const Use& e = uses[static_cast<std::size_t>(slot)];
+      if (e.count != 2) continue;
+      const Vec3& n0 = normal[static_cast<std::size_t>(e.t0)];
+      const Vec3& n1 = normal[static_cast<std::size_t>(e.t1)];
+      const Vec3 c = cross(n0, n1);
+      const double angle =
+          std::atan2(std::sqrt(dot(c, c)), dot(n0, n1)) * (180.0 / std::numbers::pi);
+      if (!(angle > angle_degrees)) continue;
+      // t0 runs from -> to with its inside on the left; the solid bends away
+      // from the outward normals (a ridge) exactly when n0 x n1 points along it.
+      const bool convex = dot(c, sub(P(e.to), P(e.from))) > 0.0;
+      found.push_back({{static_cast<int>(a), index.other[static_cast<std::size_t>(slot)]},
+                       convex,
+                       angle});
+    }
   std::sort(found.begin(), found.end(),
             [](const Found& x, const Found& y) { return x.edge < y.edge; });
 
