@@ -459,16 +459,14 @@ SurfaceMesh plan_and_apply_repairs(const SurfaceMesh& surface, const TetMesh& te
   if (frozen)
     for (std::size_t v = 0; v < frozen->size(); ++v)
       if ((*frozen)[v]) editor.lock(static_cast<int>(v));
-  std::unordered_set<std::uint64_t> surface_edges;
-  for (const Tri& t : surface.triangles)
-    for (int k = 0; k < 3; ++k) surface_edges.insert(edge_key(t[k], t[(k + 1) % 3]));
+  const SurfaceEdgeIndex surface_edges(surface.triangles, surface.vertices.size());
   // The surface edges of a prism's tets.
   auto exposed_edges = [&](const PrimaryPrism& prism) {
     std::vector<std::pair<int, int>> e;
     for (int t : prism.tets)
       for (const auto& le : kTetEdges) {
         int a = tets.tets[t][le[0]], b = tets.tets[t][le[1]];
-        if (surface_edges.count(edge_key(a, b))) e.push_back({a, b});
+        if (surface_edges.find(a, b) >= 0) e.push_back({a, b});
       }
     return e;
   };
@@ -786,9 +784,13 @@ int peel_flat_tets(TetMesh& m, SurfaceMesh& surface, SurfaceMesh& mapped, double
   for (std::size_t t = 0; t < out.tets.size(); ++t)
     for (int i = 0; i < 4; ++i)
       if (out.neighbours[t][i] < 0) part.triangles.push_back(tet_face(out.tets[t], i));
-  // Surface triangles in a canonical order (sorted by vertices) for determinism.
-  std::sort(part.triangles.begin(), part.triangles.end(),
-            [](const Tri& a, const Tri& b) { return face_key(a) < face_key(b); });
+  // Surface triangles in a canonical order (sorted by vertices) for
+  // determinism; each key computed once.
+  std::vector<std::pair<FaceKey, Tri>> keyed;
+  keyed.reserve(part.triangles.size());
+  for (const Tri& t : part.triangles) keyed.push_back({face_key(t), t});
+  std::sort(keyed.begin(), keyed.end());
+  for (std::size_t i = 0; i < keyed.size(); ++i) part.triangles[i] = keyed[i].second;
   phi.triangles = part.triangles;
   m = std::move(out);
   surface = std::move(part);
