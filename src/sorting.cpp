@@ -172,12 +172,15 @@ class Sorter {
         if (mesh_.neighbours[t][i] < 0)
           face_triangle_[4 * t + i] = triangles.find(face_key(tet_face(mesh_.tets[t], i)));
     out_.labels.resize(nt);
+    std::array<int, kLabel144 + 1> counts{};  // labels are at most 144
     for (std::size_t t = 0; t < nt; ++t) {
       const int label = tet_label(mesh_.tets[t], mesh_.neighbours[t],
                                   [this](int a, int b) { return exposed(a, b); });
       out_.labels[t] = label;
-      ++out_.histogram[label];
+      ++counts[label];
     }
+    for (int label = 0; label <= kLabel144; ++label)
+      if (counts[label] > 0) out_.histogram[label] = counts[label];
   }
 
   bool in_prism_label(int t) const {
