@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <future>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -118,12 +119,22 @@ std::vector<Vec3> samples(const SurfaceMesh& from, const Keys* on) {
   return out;
 }
 
-// Largest distance from `points` to the surface held by `tree`.
+// Largest distance from `points` to the surface held by `tree`. Many points
+// are split between two threads: the tree is built, its queries only read
+// it, and the largest value is the same whichever half finds it.
 double farthest(const std::vector<Vec3>& points, const Tree& tree) {
   if (tree.empty()) return 0;
-  double worst = 0;
-  for (const Vec3& p : points) worst = std::max(worst, tree.squared_distance(point(p)));
-  return std::sqrt(worst);
+  const auto worst_of = [&](std::size_t begin, std::size_t end) {
+    double worst = 0;
+    for (std::size_t i = begin; i < end; ++i)
+      worst = std::max(worst, tree.squared_distance(point(points[i])));
+    return worst;
+  };
+  const std::size_t n = points.size();
+  if (n < 20000) return std::sqrt(worst_of(0, n));
+  std::future<double> first = std::async(std::launch::async, worst_of, 0, n / 2);
+  const double second = worst_of(n / 2, n);
+  return std::sqrt(std::max(first.get(), second));
 }
 
 std::string number(double x) {
