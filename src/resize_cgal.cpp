@@ -120,8 +120,9 @@ std::vector<Vec3> samples(const SurfaceMesh& from, const Keys* on) {
 }
 
 // Largest distance from `points` to the surface held by `tree`. Many points
-// are split between two threads: the tree is built, its queries only read
-// it, and the largest value is the same whichever half finds it.
+// are split between two threads: the first query, made before, builds what
+// the tree builds lazily, later ones only read it, and the largest value is
+// the same whichever half finds it.
 double farthest(const std::vector<Vec3>& points, const Tree& tree) {
   if (tree.empty()) return 0;
   const auto worst_of = [&](std::size_t begin, std::size_t end) {
@@ -132,9 +133,10 @@ double farthest(const std::vector<Vec3>& points, const Tree& tree) {
   };
   const std::size_t n = points.size();
   if (n < 20000) return std::sqrt(worst_of(0, n));
-  std::future<double> first = std::async(std::launch::async, worst_of, 0, n / 2);
+  const double start = worst_of(0, 1);
+  std::future<double> first = std::async(std::launch::async, worst_of, 1, n / 2);
   const double second = worst_of(n / 2, n);
-  return std::sqrt(std::max(first.get(), second));
+  return std::sqrt(std::max({start, first.get(), second}));
 }
 
 std::string number(double x) {

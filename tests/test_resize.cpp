@@ -403,6 +403,27 @@ TEST(ResizeDistance, OracleMatchesThePointDistances) {
   EXPECT_EQ(SurfaceDistance(SurfaceMesh{})({1, 2, 3}), 0.0);
 }
 
+// Above 20,000 samples a direction is measured on two threads: the same
+// largest distance as the point queries one by one.
+TEST(ResizeDistance, ManySamplesOnTwoThreadsGiveThePointByPointMaximum) {
+  const SurfaceMesh a = testing::ellipsoid_surface(10, 8, 6, 40, 0.25, 5);
+  const SurfaceMesh b = testing::ellipsoid_surface(10.05, 8, 6, 40, 0.25, 6);
+  ASSERT_GT(b.vertices.size() + b.triangles.size(), 20000u);
+  const SurfaceDistance d(a);
+  double worst = 0;
+  for (const Vec3& p : b.vertices) worst = std::max(worst, d(p));
+  for (const Tri& t : b.triangles) {
+    Vec3 c{0, 0, 0};
+    for (int v : t)
+      for (int k = 0; k < 3; ++k) c[k] += b.vertices[v][k] / 3;
+    worst = std::max(worst, d(c));
+  }
+  EXPECT_GT(worst, 0.01);
+  EXPECT_EQ(d.max_distance(b), worst);
+  // And the same again: nothing depends on which thread finishes first.
+  EXPECT_EQ(d.relative_distance(b), SurfaceDistance(a).relative_distance(b));
+}
+
 TEST(ResizeDistance, ZeroForTheSameSurfaceAndTheShiftOtherwise) {
   const SurfaceMesh a = coarse_box(1, 1, 1);
   EXPECT_EQ(relative_surface_distance(a, a), 0.0);
