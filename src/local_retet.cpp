@@ -20,12 +20,13 @@ double enclosed_volume6(const SurfaceMesh& s) {
   return v;
 }
 
-// A face of the cavity's boundary: a face of a kept tet towards the cavity
-// (`tet`, `face` in the output mesh) or an edited triangle no kept tet has
-// (`tet` -1).
+// A face of the cavity's boundary, `triangle` oriented out of the cavity: a
+// face of a kept tet towards it (`tet`, `face` in the output mesh) or an
+// edited triangle no kept tet has (`tet` -1).
 struct Wall {
   FaceKey key;
   int tet, face;
+  Tri triangle;
 };
 
 // Links the tets from `first_new` on (the cavity's) among themselves and to
@@ -152,8 +153,7 @@ Result<TetMesh> retetrahedralize_with_rings(const TetMesh& old, const SurfaceMes
     if (!in_cavity[t]) kept_id[t] = static_cast<int>(out.tets.size()), out.tets.emplace_back();
   out.neighbours.assign(out.tets.size(), {-1, -1, -1, -1});
   std::vector<Tri> kept_boundary;
-  std::vector<Tri> walls;
-  std::vector<Wall> cavity_walls;
+  std::vector<Wall> walls;
   for (std::size_t t = 0; t < old.tets.size(); ++t) {
     Tet q;
     for (int k = 0; k < 4; ++k) q[k] = vertex_map[old.tets[t][k]];
@@ -162,11 +162,10 @@ Result<TetMesh> retetrahedralize_with_rings(const TetMesh& old, const SurfaceMes
       if (in_cavity[t]) {
         Tri f;
         if (n >= 0 && !in_cavity[n] && map_face(tet_face(old.tets[t], i), f)) {
-          walls.push_back(f);
           int back = 0;
           while (back < 4 && old.neighbours[n][back] != static_cast<int>(t)) ++back;
           if (back == 4) return Status::Internal("local tetrahedralization: old links disagree");
-          cavity_walls.push_back({face_key(f), kept_id[n], back});
+          walls.push_back({face_key(f), kept_id[n], back, f});
         }
       } else if (n < 0) {
         const Tri f = tet_face(q, i);
@@ -181,15 +180,13 @@ Result<TetMesh> retetrahedralize_with_rings(const TetMesh& old, const SurfaceMes
   }
   const TriangleIndex kept(kept_boundary, edited.vertices.size());
   for (const Tri& t : edited.triangles)
-    if (!kept.contains(face_key(t))) {
-      walls.push_back(t);
-      cavity_walls.push_back({face_key(t), -1, -1});
-    }
+    if (!kept.contains(face_key(t))) walls.push_back({face_key(t), -1, -1, t});
   const std::size_t first_new = out.tets.size();
   // Tetrahedralize the cavity (all its pieces in one TetGen run).
   SurfaceMesh cavity;
   std::vector<int> local_index(static_cast<std::size_t>(nv), -1), global;
-  for (Tri f : walls) {
+  for (const Wall& wall : walls) {
+    Tri f = wall.triangle;
     for (int& w : f) {
       if (local_index[w] < 0) {
         local_index[w] = static_cast<int>(global.size());
@@ -214,7 +211,7 @@ Result<TetMesh> retetrahedralize_with_rings(const TetMesh& old, const SurfaceMes
   }
   // The checks that make the result a tetrahedralization of `edited`.
   out.neighbours.resize(out.tets.size(), {-1, -1, -1, -1});
-  if (!link_cavity(out, first_new, std::move(cavity_walls)))
+  if (!link_cavity(out, first_new, std::move(walls)))
     return Status::Internal("local tetrahedralization: the cavity's tets do not fit its walls");
   std::size_t boundary = 0;
   double volume6 = 0;

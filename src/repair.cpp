@@ -840,7 +840,6 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
   const auto seconds = [](Clock::time_point a, Clock::time_point b) {
     return std::chrono::duration<double>(b - a).count();
   };
-  double distance_seconds = 0;  // the last round's distance, timed in its thread
   for (int round = 0;; ++round) {
     SurfaceMesh mapped = apply_forward(phi, surface);
     const auto t0 = Clock::now();
@@ -873,6 +872,7 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     // surface), and is joined before anything changes it again, and before
     // the next round forks TetGen's child.
     std::future<double> distance_to_input;
+    double distance_seconds = 0;  // timed in its thread, read once it is joined
     if (round_distance)
       distance_to_input = std::async(std::launch::async, [&] {
         const auto d0 = Clock::now();
