@@ -85,9 +85,8 @@ FeatureEdges find_feature_edges(const SurfaceMesh& mesh, double angle_degrees) {
       // t0 runs from -> to with its inside on the left; the solid bends away
       // from the outward normals (a ridge) exactly when n0 x n1 points along it.
       const bool convex = dot(c, sub(P(e.to), P(e.from))) > 0.0;
-      found.push_back({{static_cast<int>(a), index.other[static_cast<std::size_t>(slot)]},
-                       convex,
-                       angle});
+      found.push_back(
+          {{static_cast<int>(a), index.other[static_cast<std::size_t>(slot)]}, convex, angle});
     }
   std::sort(found.begin(), found.end(),
             [](const Found& x, const Found& y) { return x.edge < y.edge; });
