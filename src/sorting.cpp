@@ -858,12 +858,18 @@ class Sorter {
     for (const auto& [a, b] : forced) taken[a] = taken[b] = 1;
     std::vector<int> vertex_patch = vertex_patches(surface_, out_);
     // Per triangle, scratch for one C at a time: its facing weight, and its
-    // index among the triangles of X looked at (-1: not looked at).
+    // index among the triangles of X looked at (-1: not looked at). `weighted`
+    // and `xs` list what the last C set, to be reset before the next one.
     const std::size_t nf = surface_.triangles.size();
     std::vector<double> weight(nf, 0);
     std::vector<char> has_weight(nf, 0);
     std::vector<int> local(nf, -1);
+    std::vector<int> weighted, xs;
     for (std::size_t c = 0; c < np; ++c) {
+      for (int u : xs) local[u] = -1;
+      for (int u : weighted) weight[u] = 0, has_weight[u] = 0;
+      xs.clear();
+      weighted.clear();
       if (taken[c] || out_.patches[c].kind != PatchKind::kCaptive) continue;
       const int C = static_cast<int>(c);
       const std::vector<int>& cs = out_.patches[c].triangles;
@@ -883,7 +889,6 @@ class Sorter {
         continue;
       // The shadow of C in X, by facing weight both ways: C's 33-tets reaching
       // into X, and X's reaching into C.
-      std::vector<int> weighted;  // the triangles with a weight entry
       const auto add_weight = [&](int u, double w) {
         if (!has_weight[u]) has_weight[u] = 1, weighted.push_back(u);
         weight[u] += w;
@@ -906,7 +911,6 @@ class Sorter {
       // The part of X within reach of the shadow (the filter cannot carry it
       // farther); its edge leads on to the rest of X.
       constexpr int kReach = 32;
-      std::vector<int> xs;
       for (int u : weighted)
         if (out_.triangle_patch[u] == X && weight[u] > 0) xs.push_back(u);
       std::sort(xs.begin(), xs.end());
@@ -922,18 +926,6 @@ class Sorter {
           }
         });
       }
-      // The scratch arrays are reset for the next C however this one ends.
-      struct Reset {
-        std::vector<int>& xs;
-        std::vector<int>& weighted;
-        std::vector<int>& local;
-        std::vector<double>& weight;
-        std::vector<char>& has_weight;
-        ~Reset() {
-          for (int u : xs) local[u] = -1;
-          for (int u : weighted) weight[u] = 0, has_weight[u] = 0;
-        }
-      } reset{xs, weighted, local, weight, has_weight};
       if (xs.empty()) continue;
       std::vector<std::vector<int>> neighbours(xs.size());
       std::vector<double> marks(xs.size(), 0);
