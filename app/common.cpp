@@ -66,6 +66,11 @@ void add_common_options(CLI::App* cmd, CommonOptions& o) {
   cmd->add_option("--max-repair-rounds", o.max_repair_rounds,
                   "tetrahedralizations the repair loop may add (default 12)")
       ->check(CLI::Range(0, 100));
+  cmd->add_option("--max-polish-trials", o.max_polish_trials,
+                  "single edits the repair may try, each judged by a new sorting, at the "
+                  "prisms of fewer than 3 tets and small captive patches the rounds leave "
+                  "(default 64; 0: none)")
+      ->check(CLI::Range(0, 100000));
   cmd->add_flag("-q,--quiet", o.quiet, "no progress lines on stderr");
   // Outputs never replace the input (hard links and symlinks included).
   cmd->parse_complete_callback([&o] {
@@ -97,6 +102,7 @@ PipelineOptions pipeline_options(const CommonOptions& o) {
   p.resize_enabled = !o.no_resize;
   p.repair.enabled = !o.no_repair;
   p.repair.max_rounds = o.max_repair_rounds;
+  p.repair.polish.max_trials = o.max_polish_trials;
   p.sorting.split_sheets = p.sorting.carve_partners = !o.no_facing_pairs;
   p.resize.feature_angle_degrees = o.feature_angle;
   p.resize.target_size = o.size;

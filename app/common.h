@@ -33,11 +33,12 @@ struct CommonOptions {
   // --no-facing-pairs: pair patches by rails only (docs/facing.md)
   bool no_facing_pairs = false;
   int max_repair_rounds = 12; // --max-repair-rounds N
+  int max_polish_trials = 64; // --max-polish-trials N: single edits after the rounds
 };
 
 // Adds INPUT, --report, --stages, --no-affine, --no-self-intersection-check,
 // --timeout, --max-triangles, --memory-limit, --feature-angle, --size, --no-resize,
-// --no-repair, --no-facing-pairs, --max-repair-rounds and --quiet to `cmd`. A
+// --no-repair, --no-facing-pairs, --max-repair-rounds, --max-polish-trials and --quiet to `cmd`. A
 // --report or --stages path that is the input itself is a usage error.
 void add_common_options(CLI::App* cmd, CommonOptions& options);
 

@@ -39,6 +39,8 @@ int main(int argc, char** argv) {
         seconds["repair/" + step].push_back(s);
       for (const auto& [step, s] : a->repair_info.overlapped_step_seconds)
         seconds["repair/" + step + " (overlapped)"].push_back(s);
+      for (const auto& [step, s] : a->repair_info.polish.step_seconds)
+        seconds["repair/polish/" + step].push_back(s);
       seconds["total"].push_back(a->timings.total);
       last = {{"triangles", a->input_triangles},
               {"tets", a->tets.tets.size()},

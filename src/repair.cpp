@@ -13,6 +13,7 @@
 #include "feature_edges.h"
 #include "geometry.h"
 #include "local_retet.h"
+#include "repair_polish.h"
 #include "surface.h"
 #include "surface_edit.h"
 
@@ -84,6 +85,34 @@ bool split_longest(SurfaceEditor& editor, const SurfaceMesh& m,
 
 }  // namespace
 
+EditOptions repair_edit_options(const SurfaceMesh& surface, const RepairOptions& options,
+                                const SurfaceDistance* input) {
+  EditOptions edit;
+  edit.tolerance = options.tolerance_relative * bbox_diagonal(surface);
+  limit_to_input(edit, options, input);
+  return edit;
+}
+
+std::vector<int> triangles_made(const SurfaceMesh& before, const SurfaceMesh& after,
+                                const std::vector<int>& vertex_map) {
+  std::vector<int> old_of(after.vertices.size(), -1);
+  for (std::size_t v = 0; v < vertex_map.size(); ++v)
+    if (vertex_map[v] >= 0) old_of[vertex_map[v]] = static_cast<int>(v);
+  std::unordered_set<FaceKey, FaceKeyHash> kept_before;
+  for (const Tri& t : before.triangles) kept_before.insert(face_key(t));
+  std::vector<int> made;
+  for (std::size_t f = 0; f < after.triangles.size(); ++f) {
+    Tri old = after.triangles[f];
+    bool kept = true;
+    for (int& w : old) {
+      w = old_of[w];
+      kept &= w >= 0;
+    }
+    if (!kept || !kept_before.count(face_key(old))) made.push_back(static_cast<int>(f));
+  }
+  return made;
+}
+
 SurfaceMesh plan_without_self_intersections(
     const SurfaceMesh& surface, const TetMesh& tets, const Sorting& sorting,
     std::unordered_set<std::uint64_t>& features, const RepairOptions& options,
@@ -92,11 +121,8 @@ SurfaceMesh plan_without_self_intersections(
   const std::unordered_set<std::uint64_t> features_before = features;
   std::vector<char> frozen(surface.vertices.size(), 0);
   std::vector<std::vector<int>> ring(surface.vertices.size());
-  std::unordered_set<FaceKey, FaceKeyHash> before;
-  for (const Tri& t : surface.triangles) {
-    before.insert(face_key(t));
+  for (const Tri& t : surface.triangles)
     for (int k = 0; k < 3; ++k) ring[t[k]].push_back(t[(k + 1) % 3]);
-  }
   for (int attempt = 0;; ++attempt) {
     applied.clear();
     features = features_before;
@@ -106,16 +132,7 @@ SurfaceMesh plan_without_self_intersections(
     for (std::size_t v = 0; v < vertex_map.size(); ++v)
       if (vertex_map[v] >= 0) old_of[vertex_map[v]] = static_cast<int>(v);
     // Only the triangles the edits made can meet another one.
-    std::vector<int> made;
-    for (std::size_t f = 0; f < next.triangles.size(); ++f) {
-      Tri old = next.triangles[f];
-      bool kept = true;
-      for (int& w : old) {
-        w = w < static_cast<int>(old_of.size()) ? old_of[w] : -1;
-        kept &= w >= 0;
-      }
-      if (!kept || !before.count(face_key(old))) made.push_back(static_cast<int>(f));
-    }
+    const std::vector<int> made = triangles_made(surface, next, vertex_map);
     int fa = -1, fb = -1;
     if (attempt >= options.max_replans || !find_self_intersection(next, made, &fa, &fb))
       return next;
@@ -452,10 +469,7 @@ SurfaceMesh plan_and_apply_repairs(const SurfaceMesh& surface, const TetMesh& te
                                    const SurfaceDistance* input,
                                    std::map<std::string, int>* refusals,
                                    std::vector<int>* vertex_map, const std::vector<char>* frozen) {
-  EditOptions edit;
-  edit.tolerance = options.tolerance_relative * bbox_diagonal(surface);
-  limit_to_input(edit, options, input);
-  SurfaceEditor editor(surface, features, edit);
+  SurfaceEditor editor(surface, features, repair_edit_options(surface, options, input));
   if (frozen)
     for (std::size_t v = 0; v < frozen->size(); ++v)
       if ((*frozen)[v]) editor.lock(static_cast<int>(v));
@@ -817,6 +831,7 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
   RepairInfo info;
   std::unordered_set<std::uint64_t> features =
       dihedral_feature_edges(surface, options.feature_angle_degrees);
+  std::unordered_set<std::uint64_t> best_features;  // those of best.surface
   const auto start = std::chrono::steady_clock::now();
   const double budget = options.distance_budget_relative;
   std::optional<SurfaceDistance> to_input;  // built once: every edit and round asks it
@@ -827,10 +842,8 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
   if (options.enabled) {
     // Before the first tetrahedralization: a locally Delaunay surface leaves
     // Delaunay no flat 12-tets between coplanar triangles to make.
-    EditOptions edit;
-    edit.tolerance = options.tolerance_relative * bbox_diagonal(surface);
-    limit_to_input(edit, options, oracle);
-    int flips = flip_to_surface_delaunay(surface, features, edit);
+    int flips = flip_to_surface_delaunay(surface, features,
+                                         repair_edit_options(surface, options, oracle));
     if (flips > 0) info.repairs["surface_delaunay_flips"] = flips;
   }
   info.repair_seconds =
@@ -934,6 +947,7 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     bool last = !options.enabled || left == 0 || round >= options.max_rounds || stalled >= patience;
     std::map<std::string, int> applied, refused;
     SurfaceMesh next;
+    if (improved) best_features = features;  // the plan renumbers them for `next`
     if (!last) {
       next = plan_without_self_intersections(surface, *tets, sorting, features, options, applied,
                                              oracle, &refused, vertex_map,
@@ -972,6 +986,22 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     surface = std::move(next);
     previous = std::move(tets.value());
   }
+  if (options.enabled && options.polish.max_trials > 0 && best_within &&
+      best_score.structural > 0) {
+    const auto p0 = Clock::now();
+    PolishState state{std::move(best.surface), std::move(best.tets), std::move(best.sorting),
+                      std::move(best_features)};
+    info.polish = polish_structural(state, phi, options, delaunay, sorting_options, oracle,
+                                    round_distance ? &*round_distance : nullptr);
+    best.surface = std::move(state.surface);
+    best.tets = std::move(state.tets);
+    best.sorting = std::move(state.sorting);
+    for (const auto& [kind, n] : info.polish.kept) best.info.repairs["polish_" + kind] += n;
+    const double polish_seconds = seconds(p0, Clock::now());
+    info.repair_step_seconds["polish"] = polish_seconds;
+    info.repair_seconds += polish_seconds;
+  }
+  best.info.polish = info.polish;
   best.info.stop_reason = info.stop_reason;
   best.info.degeneracies_per_round = info.degeneracies_per_round;
   best.info.structural_per_round = info.structural_per_round;

@@ -14,10 +14,31 @@
 #include "resize.h"
 #include "sorting.h"
 #include "status.h"
+#include "surface_edit.h"
 #include "tet_flips.h"
 #include "types.h"
 
 namespace hexsort {
+
+struct PolishOptions {
+  // Edits evaluated at most (each a local tetrahedralization and a sorting,
+  // about half a second on rocker); 0 turns the phase off.
+  int max_trials = 64;
+  // Captive patches of more triangles are a missing pair, not a local tie:
+  // no single edit mends them.
+  int max_site_triangles = 16;
+  // An edit may not lower the paired share of the surface area, nor raise
+  // the largest patch's share, by more than this (absolute): fewer
+  // degeneracies through merged patches is less structure, not more.
+  double max_share_change = 0.01;
+};
+
+struct PolishInfo {
+  int trials = 0;                     // edits evaluated
+  std::map<std::string, int> kept;    // edits kept, by kind ("collapse", "flip", "split")
+  int over_budget = 0;                // better edits refused for the distance budget
+  std::map<std::string, double> step_seconds;  // the trials' time, by step
+};
 
 struct RepairOptions {
   bool enabled = true;
@@ -52,6 +73,9 @@ struct RepairOptions {
   // Times a round is planned again when its edits make the surface intersect
   // itself (the editor's checks are local), with the vertices there frozen.
   int max_replans = 8;
+  // After the rounds: single edits at each structural degeneracy left
+  // (src/repair_polish.h).
+  PolishOptions polish;
 };
 
 struct RepairInfo {
@@ -82,6 +106,7 @@ struct RepairInfo {
   // Two-sided distance between the input and the surface sorted in the end,
   // over the input's bounding-box diagonal (filled by the pipeline).
   double distance_to_input = 0;
+  PolishInfo polish;  // the single edits after the rounds
 };
 
 // The result of the loop: the surface it ended with and its sorting.
@@ -175,6 +200,17 @@ SurfaceMesh plan_and_apply_repairs(
     std::map<std::string, int>& applied, const SurfaceDistance* input = nullptr,
     std::map<std::string, int>* refusals = nullptr, std::vector<int>* vertex_map = nullptr,
     const std::vector<char>* frozen = nullptr);
+
+// The limits every repair edit of `surface` is held to: options.tolerance_relative
+// of its bounding-box diagonal, and the edit share of the budget around `input`
+// (part frame; nullptr: no budget).
+EditOptions repair_edit_options(const SurfaceMesh& surface, const RepairOptions& options,
+                                const SurfaceDistance* input);
+
+// The triangles of `after` that are not triangles of `before`, which the edits
+// mapped by `vertex_map` (SurfaceEditor::result) turned into `after`.
+std::vector<int> triangles_made(const SurfaceMesh& before, const SurfaceMesh& after,
+                                const std::vector<int>& vertex_map);
 
 // plan_and_apply_repairs, planned again with the vertices around them frozen
 // while the edits make two triangles intersect (at most options.max_replans

@@ -87,11 +87,16 @@ nlohmann::json make_report(const Analysis& a) {
   r["repair_paired_share_per_round"] = paired;
   r["repair_self_intersection_replans"] = a.repair_info.self_intersection_replans;
   r["repair_distance_per_round"] = a.repair_info.distance_per_round;
+  const PolishInfo& polish = a.repair_info.polish;
+  r["repair_polish"] = {{"trials", polish.trials},
+                        {"kept", polish.kept},
+                        {"refused_over_budget", polish.over_budget}};
   json timings = json::object();
   for (const auto& [stage, seconds] : a.timings.stages) timings[stage] = seconds;
   timings["total"] = a.timings.total;
   timings["repair_steps"] = a.repair_info.repair_step_seconds;  // where "repair" went
   timings["repair_overlapped"] = a.repair_info.overlapped_step_seconds;  // on another thread
+  timings["repair_polish_steps"] = a.repair_info.polish.step_seconds;  // inside "polish"
   r["timings"] = timings;
   return r;
 }

@@ -79,6 +79,7 @@ TEST_F(Cli, AnalyzeBoxWritesReportAndStages) {
   EXPECT_TRUE(j["timings"]["repair_steps"].contains("distance"));
   EXPECT_TRUE(j["timings"]["repair_steps"].contains("plan_and_edit"));
   EXPECT_TRUE(j["timings"]["repair_overlapped"].contains("distance"));
+  EXPECT_EQ(j["repair_polish"]["trials"], 0);  // nothing structural to polish
   EXPECT_EQ(j["repair_rounds"], 0);  // the box is clean: nothing to repair
   EXPECT_EQ(j["surface"]["distance_to_input_relative"], 0.0);
   for (const auto& n : j["repair_structural_per_round"]) EXPECT_EQ(n, 0);
@@ -115,6 +116,35 @@ TEST_F(Cli, NoFacingPairsLeavesTheLensOneCaptivePatch) {
     EXPECT_EQ(j["patches"]["captive"], facing ? 0 : 1);
     EXPECT_EQ(j["extrusion_pairs"], facing ? 1 : 0);
   }
+}
+
+// The heatsink's first fin keeps a captive patch through the rounds; the
+// single edits after them remove it, unless told to try none.
+TEST_F(Cli, PolishTrialsOption) {
+  const std::string in = std::string(HEXSORT_DATA_DIR) + "/fin_small.stl";
+  for (int trials : {64, 0}) {
+    const std::string report = path("fin" + std::to_string(trials) + ".json");
+    RunResult r = run("analyze " + in + " --max-polish-trials " + std::to_string(trials) +
+                      " --report " + report + " -q");
+    ASSERT_EQ(r.code, 0) << r.out;
+    std::ifstream f(report);
+    nlohmann::json j = nlohmann::json::parse(f);
+    const nlohmann::json& polish = j["repair_polish"];
+    EXPECT_EQ(j["degeneracies"]["captive_patches"], trials ? 0 : 1);
+    if (trials) {
+      EXPECT_GE(polish["trials"].get<int>(), 1);
+      EXPECT_LE(polish["trials"].get<int>(), trials);
+      EXPECT_GE(polish["kept"]["collapse"].get<int>(), 1);
+      EXPECT_EQ(j["repairs"]["polish_collapse"], polish["kept"]["collapse"]);
+      EXPECT_TRUE(j["timings"]["repair_steps"].contains("polish"));
+      EXPECT_TRUE(j["timings"]["repair_polish_steps"].contains("sort"));
+    } else {
+      EXPECT_EQ(polish["trials"], 0);
+      EXPECT_TRUE(polish["kept"].empty());
+      EXPECT_FALSE(j["timings"]["repair_steps"].contains("polish"));
+    }
+  }
+  EXPECT_EQ(run("analyze " + in + " --max-polish-trials -1").code, 2);
 }
 
 TEST_F(Cli, StageFilesOpenInMeshio) {

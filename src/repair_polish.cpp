@@ -1,0 +1,208 @@
+#include "repair_polish.h"
+
+#include <algorithm>
+#include <chrono>
+#include <optional>
+#include <set>
+#include <utility>
+
+#include "geometry.h"
+#include "local_retet.h"
+#include "surface.h"
+#include "surface_edit.h"
+
+namespace hexsort {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
+
+// The surface vertices of one structural degeneracy.
+std::vector<std::vector<int>> structural_sites(const PolishState& state, int max_triangles) {
+  std::vector<std::vector<int>> sites;
+  for (const PrimaryPrism& prism : state.sorting.primary_prisms) {
+    if (prism.tets.size() >= 3) continue;
+    std::vector<int> site;
+    for (int t : prism.tets)
+      for (int v : state.tets.tets[t]) site.push_back(v);
+    sites.push_back(std::move(site));
+  }
+  for (const Patch& patch : state.sorting.patches) {
+    if (patch.kind != PatchKind::kCaptive ||
+        static_cast<int>(patch.triangles.size()) > max_triangles)
+      continue;
+    std::vector<int> site;
+    for (int f : patch.triangles)
+      for (int v : state.surface.triangles[f]) site.push_back(v);
+    sites.push_back(std::move(site));
+  }
+  for (auto& site : sites) {
+    std::sort(site.begin(), site.end());
+    site.erase(std::unique(site.begin(), site.end()), site.end());
+  }
+  return sites;
+}
+
+enum class Edit { kCollapse, kFlip, kSplit };
+
+struct Candidate {
+  Edit edit;
+  int a, b;  // collapse: a onto b
+};
+
+std::vector<Candidate> tier_candidates(const SurfaceMesh& surface,
+                                       const std::set<std::pair<int, int>>& edges);
+
+// The edits tried at a site: first on the surface edges between its
+// vertices, then on those from them to their neighbours; in each tier
+// collapses (both ways) shortest edge first, then flips, then splits longest first.
+std::vector<Candidate> candidates(const SurfaceMesh& surface, const std::vector<int>& site) {
+  std::set<std::pair<int, int>> inner, ring;
+  for (const Tri& t : surface.triangles)
+    for (int k = 0; k < 3; ++k) {
+      const int a = std::min(t[k], t[(k + 1) % 3]), b = std::max(t[k], t[(k + 1) % 3]);
+      const bool in_a = std::binary_search(site.begin(), site.end(), a);
+      const bool in_b = std::binary_search(site.begin(), site.end(), b);
+      if (in_a && in_b)
+        inner.insert({a, b});
+      else if (in_a || in_b)
+        ring.insert({a, b});
+    }
+  std::vector<Candidate> out = tier_candidates(surface, inner);
+  const std::vector<Candidate> outer = tier_candidates(surface, ring);
+  out.insert(out.end(), outer.begin(), outer.end());
+  return out;
+}
+
+std::vector<Candidate> tier_candidates(const SurfaceMesh& surface,
+                                       const std::set<std::pair<int, int>>& edges) {
+  std::vector<std::pair<int, int>> by_length(edges.begin(), edges.end());
+  auto length2 = [&](const std::pair<int, int>& e) {
+    const Vec3 d = sub(surface.vertices[e.first], surface.vertices[e.second]);
+    return dot(d, d);
+  };
+  std::stable_sort(by_length.begin(), by_length.end(),
+                   [&](const auto& e, const auto& f) { return length2(e) < length2(f); });
+  std::vector<Candidate> out;
+  for (const auto& [a, b] : by_length) {
+    out.push_back({Edit::kCollapse, a, b});
+    out.push_back({Edit::kCollapse, b, a});
+  }
+  for (const auto& [a, b] : by_length) out.push_back({Edit::kFlip, a, b});
+  for (auto it = by_length.rbegin(); it != by_length.rend(); ++it)
+    out.push_back({Edit::kSplit, it->first, it->second});
+  return out;
+}
+
+const char* edit_name(Edit e) {
+  return e == Edit::kCollapse ? "collapse" : e == Edit::kFlip ? "flip" : "split";
+}
+
+}  // namespace
+
+PolishInfo polish_structural(PolishState& state, const AffineMap& phi, const RepairOptions& repair,
+                             const DelaunayOptions& delaunay, const SortingOptions& sorting_options,
+                             const SurfaceDistance* input, RoundDistance* distance) {
+  const PolishOptions& options = repair.polish;
+  PolishInfo info;
+  if (options.max_trials <= 0) return info;
+  FlipMemo memo;
+  DegeneracyScore score = degeneracy_score(state.sorting);
+  PatchAreaShares shares = patch_area_shares(state.surface, state.sorting);
+  // Sites whose every edit failed, by the positions of their vertices, with
+  // the number of edits kept then. Sites never tried go first; a failed one
+  // is tried again only after an edit has been kept since (the sorting
+  // around it may have changed).
+  std::map<std::uint64_t, int> exhausted;
+  int kept_edits = 0;
+  auto site_key = [&](const std::vector<int>& site) {
+    std::vector<std::uint64_t> h;
+    for (int v : site) h.push_back(coordinates_hash(state.surface.vertices[v]));
+    std::sort(h.begin(), h.end());
+    std::uint64_t key = h.size();
+    for (std::uint64_t x : h) key = mix_bits(key ^ x);
+    return key;
+  };
+  while (score.structural > 0 && info.trials < options.max_trials) {
+    std::vector<int> site, retry;
+    for (std::vector<int>& s : structural_sites(state, options.max_site_triangles)) {
+      const auto it = exhausted.find(site_key(s));
+      if (it == exhausted.end()) {
+        site = std::move(s);
+        break;
+      }
+      if (it->second < kept_edits && retry.empty()) retry = std::move(s);
+    }
+    if (site.empty()) site = std::move(retry);
+    if (site.empty()) break;
+    bool kept = false;
+    for (const Candidate& c : candidates(state.surface, site)) {
+      if (info.trials >= options.max_trials) break;
+      const EditOptions edit = repair_edit_options(state.surface, repair, input);
+      SurfaceEditor editor(state.surface, state.features, edit);
+      const bool done = c.edit == Edit::kCollapse ? editor.collapse(c.a, c.b)
+                        : c.edit == Edit::kFlip   ? editor.flip(c.a, c.b)
+                                                  : editor.split(c.a, c.b);
+      if (!done) continue;
+      std::vector<int> vertex_map;
+      PolishState next;
+      next.features = state.features;
+      next.surface = editor.result(&next.features, &vertex_map);
+      int fa = -1, fb = -1;
+      if (find_self_intersection(next.surface,
+                                 triangles_made(state.surface, next.surface, vertex_map), &fa, &fb))
+        continue;
+      ++info.trials;
+      SurfaceMesh mapped = apply_forward(phi, next.surface);
+      const auto t0 = Clock::now();
+      Result<TetMesh> tets = retetrahedralize_locally(state.tets, mapped, vertex_map, delaunay);
+      const auto t1 = Clock::now();
+      info.step_seconds["tetrahedralize"] += seconds(t0, t1);
+      if (!tets.ok()) continue;
+      next.tets = std::move(tets.value());
+      peel_flat_tets(next.tets, next.surface, mapped, sorting_options.flat_angle_degrees,
+                     edit.tolerance, edit.input, edit.input_limit);
+      const auto t2 = Clock::now();
+      next.sorting = sort_tets(next.tets, mapped, sorting_options);
+      const auto t3 = Clock::now();
+      if (repair.tet_flips)
+        flip_small_prisms(next.tets, mapped, next.sorting, sorting_options, repair.flips, &memo);
+      const auto t4 = Clock::now();
+      info.step_seconds["peel"] += seconds(t1, t2);
+      info.step_seconds["sort"] += seconds(t2, t3);
+      info.step_seconds["tet_flips"] += seconds(t3, t4);
+      const DegeneracyScore s = degeneracy_score(next.sorting);
+      if (s.structural >= score.structural) continue;
+      const PatchAreaShares sh = patch_area_shares(next.surface, next.sorting);
+      if (sh.paired < shares.paired - options.max_share_change ||
+          sh.largest > shares.largest + options.max_share_change)
+        continue;
+      const auto t5 = Clock::now();
+      const bool far =
+          distance && distance->relative_distance(next.surface) > repair.distance_budget_relative;
+      info.step_seconds["distance"] += seconds(t5, Clock::now());
+      if (far) {
+        ++info.over_budget;
+        continue;
+      }
+      next.sorting.degeneracies["convex_feature_edges_without_12_tet"] =
+          static_cast<int>(convex_feature_edges_without_12_tet(
+                               next.surface, next.tets, next.sorting, repair.feature_angle_degrees)
+                               .size());
+      next.sorting.degeneracies["rail_end_gaps"] =
+          static_cast<int>(rail_end_gaps(next.surface, next.sorting).size());
+      state = std::move(next);
+      score = s;
+      shares = sh;
+      ++info.kept[edit_name(c.edit)];
+      kept = true;
+      break;
+    }
+    if (!kept && info.trials < options.max_trials) exhausted[site_key(site)] = kept_edits;
+  }
+  return info;
+}
+
+}  // namespace hexsort

@@ -1,0 +1,49 @@
+// Stage 6, after the repair rounds: single edits at each structural
+// degeneracy left, each judged by what it does to the sorting. The rounds
+// apply a batch of edits planned from one sorting and see their effect only
+// together; near a doubly curved blend, where the tetrahedralization's
+// choices are near ties, a batch fixes some sites and breaks others, and the
+// rounds settle on a plateau. Here one edit is tried at a time, the tet mesh
+// redone only around it, sorted and flipped as a round would, and kept only
+// when the structural count falls without losing structure elsewhere.
+#pragma once
+
+#include <map>
+#include <string>
+#include <unordered_set>
+#include <vector>
+
+#include "affine.h"
+#include "delaunay.h"
+#include "repair.h"
+#include "resize.h"
+#include "sorting.h"
+#include "tet_flips.h"
+#include "types.h"
+
+namespace hexsort {
+
+// The state the repair rounds hand on: surface (part frame), its tets (Φ
+// frame, same vertex numbering) and their sorting.
+struct PolishState {
+  SurfaceMesh surface;
+  TetMesh tets;
+  Sorting sorting;
+  std::unordered_set<std::uint64_t> features;  // feature edge keys of `surface`
+};
+
+// Tries, site by site, the collapses (both ways), flips and splits of the
+// surface edges at each prism of fewer than 3 tets and each captive patch of
+// at most `max_site_triangles` triangles, and keeps an edit when the sorting
+// after it (local tetrahedralization, peel, sort, tet flips, as in a round)
+// has a lower structural count (degeneracy_score), the same or lower total,
+// the area shares within `max_share_change`, and the surface within the
+// distance budget. Sites are visited again after every edit kept, until no
+// edit helps or the trials run out. `state` is left at the last edit kept.
+// `distance` measures the two-sided distance to the input (nullptr: no budget).
+// Uses repair.polish; the other options of `repair` as the rounds do.
+PolishInfo polish_structural(PolishState& state, const AffineMap& phi, const RepairOptions& repair,
+                             const DelaunayOptions& delaunay, const SortingOptions& sorting_options,
+                             const SurfaceDistance* input, RoundDistance* distance);
+
+}  // namespace hexsort

@@ -1,0 +1,134 @@
+// The single edits after the repair rounds (src/repair_polish.*).
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "affine.h"
+#include "io.h"
+#include "repair.h"
+#include "resize.h"
+#include "surface.h"
+#include "tet_checks.h"
+
+namespace hexsort {
+namespace {
+
+SurfaceMesh data_part(const char* name) {
+  auto m = read_surface(std::string(HEXSORT_DATA_DIR) + "/" + name);
+  EXPECT_TRUE(m.ok()) << m.status().message();
+  return m.ok() ? *m : SurfaceMesh{};
+}
+
+int kept_edits(const RepairInfo& info) {
+  int n = 0;
+  for (const auto& [kind, count] : info.polish.kept) n += count;
+  return n;
+}
+
+Result<Repaired> repair(const SurfaceMesh& s, int max_trials, int max_rounds = 12) {
+  RepairOptions options;
+  options.polish.max_trials = max_trials;
+  options.max_rounds = max_rounds;
+  return sort_with_repairs(s, s, symmetry_breaking_map(s), options, {}, {});
+}
+
+// The heatsink's first fin, sorted straight from its file: the rounds keep a
+// structural degeneracy they cannot mend, and one edit judged by its sorting
+// removes it.
+TEST(RepairPolish, FinLeftByTheRoundsEndsClean) {
+  const SurfaceMesh fin = data_part("fin_small.stl");
+  auto rounds_only = repair(fin, 0);
+  ASSERT_TRUE(rounds_only.ok()) << rounds_only.status().message();
+  const DegeneracyScore before = degeneracy_score(rounds_only->sorting);
+  ASSERT_GT(before.structural, 0);
+  EXPECT_EQ(rounds_only->info.polish.trials, 0);
+
+  auto polished = repair(fin, 64);
+  ASSERT_TRUE(polished.ok()) << polished.status().message();
+  const DegeneracyScore after = degeneracy_score(polished->sorting);
+  EXPECT_EQ(after.structural, 0);
+  const RepairInfo& info = polished->info;
+  // Every edit kept lowered the structural count: no more edits than it fell by.
+  EXPECT_GE(kept_edits(info), 1);
+  EXPECT_LE(kept_edits(info), before.structural - after.structural);
+  EXPECT_LE(info.polish.trials, 64);
+  EXPECT_GE(info.polish.trials, kept_edits(info));
+  for (const auto& [kind, n] : info.polish.kept) EXPECT_EQ(info.repairs.at("polish_" + kind), n);
+  // Its time is a repair step, and its own steps are within it.
+  ASSERT_TRUE(info.repair_step_seconds.count("polish"));
+  double inside = 0;
+  for (const auto& [step, seconds] : info.polish.step_seconds) inside += seconds;
+  EXPECT_GT(inside, 0);
+  EXPECT_LE(inside, info.repair_step_seconds.at("polish"));
+  // The same rounds led there.
+  EXPECT_EQ(info.rounds, rounds_only->info.rounds);
+  EXPECT_EQ(info.structural_per_round, rounds_only->info.structural_per_round);
+
+  // What is handed on is consistent: a valid closed surface near the input,
+  // tets whose boundary is exactly that surface (Φ frame), and their sorting.
+  ASSERT_TRUE(validate_surface(polished->surface).ok());
+  EXPECT_LE(relative_surface_distance(fin, polished->surface), 1e-3);
+  const SurfaceMesh mapped = apply_forward(symmetry_breaking_map(fin), polished->surface);
+  testing::expect_valid(polished->tets, mapped);
+  const Sorting again = sort_tets(polished->tets, mapped);
+  EXPECT_EQ(again.labels, polished->sorting.labels);
+  EXPECT_EQ(again.triangle_patch, polished->sorting.triangle_patch);
+  // No structure traded for it: the area shares moved by at most the guard.
+  const PatchAreaShares a = patch_area_shares(rounds_only->surface, rounds_only->sorting);
+  const PatchAreaShares b = patch_area_shares(polished->surface, polished->sorting);
+  const double guard = PolishOptions{}.max_share_change;
+  EXPECT_GE(b.paired, a.paired - guard);
+  EXPECT_LE(b.largest, a.largest + guard);
+
+  // Deterministic.
+  auto twice = repair(fin, 64);
+  ASSERT_TRUE(twice.ok());
+  EXPECT_EQ(twice->surface.vertices, polished->surface.vertices);
+  EXPECT_EQ(twice->surface.triangles, polished->surface.triangles);
+  EXPECT_EQ(twice->info.polish.trials, info.polish.trials);
+}
+
+// Straight after the first sorting (no round), the small plate's one
+// structural degeneracy goes in one trial, and the trials obey their limit.
+TEST(RepairPolish, OneTrialAfterTheFirstSorting) {
+  const SurfaceMesh plate = data_part("plate_holes_small.stl");
+  auto first = repair(plate, 0, 0);
+  ASSERT_TRUE(first.ok());
+  ASSERT_EQ(degeneracy_score(first->sorting).structural, 1);
+  auto polished = repair(plate, 1, 0);
+  ASSERT_TRUE(polished.ok()) << polished.status().message();
+  EXPECT_EQ(polished->info.polish.trials, 1);
+  EXPECT_EQ(kept_edits(polished->info), 1);
+  EXPECT_EQ(degeneracy_score(polished->sorting).structural, 0);
+  EXPECT_NE(polished->surface.triangles, first->surface.triangles);
+}
+
+// An edit that would take the area shares beyond the guard is refused: with
+// a guard no change can meet, nothing is kept and the rounds' result stands.
+TEST(RepairPolish, SharesGuardRefusesEveryEdit) {
+  const SurfaceMesh fin = data_part("fin_small.stl");
+  RepairOptions options;
+  options.polish.max_trials = 64;
+  options.polish.max_share_change = -1;
+  auto r = sort_with_repairs(fin, fin, symmetry_breaking_map(fin), options, {}, {});
+  ASSERT_TRUE(r.ok());
+  EXPECT_GT(r->info.polish.trials, 0);
+  EXPECT_EQ(kept_edits(r->info), 0);
+  auto rounds_only = repair(fin, 0);
+  ASSERT_TRUE(rounds_only.ok());
+  EXPECT_EQ(r->surface.triangles, rounds_only->surface.triangles);
+  EXPECT_EQ(degeneracy_score(r->sorting), degeneracy_score(rounds_only->sorting));
+}
+
+// A clean part has no site: the phase tries nothing.
+TEST(RepairPolish, CleanPartTriesNothing) {
+  const SurfaceMesh plate = data_part("plate_holes_small.stl");
+  auto r = repair(plate, 64);
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(degeneracy_score(r->sorting).structural, 0);
+  EXPECT_EQ(r->info.polish.trials, 0);
+  EXPECT_FALSE(r->info.repair_step_seconds.count("polish"));
+}
+
+}  // namespace
+}  // namespace hexsort
