@@ -102,8 +102,16 @@ Status run_stages(Analysis& a, SurfaceMesh surface, const PipelineOptions& optio
   if (options.progress) {
     options.progress("delaunay", a.repair_info.delaunay_seconds);
     options.progress("sorting", a.repair_info.sorting_seconds);
-    options.progress("repair (" + std::to_string(a.repair_info.rounds) + " rounds)",
-                     a.repair_info.repair_seconds);
+    const RepairInfo& info = a.repair_info;
+    std::string what = "repair (round " + std::to_string(info.rounds) + " of " +
+                       std::to_string(info.degeneracies_per_round.size() - 1) + " kept";
+    if (info.polish.trials > 0) {
+      int kept = 0;
+      for (const auto& [kind, n] : info.polish.kept) kept += n;
+      what += "; " + std::to_string(kept) + " of " + std::to_string(info.polish.trials) +
+              " single edits kept";
+    }
+    options.progress(what + ")", info.repair_seconds);
   }
   if (a.repair_info.rounds > 0 || !a.repair_info.repairs.empty()) {
     a.surface = std::move(r->surface);
