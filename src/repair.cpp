@@ -42,13 +42,6 @@ double input_limit(const RepairOptions& options, const SurfaceDistance& input) {
   return options.edit_budget_share * options.distance_budget_relative * input.diagonal();
 }
 
-// Holds the edits of `edit` to the budget around `input` (no check without one).
-void limit_to_input(EditOptions& edit, const RepairOptions& options, const SurfaceDistance* input) {
-  if (!input || !(options.distance_budget_relative > 0)) return;
-  edit.input = input;
-  edit.input_limit = input_limit(options, *input);
-}
-
 // Tries the collapse of edge (a, b) in both directions, the vertex with fewer
 // feature edges going first.
 bool collapse_edge(SurfaceEditor& editor, int a, int b) {
@@ -89,7 +82,10 @@ EditOptions repair_edit_options(const SurfaceMesh& surface, const RepairOptions&
                                 const SurfaceDistance* input) {
   EditOptions edit;
   edit.tolerance = options.tolerance_relative * bbox_diagonal(surface);
-  limit_to_input(edit, options, input);
+  if (input && options.distance_budget_relative > 0) {
+    edit.input = input;
+    edit.input_limit = input_limit(options, *input);
+  }
   return edit;
 }
 
@@ -327,8 +323,8 @@ std::vector<std::vector<int>> rail_end_gaps(const SurfaceMesh& surface, const So
 }
 
 std::vector<std::vector<int>> captive_patch_rail_gaps(const SurfaceMesh& surface,
-                                                     const TetMesh& tets, const Sorting& s,
-                                                     int max_hops) {
+                                                      const TetMesh& tets, const Sorting& s,
+                                                      int max_hops) {
   const std::size_t nv = surface.vertices.size();
   const int np = static_cast<int>(s.patches.size());
   // A vertex inside one patch (on no rail) belongs to it; -2 on a rail.
@@ -370,7 +366,7 @@ std::vector<std::vector<int>> captive_patch_rail_gaps(const SurfaceMesh& surface
     // patch: the far side of the pair, which the gaps between their ends
     // leave unclosed.
     const Patch& patch = s.patches[captive];
-    std::vector<std::pair<int, int>> ends;  // (vertex, prism)
+    std::vector<std::pair<int, int>> ends;   // (vertex, prism)
     std::map<int, std::set<int>> prisms_on;  // vertex → prisms with a far-side rail on it
     for (int q : patch.prisms)
       for (int r : s.primary_prisms[q].rails) {
@@ -842,8 +838,8 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
   if (options.enabled) {
     // Before the first tetrahedralization: a locally Delaunay surface leaves
     // Delaunay no flat 12-tets between coplanar triangles to make.
-    int flips = flip_to_surface_delaunay(surface, features,
-                                         repair_edit_options(surface, options, oracle));
+    int flips =
+        flip_to_surface_delaunay(surface, features, repair_edit_options(surface, options, oracle));
     if (flips > 0) info.repairs["surface_delaunay_flips"] = flips;
   }
   info.repair_seconds =
@@ -905,7 +901,8 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     sorting.degeneracies["convex_feature_edges_without_12_tet"] = static_cast<int>(
         convex_feature_edges_without_12_tet(surface, *tets, sorting, options.feature_angle_degrees)
             .size());
-    sorting.degeneracies["rail_end_gaps"] = static_cast<int>(rail_end_gaps(surface, sorting).size());
+    sorting.degeneracies["rail_end_gaps"] =
+        static_cast<int>(rail_end_gaps(surface, sorting).size());
     const auto t3 = Clock::now();
     auto& steps = info.repair_step_seconds;
     const double sort_seconds = seconds(t2, t2b) + seconds(t2c, t3);

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <optional>
 #include <set>
 #include <utility>
 
@@ -52,30 +51,8 @@ struct Candidate {
   int a, b;  // collapse: a onto b
 };
 
-std::vector<Candidate> tier_candidates(const SurfaceMesh& surface,
-                                       const std::set<std::pair<int, int>>& edges);
-
-// The edits tried at a site: first on the surface edges between its
-// vertices, then on those from them to their neighbours; in each tier
-// collapses (both ways) shortest edge first, then flips, then splits longest first.
-std::vector<Candidate> candidates(const SurfaceMesh& surface, const std::vector<int>& site) {
-  std::set<std::pair<int, int>> inner, ring;
-  for (const Tri& t : surface.triangles)
-    for (int k = 0; k < 3; ++k) {
-      const int a = std::min(t[k], t[(k + 1) % 3]), b = std::max(t[k], t[(k + 1) % 3]);
-      const bool in_a = std::binary_search(site.begin(), site.end(), a);
-      const bool in_b = std::binary_search(site.begin(), site.end(), b);
-      if (in_a && in_b)
-        inner.insert({a, b});
-      else if (in_a || in_b)
-        ring.insert({a, b});
-    }
-  std::vector<Candidate> out = tier_candidates(surface, inner);
-  const std::vector<Candidate> outer = tier_candidates(surface, ring);
-  out.insert(out.end(), outer.begin(), outer.end());
-  return out;
-}
-
+// One tier of a site's edits: collapses (both ways) shortest edge first, then
+// flips, then splits longest first.
 std::vector<Candidate> tier_candidates(const SurfaceMesh& surface,
                                        const std::set<std::pair<int, int>>& edges) {
   std::vector<std::pair<int, int>> by_length(edges.begin(), edges.end());
@@ -93,6 +70,26 @@ std::vector<Candidate> tier_candidates(const SurfaceMesh& surface,
   for (const auto& [a, b] : by_length) out.push_back({Edit::kFlip, a, b});
   for (auto it = by_length.rbegin(); it != by_length.rend(); ++it)
     out.push_back({Edit::kSplit, it->first, it->second});
+  return out;
+}
+
+// The edits tried at a site: first on the surface edges between its
+// vertices, then on those from them to their neighbours.
+std::vector<Candidate> candidates(const SurfaceMesh& surface, const std::vector<int>& site) {
+  std::set<std::pair<int, int>> inner, ring;
+  for (const Tri& t : surface.triangles)
+    for (int k = 0; k < 3; ++k) {
+      const int a = std::min(t[k], t[(k + 1) % 3]), b = std::max(t[k], t[(k + 1) % 3]);
+      const bool in_a = std::binary_search(site.begin(), site.end(), a);
+      const bool in_b = std::binary_search(site.begin(), site.end(), b);
+      if (in_a && in_b)
+        inner.insert({a, b});
+      else if (in_a || in_b)
+        ring.insert({a, b});
+    }
+  std::vector<Candidate> out = tier_candidates(surface, inner);
+  const std::vector<Candidate> outer = tier_candidates(surface, ring);
+  out.insert(out.end(), outer.begin(), outer.end());
   return out;
 }
 
