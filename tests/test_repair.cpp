@@ -209,6 +209,39 @@ TEST(RepairEdit, FlipAndSplitKeepSurfaceClosed) {
   EXPECT_NEAR(info.volume, 27.0, 1e-9);
 }
 
+// The triangles an edit made, found through the editor's vertex map: a flip
+// makes 2, a split of the flipped edge 4 (its midpoint's fan), and no edit none.
+TEST(RepairEdit, TrianglesMadeAreThoseOfTheEdit) {
+  SurfaceMesh m = small_box();
+  auto features = dihedral_feature_edges(m, 30);
+  auto [a, b] = top_interior_edge(m);
+  std::vector<int> map;
+  SurfaceEditor none(m, features, loose());
+  SurfaceMesh same = none.result(nullptr, &map);
+  EXPECT_TRUE(triangles_made(m, same, map).empty());
+  SurfaceEditor flipper(m, features, loose());
+  ASSERT_TRUE(flipper.flip(a, b));
+  SurfaceMesh flipped = flipper.result(nullptr, &map);
+  const std::vector<int> made = triangles_made(m, flipped, map);
+  ASSERT_EQ(made.size(), 2u);
+  for (int f : made) {
+    const Tri& t = flipped.triangles[f];
+    EXPECT_TRUE(std::find(t.begin(), t.end(), map[a]) == t.end() ||
+                std::find(t.begin(), t.end(), map[b]) == t.end());  // the old edge is gone
+  }
+  auto e = top_interior_edge(flipped);
+  SurfaceEditor splitter(flipped, features, loose());
+  ASSERT_TRUE(splitter.split(e.first, e.second));
+  SurfaceMesh split = splitter.result(nullptr, &map);
+  const std::vector<int> around = triangles_made(flipped, split, map);
+  ASSERT_EQ(around.size(), 4u);
+  const int midpoint = static_cast<int>(split.vertices.size()) - 1;
+  for (int f : around) {
+    const Tri& t = split.triangles[f];
+    EXPECT_NE(std::find(t.begin(), t.end(), midpoint), t.end());
+  }
+}
+
 TEST(RepairEdit, SplitOfAFeatureEdgeKeepsTheFeature) {
   SurfaceMesh m = small_box();
   auto features = dihedral_feature_edges(m, 30);
