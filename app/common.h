@@ -33,7 +33,7 @@ struct CommonOptions {
   // --no-facing-pairs: pair patches by rails only (docs/facing.md)
   bool no_facing_pairs = false;
   int max_repair_rounds = 12; // --max-repair-rounds N
-  int max_polish_trials = 64; // --max-polish-trials N: single edits after the rounds
+  int max_polish_trials = 64;  // --max-polish-trials N: single edits after the rounds
 };
 
 // Adds INPUT, --report, --stages, --no-affine, --no-self-intersection-check,

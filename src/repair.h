@@ -34,9 +34,9 @@ struct PolishOptions {
 };
 
 struct PolishInfo {
-  int trials = 0;                     // edits evaluated
-  std::map<std::string, int> kept;    // edits kept, by kind ("collapse", "flip", "split")
-  int over_budget = 0;                // better edits refused for the distance budget
+  int trials = 0;                              // edits evaluated
+  std::map<std::string, int> kept;             // edits kept, by kind ("collapse", "flip", "split")
+  int over_budget = 0;                         // better edits refused for the distance budget
   std::map<std::string, double> step_seconds;  // the trials' time, by step
 };
 

@@ -96,7 +96,7 @@ nlohmann::json make_report(const Analysis& a) {
   timings["total"] = a.timings.total;
   timings["repair_steps"] = a.repair_info.repair_step_seconds;  // where "repair" went
   timings["repair_overlapped"] = a.repair_info.overlapped_step_seconds;  // on another thread
-  timings["repair_polish_steps"] = a.repair_info.polish.step_seconds;  // inside "polish"
+  timings["repair_polish_steps"] = a.repair_info.polish.step_seconds;    // inside "polish"
   r["timings"] = timings;
   return r;
 }
