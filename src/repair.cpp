@@ -422,6 +422,13 @@ std::vector<std::pair<int, int>> convex_feature_edges_without_12_tet(const Surfa
   return out;
 }
 
+void count_informative_degeneracies(const SurfaceMesh& surface, const TetMesh& tets,
+                                    Sorting& sorting, double feature_angle_degrees) {
+  sorting.degeneracies["convex_feature_edges_without_12_tet"] = static_cast<int>(
+      convex_feature_edges_without_12_tet(surface, tets, sorting, feature_angle_degrees).size());
+  sorting.degeneracies["rail_end_gaps"] = static_cast<int>(rail_end_gaps(surface, sorting).size());
+}
+
 int repairable_degeneracies(const Sorting& s) {
   static const char* kNames[] = {"prisms_under_3_tets",
                                  "patches_under_3_faces",
@@ -898,11 +905,7 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
       if (flipped.flips_32 > 0) info.repairs["flip_tets_3_2"] += flipped.flips_32;
     }
     const auto t2c = Clock::now();
-    sorting.degeneracies["convex_feature_edges_without_12_tet"] = static_cast<int>(
-        convex_feature_edges_without_12_tet(surface, *tets, sorting, options.feature_angle_degrees)
-            .size());
-    sorting.degeneracies["rail_end_gaps"] =
-        static_cast<int>(rail_end_gaps(surface, sorting).size());
+    count_informative_degeneracies(surface, *tets, sorting, options.feature_angle_degrees);
     const auto t3 = Clock::now();
     auto& steps = info.repair_step_seconds;
     const double sort_seconds = seconds(t2, t2b) + seconds(t2c, t3);

@@ -182,6 +182,11 @@ std::vector<std::pair<int, int>> convex_feature_edges_without_12_tet(const Surfa
                                                                      const Sorting& sorting,
                                                                      double feature_angle_degrees);
 
+// Adds to sorting.degeneracies the counts the repair reports but does not
+// minimize: convex_feature_edges_without_12_tet and rail_end_gaps.
+void count_informative_degeneracies(const SurfaceMesh& surface, const TetMesh& tets,
+                                    Sorting& sorting, double feature_angle_degrees);
+
 // Edge keys of the edges whose dihedral angle exceeds `angle_degrees`.
 std::unordered_set<std::uint64_t> dihedral_feature_edges(const SurfaceMesh& surface,
                                                          double angle_degrees);

@@ -135,9 +135,9 @@ PolishInfo polish_structural(PolishState& state, const AffineMap& phi, const Rep
     if (site.empty()) site = std::move(retry);
     if (site.empty()) break;
     bool kept = false;
+    const EditOptions edit = repair_edit_options(state.surface, repair, input);
     for (const Candidate& c : candidates(state.surface, site)) {
       if (info.trials >= options.max_trials) break;
-      const EditOptions edit = repair_edit_options(state.surface, repair, input);
       SurfaceEditor editor(state.surface, state.features, edit);
       const bool done = c.edit == Edit::kCollapse ? editor.collapse(c.a, c.b)
                         : c.edit == Edit::kFlip   ? editor.flip(c.a, c.b)
@@ -184,12 +184,8 @@ PolishInfo polish_structural(PolishState& state, const AffineMap& phi, const Rep
         ++info.over_budget;
         continue;
       }
-      next.sorting.degeneracies["convex_feature_edges_without_12_tet"] =
-          static_cast<int>(convex_feature_edges_without_12_tet(
-                               next.surface, next.tets, next.sorting, repair.feature_angle_degrees)
-                               .size());
-      next.sorting.degeneracies["rail_end_gaps"] =
-          static_cast<int>(rail_end_gaps(next.surface, next.sorting).size());
+      count_informative_degeneracies(next.surface, next.tets, next.sorting,
+                                     repair.feature_angle_degrees);
       state = std::move(next);
       score = s;
       shares = sh;
