@@ -1,9 +1,11 @@
 // Timed driver: runs the analysis pipeline on parts and prints per-stage
 // seconds (median of --repeat runs; "repair/…" splits the repair stage by
-// step) as one JSON line per part.
+// step) as one JSON line per part, with the peak resident memory of the
+// analysis and of TetGen's child processes.
 //   hexsort_bench [--repeat N] PART.stl...
 // Default part: ../shared/models/brick_two_cylinders.stl (the paper's part).
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -11,9 +13,42 @@
 #include <string>
 #include <vector>
 
+#include <sys/resource.h>
+
+#include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "pipeline.h"
+
+namespace {
+
+// This process's peak resident size (VmHWM) in MB, or -1 where /proc has none.
+double peak_rss_mb() {
+  std::ifstream status("/proc/self/status");
+  std::string key;
+  while (status >> key) {
+    if (key == "VmHWM:") {
+      double kb = 0;
+      status >> kb;
+      return kb / 1024;
+    }
+    status.ignore(1 << 20, '\n');
+  }
+  return -1;
+}
+
+// Starts the peak over (Linux: writing 5 to clear_refs resets VmHWM), so
+// that each part's peak is its own.
+void reset_peak_rss() { std::ofstream("/proc/self/clear_refs") << "5"; }
+
+// The largest peak of the child processes waited for so far (TetGen's), in MB.
+double children_peak_rss_mb() {
+  rusage usage{};
+  getrusage(RUSAGE_CHILDREN, &usage);
+  return static_cast<double>(usage.ru_maxrss) / 1024;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   int repeat = 5;
@@ -28,6 +63,7 @@ int main(int argc, char** argv) {
   for (const std::string& part : parts) {
     std::map<std::string, std::vector<double>> seconds;
     nlohmann::json last;
+    reset_peak_rss();
     for (int r = 0; r < repeat; ++r) {
       auto a = hexsort::analyze_file(part);
       if (!a.ok()) {
@@ -57,6 +93,9 @@ int main(int argc, char** argv) {
     double prepare = out["median_seconds"].value("prepare", 0.0);
     double repair = out["median_seconds"].value("repair", 0.0);
     out["prepare_repair_over_delaunay"] = (prepare + repair) / delaunay;
+    // Children cannot be reset: TetGen's figure is the largest of this run so far.
+    out["memory_mb"] = {{"peak_rss", std::round(peak_rss_mb())},
+                        {"tetgen_peak_rss_so_far", std::round(children_peak_rss_mb())}};
     std::printf("%s\n", out.dump().c_str());
   }
   return 0;
