@@ -4,18 +4,18 @@
 // analysis and of TetGen's child processes.
 //   hexsort_bench [--repeat N] PART.stl...
 // Default part: ../shared/models/brick_two_cylinders.stl (the paper's part).
+#include <sys/resource.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
 #include <map>
 #include <string>
 #include <vector>
 
-#include <sys/resource.h>
-
-#include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "pipeline.h"
