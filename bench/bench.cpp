@@ -39,7 +39,9 @@ double peak_rss_mb() {
 
 // Starts the peak over (Linux: writing 5 to clear_refs resets VmHWM), so
 // that each part's peak is its own.
-void reset_peak_rss() { std::ofstream("/proc/self/clear_refs") << "5"; }
+void reset_peak_rss() {
+  std::ofstream("/proc/self/clear_refs") << "5";
+}
 
 // The largest peak of the child processes waited for so far (TetGen's), in MB.
 double children_peak_rss_mb() {
