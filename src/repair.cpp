@@ -660,13 +660,29 @@ int peel_flat_tets(TetMesh& m, SurfaceMesh& surface, SurfaceMesh& mapped, double
   std::vector<int> tets_at(m.vertices.size(), 0);
   for (const Tet& t : m.tets)
     for (int v : t) ++tets_at[v];
-  std::unordered_map<std::uint64_t, int> surface_edge_uses;
-  auto add_face_edges = [&](const Tri& f, int d) {
-    for (int k = 0; k < 3; ++k) surface_edge_uses[edge_key(f[k], f[(k + 1) % 3])] += d;
-  };
+  // Boundary faces on each edge: the boundary's own edges in a flat index,
+  // the few inner edges a peel exposes in a map.
+  std::vector<Tri> boundary;
   for (std::size_t t = 0; t < nt; ++t)
     for (int i = 0; i < 4; ++i)
-      if (m.neighbours[t][i] < 0) add_face_edges(tet_face(m.tets[t], i), 1);
+      if (m.neighbours[t][i] < 0) boundary.push_back(tet_face(m.tets[t], i));
+  const SurfaceEdgeIndex boundary_edges(boundary, m.vertices.size());
+  std::vector<int> edge_uses(boundary_edges.slots(), 0);
+  std::unordered_map<std::uint64_t, int> exposed_edge_uses;
+  auto uses = [&](int a, int b) -> int& {
+    const int slot = boundary_edges.find(a, b);
+    return slot >= 0 ? edge_uses[slot] : exposed_edge_uses[edge_key(a, b)];
+  };
+  auto on_surface = [&](int a, int b) {
+    const int slot = boundary_edges.find(a, b);
+    if (slot >= 0) return edge_uses[slot] > 0;
+    auto it = exposed_edge_uses.find(edge_key(a, b));
+    return it != exposed_edge_uses.end() && it->second > 0;
+  };
+  auto add_face_edges = [&](const Tri& f, int d) {
+    for (int k = 0; k < 3; ++k) uses(f[k], f[(k + 1) % 3]) += d;
+  };
+  for (const Tri& f : boundary) add_face_edges(f, 1);
   const double limit = std::cos(flat_angle * M_PI / 180.0);
   auto unit_normal = [&](const Tri& f) {
     Vec3 n =
@@ -690,8 +706,7 @@ int peel_flat_tets(TetMesh& m, SurfaceMesh& surface, SurfaceMesh& mapped, double
       if ((*input)(c) > input_limit) return false;
       for (int k = 0; k < 3; ++k) {
         const int a = f[k], b = f[(k + 1) % 3];
-        auto it = surface_edge_uses.find(edge_key(a, b));
-        if (it != surface_edge_uses.end() && it->second > 0) continue;
+        if (on_surface(a, b)) continue;
         if ((*input)(scale(add(at(a), at(b)), 0.5)) > input_limit) return false;
       }
     }
@@ -728,8 +743,7 @@ int peel_flat_tets(TetMesh& m, SurfaceMesh& surface, SurfaceMesh& mapped, double
         if (m.neighbours[t][i] < 0)
           in[k++] = i;  // surface faces are opposite vertices in[0], in[1]
       // The internal faces are opposite the other two vertices; they share edge (q[in0], q[in1]).
-      auto it = surface_edge_uses.find(edge_key(q[in[0]], q[in[1]]));
-      if (it != surface_edge_uses.end() && it->second > 0) return false;
+      if (on_surface(q[in[0]], q[in[1]])) return false;
       return exposed_near_input(t);
     }
     // Three surface faces: their common apex must belong to this tet only.
