@@ -94,8 +94,7 @@ std::vector<int> triangles_made(const SurfaceMesh& before, const SurfaceMesh& af
   std::vector<int> old_of(after.vertices.size(), -1);
   for (std::size_t v = 0; v < vertex_map.size(); ++v)
     if (vertex_map[v] >= 0) old_of[vertex_map[v]] = static_cast<int>(v);
-  std::unordered_set<FaceKey, FaceKeyHash> kept_before;
-  for (const Tri& t : before.triangles) kept_before.insert(face_key(t));
+  const TriangleIndex kept_before(before.triangles, before.vertices.size());
   std::vector<int> made;
   for (std::size_t f = 0; f < after.triangles.size(); ++f) {
     Tri old = after.triangles[f];
@@ -104,7 +103,7 @@ std::vector<int> triangles_made(const SurfaceMesh& before, const SurfaceMesh& af
       w = old_of[w];
       kept &= w >= 0;
     }
-    if (!kept || !kept_before.count(face_key(old))) made.push_back(static_cast<int>(f));
+    if (!kept || !kept_before.contains(face_key(old))) made.push_back(static_cast<int>(f));
   }
   return made;
 }
