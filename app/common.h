@@ -38,8 +38,8 @@ struct CommonOptions {
 
 // Adds INPUT, --report, --stages, --no-affine, --no-self-intersection-check,
 // --timeout, --max-triangles, --memory-limit, --feature-angle, --size, --no-resize,
-// --no-repair, --no-facing-pairs, --max-repair-rounds, --max-polish-trials and --quiet to `cmd`. A
-// --report or --stages path that is the input itself is a usage error.
+// --no-repair, --no-facing-pairs, --max-repair-rounds, --max-polish-trials and --quiet
+// to `cmd`. A --report or --stages path that is the input itself is a usage error.
 void add_common_options(CLI::App* cmd, CommonOptions& options);
 
 // True when paths `a` and `b` name the same file (or would, once created).

@@ -105,12 +105,9 @@ Status run_stages(Analysis& a, SurfaceMesh surface, const PipelineOptions& optio
     const RepairInfo& info = a.repair_info;
     std::string what = "repair (round " + std::to_string(info.rounds) + " of " +
                        std::to_string(info.degeneracies_per_round.size() - 1) + " kept";
-    if (info.polish.trials > 0) {
-      int kept = 0;
-      for (const auto& [kind, n] : info.polish.kept) kept += n;
-      what += "; " + std::to_string(kept) + " of " + std::to_string(info.polish.trials) +
-              " single edits kept";
-    }
+    if (info.polish.trials > 0)
+      what += "; " + std::to_string(info.polish.kept_total()) + " of " +
+              std::to_string(info.polish.trials) + " single edits kept";
     options.progress(what + ")", info.repair_seconds);
   }
   if (a.repair_info.rounds > 0 || !a.repair_info.repairs.empty()) {

@@ -38,6 +38,12 @@ struct PolishInfo {
   std::map<std::string, int> kept;             // edits kept, by kind ("collapse", "flip", "split")
   int over_budget = 0;                         // better edits refused for the distance budget
   std::map<std::string, double> step_seconds;  // the trials' time, by step
+
+  int kept_total() const {
+    int n = 0;
+    for (const auto& [kind, count] : kept) n += count;
+    return n;
+  }
 };
 
 struct RepairOptions {

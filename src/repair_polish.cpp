@@ -113,7 +113,6 @@ PolishInfo polish_structural(PolishState& state, const AffineMap& phi, const Rep
   // is tried again only after an edit has been kept since (the sorting
   // around it may have changed).
   std::map<std::uint64_t, int> exhausted;
-  int kept_edits = 0;
   auto site_key = [&](const std::vector<int>& site) {
     std::vector<std::uint64_t> h;
     for (int v : site) h.push_back(coordinates_hash(state.surface.vertices[v]));
@@ -130,7 +129,7 @@ PolishInfo polish_structural(PolishState& state, const AffineMap& phi, const Rep
         site = std::move(s);
         break;
       }
-      if (it->second < kept_edits && retry.empty()) retry = std::move(s);
+      if (it->second < info.kept_total() && retry.empty()) retry = std::move(s);
     }
     if (site.empty()) site = std::move(retry);
     if (site.empty()) break;
@@ -193,7 +192,7 @@ PolishInfo polish_structural(PolishState& state, const AffineMap& phi, const Rep
       kept = true;
       break;
     }
-    if (!kept && info.trials < options.max_trials) exhausted[site_key(site)] = kept_edits;
+    if (!kept && info.trials < options.max_trials) exhausted[site_key(site)] = info.kept_total();
   }
   return info;
 }

@@ -19,12 +19,6 @@ SurfaceMesh data_part(const char* name) {
   return m.ok() ? *m : SurfaceMesh{};
 }
 
-int kept_edits(const RepairInfo& info) {
-  int n = 0;
-  for (const auto& [kind, count] : info.polish.kept) n += count;
-  return n;
-}
-
 Result<Repaired> repair(const SurfaceMesh& s, int max_trials, int max_rounds = 12) {
   RepairOptions options;
   options.polish.max_trials = max_trials;
@@ -49,10 +43,10 @@ TEST(RepairPolish, FinLeftByTheRoundsEndsClean) {
   EXPECT_EQ(after.structural, 0);
   const RepairInfo& info = polished->info;
   // Every edit kept lowered the structural count: no more edits than it fell by.
-  EXPECT_GE(kept_edits(info), 1);
-  EXPECT_LE(kept_edits(info), before.structural - after.structural);
+  EXPECT_GE(info.polish.kept_total(), 1);
+  EXPECT_LE(info.polish.kept_total(), before.structural - after.structural);
   EXPECT_LE(info.polish.trials, 64);
-  EXPECT_GE(info.polish.trials, kept_edits(info));
+  EXPECT_GE(info.polish.trials, info.polish.kept_total());
   for (const auto& [kind, n] : info.polish.kept) EXPECT_EQ(info.repairs.at("polish_" + kind), n);
   // Its time is a repair step, and its own steps are within it.
   ASSERT_TRUE(info.repair_step_seconds.count("polish"));
@@ -98,7 +92,7 @@ TEST(RepairPolish, OneTrialAfterTheFirstSorting) {
   auto polished = repair(plate, 1, 0);
   ASSERT_TRUE(polished.ok()) << polished.status().message();
   EXPECT_EQ(polished->info.polish.trials, 1);
-  EXPECT_EQ(kept_edits(polished->info), 1);
+  EXPECT_EQ(polished->info.polish.kept_total(), 1);
   EXPECT_EQ(degeneracy_score(polished->sorting).structural, 0);
   EXPECT_NE(polished->surface.triangles, first->surface.triangles);
 }
@@ -113,7 +107,7 @@ TEST(RepairPolish, SharesGuardRefusesEveryEdit) {
   auto r = sort_with_repairs(fin, fin, symmetry_breaking_map(fin), options, {}, {});
   ASSERT_TRUE(r.ok());
   EXPECT_GT(r->info.polish.trials, 0);
-  EXPECT_EQ(kept_edits(r->info), 0);
+  EXPECT_EQ(r->info.polish.kept_total(), 0);
   auto rounds_only = repair(fin, 0);
   ASSERT_TRUE(rounds_only.ok());
   EXPECT_EQ(r->surface.triangles, rounds_only->surface.triangles);
