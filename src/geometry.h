@@ -79,6 +79,15 @@ struct SurfaceEdgeIndex {
         while (other[i] != -1 && other[i] != b) ++i;
         other[i] = b;
       }
+    // Squeezed out, in order, so that a lookup scans only real edges.
+    int kept = 0;
+    for (std::size_t v = 0; v < num_vertices; ++v) {
+      const int begin = start[v];
+      start[v] = kept;
+      for (int i = begin; i < start[v + 1] && other[i] != -1; ++i) other[kept++] = other[i];
+    }
+    start[num_vertices] = kept;
+    other.resize(kept);
   }
   // The slot of edge (a, b), or -1 when it is no surface edge.
   int find(int a, int b) const {

@@ -9,8 +9,10 @@ namespace hexsort {
 namespace {
 
 // Components of equal side through neighbour links: component id per node.
-std::vector<int> side_components(const std::vector<std::vector<int>>& neighbours,
-                                 const std::vector<char>& side, std::vector<int>& sizes) {
+// (Graph: std::vector<std::vector<int>> or FlatGraph.)
+template <class Graph>
+std::vector<int> side_components(const Graph& neighbours, const std::vector<char>& side,
+                                 std::vector<int>& sizes) {
   const std::size_t n = neighbours.size();
   std::vector<int> component(n, -1);
   sizes.clear();
@@ -221,9 +223,11 @@ TwoSidedSplit two_sided_split(const std::vector<std::vector<int>>& neighbours,
   return out;
 }
 
-std::vector<char> marked_region(const std::vector<std::vector<int>>& neighbours,
-                                const std::vector<double>& weight,
-                                const std::vector<char>& anchored, int max_sweeps) {
+namespace {
+
+template <class Graph>
+std::vector<char> marked_region_of(const Graph& neighbours, const std::vector<double>& weight,
+                                   const std::vector<char>& anchored, int max_sweeps) {
   const std::size_t n = neighbours.size();
   const auto anchor = [&](std::size_t i) { return !anchored.empty() && anchored[i]; };
   std::vector<char> in(n, 0);
@@ -266,6 +270,19 @@ std::vector<char> marked_region(const std::vector<std::vector<int>>& neighbours,
   for (std::size_t i = 0; i < n; ++i)
     if (!in[i] && !open[component[i]] && 4 * sizes[component[i]] < region_size) out[i] = 1;
   return out;
+}
+
+}  // namespace
+
+std::vector<char> marked_region(const std::vector<std::vector<int>>& neighbours,
+                                const std::vector<double>& weight,
+                                const std::vector<char>& anchored, int max_sweeps) {
+  return marked_region_of(neighbours, weight, anchored, max_sweeps);
+}
+
+std::vector<char> marked_region(const FlatGraph& neighbours, const std::vector<double>& weight,
+                                const std::vector<char>& anchored, int max_sweeps) {
+  return marked_region_of(neighbours, weight, anchored, max_sweeps);
 }
 
 }  // namespace hexsort

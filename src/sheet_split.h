@@ -3,10 +3,25 @@
 // the bottom of one sheet run together over a rounded rim.
 #pragma once
 
+#include <span>
 #include <utility>
 #include <vector>
 
 namespace hexsort {
+
+// A graph's neighbour lists in one flat array (CSR): node i's neighbours are
+// items[start[i], start[i + 1]). Built a node at a time, in node order
+// (add_node, then push_back its neighbours), without an allocation per node.
+struct FlatGraph {
+  std::vector<int> start{0}, items;
+
+  std::size_t size() const { return start.size() - 1; }
+  std::span<const int> operator[](std::size_t i) const {
+    return {items.data() + start[i], items.data() + start[i + 1]};
+  }
+  // Closes the current node; the next push_back goes to the node after it.
+  void end_node() { start.push_back(static_cast<int>(items.size())); }
+};
 
 struct TwoSidedSplitOptions {
   double neighbour_weight = 0.5;  // cost of two neighbours on different sides
@@ -52,6 +67,8 @@ TwoSidedSplit two_sided_split(const std::vector<std::vector<int>>& neighbours,
 // region would take in every node. Deterministic.
 std::vector<char> marked_region(const std::vector<std::vector<int>>& neighbours,
                                 const std::vector<double>& weight,
+                                const std::vector<char>& anchored = {}, int max_sweeps = 20);
+std::vector<char> marked_region(const FlatGraph& neighbours, const std::vector<double>& weight,
                                 const std::vector<char>& anchored = {}, int max_sweeps = 20);
 
 }  // namespace hexsort

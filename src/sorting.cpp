@@ -1,10 +1,12 @@
 #include "sorting.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdio>
 #include <numeric>
 #include <set>
+#include <span>
 #include <unordered_map>
 #include <unordered_set>
 
@@ -13,6 +15,21 @@
 #include "union_find.h"
 
 namespace hexsort {
+
+int tet_label_of(unsigned exposed_edges, const Tet& neighbours) {
+  int internal_faces = 0;
+  for (int n : neighbours) internal_faces += n >= 0;
+  const int internal_edges = 6 - std::popcount(exposed_edges & 63u);
+  int label = 10 * internal_edges + internal_faces;
+  if (label == kLabel44) {  // a saddle when its two exposed edges share a vertex
+    const int first = std::countr_zero(exposed_edges);
+    const int second = std::countr_zero(exposed_edges & (exposed_edges - 1));
+    const int* a = kTetEdges[first];
+    const int* b = kTetEdges[second];
+    if (a[0] == b[0] || a[0] == b[1] || a[1] == b[0] || a[1] == b[1]) label = kLabel144;
+  }
+  return label;
+}
 
 std::string label_name(int label) {
   char name[16];
@@ -133,6 +150,27 @@ int local_index(const Tet& t, int v) {
   return -1;
 }
 
+// Items listed per vertex in one flat array (CSR), in item order: a list per
+// vertex of vectors costs an allocation each, on every sorting.
+struct VertexLists {
+  std::vector<int> start, items;  // vertex v: items[start[v], start[v + 1])
+
+  // Lists item i (of `num_items`) under each vertex that `each(i, add)` adds.
+  template <class Each>
+  void build(std::size_t num_vertices, std::size_t num_items, Each&& each) {
+    start.assign(num_vertices + 1, 0);
+    for (std::size_t i = 0; i < num_items; ++i) each(i, [&](int v) { ++start[v + 1]; });
+    for (std::size_t v = 0; v < num_vertices; ++v) start[v + 1] += start[v];
+    items.resize(start[num_vertices]);
+    std::vector<int> fill(start.begin(), start.end() - 1);
+    for (std::size_t i = 0; i < num_items; ++i)
+      each(i, [&](int v) { items[fill[v]++] = static_cast<int>(i); });
+  }
+  std::span<const int> operator[](int v) const {
+    return {items.data() + start[v], items.data() + start[v + 1]};
+  }
+};
+
 // Everything the sorting derives, in order; one object so the steps share state.
 class Sorter {
  public:
@@ -160,6 +198,9 @@ class Sorter {
   // The surface triangle that is face i of tet t, or -1.
   int face_triangle(std::size_t t, int i) const { return face_triangle_[4 * t + i]; }
 
+  // The surface edge slot of edge kTetEdges[e] of tet t, or -1 (an internal edge).
+  int edge_slot(std::size_t t, int e) const { return edge_slot_[6 * t + e]; }
+
   // Step 4.2.3: labels from internal edge and face counts.
   void label_tets() {
     const std::size_t nt = mesh_.tets.size();
@@ -172,10 +213,19 @@ class Sorter {
         if (mesh_.neighbours[t][i] < 0)
           face_triangle_[4 * t + i] = triangles.find(face_key(tet_face(mesh_.tets[t], i)));
     out_.labels.resize(nt);
+    edge_slot_.resize(6 * nt);
+    exposed_edges_.resize(nt);
     std::array<int, kLabel144 + 1> counts{};  // labels are at most 144
     for (std::size_t t = 0; t < nt; ++t) {
-      const int label = tet_label(mesh_.tets[t], mesh_.neighbours[t],
-                                  [this](int a, int b) { return exposed(a, b); });
+      const Tet& tet = mesh_.tets[t];
+      unsigned mask = 0;
+      for (int e = 0; e < 6; ++e) {
+        const int slot = surface_edges_.find(tet[kTetEdges[e][0]], tet[kTetEdges[e][1]]);
+        edge_slot_[6 * t + e] = slot;
+        if (slot >= 0) mask |= 1u << e;
+      }
+      exposed_edges_[t] = static_cast<std::uint8_t>(mask);
+      const int label = tet_label_of(mask, mesh_.neighbours[t]);
       out_.labels[t] = label;
       ++counts[label];
     }
@@ -189,8 +239,9 @@ class Sorter {
 
   // Faces of a tet with no exposed edge: the cross-sections of a prism stack.
   bool cross_section_face(int t, int i) const {
-    Tri f = tet_face(mesh_.tets[t], i);
-    return !exposed(f[0], f[1]) && !exposed(f[1], f[2]) && !exposed(f[2], f[0]);
+    // Per face (opposite vertex i): its three edges, as bits of kTetEdges.
+    static constexpr unsigned kFaceEdges[4] = {0b111000, 0b100110, 0b010101, 0b001011};
+    return (exposed_edges_[t] & kFaceEdges[i]) == 0;
   }
 
   // Step 4.2.4: primary prisms = components of 54- and 34-tets connected through
@@ -391,10 +442,9 @@ class Sorter {
     PrimaryPrism& prism = out_.primary_prisms[id];
     std::set<std::uint64_t> edges;
     for (int t : prism.tets)
-      for (const auto& e : kTetEdges) {
-        int a = mesh_.tets[t][e[0]], b = mesh_.tets[t][e[1]];
-        if (exposed(a, b)) edges.insert(edge_key(a, b));
-      }
+      for (int e = 0; e < 6; ++e)
+        if (edge_slot(t, e) >= 0)
+          edges.insert(edge_key(mesh_.tets[t][kTetEdges[e][0]], mesh_.tets[t][kTetEdges[e][1]]));
     std::map<int, std::vector<int>> adjacency;
     for (std::uint64_t k : edges) {
       adjacency[edge_key_first(k)].push_back(edge_key_second(k));
@@ -545,9 +595,10 @@ class Sorter {
     }
   }
 
-  int edge_patch_of(int a, int b) const {
-    // The patch of a surface edge that is on no rail, else -1.
-    const int e = surface_edges_.find(a, b);
+  int edge_patch_of(int a, int b) const { return slot_patch(surface_edges_.find(a, b)); }
+
+  // The patch of the surface edge in slot e when it is on no rail, else -1.
+  int slot_patch(int e) const {
     if (e < 0 || !rail_edges_[e].empty() || edge_faces_[e][0] < 0) return -1;
     return out_.triangle_patch[edge_faces_[e][0]];
   }
@@ -607,7 +658,7 @@ class Sorter {
   std::map<std::pair<int, int>, int> count_joins() const {
     // Vertices inside one patch only (not on a rail).
     const std::vector<int> vertex_patch = vertex_patches(surface_, out_);
-    std::map<std::pair<int, int>, int> joins;
+    std::vector<std::uint64_t> keys;  // (lower patch, higher patch) per joining tet
     for (std::size_t t = 0; t < mesh_.tets.size(); ++t) {
       const Tet& tet = mesh_.tets[t];
       int a = -1, b = -1;
@@ -621,11 +672,24 @@ class Sorter {
           }
       } else if (out_.labels[t] == kLabel44) {
         int found = 0;
-        for (const auto& e : kTetEdges)
-          if (exposed(tet[e[0]], tet[e[1]]))
-            (found++ == 0 ? a : b) = edge_patch_of(tet[e[0]], tet[e[1]]);
+        for (int e = 0; e < 6; ++e)
+          if (edge_slot(t, e) >= 0) (found++ == 0 ? a : b) = slot_patch(edge_slot(t, e));
       }
-      if (a >= 0 && b >= 0 && a != b) ++joins[{std::min(a, b), std::max(a, b)}];
+        if (a >= 0 && b >= 0 && a != b)
+        keys.push_back((static_cast<std::uint64_t>(std::min(a, b)) << 32) |
+                       static_cast<std::uint32_t>(std::max(a, b)));
+    }
+    // Counted by sorting the keys: far cheaper than a map update per tet.
+    std::sort(keys.begin(), keys.end());
+    std::map<std::pair<int, int>, int> joins;
+    for (std::size_t i = 0; i < keys.size();) {
+      std::size_t j = i;
+      while (j < keys.size() && keys[j] == keys[i]) ++j;
+      joins.emplace_hint(joins.end(),
+                         std::pair<int, int>{static_cast<int>(keys[i] >> 32),
+                                             static_cast<int>(keys[i] & 0xffffffffu)},
+                         static_cast<int>(j - i));
+      i = j;
     }
     return joins;
   }
@@ -712,8 +776,8 @@ class Sorter {
     std::vector<int> apex;
     std::vector<Vec3> normal;
     std::vector<double> area;
-    std::vector<std::vector<int>> vertex_triangles;
-    std::vector<std::vector<int>> apex_of;  // per vertex: the triangles whose 33-tet's apex it is
+    VertexLists vertex_triangles;
+    VertexLists apex_of;  // per vertex: the triangles whose 33-tet's apex it is
     // How squarely triangle f faces u across its 33-tet (u around f's apex):
     // the opposition of their normals, shared over the apex's fan.
     double weight(int f, int u) const {
@@ -743,12 +807,13 @@ class Sorter {
       out.normal[f] = len > 0 ? scale(n, 1.0 / len) : n;
       out.area[f] = 0.5 * len;
     }
-    out.vertex_triangles.resize(surface_.vertices.size());
-    out.apex_of.resize(surface_.vertices.size());
-    for (std::size_t f = 0; f < nf; ++f) {
-      for (int v : surface_.triangles[f]) out.vertex_triangles[v].push_back(static_cast<int>(f));
-      if (out.apex[f] >= 0) out.apex_of[out.apex[f]].push_back(static_cast<int>(f));
-    }
+    const std::size_t nv_surface = surface_.vertices.size();
+    out.vertex_triangles.build(nv_surface, nf, [&](std::size_t f, auto&& add) {
+      for (int v : surface_.triangles[f]) add(v);
+    });
+    out.apex_of.build(nv_surface, nf, [&](std::size_t f, auto&& add) {
+      if (out.apex[f] >= 0) add(out.apex[f]);
+    });
     return out;
   }
 
@@ -783,6 +848,10 @@ class Sorter {
   // (split_sheets, carve_partners); the sorting is reclassified with them.
   void find_partners_by_facing() {
     if (!options_.split_sheets && !options_.carve_partners) return;
+    // Both act on captive patches only.
+    if (std::none_of(out_.patches.begin(), out_.patches.end(),
+                     [](const Patch& p) { return p.kind == PatchKind::kCaptive; }))
+      return;
     const Facing facing = facing_data();
     std::vector<std::pair<int, int>> forced;
     if (options_.split_sheets) split_sheets(facing, forced);
@@ -927,7 +996,9 @@ class Sorter {
         });
       }
       if (xs.empty()) continue;
-      std::vector<std::vector<int>> neighbours(xs.size());
+      FlatGraph neighbours;
+      neighbours.start.reserve(xs.size() + 1);
+      neighbours.items.reserve(3 * xs.size());
       std::vector<double> marks(xs.size(), 0);
       std::vector<char> anchored(xs.size(), 0);
       for (std::size_t i = 0; i < xs.size(); ++i) {
@@ -935,8 +1006,9 @@ class Sorter {
           if (local[o] < 0)
             anchored[i] = 1;
           else
-            neighbours[i].push_back(local[o]);
+            neighbours.items.push_back(local[o]);
         });
+        neighbours.end_node();
         marks[i] = weight[xs[i]];
       }
       const std::vector<char> region = marked_region(neighbours, marks, anchored);
@@ -1073,17 +1145,14 @@ class Sorter {
         out_.tet_block[t] = prism_base + out_.tet_prism[t];
         continue;
       }
-      const Tet& tet = mesh_.tets[t];
       int block = -1;
       for (int i = 0; i < 4 && block < 0; ++i)  // a surface face tells its patch
         if (mesh_.neighbours[t][i] < 0) {
           const int f = face_triangle(t, i);
           if (f >= 0) block = patch_block(out_.triangle_patch[f]);
         }
-      for (const auto& e : kTetEdges) {  // else an exposed edge inside a patch
-        if (block >= 0) break;
-        if (exposed(tet[e[0]], tet[e[1]])) block = patch_block(edge_patch_of(tet[e[0]], tet[e[1]]));
-      }
+      for (int e = 0; e < 6 && block < 0; ++e)  // else an exposed edge inside a patch
+        if (edge_slot(t, e) >= 0) block = patch_block(slot_patch(edge_slot(t, e)));
       out_.tet_block[t] = block;
     }
     // Tets touching the surface only along rails (44-tets spanning two rails)
@@ -1187,6 +1256,8 @@ class Sorter {
   Sorting out_;
   SurfaceEdgeIndex surface_edges_;
   std::vector<int> face_triangle_;            // per tet face (4 t + i): its surface triangle or -1
+  std::vector<int> edge_slot_;                // per tet edge (6 t + e): see edge_slot
+  std::vector<std::uint8_t> exposed_edges_;   // per tet: bit e set when edge_slot(t, e) >= 0
   std::vector<std::vector<int>> rail_edges_;  // per surface edge slot: the rails through it
   std::vector<std::array<int, 2>> edge_faces_;  // per surface edge slot: its triangles
   std::map<std::pair<int, int>, int>

@@ -16,27 +16,19 @@ namespace hexsort {
 inline constexpr int kLabel64 = 64, kLabel54 = 54, kLabel44 = 44, kLabel144 = 144, kLabel34 = 34,
                      kLabel33 = 33, kLabel23 = 23, kLabel12 = 12, kLabel01 = 1;
 
-// The label of `tet` (step 4.2.3) from its face neighbours (-1 across a surface
-// face) and `exposed(a, b)`, true for a surface edge: an edge is internal unless
-// it is one, a face unless it is a surface face.
+// The label of a tet (step 4.2.3) from its face neighbours (-1 across a
+// surface face) and which of its edges are surface edges: bit e of
+// `exposed_edges` for edge kTetEdges[e]. An edge is internal unless it is
+// exposed, a face unless it is a surface face.
+int tet_label_of(unsigned exposed_edges, const Tet& neighbours);
+
+// The same, asking `exposed(a, b)` (true for a surface edge) of each edge.
 template <class Exposed>
 int tet_label(const Tet& tet, const Tet& neighbours, Exposed&& exposed) {
-  int internal_faces = 0;
-  for (int n : neighbours) internal_faces += n >= 0;
-  int internal_edges = 0, exposed_edges[6], ne = 0;
-  for (int e = 0; e < 6; ++e) {
-    if (exposed(tet[kTetEdges[e][0]], tet[kTetEdges[e][1]]))
-      exposed_edges[ne++] = e;
-    else
-      ++internal_edges;
-  }
-  int label = 10 * internal_edges + internal_faces;
-  if (label == kLabel44) {  // a saddle when its two exposed edges share a vertex
-    const int* a = kTetEdges[exposed_edges[0]];
-    const int* b = kTetEdges[exposed_edges[1]];
-    if (a[0] == b[0] || a[0] == b[1] || a[1] == b[0] || a[1] == b[1]) label = kLabel144;
-  }
-  return label;
+  unsigned mask = 0;
+  for (int e = 0; e < 6; ++e)
+    if (exposed(tet[kTetEdges[e][0]], tet[kTetEdges[e][1]])) mask |= 1u << e;
+  return tet_label_of(mask, neighbours);
 }
 
 // "64", "01", "144": how labels are written in reports.
