@@ -19,7 +19,6 @@
 #include <future>
 #include <string>
 #include <unordered_map>
-#include <unordered_set>
 #include <utility>
 #include <vector>
 
@@ -81,9 +80,52 @@ struct ValueHash {
     return ((*this)(c[0]) * 1000003u ^ (*this)(c[1])) * 1000003u ^ (*this)(c[2]);
   }
 };
+// A set of exact positions, open addressing with linear probing: the
+// distances look up every vertex and triangle of a whole surface each time,
+// where std::unordered_set's node per key costs more than the lookups.
+template <class Key>
+class PositionSet {
+ public:
+  void reserve(std::size_t n) {
+    std::size_t capacity = 16;
+    while (capacity < 2 * n) capacity *= 2;
+    if (capacity > slots_.size()) rehash(capacity);
+  }
+  void insert(const Key& key) {
+    if (2 * (size_ + 1) > slots_.size()) rehash(std::max<std::size_t>(16, 2 * slots_.size()));
+    std::size_t i = ValueHash{}(key) & (slots_.size() - 1);
+    for (; used_[i]; i = (i + 1) & (slots_.size() - 1))
+      if (slots_[i] == key) return;
+    used_[i] = 1;
+    slots_[i] = key;
+    ++size_;
+  }
+  bool count(const Key& key) const {
+    if (slots_.empty()) return false;
+    for (std::size_t i = ValueHash{}(key) & (slots_.size() - 1); used_[i];
+         i = (i + 1) & (slots_.size() - 1))
+      if (slots_[i] == key) return true;
+    return false;
+  }
+
+ private:
+  void rehash(std::size_t capacity) {
+    std::vector<Key> old_slots = std::move(slots_);
+    std::vector<char> old_used = std::move(used_);
+    slots_.assign(capacity, Key{});
+    used_.assign(capacity, 0);
+    size_ = 0;
+    for (std::size_t i = 0; i < old_slots.size(); ++i)
+      if (old_used[i]) insert(old_slots[i]);
+  }
+  std::vector<Key> slots_;
+  std::vector<char> used_;
+  std::size_t size_ = 0;
+};
+
 struct Keys {
-  std::unordered_set<Vec3, ValueHash> vertices;
-  std::unordered_set<Corners, ValueHash> triangles;
+  PositionSet<Vec3> vertices;
+  PositionSet<Corners> triangles;
 };
 
 Corners corners(const SurfaceMesh& m, const Tri& t) {
@@ -96,6 +138,7 @@ Corners corners(const SurfaceMesh& m, const Tri& t) {
 Keys keys(const SurfaceMesh& m) {
   Keys k;
   k.triangles.reserve(m.triangles.size());
+  k.vertices.reserve(m.vertices.size());
   for (const Tri& t : m.triangles) {
     k.triangles.insert(corners(m, t));
     for (int v : t) k.vertices.insert(m.vertices[static_cast<std::size_t>(v)]);
