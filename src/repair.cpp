@@ -1010,6 +1010,8 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     best.tets = std::move(state.tets);
     best.sorting = std::move(state.sorting);
     for (const auto& [kind, n] : info.polish.kept) best.info.repairs["polish_" + kind] += n;
+    for (const auto& [step, s] : info.polish.overlapped_step_seconds)
+      info.overlapped_step_seconds["polish/" + step] += s;
     const double polish_seconds = seconds(p0, Clock::now());
     info.repair_step_seconds["polish"] = polish_seconds;
     info.repair_seconds += polish_seconds;

@@ -38,6 +38,8 @@ struct PolishInfo {
   std::map<std::string, int> kept;             // edits kept, by kind ("collapse", "flip", "split")
   int over_budget = 0;                         // better edits refused for the distance budget
   std::map<std::string, double> step_seconds;  // the trials' time, by step
+  // Time on the other core, apart ("distance": its wait is in step_seconds).
+  std::map<std::string, double> overlapped_step_seconds;
 
   int kept_total() const {
     int n = 0;

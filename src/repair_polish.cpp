@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <future>
 #include <set>
 #include <utility>
 
@@ -161,6 +162,29 @@ PolishInfo polish_structural(PolishState& state, const AffineMap& phi, const Rep
       peel_flat_tets(next.tets, next.surface, mapped, sorting_options.flat_angle_degrees,
                      edit.tolerance, edit.input, edit.input_limit);
       const auto t2 = Clock::now();
+      // The distance needs only the peeled surface: it runs on the other core
+      // while this one sorts and flips, as in the rounds. Its value does not
+      // depend on the surfaces measured before (RoundDistance), so measuring
+      // every trial gives the verdicts of measuring only the better ones. The
+      // future is joined before `next` goes, and before the next trial forks
+      // TetGen's child.
+      double distance_seconds = 0;  // timed in its thread, read once it is joined
+      std::future<double> distance_to_input;
+      if (distance)
+        distance_to_input = std::async(std::launch::async, [&] {
+          const auto d0 = Clock::now();
+          const double d = distance->relative_distance(next.surface);
+          distance_seconds = seconds(d0, Clock::now());
+          return d;
+        });
+      const auto join_distance = [&] {
+        if (!distance_to_input.valid()) return 0.0;
+        const auto w0 = Clock::now();
+        const double d = distance_to_input.get();
+        info.step_seconds["distance"] += seconds(w0, Clock::now());
+        info.overlapped_step_seconds["distance"] += distance_seconds;
+        return d;
+      };
       next.sorting = sort_tets(next.tets, mapped, sorting_options);
       const auto t3 = Clock::now();
       if (repair.tet_flips)
@@ -170,16 +194,13 @@ PolishInfo polish_structural(PolishState& state, const AffineMap& phi, const Rep
       info.step_seconds["sort"] += seconds(t2, t3);
       info.step_seconds["tet_flips"] += seconds(t3, t4);
       const DegeneracyScore s = degeneracy_score(next.sorting);
-      if (s.structural >= score.structural) continue;
       const PatchAreaShares sh = patch_area_shares(next.surface, next.sorting);
+      const double d = join_distance();
+      if (s.structural >= score.structural) continue;
       if (sh.paired < shares.paired - options.max_share_change ||
           sh.largest > shares.largest + options.max_share_change)
         continue;
-      const auto t5 = Clock::now();
-      const bool far =
-          distance && distance->relative_distance(next.surface) > repair.distance_budget_relative;
-      info.step_seconds["distance"] += seconds(t5, Clock::now());
-      if (far) {
+      if (distance && d > repair.distance_budget_relative) {
         ++info.over_budget;
         continue;
       }

@@ -54,6 +54,12 @@ TEST(RepairPolish, FinLeftByTheRoundsEndsClean) {
   for (const auto& [step, seconds] : info.polish.step_seconds) inside += seconds;
   EXPECT_GT(inside, 0);
   EXPECT_LE(inside, info.repair_step_seconds.at("polish"));
+  // Every trial's distance ran on the other core; only its wait is a step.
+  ASSERT_TRUE(info.polish.step_seconds.count("distance"));
+  ASSERT_TRUE(info.overlapped_step_seconds.count("polish/distance"));
+  EXPECT_GT(info.overlapped_step_seconds.at("polish/distance"), 0);
+  EXPECT_EQ(info.overlapped_step_seconds.at("polish/distance"),
+            info.polish.overlapped_step_seconds.at("distance"));
   // The same rounds led there.
   EXPECT_EQ(info.rounds, rounds_only->info.rounds);
   EXPECT_EQ(info.structural_per_round, rounds_only->info.structural_per_round);

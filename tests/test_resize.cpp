@@ -465,6 +465,36 @@ TEST(ResizeDistance, RoundDistanceEqualsTheFullOneRoundAfterRound) {
   EXPECT_EQ(rounds.relative_distance(input), 0.0);
 }
 
+// The polish measures every trial, kept or not: a surface measured and then
+// dropped must not change what later surfaces measure.
+TEST(ResizeDistance, RoundDistanceDoesNotDependOnTheSurfacesMeasuredBefore) {
+  const SurfaceMesh input = testing::box_surface(10, 8, 6, 1.0);
+  const SurfaceDistance full(input);
+  RoundDistance only(full), every(full);
+  std::vector<int> top;
+  for (std::size_t v = 0; v < input.vertices.size(); ++v) {
+    const Vec3& p = input.vertices[v];
+    if (p[2] == 6 && p[0] > 0 && p[0] < 10 && p[1] > 0 && p[1] < 8)
+      top.push_back(static_cast<int>(v));
+  }
+  ASSERT_GE(top.size(), 6u);
+  SurfaceMesh kept = input;
+  for (std::size_t i = 0; i + 1 < top.size() && i < 5; ++i) {
+    // A trial that is dropped: a deep dent at one vertex, a bump at another.
+    SurfaceMesh dropped = kept;
+    dropped.vertices[top[i + 1]][2] -= 0.4;
+    dropped.vertices[top[(i + 3) % top.size()]][2] += 0.25;
+    const double d = every.relative_distance(dropped);
+    EXPECT_EQ(d, full.relative_distance(dropped)) << i;
+    // The one kept: a smaller dent.
+    kept.vertices[top[i]][2] -= 0.05 * static_cast<double>(i + 1);
+    const double a = only.relative_distance(kept), b = every.relative_distance(kept);
+    EXPECT_EQ(a, b) << i;
+    EXPECT_EQ(b, full.relative_distance(kept)) << i;
+    EXPECT_LT(b, d) << i;
+  }
+}
+
 TEST(ResizePipeline, PrepareStageLeavesTheTestBoxAlone) {
   PipelineOptions no_repair;  // the repair stage may edit the surface; this is about prepare
   no_repair.repair.enabled = false;
