@@ -1159,22 +1159,33 @@ class Sorter {
     // join the extrusion or secondary prism of a face neighbour, lowest first.
     // A tet walled in by prisms and 64-tets (a 12-tet at a feature edge between
     // two stacks) joins the block of its first face neighbour.
-    for (int min_block : {pair_base, 0})
-      for (bool changed = true; changed;) {
-        changed = false;
-        std::vector<int> next = out_.tet_block;
-        for (std::size_t t = 0; t < nt; ++t) {
-          if (out_.tet_block[t] >= 0) continue;
-          for (int n : mesh_.neighbours[t]) {
-            if (n >= 0 && out_.tet_block[n] >= min_block) {
-              next[t] = out_.tet_block[n];
-              changed = true;
-              break;
-            }
-          }
-        }
-        out_.tet_block = std::move(next);
+    // Layer by layer, each layer's blocks read from the one before it; only
+    // the neighbours of the last layer can join the next.
+    std::vector<int>& block = out_.tet_block;
+    std::vector<char> queued(nt, 0);
+    for (int min_block : {pair_base, 0}) {
+      const auto joins = [&](int t) {  // the block t takes from the layer before, or -1
+        for (int n : mesh_.neighbours[t])
+          if (n >= 0 && block[n] >= min_block) return block[n];
+        return -1;
+      };
+      std::vector<int> layer;
+      for (std::size_t t = 0; t < nt; ++t)
+        if (block[t] < 0 && joins(static_cast<int>(t)) >= 0) layer.push_back(static_cast<int>(t));
+      std::vector<std::pair<int, int>> taken;
+      while (!layer.empty()) {
+        taken.clear();
+        for (int t : layer) taken.push_back({t, joins(t)});
+        std::vector<int> next;
+        for (const auto& [t, b] : taken) block[t] = b;
+        for (const auto& [t, b] : taken)
+          for (int n : mesh_.neighbours[t])
+            if (n >= 0 && block[n] < 0 && !queued[n]) queued[n] = 1, next.push_back(n);
+        for (int n : next) queued[n] = 0;
+        std::sort(next.begin(), next.end());
+        layer = std::move(next);
       }
+    }
   }
 
   // The degeneracies of paper §6 that are present (detection only).
