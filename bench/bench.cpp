@@ -4,7 +4,6 @@
 // analysis and of TetGen's child processes.
 //   hexsort_bench [--repeat N] PART.stl...
 // Default part: ../shared/models/brick_two_cylinders.stl (the paper's part).
-#include <sys/resource.h>
 
 #include <algorithm>
 #include <cmath>
@@ -18,6 +17,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "delaunay.h"
 #include "pipeline.h"
 
 namespace {
@@ -43,11 +43,9 @@ void reset_peak_rss() {
   std::ofstream("/proc/self/clear_refs") << "5";
 }
 
-// The largest peak of the child processes waited for so far (TetGen's), in MB.
+// The largest peak of TetGen's child processes so far, in MB.
 double children_peak_rss_mb() {
-  rusage usage{};
-  getrusage(RUSAGE_CHILDREN, &usage);
-  return static_cast<double>(usage.ru_maxrss) / 1024;
+  return static_cast<double>(hexsort::tetgen_peak_rss_bytes()) / (1 << 20);
 }
 
 }  // namespace

@@ -1,10 +1,13 @@
 #include "delaunay.h"
 
+#include <fcntl.h>
 #include <malloc.h>
 #include <poll.h>
 #include <signal.h>
 #include <sys/mman.h>
+#include <sys/prctl.h>
 #include <sys/resource.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -14,6 +17,7 @@
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
+#include <mutex>
 #include <new>
 #include <string>
 #include <unordered_map>
@@ -136,6 +140,218 @@ void back_heap_with_huge_pages(const SurfaceMesh& surface, std::size_t limit) {
   _exit(ok ? 0 : 5);  // skip destructors and atexit handlers of the parent's state
 }
 
+bool read_all(int fd, void* data, std::size_t bytes) {
+  char* p = static_cast<char*>(data);
+  while (bytes > 0) {
+    ssize_t n = ::read(fd, p, bytes);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return false;
+    p += n;
+    bytes -= static_cast<std::size_t>(n);
+  }
+  return true;
+}
+
+bool send_all(int fd, const void* data, std::size_t bytes) {
+  const char* p = static_cast<const char*>(data);
+  while (bytes > 0) {
+    ssize_t n = ::send(fd, p, bytes, MSG_NOSIGNAL);  // a gone peer is an error, not SIGPIPE
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return false;
+    p += n;
+    bytes -= static_cast<std::size_t>(n);
+  }
+  return true;
+}
+
+// The largest resident size of a TetGen child so far (bytes).
+std::size_t g_child_peak_rss = 0;
+
+// What the spawner is asked for: a run of run_child, its result on the file
+// descriptor that comes with the message (SCM_RIGHTS).
+struct SpawnRequest {
+  std::uint32_t num_vertices, num_triangles, switches_length;
+  std::uint8_t huge_pages;
+  std::uint64_t memory_limit_bytes;
+};
+struct SpawnReply {  // once the child is forked, and again once it has ended
+  std::int64_t pid;
+  std::int32_t wait_status;
+  std::int64_t max_rss_kb;
+};
+
+// Forks TetGen's children for the analysis. A fork marks every page of the
+// forking process copy-on-write, and each first write afterwards costs it a
+// fault: on rocker, in a VM, 14 µs each, some 250,000 of them over the
+// repair's 26 tetrahedralizations (more than 2 s). So the analysis forks once,
+// this small process, early (prefork_tetgen), and it forks the children. It
+// serves one request at a time on a socket and ends when the socket closes.
+class Spawner {
+ public:
+  static Spawner& instance() {
+    static Spawner spawner;
+    return spawner;
+  }
+
+  // Forks the spawner unless it runs already; false when that fails.
+  bool ensure_started() {
+    if (socket_ >= 0 && owner_ != getpid()) {
+      // A forked copy of the process that started it: that spawner is not ours.
+      ::close(socket_);
+      socket_ = -1;
+      pid_ = -1;
+    }
+    if (socket_ >= 0) return true;
+    int sv[2];
+    if (socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, sv) != 0) return false;
+    const pid_t parent = getpid();
+    const pid_t pid = fork();
+    if (pid < 0) {
+      ::close(sv[0]);
+      ::close(sv[1]);
+      return false;
+    }
+    if (pid == 0) {
+      ::close(sv[0]);
+      serve(sv[1], parent);
+    }
+    ::close(sv[1]);
+    socket_ = sv[0];
+    pid_ = pid;
+    owner_ = parent;
+    return true;
+  }
+
+  // Starts run_child(result_fd, surface, options) in a child of the spawner;
+  // its pid, or -1 when the spawner is gone (it is then forgotten).
+  pid_t start(const SurfaceMesh& surface, const DelaunayOptions& options, int result_fd) {
+    if (!ensure_started()) return -1;
+    const std::string switches = options.switches;
+    SpawnRequest request{static_cast<std::uint32_t>(surface.vertices.size()),
+                         static_cast<std::uint32_t>(surface.triangles.size()),
+                         static_cast<std::uint32_t>(switches.size()),
+                         static_cast<std::uint8_t>(options.huge_pages ? 1 : 0),
+                         static_cast<std::uint64_t>(options.memory_limit_bytes)};
+    iovec io{&request, sizeof request};
+    alignas(cmsghdr) char control[CMSG_SPACE(sizeof(int))] = {};
+    msghdr message{};
+    message.msg_iov = &io;
+    message.msg_iovlen = 1;
+    message.msg_control = control;
+    message.msg_controllen = sizeof control;
+    cmsghdr* c = CMSG_FIRSTHDR(&message);
+    c->cmsg_level = SOL_SOCKET;
+    c->cmsg_type = SCM_RIGHTS;
+    c->cmsg_len = CMSG_LEN(sizeof(int));
+    std::memcpy(CMSG_DATA(c), &result_fd, sizeof(int));
+    ssize_t n;
+    while ((n = sendmsg(socket_, &message, MSG_NOSIGNAL)) < 0 && errno == EINTR) {
+    }
+    SpawnReply reply{};
+    if (n != static_cast<ssize_t>(sizeof request) || !send_all(socket_, switches.data(), switches.size()) ||
+        !send_all(socket_, surface.vertices.data(), surface.vertices.size() * sizeof(Vec3)) ||
+        !send_all(socket_, surface.triangles.data(), surface.triangles.size() * sizeof(Tri)) ||
+        !read_all(socket_, &reply, sizeof reply) || reply.pid <= 0) {
+      forget();
+      return -1;
+    }
+    return static_cast<pid_t>(reply.pid);
+  }
+
+  pid_t pid() const { return socket_ >= 0 && owner_ == getpid() ? pid_ : -1; }
+
+  // The wait status of the child `start` returned, once it has ended.
+  bool wait(int* wait_status) {
+    SpawnReply reply{};
+    if (!read_all(socket_, &reply, sizeof reply)) {
+      forget();
+      return false;
+    }
+    *wait_status = reply.wait_status;
+    g_child_peak_rss = std::max(g_child_peak_rss, static_cast<std::size_t>(reply.max_rss_kb) * 1024);
+    return true;
+  }
+
+ private:
+  Spawner() = default;
+
+  void forget() {
+    if (socket_ >= 0) ::close(socket_);
+    socket_ = -1;
+    if (pid_ > 0) {
+      kill(pid_, SIGKILL);
+      while (waitpid(pid_, nullptr, 0) < 0 && errno == EINTR) {
+      }
+    }
+    pid_ = -1;
+  }
+
+  [[noreturn]] static void serve(int sock, pid_t parent) {
+    // Ends with the analysis, whichever way it ends; the parent's handlers
+    // (clean-up of its outputs) are not this process's.
+    prctl(PR_SET_PDEATHSIG, SIGKILL);
+    if (getppid() != parent) _exit(0);
+    // Nothing of the parent's held open here (a pipe's write end kept by this
+    // process would never let its reader see the end); stdio stays.
+    if (sock > 3) close_range(3, static_cast<unsigned>(sock) - 1, 0);
+    close_range(static_cast<unsigned>(sock) + 1, ~0u, 0);
+    for (int sig : {SIGINT, SIGTERM, SIGHUP}) signal(sig, SIG_DFL);
+    signal(SIGPIPE, SIG_IGN);
+    for (;;) {
+      SpawnRequest request{};
+      iovec io{&request, sizeof request};
+      alignas(cmsghdr) char control[CMSG_SPACE(sizeof(int))] = {};
+      msghdr message{};
+      message.msg_iov = &io;
+      message.msg_iovlen = 1;
+      message.msg_control = control;
+      message.msg_controllen = sizeof control;
+      ssize_t n;
+      while ((n = recvmsg(sock, &message, MSG_WAITALL)) < 0 && errno == EINTR) {
+      }
+      const cmsghdr* c = CMSG_FIRSTHDR(&message);
+      if (n != static_cast<ssize_t>(sizeof request) || !c || c->cmsg_type != SCM_RIGHTS) _exit(0);
+      int fd = -1;
+      std::memcpy(&fd, CMSG_DATA(c), sizeof(int));
+      std::string switches(request.switches_length, '\0');
+      SurfaceMesh surface;
+      surface.vertices.resize(request.num_vertices);
+      surface.triangles.resize(request.num_triangles);
+      if (!read_all(sock, switches.data(), switches.size()) ||
+          !read_all(sock, surface.vertices.data(), surface.vertices.size() * sizeof(Vec3)) ||
+          !read_all(sock, surface.triangles.data(), surface.triangles.size() * sizeof(Tri)))
+        _exit(0);
+      DelaunayOptions options;
+      options.switches = switches.c_str();
+      options.huge_pages = request.huge_pages != 0;
+      options.memory_limit_bytes = static_cast<std::size_t>(request.memory_limit_bytes);
+      const pid_t pid = fork();
+      if (pid == 0) {
+        ::close(sock);
+        prctl(PR_SET_PDEATHSIG, SIGKILL);
+        run_child(fd, surface, options);
+      }
+      ::close(fd);
+      SpawnReply reply{pid > 0 ? pid : -1, 0, 0};
+      if (!send_all(sock, &reply, sizeof reply)) _exit(0);
+      if (pid < 0) continue;
+      int wstatus = 0;
+      rusage usage{};
+      while (wait4(pid, &wstatus, 0, &usage) < 0 && errno == EINTR) {
+      }
+      reply.wait_status = wstatus;
+      reply.max_rss_kb = usage.ru_maxrss;
+      if (!send_all(sock, &reply, sizeof reply)) _exit(0);
+    }
+  }
+
+  int socket_ = -1;
+  pid_t pid_ = -1;    // the spawner
+  pid_t owner_ = -1;  // the process that forked it
+};
+
+std::mutex g_spawn_mutex;  // one TetGen run at a time through the spawner
+
 // "12 s", "0.5 s", "1 MB": short numbers for messages.
 std::string amount(double value, const char* unit) {
   char buf[64];
@@ -250,19 +466,41 @@ Status keep_inside(const SurfaceMesh& surface, TetMesh& mesh) {
 
 }  // namespace
 
+bool prefork_tetgen() {
+  std::lock_guard<std::mutex> lock(g_spawn_mutex);
+  return Spawner::instance().ensure_started();
+}
+
+int tetgen_spawner_pid() {
+  std::lock_guard<std::mutex> lock(g_spawn_mutex);
+  return Spawner::instance().pid();
+}
+
+std::size_t tetgen_peak_rss_bytes() {
+  std::lock_guard<std::mutex> lock(g_spawn_mutex);
+  return g_child_peak_rss;
+}
+
 Result<TetMesh> constrained_delaunay(const SurfaceMesh& surface, const DelaunayOptions& options) {
   if (surface.triangles.empty()) return Status::BadInput("surface has no triangles");
+  std::unique_lock<std::mutex> lock(g_spawn_mutex);
+  Spawner::instance().ensure_started();  // before the pipe: it must not inherit it
   int fds[2];
-  if (pipe(fds) != 0) return Status::Internal(std::string("pipe: ") + std::strerror(errno));
-  pid_t pid = fork();
-  if (pid < 0) {
-    ::close(fds[0]);
-    ::close(fds[1]);
-    return Status::Internal(std::string("fork: ") + std::strerror(errno));
-  }
-  if (pid == 0) {
-    ::close(fds[0]);
-    run_child(fds[1], surface, options);
+  if (pipe2(fds, O_CLOEXEC) != 0) return Status::Internal(std::string("pipe: ") + std::strerror(errno));
+  // A child of the spawner, or where it cannot run, of this process.
+  pid_t pid = Spawner::instance().start(surface, options, fds[1]);
+  const bool spawned = pid > 0;
+  if (!spawned) {
+    pid = fork();
+    if (pid < 0) {
+      ::close(fds[0]);
+      ::close(fds[1]);
+      return Status::Internal(std::string("fork: ") + std::strerror(errno));
+    }
+    if (pid == 0) {
+      ::close(fds[0]);
+      run_child(fds[1], surface, options);
+    }
   }
   ::close(fds[1]);
 
@@ -302,8 +540,16 @@ Result<TetMesh> constrained_delaunay(const SurfaceMesh& surface, const DelaunayO
   ::close(fds[0]);
   if (timed_out || over_memory) kill(pid, SIGKILL);
   int wstatus = 0;
-  while (waitpid(pid, &wstatus, 0) < 0 && errno == EINTR) {
+  if (spawned) {
+    if (!Spawner::instance().wait(&wstatus))
+      return Status::Internal("TetGen's spawning process ended during a run");
+  } else {
+    rusage usage{};
+    while (wait4(pid, &wstatus, 0, &usage) < 0 && errno == EINTR) {
+    }
+    g_child_peak_rss = std::max(g_child_peak_rss, static_cast<std::size_t>(usage.ru_maxrss) * 1024);
   }
+  lock.unlock();
   if (timed_out) return Status::BadInput("tetrahedralization timed out after " + amount(seconds, "s"));
   if (over_memory)
     return Status::BadInput("TetGen exceeded the memory limit of " + megabytes(limit) + " and was stopped");

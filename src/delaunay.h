@@ -27,4 +27,16 @@ struct DelaunayOptions {
 // every tet is positively oriented.
 Result<TetMesh> constrained_delaunay(const SurfaceMesh& surface, const DelaunayOptions& options = {});
 
+// The children are forked by a small process of their own, itself forked once
+// (at the first call, or here: call it while this process is small, before
+// other threads run). Where it cannot run, this process forks them itself.
+// False when it could not be started.
+bool prefork_tetgen();
+
+// The largest resident size of a TetGen child of this process so far, in bytes.
+std::size_t tetgen_peak_rss_bytes();
+
+// The spawning process's pid, -1 when none runs for this process.
+int tetgen_spawner_pid();
+
 }  // namespace hexsort

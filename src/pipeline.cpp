@@ -1,5 +1,7 @@
 #include "pipeline.h"
 
+#include "delaunay.h"
+
 #include <chrono>
 
 #include "io.h"
@@ -126,6 +128,7 @@ Status run_stages(Analysis& a, SurfaceMesh surface, const PipelineOptions& optio
 }  // namespace
 
 Result<Analysis> analyze_surface(SurfaceMesh surface, const PipelineOptions& options) {
+  prefork_tetgen();  // while this process is at its smallest (else at the first run)
   Analysis a;
   Status s = run_stages(a, std::move(surface), options);
   if (!s.ok()) return s;
@@ -133,6 +136,7 @@ Result<Analysis> analyze_surface(SurfaceMesh surface, const PipelineOptions& opt
 }
 
 Result<Analysis> analyze_file(const std::string& path, const PipelineOptions& options) {
+  prefork_tetgen();  // while this process is at its smallest (else at the first run)
   Analysis a;
   a.input_path = path;
   SurfaceMesh surface;

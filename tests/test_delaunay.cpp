@@ -1,6 +1,10 @@
 // Stage 3 and 4 tests: Φ, and the constrained Delaunay tetrahedralization in its child process.
 #include <gtest/gtest.h>
 
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <set>
 
 #include "affine.h"
@@ -127,6 +131,56 @@ TEST(Delaunay, TimeOutIsAnErrorNotAHang) {
   ASSERT_FALSE(r.ok());
   EXPECT_EQ(r.status().code(), ErrorCode::kBadInput);
   EXPECT_NE(r.status().message().find("timed out"), std::string::npos) << r.status().message();
+}
+
+// The children are forked by a spawning process, so that the analysis does
+// not fork (and pay a fault per page it writes afterwards). Runs go on when
+// it is killed: the next run forks its child itself, the one after starts a
+// new spawner.
+TEST(Delaunay, SpawnerServesRunsAndSurvivesItsLoss) {
+  const SurfaceMesh box = testing::box_surface(4, 4, 4, 2.0);
+  ASSERT_TRUE(prefork_tetgen());
+  const int spawner = tetgen_spawner_pid();
+  ASSERT_GT(spawner, 0);
+  EXPECT_NE(spawner, ::getpid());
+  auto first = constrained_delaunay(box);
+  ASSERT_TRUE(first.ok()) << first.status().message();
+  EXPECT_EQ(tetgen_spawner_pid(), spawner);  // one spawner for every run
+  EXPECT_GT(tetgen_peak_rss_bytes(), 0u);
+  ASSERT_EQ(::kill(spawner, SIGKILL), 0);
+  ::usleep(20000);
+  auto second = constrained_delaunay(box);
+  ASSERT_TRUE(second.ok()) << second.status().message();
+  EXPECT_EQ(second->tets, first->tets);
+  auto third = constrained_delaunay(box);
+  ASSERT_TRUE(third.ok()) << third.status().message();
+  EXPECT_EQ(third->tets, first->tets);
+  const int restarted = tetgen_spawner_pid();
+  EXPECT_GT(restarted, 0);
+  EXPECT_NE(restarted, spawner);
+}
+
+// A forked copy of the process starts a spawner of its own and leaves the
+// original's alone.
+TEST(Delaunay, ForkedProcessUsesItsOwnSpawner) {
+  const SurfaceMesh box = testing::box_surface(4, 4, 4, 2.0);
+  ASSERT_TRUE(prefork_tetgen());
+  const int spawner = tetgen_spawner_pid();
+  ASSERT_GT(spawner, 0);
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    const bool own = tetgen_spawner_pid() == -1;
+    auto r = constrained_delaunay(box);
+    _exit(own && r.ok() && tetgen_spawner_pid() > 0 && tetgen_spawner_pid() != spawner ? 0 : 1);
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  auto r = constrained_delaunay(box);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(tetgen_spawner_pid(), spawner);
 }
 
 TEST(Delaunay, SelfIntersectingInputFailsCleanly) {
