@@ -544,10 +544,13 @@ class Sorter {
       }
     const std::size_t nf = surface_.triangles.size();
     edge_faces_.assign(surface_edges_.slots(), {-1, -1});
+    triangle_edge_slot_.resize(3 * nf);
     for (std::size_t f = 0; f < nf; ++f)
       for (int k = 0; k < 3; ++k) {
         const Tri& t = surface_.triangles[f];
-        auto& faces = edge_faces_[surface_edges_.find(t[k], t[(k + 1) % 3])];
+        const int e = surface_edges_.find(t[k], t[(k + 1) % 3]);
+        triangle_edge_slot_[3 * f + k] = e;
+        auto& faces = edge_faces_[e];
         faces[faces[0] < 0 ? 0 : 1] = static_cast<int>(f);
       }
     UnionFind uf(nf);
@@ -611,9 +614,8 @@ class Sorter {
     if (bonded_prisms_.empty()) return false;
     std::vector<int> boundary, outline;  // rail edges (their slots) on the patch
     for (int f : patch.triangles) {
-      const Tri& t = surface_.triangles[f];
       for (int k = 0; k < 3; ++k) {
-        const int e = surface_edges_.find(t[k], t[(k + 1) % 3]);
+        const int e = triangle_edge_slot_[3 * f + k];
         if (rail_edges_[e].empty()) continue;
         boundary.push_back(e);
         const auto& faces = edge_faces_[e];
@@ -718,7 +720,9 @@ class Sorter {
     }
     const std::map<std::pair<int, int>, int> joins = count_joins();
     // Patch areas, for the balance of a pair.
-    const std::vector<double> area = patch_areas(surface_, out_);
+    std::vector<double> area(out_.patches.size(), 0.0);  // as patch_areas, from the cache
+    const std::vector<double>& triangle_area = triangle_areas();
+    for (std::size_t f = 0; f < triangle_area.size(); ++f) area[out_.triangle_patch[f]] += triangle_area[f];
     const auto balanced = [&](int a, int b) {
       const bool ok =
           std::min(area[a], area[b]) >= options_.min_pair_area_ratio * std::max(area[a], area[b]);
@@ -820,9 +824,8 @@ class Sorter {
   // The neighbours of triangle f across edges on no rail, in patch `patch`.
   template <class Visit>
   void for_patch_neighbours(int f, int patch, Visit&& visit) const {
-    const Tri& t = surface_.triangles[f];
     for (int k = 0; k < 3; ++k) {
-      const int e = surface_edges_.find(t[k], t[(k + 1) % 3]);
+      const int e = triangle_edge_slot_[3 * f + k];
       if (!rail_edges_[e].empty()) continue;
       const auto& faces = edge_faces_[e];
       const int other = faces[0] == f ? faces[1] : faces[0];
@@ -1271,6 +1274,20 @@ class Sorter {
   std::vector<std::uint8_t> exposed_edges_;   // per tet: bit e set when edge_slot(t, e) >= 0
   std::vector<std::vector<int>> rail_edges_;  // per surface edge slot: the rails through it
   std::vector<std::array<int, 2>> edge_faces_;  // per surface edge slot: its triangles
+  std::vector<int> triangle_edge_slot_;         // per triangle side (3 f + k): its edge slot
+  std::vector<double> triangle_area_;           // see triangle_areas
+
+  // Per surface triangle its area, computed at the first call.
+  const std::vector<double>& triangle_areas() {
+    if (triangle_area_.empty()) {
+      triangle_area_.resize(surface_.triangles.size());
+      for (std::size_t f = 0; f < triangle_area_.size(); ++f) {
+        const Vec3 n = doubled_area_vector(surface_, f);
+        triangle_area_[f] = 0.5 * std::sqrt(dot(n, n));
+      }
+    }
+    return triangle_area_;
+  }
   std::map<std::pair<int, int>, int>
       shared_rails_;  // (rail, rail) of different prisms → shared edges
   std::set<std::pair<int, int>> bonded_prisms_;  // (prism, prism) sharing a rail
