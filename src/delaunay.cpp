@@ -13,8 +13,8 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cstdio>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <mutex>
@@ -248,7 +248,8 @@ class Spawner {
     while ((n = sendmsg(socket_, &message, MSG_NOSIGNAL)) < 0 && errno == EINTR) {
     }
     SpawnReply reply{};
-    if (n != static_cast<ssize_t>(sizeof request) || !send_all(socket_, switches.data(), switches.size()) ||
+    if (n != static_cast<ssize_t>(sizeof request) ||
+        !send_all(socket_, switches.data(), switches.size()) ||
         !send_all(socket_, surface.vertices.data(), surface.vertices.size() * sizeof(Vec3)) ||
         !send_all(socket_, surface.triangles.data(), surface.triangles.size() * sizeof(Tri)) ||
         !read_all(socket_, &reply, sizeof reply) || reply.pid <= 0) {
@@ -268,7 +269,8 @@ class Spawner {
       return false;
     }
     *wait_status = reply.wait_status;
-    g_child_peak_rss = std::max(g_child_peak_rss, static_cast<std::size_t>(reply.max_rss_kb) * 1024);
+    g_child_peak_rss =
+        std::max(g_child_peak_rss, static_cast<std::size_t>(reply.max_rss_kb) * 1024);
     return true;
   }
 
@@ -486,7 +488,8 @@ Result<TetMesh> constrained_delaunay(const SurfaceMesh& surface, const DelaunayO
   std::unique_lock<std::mutex> lock(g_spawn_mutex);
   Spawner::instance().ensure_started();  // before the pipe: it must not inherit it
   int fds[2];
-  if (pipe2(fds, O_CLOEXEC) != 0) return Status::Internal(std::string("pipe: ") + std::strerror(errno));
+  if (pipe2(fds, O_CLOEXEC) != 0)
+    return Status::Internal(std::string("pipe: ") + std::strerror(errno));
   // A child of the spawner, or where it cannot run, of this process.
   pid_t pid = Spawner::instance().start(surface, options, fds[1]);
   const bool spawned = pid > 0;

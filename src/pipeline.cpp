@@ -1,9 +1,8 @@
 #include "pipeline.h"
 
-#include "delaunay.h"
-
 #include <chrono>
 
+#include "delaunay.h"
 #include "io.h"
 
 namespace hexsort {

@@ -677,7 +677,7 @@ class Sorter {
         for (int e = 0; e < 6; ++e)
           if (edge_slot(t, e) >= 0) (found++ == 0 ? a : b) = slot_patch(edge_slot(t, e));
       }
-        if (a >= 0 && b >= 0 && a != b)
+      if (a >= 0 && b >= 0 && a != b)
         keys.push_back((static_cast<std::uint64_t>(std::min(a, b)) << 32) |
                        static_cast<std::uint32_t>(std::max(a, b)));
     }
@@ -722,7 +722,8 @@ class Sorter {
     // Patch areas, for the balance of a pair.
     std::vector<double> area(out_.patches.size(), 0.0);  // as patch_areas, from the cache
     const std::vector<double>& triangle_area = triangle_areas();
-    for (std::size_t f = 0; f < triangle_area.size(); ++f) area[out_.triangle_patch[f]] += triangle_area[f];
+    for (std::size_t f = 0; f < triangle_area.size(); ++f)
+      area[out_.triangle_patch[f]] += triangle_area[f];
     const auto balanced = [&](int a, int b) {
       const bool ok =
           std::min(area[a], area[b]) >= options_.min_pair_area_ratio * std::max(area[a], area[b]);

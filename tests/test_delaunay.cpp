@@ -1,6 +1,5 @@
 // Stage 3 and 4 tests: Φ, and the constrained Delaunay tetrahedralization in its child process.
 #include <gtest/gtest.h>
-
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
