@@ -36,10 +36,11 @@ struct WireHeader {
   std::int32_t num_tets;
 };
 
-bool write_all(int fd, const void* data, std::size_t bytes) {
+// Writes all of `data`; on a socket (`socket`) a gone peer is an error, not SIGPIPE.
+bool write_all(int fd, const void* data, std::size_t bytes, bool socket = false) {
   const char* p = static_cast<const char*>(data);
   while (bytes > 0) {
-    ssize_t n = ::write(fd, p, bytes);
+    ssize_t n = socket ? ::send(fd, p, bytes, MSG_NOSIGNAL) : ::write(fd, p, bytes);
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) return false;
     p += n;
@@ -153,15 +154,7 @@ bool read_all(int fd, void* data, std::size_t bytes) {
 }
 
 bool send_all(int fd, const void* data, std::size_t bytes) {
-  const char* p = static_cast<const char*>(data);
-  while (bytes > 0) {
-    ssize_t n = ::send(fd, p, bytes, MSG_NOSIGNAL);  // a gone peer is an error, not SIGPIPE
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) return false;
-    p += n;
-    bytes -= static_cast<std::size_t>(n);
-  }
-  return true;
+  return write_all(fd, data, bytes, true);
 }
 
 // The largest resident size of a TetGen child so far (bytes).

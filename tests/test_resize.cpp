@@ -433,18 +433,24 @@ TEST(ResizeDistance, ZeroForTheSameSurfaceAndTheShiftOtherwise) {
   EXPECT_NEAR(relative_surface_distance(a, b), 0.1 / std::sqrt(3.0), 1e-12);
 }
 
+// The vertices of box_surface(10, 8, 6, ·)'s top face off its rim.
+std::vector<int> inner_top_vertices(const SurfaceMesh& box) {
+  std::vector<int> top;
+  for (std::size_t v = 0; v < box.vertices.size(); ++v) {
+    const Vec3& p = box.vertices[v];
+    if (p[2] == 6 && p[0] > 0 && p[0] < 10 && p[1] > 0 && p[1] < 8)
+      top.push_back(static_cast<int>(v));
+  }
+  return top;
+}
+
 // The repair loop's per-round distance: on a run of surfaces that differ
 // locally, then everywhere, then not at all, it equals the full computation.
 TEST(ResizeDistance, RoundDistanceEqualsTheFullOneRoundAfterRound) {
   const SurfaceMesh input = testing::box_surface(10, 8, 6, 1.0);
   const SurfaceDistance full(input);
   RoundDistance rounds(full);
-  std::vector<int> top;
-  for (std::size_t v = 0; v < input.vertices.size(); ++v) {
-    const Vec3& p = input.vertices[v];
-    if (p[2] == 6 && p[0] > 0 && p[0] < 10 && p[1] > 0 && p[1] < 8)
-      top.push_back(static_cast<int>(v));
-  }
+  const std::vector<int> top = inner_top_vertices(input);
   ASSERT_GE(top.size(), 6u);
   std::vector<SurfaceMesh> sequence;
   SurfaceMesh s = input;
@@ -471,12 +477,7 @@ TEST(ResizeDistance, RoundDistanceDoesNotDependOnTheSurfacesMeasuredBefore) {
   const SurfaceMesh input = testing::box_surface(10, 8, 6, 1.0);
   const SurfaceDistance full(input);
   RoundDistance only(full), every(full);
-  std::vector<int> top;
-  for (std::size_t v = 0; v < input.vertices.size(); ++v) {
-    const Vec3& p = input.vertices[v];
-    if (p[2] == 6 && p[0] > 0 && p[0] < 10 && p[1] > 0 && p[1] < 8)
-      top.push_back(static_cast<int>(v));
-  }
+  const std::vector<int> top = inner_top_vertices(input);
   ASSERT_GE(top.size(), 6u);
   SurfaceMesh kept = input;
   for (std::size_t i = 0; i + 1 < top.size() && i < 5; ++i) {
