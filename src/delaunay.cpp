@@ -167,6 +167,23 @@ struct SpawnRequest {
   std::uint8_t huge_pages;
   std::uint64_t memory_limit_bytes;
 };
+// A SpawnRequest with room for one file descriptor, as sendmsg and recvmsg take it.
+struct RequestMessage {
+  SpawnRequest request{};
+  iovec io{};
+  alignas(cmsghdr) char control[CMSG_SPACE(sizeof(int))] = {};
+  msghdr header{};
+
+  RequestMessage() {
+    io = {&request, sizeof request};
+    header.msg_iov = &io;
+    header.msg_iovlen = 1;
+    header.msg_control = control;
+    header.msg_controllen = sizeof control;
+  }
+  RequestMessage(const RequestMessage&) = delete;  // `header` points into it
+  RequestMessage& operator=(const RequestMessage&) = delete;
+};
 struct SpawnReply {  // once the child is forked, and again once it has ended
   std::int64_t pid;
   std::int32_t wait_status;
@@ -220,28 +237,22 @@ class Spawner {
   pid_t start(const SurfaceMesh& surface, const DelaunayOptions& options, int result_fd) {
     if (!ensure_started()) return -1;
     const std::string switches = options.switches;
-    SpawnRequest request{static_cast<std::uint32_t>(surface.vertices.size()),
-                         static_cast<std::uint32_t>(surface.triangles.size()),
-                         static_cast<std::uint32_t>(switches.size()),
-                         static_cast<std::uint8_t>(options.huge_pages ? 1 : 0),
-                         static_cast<std::uint64_t>(options.memory_limit_bytes)};
-    iovec io{&request, sizeof request};
-    alignas(cmsghdr) char control[CMSG_SPACE(sizeof(int))] = {};
-    msghdr message{};
-    message.msg_iov = &io;
-    message.msg_iovlen = 1;
-    message.msg_control = control;
-    message.msg_controllen = sizeof control;
-    cmsghdr* c = CMSG_FIRSTHDR(&message);
+    RequestMessage message;
+    message.request = {static_cast<std::uint32_t>(surface.vertices.size()),
+                       static_cast<std::uint32_t>(surface.triangles.size()),
+                       static_cast<std::uint32_t>(switches.size()),
+                       static_cast<std::uint8_t>(options.huge_pages ? 1 : 0),
+                       static_cast<std::uint64_t>(options.memory_limit_bytes)};
+    cmsghdr* c = CMSG_FIRSTHDR(&message.header);
     c->cmsg_level = SOL_SOCKET;
     c->cmsg_type = SCM_RIGHTS;
     c->cmsg_len = CMSG_LEN(sizeof(int));
     std::memcpy(CMSG_DATA(c), &result_fd, sizeof(int));
     ssize_t n;
-    while ((n = sendmsg(socket_, &message, MSG_NOSIGNAL)) < 0 && errno == EINTR) {
+    while ((n = sendmsg(socket_, &message.header, MSG_NOSIGNAL)) < 0 && errno == EINTR) {
     }
     SpawnReply reply{};
-    if (n != static_cast<ssize_t>(sizeof request) ||
+    if (n != static_cast<ssize_t>(sizeof(SpawnRequest)) ||
         !send_all(socket_, switches.data(), switches.size()) ||
         !send_all(socket_, surface.vertices.data(), surface.vertices.size() * sizeof(Vec3)) ||
         !send_all(socket_, surface.triangles.data(), surface.triangles.size() * sizeof(Tri)) ||
@@ -293,18 +304,12 @@ class Spawner {
     for (int sig : {SIGINT, SIGTERM, SIGHUP}) signal(sig, SIG_DFL);
     signal(SIGPIPE, SIG_IGN);
     for (;;) {
-      SpawnRequest request{};
-      iovec io{&request, sizeof request};
-      alignas(cmsghdr) char control[CMSG_SPACE(sizeof(int))] = {};
-      msghdr message{};
-      message.msg_iov = &io;
-      message.msg_iovlen = 1;
-      message.msg_control = control;
-      message.msg_controllen = sizeof control;
+      RequestMessage message;
+      const SpawnRequest& request = message.request;
       ssize_t n;
-      while ((n = recvmsg(sock, &message, MSG_WAITALL)) < 0 && errno == EINTR) {
+      while ((n = recvmsg(sock, &message.header, MSG_WAITALL)) < 0 && errno == EINTR) {
       }
-      const cmsghdr* c = CMSG_FIRSTHDR(&message);
+      const cmsghdr* c = CMSG_FIRSTHDR(&message.header);
       if (n != static_cast<ssize_t>(sizeof request) || !c || c->cmsg_type != SCM_RIGHTS) _exit(0);
       int fd = -1;
       std::memcpy(&fd, CMSG_DATA(c), sizeof(int));
