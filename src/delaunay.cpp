@@ -160,6 +160,10 @@ bool send_all(int fd, const void* data, std::size_t bytes) {
 // The largest resident size of a TetGen child so far (bytes).
 std::size_t g_child_peak_rss = 0;
 
+void note_child_peak_rss(long max_rss_kb) {
+  g_child_peak_rss = std::max(g_child_peak_rss, static_cast<std::size_t>(max_rss_kb) * 1024);
+}
+
 // What the spawner is asked for: a run of run_child, its result on the file
 // descriptor that comes with the message (SCM_RIGHTS).
 struct SpawnRequest {
@@ -273,8 +277,7 @@ class Spawner {
       return false;
     }
     *wait_status = reply.wait_status;
-    g_child_peak_rss =
-        std::max(g_child_peak_rss, static_cast<std::size_t>(reply.max_rss_kb) * 1024);
+    note_child_peak_rss(static_cast<long>(reply.max_rss_kb));
     return true;
   }
 
@@ -548,7 +551,7 @@ Result<TetMesh> constrained_delaunay(const SurfaceMesh& surface, const DelaunayO
     rusage usage{};
     while (wait4(pid, &wstatus, 0, &usage) < 0 && errno == EINTR) {
     }
-    g_child_peak_rss = std::max(g_child_peak_rss, static_cast<std::size_t>(usage.ru_maxrss) * 1024);
+    note_child_peak_rss(usage.ru_maxrss);
   }
   lock.unlock();
   if (timed_out) return Status::BadInput("tetrahedralization timed out after " + amount(seconds, "s"));

@@ -6,7 +6,6 @@
 #include <cstdio>
 #include <numeric>
 #include <set>
-#include <span>
 #include <unordered_map>
 #include <unordered_set>
 
@@ -149,27 +148,6 @@ int local_index(const Tet& t, int v) {
     if (t[i] == v) return i;
   return -1;
 }
-
-// Items listed per vertex in one flat array (CSR), in item order: a list per
-// vertex of vectors costs an allocation each, on every sorting.
-struct VertexLists {
-  std::vector<int> start, items;  // vertex v: items[start[v], start[v + 1])
-
-  // Lists item i (of `num_items`) under each vertex that `each(i, add)` adds.
-  template <class Each>
-  void build(std::size_t num_vertices, std::size_t num_items, Each&& each) {
-    start.assign(num_vertices + 1, 0);
-    for (std::size_t i = 0; i < num_items; ++i) each(i, [&](int v) { ++start[v + 1]; });
-    for (std::size_t v = 0; v < num_vertices; ++v) start[v + 1] += start[v];
-    items.resize(start[num_vertices]);
-    std::vector<int> fill(start.begin(), start.end() - 1);
-    for (std::size_t i = 0; i < num_items; ++i)
-      each(i, [&](int v) { items[fill[v]++] = static_cast<int>(i); });
-  }
-  std::span<const int> operator[](int v) const {
-    return {items.data() + start[v], items.data() + start[v + 1]};
-  }
-};
 
 // Everything the sorting derives, in order; one object so the steps share state.
 class Sorter {
@@ -598,8 +576,6 @@ class Sorter {
     }
   }
 
-  int edge_patch_of(int a, int b) const { return slot_patch(surface_edges_.find(a, b)); }
-
   // The patch of the surface edge in slot e when it is on no rail, else -1.
   int slot_patch(int e) const {
     if (e < 0 || !rail_edges_[e].empty() || edge_faces_[e][0] < 0) return -1;
@@ -781,8 +757,8 @@ class Sorter {
     std::vector<int> apex;
     std::vector<Vec3> normal;
     std::vector<double> area;
-    VertexLists vertex_triangles;
-    VertexLists apex_of;  // per vertex: the triangles whose 33-tet's apex it is
+    FlatGraph vertex_triangles;
+    FlatGraph apex_of;  // per vertex: the triangles whose 33-tet's apex it is
     // How squarely triangle f faces u across its 33-tet (u around f's apex):
     // the opposition of their normals, shared over the apex's fan.
     double weight(int f, int u) const {
@@ -813,10 +789,10 @@ class Sorter {
       out.area[f] = 0.5 * len;
     }
     const std::size_t nv_surface = surface_.vertices.size();
-    out.vertex_triangles.build(nv_surface, nf, [&](std::size_t f, auto&& add) {
+    out.vertex_triangles = FlatGraph::lists_of(nv_surface, nf, [&](std::size_t f, auto&& add) {
       for (int v : surface_.triangles[f]) add(v);
     });
-    out.apex_of.build(nv_surface, nf, [&](std::size_t f, auto&& add) {
+    out.apex_of = FlatGraph::lists_of(nv_surface, nf, [&](std::size_t f, auto&& add) {
       if (out.apex[f] >= 0) add(out.apex[f]);
     });
     return out;
