@@ -917,12 +917,10 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
       if (flipped.flips_23 > 0) info.repairs["flip_tets_2_3"] += flipped.flips_23;
       if (flipped.flips_32 > 0) info.repairs["flip_tets_3_2"] += flipped.flips_32;
     }
-    const auto t2c = Clock::now();
-    count_informative_degeneracies(surface, *tets, sorting, options.feature_angle_degrees);
     const auto t3 = Clock::now();
     auto& steps = info.repair_step_seconds;
-    const double sort_seconds = seconds(t2, t2b) + seconds(t2c, t3);
-    const double flip_seconds = seconds(t2b, t2c);
+    const double sort_seconds = seconds(t2, t2b);
+    const double flip_seconds = seconds(t2b, t3);
     if (round == 0) {
       info.delaunay_seconds = seconds(t0, t1);
       info.sorting_seconds = sort_seconds;
@@ -1016,6 +1014,10 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     info.repair_step_seconds["polish"] = polish_seconds;
     info.repair_seconds += polish_seconds;
   }
+  // The counts reported but not minimized, once, for the round handed on:
+  // nothing in the loop reads them.
+  count_informative_degeneracies(best.surface, best.tets, best.sorting,
+                                 options.feature_angle_degrees);
   best.info.polish = info.polish;
   best.info.stop_reason = info.stop_reason;
   best.info.degeneracies_per_round = info.degeneracies_per_round;

@@ -204,8 +204,6 @@ PolishInfo polish_structural(PolishState& state, const AffineMap& phi, const Rep
         ++info.over_budget;
         continue;
       }
-      count_informative_degeneracies(next.surface, next.tets, next.sorting,
-                                     repair.feature_angle_degrees);
       state = std::move(next);
       score = s;
       shares = sh;
