@@ -152,8 +152,16 @@ int local_index(const Tet& t, int v) {
 // Everything the sorting derives, in order; one object so the steps share state.
 class Sorter {
  public:
-  Sorter(const TetMesh& mesh, const SurfaceMesh& surface, const SortingOptions& options)
-      : mesh_(mesh), surface_(surface), options_(options) {}
+  Sorter(const TetMesh& mesh, const SurfaceMesh& surface, const SurfaceTopology& topology,
+         const SortingOptions& options)
+      : mesh_(mesh),
+        surface_(surface),
+        options_(options),
+        surface_edges_(topology.edges),
+        triangles_(topology.triangles),
+        edge_faces_(topology.edge_faces),
+        triangle_edge_slot_(topology.triangle_edge_slot),
+        triangle_area_(topology.triangle_area) {}
 
   Sorting run() {
     label_tets();
@@ -182,14 +190,12 @@ class Sorter {
   // Step 4.2.3: labels from internal edge and face counts.
   void label_tets() {
     const std::size_t nt = mesh_.tets.size();
-    surface_edges_ = SurfaceEdgeIndex(surface_.triangles, mesh_.vertices.size());
     // Each tet face on the surface and its triangle.
-    const TriangleIndex triangles(surface_.triangles, surface_.vertices.size());
     face_triangle_.assign(4 * nt, -1);
     for (std::size_t t = 0; t < nt; ++t)
       for (int i = 0; i < 4; ++i)
         if (mesh_.neighbours[t][i] < 0)
-          face_triangle_[4 * t + i] = triangles.find(face_key(tet_face(mesh_.tets[t], i)));
+          face_triangle_[4 * t + i] = triangles_.find(face_key(tet_face(mesh_.tets[t], i)));
     out_.labels.resize(nt);
     edge_slot_.resize(6 * nt);
     exposed_edges_.resize(nt);
@@ -521,16 +527,6 @@ class Sorter {
         if (e >= 0) rail_edges_[e].push_back(static_cast<int>(r));
       }
     const std::size_t nf = surface_.triangles.size();
-    edge_faces_.assign(surface_edges_.slots(), {-1, -1});
-    triangle_edge_slot_.resize(3 * nf);
-    for (std::size_t f = 0; f < nf; ++f)
-      for (int k = 0; k < 3; ++k) {
-        const Tri& t = surface_.triangles[f];
-        const int e = surface_edges_.find(t[k], t[(k + 1) % 3]);
-        triangle_edge_slot_[3 * f + k] = e;
-        auto& faces = edge_faces_[e];
-        faces[faces[0] < 0 ? 0 : 1] = static_cast<int>(f);
-      }
     UnionFind uf(nf);
     for (std::size_t e = 0; e < edge_faces_.size(); ++e)
       if (edge_faces_[e][1] >= 0 && rail_edges_[e].empty())
@@ -697,7 +693,7 @@ class Sorter {
     const std::map<std::pair<int, int>, int> joins = count_joins();
     // Patch areas, for the balance of a pair.
     std::vector<double> area(out_.patches.size(), 0.0);  // as patch_areas, from the cache
-    const std::vector<double>& triangle_area = triangle_areas();
+    const std::vector<double>& triangle_area = triangle_area_;
     for (std::size_t f = 0; f < triangle_area.size(); ++f)
       area[out_.triangle_patch[f]] += triangle_area[f];
     const auto balanced = [&](int a, int b) {
@@ -1245,26 +1241,16 @@ class Sorter {
   const SurfaceMesh& surface_;
   SortingOptions options_;
   Sorting out_;
-  SurfaceEdgeIndex surface_edges_;
+  // The surface's topology (SurfaceTopology), read only.
+  const SurfaceEdgeIndex& surface_edges_;
+  const TriangleIndex& triangles_;
+  const std::vector<std::array<int, 2>>& edge_faces_;  // per surface edge slot: its triangles
+  const std::vector<int>& triangle_edge_slot_;  // per triangle side (3 f + k): its edge slot
+  const std::vector<double>& triangle_area_;    // per surface triangle: its area
   std::vector<int> face_triangle_;            // per tet face (4 t + i): its surface triangle or -1
   std::vector<int> edge_slot_;                // per tet edge (6 t + e): see edge_slot
   std::vector<std::uint8_t> exposed_edges_;   // per tet: bit e set when edge_slot(t, e) >= 0
   std::vector<std::vector<int>> rail_edges_;  // per surface edge slot: the rails through it
-  std::vector<std::array<int, 2>> edge_faces_;  // per surface edge slot: its triangles
-  std::vector<int> triangle_edge_slot_;         // per triangle side (3 f + k): its edge slot
-  std::vector<double> triangle_area_;           // see triangle_areas
-
-  // Per surface triangle its area, computed at the first call.
-  const std::vector<double>& triangle_areas() {
-    if (triangle_area_.empty()) {
-      triangle_area_.resize(surface_.triangles.size());
-      for (std::size_t f = 0; f < triangle_area_.size(); ++f) {
-        const Vec3 n = doubled_area_vector(surface_, f);
-        triangle_area_[f] = 0.5 * std::sqrt(dot(n, n));
-      }
-    }
-    return triangle_area_;
-  }
   std::map<std::pair<int, int>, int>
       shared_rails_;  // (rail, rail) of different prisms → shared edges
   std::set<std::pair<int, int>> bonded_prisms_;  // (prism, prism) sharing a rail
@@ -1291,8 +1277,33 @@ PatchAreaShares patch_area_shares(const SurfaceMesh& m, const Sorting& s) {
   return out;
 }
 
+SurfaceTopology::SurfaceTopology(const SurfaceMesh& surface, std::size_t num_vertices)
+    : edges(surface.triangles, num_vertices),
+      triangles(surface.triangles, surface.vertices.size()) {
+  const std::size_t nf = surface.triangles.size();
+  edge_faces.assign(edges.slots(), {-1, -1});
+  triangle_edge_slot.resize(3 * nf);
+  triangle_area.resize(nf);
+  for (std::size_t f = 0; f < nf; ++f) {
+    const Tri& t = surface.triangles[f];
+    for (int k = 0; k < 3; ++k) {
+      const int e = edges.find(t[k], t[(k + 1) % 3]);
+      triangle_edge_slot[3 * f + k] = e;
+      auto& faces = edge_faces[e];
+      faces[faces[0] < 0 ? 0 : 1] = static_cast<int>(f);
+    }
+    const Vec3 n = doubled_area_vector(surface, f);
+    triangle_area[f] = 0.5 * std::sqrt(dot(n, n));
+  }
+}
+
 Sorting sort_tets(const TetMesh& tets, const SurfaceMesh& surface, const SortingOptions& options) {
-  return Sorter(tets, surface, options).run();
+  return sort_tets(tets, surface, SurfaceTopology(surface, tets.vertices.size()), options);
+}
+
+Sorting sort_tets(const TetMesh& tets, const SurfaceMesh& surface,
+                  const SurfaceTopology& topology, const SortingOptions& options) {
+  return Sorter(tets, surface, topology, options).run();
 }
 
 }  // namespace hexsort

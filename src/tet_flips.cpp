@@ -29,31 +29,42 @@ double distance(const Vec3& a, const Vec3& b) {
   return std::sqrt(dot(d, d));
 }
 
+// What every run of one pass starts from: the sorting's sound patches and,
+// per surface edge slot, the 54/34-tets on it. Computed once a pass, since
+// the bisection runs the pass again from the same mesh and sorting.
+struct PassStart {
+  PassStart(const TetMesh& mesh, const SurfaceTopology& topology, const Sorting& sorting)
+      : topology(topology), sorting(sorting), rail_count(topology.edges.slots(), 0) {
+    for (const Patch& p : sorting.patches)
+      keep.push_back(p.kind != PatchKind::kCaptive && p.triangles.size() >= 3);
+    for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
+      const int label = sorting.labels[t];
+      if (label != kLabel54 && label != kLabel34) continue;
+      for (const auto& e : kTetEdges) {
+        const int edge = topology.edges.find(mesh.tets[t][e[0]], mesh.tets[t][e[1]]);
+        if (edge >= 0) ++rail_count[edge];
+      }
+    }
+  }
+  const SurfaceTopology& topology;
+  const Sorting& sorting;  // of the mesh the pass starts from
+  std::vector<char> keep;  // per patch: sound (not captive, three faces or more)
+  std::vector<int> rail_count;
+};
+
 // The in-place flips of one pass, with dead slots compacted at the end and
 // each flip undoable until the next one.
 class Flipper {
  public:
-  Flipper(TetMesh& mesh, const SurfaceMesh& surface, const Sorting& sorting,
-          const TetFlipOptions& options)
-      : m_(mesh), options_(options) {
-    const std::vector<int>& triangle_patch = sorting.triangle_patch;
-    for (const Patch& p : sorting.patches)
-      keep_.push_back(p.kind != PatchKind::kCaptive && p.triangles.size() >= 3);
-    edges_ = SurfaceEdgeIndex(surface.triangles, m_.vertices.size());
-    edge_sides_.assign(edges_.slots(), {-1, -1});
-    for (std::size_t f = 0; f < surface.triangles.size(); ++f) {
-      const Tri& t = surface.triangles[f];
-      for (int k = 0; k < 3; ++k) {
-        auto& sides = edge_sides_[surface_edge(t[k], t[(k + 1) % 3])];
-        sides[sides[0] < 0 ? 0 : 1] = triangle_patch[f];
-      }
-    }
-    rail_count_.assign(edges_.slots(), 0);
-    touched_initial_.assign(edges_.slots(), -1);
-    alive_.assign(m_.tets.size(), 1);
-    labels_ = sorting.labels;  // the sorting's labels are those of this mesh
-    for (std::size_t t = 0; t < m_.tets.size(); ++t) count_rails(static_cast<int>(t), +1);
-  }
+  Flipper(TetMesh& mesh, const PassStart& start, const TetFlipOptions& options)
+      : m_(mesh),
+        options_(options),
+        start_(start),
+        edges_(start.topology.edges),
+        rail_count_(start.rail_count),
+        touched_initial_(edges_.slots(), -1),
+        alive_(m_.tets.size(), 1),
+        labels_(start.sorting.labels) {}  // the sorting's labels are those of this mesh
 
   int flips_23 = 0, flips_32 = 0;
 
@@ -435,8 +446,10 @@ class Flipper {
   bool merges_patches() const {
     for (int edge : touched_) {
       if (touched_initial_[edge] == 0 || rail_count_[edge] > 0) continue;
-      const auto& sides = edge_sides_[edge];
-      if (sides[0] != sides[1] && keep_[sides[0]] && keep_[sides[1]]) return true;
+      const auto& faces = start_.topology.edge_faces[edge];
+      const int p0 = start_.sorting.triangle_patch[faces[0]];
+      const int p1 = start_.sorting.triangle_patch[faces[1]];
+      if (p0 != p1 && start_.keep[p0] && start_.keep[p1]) return true;
     }
     return false;
   }
@@ -449,10 +462,9 @@ class Flipper {
   TetMesh& m_;
   const TetFlipOptions& options_;
   int tried_ = 0;           // flips tried from the current seed
-  std::vector<char> keep_;  // per patch: sound (not captive, three faces or more)
-  SurfaceEdgeIndex edges_;  // surface edges by their lower vertex
-  std::vector<std::array<int, 2>> edge_sides_;  // per surface edge: the patch on each side
-  std::vector<int> rail_count_;                 // per surface edge: 54/34-tets on it
+  const PassStart& start_;
+  const SurfaceEdgeIndex& edges_;  // surface edges by their lower vertex
+  std::vector<int> rail_count_;    // per surface edge: 54/34-tets on it
   std::vector<int> touched_initial_;            // its count when the search first touched it
   std::vector<int> touched_;                    // the edges touched since the search began
   std::vector<char> alive_;
@@ -465,6 +477,7 @@ TetFlipInfo flip_small_prisms(TetMesh& tets, const SurfaceMesh& surface, Sorting
                               const SortingOptions& sorting_options, const TetFlipOptions& options,
                               FlipMemo* memo) {
   TetFlipInfo info;
+  const SurfaceTopology topology(surface, tets.vertices.size());
   DegeneracyScore left = degeneracy_score(sorting);
   for (int pass = 0; pass < options.max_passes && left.repairable > 0; ++pass) {
     std::vector<int> seeds;
@@ -475,9 +488,10 @@ TetFlipInfo flip_small_prisms(TetMesh& tets, const SurfaceMesh& surface, Sorting
     // The pass with at most `limit` flip sequences, on a copy of the mesh;
     // `which` receives the seed of each sequence kept.
     std::vector<char> banned(tets.tets.size(), 0), skipped(tets.tets.size(), 0);
+    const PassStart start(tets, topology, sorting);
     const auto run = [&](int limit, TetMesh& out, int& f23, int& f32, std::vector<int>* which) {
       out = tets;
-      Flipper flipper(out, surface, sorting, options);
+      Flipper flipper(out, start, options);
       int kept = 0;
       for (int t : seeds) {
         if (kept >= limit) break;
@@ -514,7 +528,7 @@ TetFlipInfo flip_small_prisms(TetMesh& tets, const SurfaceMesh& surface, Sorting
       std::fill(skipped.begin(), skipped.end(), 0);
       const int kept = run(std::numeric_limits<int>::max(), trial, f23, f32, &which);
       if (kept == 0) break;
-      next = sort_tets(trial, surface, sorting_options);
+      next = sort_tets(trial, surface, topology, sorting_options);
       if (acceptable(next)) {
         found = true;
         break;
@@ -528,7 +542,7 @@ TetFlipInfo flip_small_prisms(TetMesh& tets, const SurfaceMesh& surface, Sorting
         TetMesh m;
         int m23 = 0, m32 = 0;
         run(mid, m, m23, m32, nullptr);
-        if (acceptable(sort_tets(m, surface, sorting_options)))
+        if (acceptable(sort_tets(m, surface, topology, sorting_options)))
           lo = mid;
         else
           hi = mid;
