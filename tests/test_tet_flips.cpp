@@ -41,6 +41,47 @@ Case coarse_tube() {
   return c;
 }
 
+void expect_same_sorting(const Sorting& a, const Sorting& b) {
+  EXPECT_EQ(a.labels, b.labels);
+  EXPECT_EQ(a.histogram, b.histogram);
+  EXPECT_EQ(a.tet_prism, b.tet_prism);
+  EXPECT_EQ(a.triangle_patch, b.triangle_patch);
+  EXPECT_EQ(a.tet_block, b.tet_block);
+  EXPECT_EQ(a.degeneracies, b.degeneracies);
+  ASSERT_EQ(a.rails.size(), b.rails.size());
+  for (std::size_t r = 0; r < a.rails.size(); ++r) EXPECT_EQ(a.rails[r].vertices, b.rails[r].vertices);
+  ASSERT_EQ(a.patches.size(), b.patches.size());
+  for (std::size_t p = 0; p < a.patches.size(); ++p) EXPECT_EQ(a.patches[p].kind, b.patches[p].kind);
+  EXPECT_EQ(a.extrusion_pairs.size(), b.extrusion_pairs.size());
+}
+
+// The flips sort many meshes of one surface with its topology built once
+// (SurfaceTopology): each sorting is the one sort_tets makes on its own.
+TEST(TetFlips, SortingsWithTheSurfaceTopologyBuiltOnceAreTheSame) {
+  Case c = coarse_tube();
+  const SurfaceTopology topology(c.mapped, c.tets.vertices.size());
+  const Sorting before = sort_tets(c.tets, c.mapped, topology);
+  expect_same_sorting(before, c.sorting);
+  ASSERT_GT(small_prisms(before), 0);
+  const TetFlipInfo info = flip_small_prisms(c.tets, c.mapped, c.sorting, {});
+  ASSERT_GT(info.flips_23 + info.flips_32, 0);
+  const Sorting after = sort_tets(c.tets, c.mapped, topology);
+  EXPECT_NE(after.labels, before.labels);
+  expect_same_sorting(after, sort_tets(c.tets, c.mapped));
+  expect_same_sorting(after, c.sorting);
+  // Each triangle side's slot is the slot of that edge, and the slot's
+  // triangles are the two on it.
+  for (std::size_t f = 0; f < c.mapped.triangles.size(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const Tri& t = c.mapped.triangles[f];
+      const int e = topology.triangle_edge_slot[3 * f + k];
+      ASSERT_EQ(e, topology.edges.find(t[k], t[(k + 1) % 3]));
+      const auto& faces = topology.edge_faces[e];
+      EXPECT_TRUE(faces[0] == static_cast<int>(f) || faces[1] == static_cast<int>(f));
+      EXPECT_GE(faces[1], 0);
+    }
+}
+
 TEST(TetFlips, SmallPrismsAreTakenApartAndTheMeshStaysValid) {
   Case c = coarse_tube();
   expect_valid(c.tets, c.mapped);
