@@ -4,10 +4,12 @@
 
 #include "common.h"
 #include "io.h"
+#include "pipeline.h"
 
 int main(int argc, char** argv) {
   using namespace hexsort::cli;
   hexsort::remove_temporaries_on_signals();  // Ctrl-C mid-write leaves no temporary file
+  hexsort::tune_allocator();                 // freed blocks reused, not faulted in again
   CLI::App app{"hexsort: block-structured hex meshes and 2D abstractions of closed surfaces, by "
                "sorting a constrained Delaunay tetrahedralization.\nExit codes: 0 ok, 1 bad input, "
                "2 usage, 3 internal failure."};

@@ -51,6 +51,7 @@ double children_peak_rss_mb() {
 }  // namespace
 
 int main(int argc, char** argv) {
+  hexsort::tune_allocator();  // as the CLI does
   int repeat = 5;
   std::vector<std::string> parts;
   for (int i = 1; i < argc; ++i) {

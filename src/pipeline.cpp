@@ -1,5 +1,7 @@
 #include "pipeline.h"
 
+#include <malloc.h>
+
 #include <chrono>
 
 #include "delaunay.h"
@@ -157,6 +159,13 @@ Result<Analysis> analyze_file(const std::string& path, const PipelineOptions& op
     return s;
   }
   return a;
+}
+
+bool tune_allocator() {
+  // Setting either turns off glibc's own sliding threshold, so both are set.
+  const bool mmap_ok = mallopt(M_MMAP_THRESHOLD, 256 << 20) == 1;
+  const bool trim_ok = mallopt(M_TRIM_THRESHOLD, 1 << 30) == 1;
+  return mmap_ok && trim_ok;
 }
 
 }  // namespace hexsort

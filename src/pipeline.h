@@ -69,4 +69,13 @@ Result<Analysis> analyze_file(const std::string& path, const PipelineOptions& op
 // Runs stages 2–5 on a surface already in memory.
 Result<Analysis> analyze_surface(SurfaceMesh surface, const PipelineOptions& options = {});
 
+// Tunes the C allocator for the analysis, once, at the start of a program (the
+// CLI and the bench call it; a library user may): freed blocks of up to
+// 256 MB stay in the process for the next allocation instead of going back to
+// the system. The repair allocates and frees the same large arrays hundreds of
+// times, mostly in the distance thread, and each fresh page costs a fault
+// (about 14 µs on a VM). Peak memory does not grow: the blocks are reused.
+// False when the allocator refuses the settings (sanitizers replace it).
+bool tune_allocator();
+
 }  // namespace hexsort

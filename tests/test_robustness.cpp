@@ -32,6 +32,7 @@
 #include <vector>
 
 #include "io.h"
+#include "pipeline.h"
 #include "shapes.h"
 #include "surface.h"
 
@@ -1020,6 +1021,39 @@ TEST_F(Robust, SameInputSameOutputs) {
   ra.erase("timings");
   rb.erase("timings");
   EXPECT_EQ(ra, rb);
+}
+
+// Minor page faults of this thread so far.
+long thread_minor_faults() {
+  rusage usage{};
+  getrusage(RUSAGE_THREAD, &usage);
+  return usage.ru_minflt;
+}
+
+// tune_allocator: a large block freed comes back from the process, not as
+// fresh pages from the system. Untuned, glibc maps a 48 MB block anew at
+// each allocation, and every page of it faults again.
+TEST(Allocator, FreedLargeBlocksAreReusedWithoutFaults) {
+#ifdef HEXSORT_SANITIZE
+  // The sanitizers' allocator replaces glibc's and takes no such settings.
+  EXPECT_FALSE(tune_allocator());
+#else
+  ASSERT_TRUE(tune_allocator());
+  const std::size_t bytes = 48u << 20;
+  const long pages = static_cast<long>(bytes / 4096);
+  const auto fill = [&] {
+    const long before = thread_minor_faults();
+    char* block = static_cast<char*>(std::malloc(bytes));
+    EXPECT_NE(block, nullptr);
+    std::memset(block, 1, bytes);
+    // Read back through a volatile so that the writes are not optimized away.
+    EXPECT_EQ(static_cast<volatile char*>(block)[bytes - 1], 1);
+    std::free(block);
+    return thread_minor_faults() - before;
+  };
+  EXPECT_GT(fill(), pages / 2);  // the first time, its pages are new
+  EXPECT_LT(fill(), pages / 20);  // then they are the same pages
+#endif
 }
 
 }  // namespace
