@@ -98,6 +98,22 @@ struct SurfaceEdgeIndex {
     return -1;
   }
   std::size_t slots() const { return other.size(); }
+  // The slots of the six edges kTetEdges of tet `t` (-1: no surface edge),
+  // as find gives them, with one scan of each vertex's edges instead of a
+  // search per edge. The highest vertex has none to the others.
+  std::array<int, 6> tet_slots(const std::array<int, 4>& t) const {
+    static constexpr int kEdge[4][4] = {{-1, 0, 1, 2}, {0, -1, 3, 4}, {1, 3, -1, 5}, {2, 4, 5, -1}};
+    std::array<int, 6> slot = {-1, -1, -1, -1, -1, -1};
+    const int top = std::max(std::max(t[0], t[1]), std::max(t[2], t[3]));
+    for (int i = 0; i < 4; ++i) {
+      const int a = t[i];
+      if (a == top || a < 0 || static_cast<std::size_t>(a) + 1 >= start.size()) continue;
+      for (int k = start[a]; k < start[a + 1]; ++k)
+        for (int j = 0; j < 4; ++j)
+          if (t[j] == other[k]) slot[kEdge[i][j]] = k;
+    }
+    return slot;
+  }
 };
 
 // Triangles (as vertex sets) by their lowest vertex (CSR): whether a face is

@@ -158,7 +158,6 @@ class Sorter {
         surface_(surface),
         options_(options),
         surface_edges_(topology.edges),
-        triangles_(topology.triangles),
         edge_faces_(topology.edge_faces),
         triangle_edge_slot_(topology.triangle_edge_slot),
         triangle_area_(topology.triangle_area) {}
@@ -190,12 +189,9 @@ class Sorter {
   // Step 4.2.3: labels from internal edge and face counts.
   void label_tets() {
     const std::size_t nt = mesh_.tets.size();
-    // Each tet face on the surface and its triangle.
+    // Per face (opposite vertex i): one of its edges (kTetEdges) and its third vertex.
+    static constexpr int kFaceEdge[4] = {3, 1, 0, 0}, kFaceThird[4] = {3, 3, 3, 2};
     face_triangle_.assign(4 * nt, -1);
-    for (std::size_t t = 0; t < nt; ++t)
-      for (int i = 0; i < 4; ++i)
-        if (mesh_.neighbours[t][i] < 0)
-          face_triangle_[4 * t + i] = triangles_.find(face_key(tet_face(mesh_.tets[t], i)));
     out_.labels.resize(nt);
     edge_slot_.resize(6 * nt);
     exposed_edges_.resize(nt);
@@ -203,12 +199,27 @@ class Sorter {
     for (std::size_t t = 0; t < nt; ++t) {
       const Tet& tet = mesh_.tets[t];
       unsigned mask = 0;
+      const std::array<int, 6> slots = surface_edges_.tet_slots(tet);
       for (int e = 0; e < 6; ++e) {
-        const int slot = surface_edges_.find(tet[kTetEdges[e][0]], tet[kTetEdges[e][1]]);
-        edge_slot_[6 * t + e] = slot;
-        if (slot >= 0) mask |= 1u << e;
+        edge_slot_[6 * t + e] = slots[e];
+        if (slots[e] >= 0) mask |= 1u << e;
       }
       exposed_edges_[t] = static_cast<std::uint8_t>(mask);
+      // A face on the surface is the triangle on one of its edges that has
+      // its third vertex (the first such, as a search by vertices finds).
+      for (int i = 0; i < 4; ++i) {
+        const int slot = slots[kFaceEdge[i]];
+        if (mesh_.neighbours[t][i] >= 0 || slot < 0) continue;
+        const int third = tet[kFaceThird[i]];
+        for (int f : edge_faces_[slot]) {
+          if (f < 0) continue;
+          const Tri& tri = surface_.triangles[f];
+          if (tri[0] == third || tri[1] == third || tri[2] == third) {
+            face_triangle_[4 * t + i] = f;
+            break;
+          }
+        }
+      }
       const int label = tet_label_of(mask, mesh_.neighbours[t]);
       out_.labels[t] = label;
       ++counts[label];
@@ -521,15 +532,16 @@ class Sorter {
   // Step 4.2.9: patches = triangles connected across edges that are on no rail.
   void partition_patches() {
     rail_edges_.assign(surface_edges_.slots(), {});
+    on_rail_.assign(surface_edges_.slots(), 0);
     for (std::size_t r = 0; r < out_.rails.size(); ++r)
       for (const auto& [a, b] : rail_edges(out_.rails[r])) {
         const int e = surface_edges_.find(a, b);
-        if (e >= 0) rail_edges_[e].push_back(static_cast<int>(r));
+        if (e >= 0) rail_edges_[e].push_back(static_cast<int>(r)), on_rail_[e] = 1;
       }
     const std::size_t nf = surface_.triangles.size();
     UnionFind uf(nf);
     for (std::size_t e = 0; e < edge_faces_.size(); ++e)
-      if (edge_faces_[e][1] >= 0 && rail_edges_[e].empty())
+      if (edge_faces_[e][1] >= 0 && !on_rail_[e])
         uf.unite(edge_faces_[e][0], edge_faces_[e][1]);
     out_.triangle_patch.assign(nf, -1);
     std::vector<int> root_patch(nf, -1);
@@ -552,7 +564,7 @@ class Sorter {
     std::vector<std::set<int>> patch_rails(out_.patches.size());
     for (std::size_t e = 0; e < edge_faces_.size(); ++e) {
       const auto& faces = edge_faces_[e];
-      if (rail_edges_[e].empty() || faces[1] < 0) continue;
+      if (!on_rail_[e] || faces[1] < 0) continue;
       int p0 = out_.triangle_patch[faces[0]], p1 = out_.triangle_patch[faces[1]];
       if (p0 == p1) {
         inner_rail_edges_++;
@@ -574,7 +586,7 @@ class Sorter {
 
   // The patch of the surface edge in slot e when it is on no rail, else -1.
   int slot_patch(int e) const {
-    if (e < 0 || !rail_edges_[e].empty() || edge_faces_[e][0] < 0) return -1;
+    if (e < 0 || on_rail_[e] || edge_faces_[e][0] < 0) return -1;
     return out_.triangle_patch[edge_faces_[e][0]];
   }
 
@@ -588,7 +600,7 @@ class Sorter {
     for (int f : patch.triangles) {
       for (int k = 0; k < 3; ++k) {
         const int e = triangle_edge_slot_[3 * f + k];
-        if (rail_edges_[e].empty()) continue;
+        if (!on_rail_[e]) continue;
         boundary.push_back(e);
         const auto& faces = edge_faces_[e];
         if (faces[1] >= 0 && out_.triangle_patch[faces[0]] != out_.triangle_patch[faces[1]])
@@ -799,7 +811,7 @@ class Sorter {
   void for_patch_neighbours(int f, int patch, Visit&& visit) const {
     for (int k = 0; k < 3; ++k) {
       const int e = triangle_edge_slot_[3 * f + k];
-      if (!rail_edges_[e].empty()) continue;
+      if (on_rail_[e]) continue;
       const auto& faces = edge_faces_[e];
       const int other = faces[0] == f ? faces[1] : faces[0];
       if (other >= 0 && out_.triangle_patch[other] == patch) visit(other);
@@ -1243,7 +1255,6 @@ class Sorter {
   Sorting out_;
   // The surface's topology (SurfaceTopology), read only.
   const SurfaceEdgeIndex& surface_edges_;
-  const TriangleIndex& triangles_;
   const std::vector<std::array<int, 2>>& edge_faces_;  // per surface edge slot: its triangles
   const std::vector<int>& triangle_edge_slot_;  // per triangle side (3 f + k): its edge slot
   const std::vector<double>& triangle_area_;    // per surface triangle: its area
@@ -1251,6 +1262,7 @@ class Sorter {
   std::vector<int> edge_slot_;                // per tet edge (6 t + e): see edge_slot
   std::vector<std::uint8_t> exposed_edges_;   // per tet: bit e set when edge_slot(t, e) >= 0
   std::vector<std::vector<int>> rail_edges_;  // per surface edge slot: the rails through it
+  std::vector<char> on_rail_;                 // per surface edge slot: rail_edges_ not empty
   std::map<std::pair<int, int>, int>
       shared_rails_;  // (rail, rail) of different prisms → shared edges
   std::set<std::pair<int, int>> bonded_prisms_;  // (prism, prism) sharing a rail
@@ -1278,8 +1290,7 @@ PatchAreaShares patch_area_shares(const SurfaceMesh& m, const Sorting& s) {
 }
 
 SurfaceTopology::SurfaceTopology(const SurfaceMesh& surface, std::size_t num_vertices)
-    : edges(surface.triangles, num_vertices),
-      triangles(surface.triangles, surface.vertices.size()) {
+    : edges(surface.triangles, num_vertices) {
   const std::size_t nf = surface.triangles.size();
   edge_faces.assign(edges.slots(), {-1, -1});
   triangle_edge_slot.resize(3 * nf);

@@ -186,14 +186,13 @@ struct PatchAreaShares {
 PatchAreaShares patch_area_shares(const SurfaceMesh& surface, const Sorting& sorting);
 
 // What the sorting reads off the surface alone: its edges (one slot each),
-// each triangle side's slot, each slot's two triangles, the triangles by
-// vertex set and their areas. Built once where one surface is sorted with
+// each triangle side's slot, each slot's two triangles and the triangles'
+// areas. Built once where one surface is sorted with
 // many tet meshes (the passes of the tet flips); `num_vertices` is the tet
 // mesh's (vertices past the surface's have no edge).
 struct SurfaceTopology {
   SurfaceTopology(const SurfaceMesh& surface, std::size_t num_vertices);
   SurfaceEdgeIndex edges;
-  TriangleIndex triangles;
   std::vector<int> triangle_edge_slot;           // per triangle side (3 f + k)
   std::vector<std::array<int, 2>> edge_faces;    // per edge slot: its triangles
   std::vector<double> triangle_area;             // per triangle
