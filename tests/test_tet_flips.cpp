@@ -69,6 +69,12 @@ TEST(TetFlips, SortingsWithTheSurfaceTopologyBuiltOnceAreTheSame) {
   EXPECT_NE(after.labels, before.labels);
   expect_same_sorting(after, sort_tets(c.tets, c.mapped));
   expect_same_sorting(after, c.sorting);
+  // A tet's six slots at once are the slots found edge by edge.
+  for (const Tet& tet : c.tets.tets) {
+    const std::array<int, 6> slots = topology.edges.tet_slots(tet);
+    for (int e = 0; e < 6; ++e)
+      ASSERT_EQ(slots[e], topology.edges.find(tet[kTetEdges[e][0]], tet[kTetEdges[e][1]]));
+  }
   // Each triangle side's slot is the slot of that edge, and the slot's
   // triangles are the two on it.
   for (std::size_t f = 0; f < c.mapped.triangles.size(); ++f)
