@@ -185,10 +185,12 @@ PolishInfo polish_structural(PolishState& state, const AffineMap& phi, const Rep
         info.overlapped_step_seconds["distance"] += distance_seconds;
         return d;
       };
-      next.sorting = sort_tets(next.tets, mapped, sorting_options);
+      const SurfaceTopology topology(mapped, next.tets.vertices.size());
+      next.sorting = sort_tets(next.tets, mapped, topology, sorting_options);
       const auto t3 = Clock::now();
       if (repair.tet_flips)
-        flip_small_prisms(next.tets, mapped, next.sorting, sorting_options, repair.flips, &memo);
+        flip_small_prisms(next.tets, mapped, topology, next.sorting, sorting_options, repair.flips,
+                          &memo);
       const auto t4 = Clock::now();
       info.step_seconds["peel"] += seconds(t1, t2);
       info.step_seconds["sort"] += seconds(t2, t3);

@@ -476,8 +476,15 @@ class Flipper {
 TetFlipInfo flip_small_prisms(TetMesh& tets, const SurfaceMesh& surface, Sorting& sorting,
                               const SortingOptions& sorting_options, const TetFlipOptions& options,
                               FlipMemo* memo) {
+  return flip_small_prisms(tets, surface, SurfaceTopology(surface, tets.vertices.size()), sorting,
+                           sorting_options, options, memo);
+}
+
+TetFlipInfo flip_small_prisms(TetMesh& tets, const SurfaceMesh& surface,
+                              const SurfaceTopology& topology, Sorting& sorting,
+                              const SortingOptions& sorting_options, const TetFlipOptions& options,
+                              FlipMemo* memo) {
   TetFlipInfo info;
-  const SurfaceTopology topology(surface, tets.vertices.size());
   DegeneracyScore left = degeneracy_score(sorting);
   for (int pass = 0; pass < options.max_passes && left.repairable > 0; ++pass) {
     std::vector<int> seeds;

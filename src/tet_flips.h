@@ -61,4 +61,11 @@ TetFlipInfo flip_small_prisms(TetMesh& tets, const SurfaceMesh& surface, Sorting
                               const SortingOptions& sorting_options,
                               const TetFlipOptions& options = {}, FlipMemo* memo = nullptr);
 
+// The same with the surface's topology built before (for `surface` and a tet
+// mesh of as many vertices as `tets`), as the caller's own sorting used it.
+TetFlipInfo flip_small_prisms(TetMesh& tets, const SurfaceMesh& surface,
+                              const SurfaceTopology& topology, Sorting& sorting,
+                              const SortingOptions& sorting_options,
+                              const TetFlipOptions& options = {}, FlipMemo* memo = nullptr);
+
 }  // namespace hexsort
