@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cstddef>
+#include <limits>
 #include <utility>
 #include <vector>
 
@@ -140,6 +141,24 @@ bool first_self_intersection(const SurfaceMesh& mesh, const std::vector<int>* am
     std::vector<TriBox> some;
     for (const TriBox& box : boxes)
       if (wanted[box.index]) some.push_back(box);
+    // Only boxes that meet the box around `some` can meet one of them: an
+    // edit's few triangles are then tested against their neighbourhood, not
+    // against the whole surface (the pairs, and so the answer, are the same).
+    TriBox around{};
+    for (int d = 0; d < 3; ++d) {
+      around.lo[d] = std::numeric_limits<double>::infinity();
+      around.hi[d] = -std::numeric_limits<double>::infinity();
+    }
+    for (const TriBox& box : some)
+      for (int d = 0; d < 3; ++d) {
+        around.lo[d] = std::min(around.lo[d], box.lo[d]);
+        around.hi[d] = std::max(around.hi[d], box.hi[d]);
+      }
+    std::erase_if(boxes, [&](const TriBox& box) {
+      for (int d = 0; d < 3; ++d)
+        if (box.hi[d] < around.lo[d] || box.lo[d] > around.hi[d]) return true;
+      return false;
+    });
     CGAL::box_intersection_d(some.begin(), some.end(), boxes.begin(), boxes.end(), callback,
                              CGAL::Box_intersection_d::Box_traits_d<TriBox>(), 10,
                              CGAL::Box_intersection_d::CLOSED);
