@@ -40,8 +40,15 @@ inline int edge_key_second(std::uint64_t k) { return static_cast<int>(k & 0xffff
 // An unordered triangle as its sorted vertices.
 using FaceKey = std::array<int, 3>;
 inline FaceKey face_key(Tri f) {
-  std::sort(f.begin(), f.end());
+  // Three compare-and-swaps: std::sort's general path costs more on three ints.
+  if (f[1] < f[0]) std::swap(f[0], f[1]);
+  if (f[2] < f[1]) std::swap(f[1], f[2]);
+  if (f[1] < f[0]) std::swap(f[0], f[1]);
   return f;
+}
+// a == b, spelled out: std::array's == calls memcmp out of line.
+inline bool same_key(const FaceKey& a, const FaceKey& b) {
+  return a[0] == b[0] && a[1] == b[1] && a[2] == b[2];
 }
 struct FaceKeyHash {
   std::size_t operator()(const FaceKey& f) const {
@@ -139,7 +146,7 @@ struct TriangleIndex {
   int find(const FaceKey& key) const {
     if (key[0] < 0 || static_cast<std::size_t>(key[2]) + 1 >= start.size()) return -1;
     for (int i = start[key[0]]; i < start[key[0] + 1]; ++i)
-      if (keys[i] == key) return id[i];
+      if (same_key(keys[i], key)) return id[i];
     return -1;
   }
   bool contains(const FaceKey& key) const { return find(key) >= 0; }

@@ -40,7 +40,7 @@ bool link_cavity(TetMesh& m, std::size_t first_new, std::vector<Wall> walls) {
     int tet, face;
   };
   const auto before = [](const auto& a, const auto& b) {
-    return a.key != b.key ? a.key < b.key : a.tet != b.tet ? a.tet < b.tet : a.face < b.face;
+    return !same_key(a.key, b.key) ? a.key < b.key : a.tet != b.tet ? a.tet < b.tet : a.face < b.face;
   };
   std::vector<Slot> slots;
   slots.reserve((m.tets.size() - first_new) * 4);
@@ -53,13 +53,13 @@ bool link_cavity(TetMesh& m, std::size_t first_new, std::vector<Wall> walls) {
   const auto wall_of = [&](const FaceKey& key) {
     auto it = std::lower_bound(walls.begin(), walls.end(), key,
                                [](const Wall& w, const FaceKey& k) { return w.key < k; });
-    if (it == walls.end() || it->key != key) return -1;
-    if (it + 1 != walls.end() && (it + 1)->key == key) return -2;  // a wall twice
+    if (it == walls.end() || !same_key(it->key, key)) return -1;
+    if (it + 1 != walls.end() && same_key((it + 1)->key, key)) return -2;  // a wall twice
     return static_cast<int>(it - walls.begin());
   };
   for (std::size_t k = 0; k < slots.size();) {
     std::size_t j = k + 1;
-    while (j < slots.size() && slots[j].key == slots[k].key) ++j;
+    while (j < slots.size() && same_key(slots[j].key, slots[k].key)) ++j;
     const int w = wall_of(slots[k].key);
     if (j - k > 2 || w == -2) return false;  // a third tet on this face
     if (j - k == 2) {

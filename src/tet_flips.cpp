@@ -378,18 +378,18 @@ class Flipper {
       for (int k = 0; k < 4; ++k) {
         const FaceKey key = face_key(tet_face(m_.tets[id], k));
         auto it =
-            std::find_if(outer.begin(), outer.end(), [&](const Outer& f) { return f.key == key; });
+            std::find_if(outer.begin(), outer.end(), [&](const Outer& f) { return same_key(f.key, key); });
         if (it != outer.end()) {
           const int nb = it->outside;
           m_.neighbours[id][k] = nb;
           if (nb >= 0)
             for (int kk = 0; kk < 4; ++kk)
-              if (m_.neighbours[nb][kk] == it->inside && face_key(tet_face(m_.tets[nb], kk)) == key)
+              if (m_.neighbours[nb][kk] == it->inside && same_key(face_key(tet_face(m_.tets[nb], kk)), key))
                 m_.neighbours[nb][kk] = id;
           continue;
         }
         auto jt =
-            std::find_if(inner.begin(), inner.end(), [&](const Inner& f) { return f.key == key; });
+            std::find_if(inner.begin(), inner.end(), [&](const Inner& f) { return same_key(f.key, key); });
         if (jt == inner.end()) {
           inner.push_back({key, id, k});
         } else {
