@@ -3,41 +3,12 @@
 // the bottom of one sheet run together over a rounded rim.
 #pragma once
 
-#include <span>
 #include <utility>
 #include <vector>
 
+#include "geometry.h"
+
 namespace hexsort {
-
-// Lists per node in one flat array (CSR), a graph's neighbour lists say: node
-// i's are items[start[i], start[i + 1]), without an allocation per node. Built
-// a node at a time, in node order (push_back to `items`, then end_node), or
-// all at once by lists_of.
-struct FlatGraph {
-  std::vector<int> start{0}, items;
-
-  std::size_t size() const { return start.size() - 1; }
-  std::span<const int> operator[](std::size_t i) const {
-    return {items.data() + start[i], items.data() + start[i + 1]};
-  }
-  // Closes the current node; the next push_back goes to the node after it.
-  void end_node() { start.push_back(static_cast<int>(items.size())); }
-
-  // Item i (of `num_items`) listed, in item order, under each of the
-  // `num_nodes` nodes that `each(i, add)` adds.
-  template <class Each>
-  static FlatGraph lists_of(std::size_t num_nodes, std::size_t num_items, Each&& each) {
-    FlatGraph g;
-    g.start.assign(num_nodes + 1, 0);
-    for (std::size_t i = 0; i < num_items; ++i) each(i, [&](int v) { ++g.start[v + 1]; });
-    for (std::size_t v = 0; v < num_nodes; ++v) g.start[v + 1] += g.start[v];
-    g.items.resize(g.start[num_nodes]);
-    std::vector<int> fill(g.start.begin(), g.start.end() - 1);
-    for (std::size_t i = 0; i < num_items; ++i)
-      each(i, [&](int v) { g.items[fill[v]++] = static_cast<int>(i); });
-    return g;
-  }
-};
 
 struct TwoSidedSplitOptions {
   double neighbour_weight = 0.5;  // cost of two neighbours on different sides

@@ -160,7 +160,9 @@ class Sorter {
         surface_edges_(topology.edges),
         edge_faces_(topology.edge_faces),
         triangle_edge_slot_(topology.triangle_edge_slot),
-        triangle_area_(topology.triangle_area) {}
+        triangle_area_(topology.triangle_area),
+        triangle_normal_(topology.triangle_normal),
+        vertex_triangles_(topology.vertex_triangles) {}
 
   Sorting run() {
     label_tets();
@@ -763,9 +765,9 @@ class Sorter {
   // triangles.
   struct Facing {
     std::vector<int> apex;
-    std::vector<Vec3> normal;
-    std::vector<double> area;
-    FlatGraph vertex_triangles;
+    const std::vector<Vec3>& normal;       // the topology's
+    const std::vector<double>& area;       // the topology's
+    const FlatGraph& vertex_triangles;     // the topology's
     FlatGraph apex_of;  // per vertex: the triangles whose 33-tet's apex it is
     // How squarely triangle f faces u across its 33-tet (u around f's apex):
     // the opposition of their normals, shared over the apex's fan.
@@ -777,8 +779,7 @@ class Sorter {
 
   Facing facing_data() const {
     const std::size_t nf = surface_.triangles.size();
-    Facing out;
-    out.apex.assign(nf, -1);
+    Facing out{std::vector<int>(nf, -1), triangle_normal_, triangle_area_, vertex_triangles_, {}};
     const int nv = static_cast<int>(surface_.vertices.size());
     for (std::size_t t = 0; t < mesh_.tets.size(); ++t) {
       if (out_.labels[t] != kLabel33) continue;
@@ -788,18 +789,7 @@ class Sorter {
           if (f >= 0 && mesh_.tets[t][i] < nv) out.apex[f] = mesh_.tets[t][i];
         }
     }
-    out.normal.resize(nf);
-    out.area.resize(nf);
-    for (std::size_t f = 0; f < nf; ++f) {
-      const Vec3 n = doubled_area_vector(surface_, f);
-      const double len = std::sqrt(dot(n, n));
-      out.normal[f] = len > 0 ? scale(n, 1.0 / len) : n;
-      out.area[f] = 0.5 * len;
-    }
     const std::size_t nv_surface = surface_.vertices.size();
-    out.vertex_triangles = FlatGraph::lists_of(nv_surface, nf, [&](std::size_t f, auto&& add) {
-      for (int v : surface_.triangles[f]) add(v);
-    });
     out.apex_of = FlatGraph::lists_of(nv_surface, nf, [&](std::size_t f, auto&& add) {
       if (out.apex[f] >= 0) add(out.apex[f]);
     });
@@ -1258,6 +1248,8 @@ class Sorter {
   const std::vector<std::array<int, 2>>& edge_faces_;  // per surface edge slot: its triangles
   const std::vector<int>& triangle_edge_slot_;  // per triangle side (3 f + k): its edge slot
   const std::vector<double>& triangle_area_;    // per surface triangle: its area
+  const std::vector<Vec3>& triangle_normal_;    // per surface triangle: its unit normal
+  const FlatGraph& vertex_triangles_;           // per surface vertex: its triangles
   std::vector<int> face_triangle_;            // per tet face (4 t + i): its surface triangle or -1
   std::vector<int> edge_slot_;                // per tet edge (6 t + e): see edge_slot
   std::vector<std::uint8_t> exposed_edges_;   // per tet: bit e set when edge_slot(t, e) >= 0
@@ -1295,6 +1287,7 @@ SurfaceTopology::SurfaceTopology(const SurfaceMesh& surface, std::size_t num_ver
   edge_faces.assign(edges.slots(), {-1, -1});
   triangle_edge_slot.resize(3 * nf);
   triangle_area.resize(nf);
+  triangle_normal.resize(nf);
   for (std::size_t f = 0; f < nf; ++f) {
     const Tri& t = surface.triangles[f];
     for (int k = 0; k < 3; ++k) {
@@ -1304,8 +1297,13 @@ SurfaceTopology::SurfaceTopology(const SurfaceMesh& surface, std::size_t num_ver
       faces[faces[0] < 0 ? 0 : 1] = static_cast<int>(f);
     }
     const Vec3 n = doubled_area_vector(surface, f);
-    triangle_area[f] = 0.5 * std::sqrt(dot(n, n));
+    const double len = std::sqrt(dot(n, n));
+    triangle_area[f] = 0.5 * len;
+    triangle_normal[f] = len > 0 ? scale(n, 1.0 / len) : n;
   }
+  vertex_triangles = FlatGraph::lists_of(surface.vertices.size(), nf, [&](std::size_t f, auto&& add) {
+    for (int v : surface.triangles[f]) add(v);
+  });
 }
 
 Sorting sort_tets(const TetMesh& tets, const SurfaceMesh& surface, const SortingOptions& options) {

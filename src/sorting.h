@@ -186,8 +186,8 @@ struct PatchAreaShares {
 PatchAreaShares patch_area_shares(const SurfaceMesh& surface, const Sorting& sorting);
 
 // What the sorting reads off the surface alone: its edges (one slot each),
-// each triangle side's slot, each slot's two triangles and the triangles'
-// areas. Built once where one surface is sorted with
+// each triangle side's slot, each slot's two triangles, the triangles' areas
+// and unit normals, and each vertex's triangles. Built once where one surface is sorted with
 // many tet meshes (the passes of the tet flips); `num_vertices` is the tet
 // mesh's (vertices past the surface's have no edge).
 struct SurfaceTopology {
@@ -196,6 +196,8 @@ struct SurfaceTopology {
   std::vector<int> triangle_edge_slot;           // per triangle side (3 f + k)
   std::vector<std::array<int, 2>> edge_faces;    // per edge slot: its triangles
   std::vector<double> triangle_area;             // per triangle
+  std::vector<Vec3> triangle_normal;             // per triangle, unit (zero if degenerate)
+  FlatGraph vertex_triangles;                    // per vertex, in triangle order
 };
 
 // Sorts the tets of `tets`, a constrained Delaunay tetrahedralization of

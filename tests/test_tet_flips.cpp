@@ -85,7 +85,15 @@ TEST(TetFlips, SortingsWithTheSurfaceTopologyBuiltOnceAreTheSame) {
       const auto& faces = topology.edge_faces[e];
       EXPECT_TRUE(faces[0] == static_cast<int>(f) || faces[1] == static_cast<int>(f));
       EXPECT_GE(faces[1], 0);
+      // Each vertex lists its triangles, and the normals are unit.
+      const auto around = topology.vertex_triangles[t[k]];
+      EXPECT_NE(std::find(around.begin(), around.end(), static_cast<int>(f)), around.end());
+      EXPECT_NEAR(dot(topology.triangle_normal[f], topology.triangle_normal[f]), 1.0, 1e-12);
     }
+  std::size_t listed = 0;
+  for (std::size_t v = 0; v < topology.vertex_triangles.size(); ++v)
+    listed += topology.vertex_triangles[v].size();
+  EXPECT_EQ(listed, 3 * c.mapped.triangles.size());
 }
 
 TEST(TetFlips, SmallPrismsAreTakenApartAndTheMeshStaysValid) {
