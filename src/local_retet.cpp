@@ -40,7 +40,9 @@ bool link_cavity(TetMesh& m, std::size_t first_new, std::vector<Wall> walls) {
     int tet, face;
   };
   const auto before = [](const auto& a, const auto& b) {
-    return !same_key(a.key, b.key) ? a.key < b.key : a.tet != b.tet ? a.tet < b.tet : a.face < b.face;
+    return !same_key(a.key, b.key) ? a.key < b.key
+           : a.tet != b.tet        ? a.tet < b.tet
+                                   : a.face < b.face;
   };
   std::vector<Slot> slots;
   slots.reserve((m.tets.size() - first_new) * 4);

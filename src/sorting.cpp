@@ -543,8 +543,7 @@ class Sorter {
     const std::size_t nf = surface_.triangles.size();
     UnionFind uf(nf);
     for (std::size_t e = 0; e < edge_faces_.size(); ++e)
-      if (edge_faces_[e][1] >= 0 && !on_rail_[e])
-        uf.unite(edge_faces_[e][0], edge_faces_[e][1]);
+      if (edge_faces_[e][1] >= 0 && !on_rail_[e]) uf.unite(edge_faces_[e][0], edge_faces_[e][1]);
     out_.triangle_patch.assign(nf, -1);
     std::vector<int> root_patch(nf, -1);
     for (std::size_t f = 0; f < nf; ++f) {
@@ -765,9 +764,9 @@ class Sorter {
   // triangles.
   struct Facing {
     std::vector<int> apex;
-    const std::vector<Vec3>& normal;       // the topology's
-    const std::vector<double>& area;       // the topology's
-    const FlatGraph& vertex_triangles;     // the topology's
+    const std::vector<Vec3>& normal;    // the topology's
+    const std::vector<double>& area;    // the topology's
+    const FlatGraph& vertex_triangles;  // the topology's
     FlatGraph apex_of;  // per vertex: the triangles whose 33-tet's apex it is
     // How squarely triangle f faces u across its 33-tet (u around f's apex):
     // the opposition of their normals, shared over the apex's fan.
@@ -1246,10 +1245,10 @@ class Sorter {
   // The surface's topology (SurfaceTopology), read only.
   const SurfaceEdgeIndex& surface_edges_;
   const std::vector<std::array<int, 2>>& edge_faces_;  // per surface edge slot: its triangles
-  const std::vector<int>& triangle_edge_slot_;  // per triangle side (3 f + k): its edge slot
-  const std::vector<double>& triangle_area_;    // per surface triangle: its area
-  const std::vector<Vec3>& triangle_normal_;    // per surface triangle: its unit normal
-  const FlatGraph& vertex_triangles_;           // per surface vertex: its triangles
+  const std::vector<int>& triangle_edge_slot_;         // per triangle side (3 f + k): its edge slot
+  const std::vector<double>& triangle_area_;           // per surface triangle: its area
+  const std::vector<Vec3>& triangle_normal_;           // per surface triangle: its unit normal
+  const FlatGraph& vertex_triangles_;                  // per surface vertex: its triangles
   std::vector<int> face_triangle_;            // per tet face (4 t + i): its surface triangle or -1
   std::vector<int> edge_slot_;                // per tet edge (6 t + e): see edge_slot
   std::vector<std::uint8_t> exposed_edges_;   // per tet: bit e set when edge_slot(t, e) >= 0
@@ -1301,17 +1300,18 @@ SurfaceTopology::SurfaceTopology(const SurfaceMesh& surface, std::size_t num_ver
     triangle_area[f] = 0.5 * len;
     triangle_normal[f] = len > 0 ? scale(n, 1.0 / len) : n;
   }
-  vertex_triangles = FlatGraph::lists_of(surface.vertices.size(), nf, [&](std::size_t f, auto&& add) {
-    for (int v : surface.triangles[f]) add(v);
-  });
+  vertex_triangles =
+      FlatGraph::lists_of(surface.vertices.size(), nf, [&](std::size_t f, auto&& add) {
+        for (int v : surface.triangles[f]) add(v);
+      });
 }
 
 Sorting sort_tets(const TetMesh& tets, const SurfaceMesh& surface, const SortingOptions& options) {
   return sort_tets(tets, surface, SurfaceTopology(surface, tets.vertices.size()), options);
 }
 
-Sorting sort_tets(const TetMesh& tets, const SurfaceMesh& surface,
-                  const SurfaceTopology& topology, const SortingOptions& options) {
+Sorting sort_tets(const TetMesh& tets, const SurfaceMesh& surface, const SurfaceTopology& topology,
+                  const SortingOptions& options) {
   return Sorter(tets, surface, topology, options).run();
 }
 

@@ -193,11 +193,11 @@ PatchAreaShares patch_area_shares(const SurfaceMesh& surface, const Sorting& sor
 struct SurfaceTopology {
   SurfaceTopology(const SurfaceMesh& surface, std::size_t num_vertices);
   SurfaceEdgeIndex edges;
-  std::vector<int> triangle_edge_slot;           // per triangle side (3 f + k)
-  std::vector<std::array<int, 2>> edge_faces;    // per edge slot: its triangles
-  std::vector<double> triangle_area;             // per triangle
-  std::vector<Vec3> triangle_normal;             // per triangle, unit (zero if degenerate)
-  FlatGraph vertex_triangles;                    // per vertex, in triangle order
+  std::vector<int> triangle_edge_slot;         // per triangle side (3 f + k)
+  std::vector<std::array<int, 2>> edge_faces;  // per edge slot: its triangles
+  std::vector<double> triangle_area;           // per triangle
+  std::vector<Vec3> triangle_normal;           // per triangle, unit (zero if degenerate)
+  FlatGraph vertex_triangles;                  // per vertex, in triangle order
 };
 
 // Sorts the tets of `tets`, a constrained Delaunay tetrahedralization of
@@ -208,7 +208,7 @@ Sorting sort_tets(const TetMesh& tets, const SurfaceMesh& surface,
 
 // The same with the surface's topology built before, for `surface` and a tet
 // mesh of as many vertices as `tets`: the same sorting.
-Sorting sort_tets(const TetMesh& tets, const SurfaceMesh& surface,
-                  const SurfaceTopology& topology, const SortingOptions& options = {});
+Sorting sort_tets(const TetMesh& tets, const SurfaceMesh& surface, const SurfaceTopology& topology,
+                  const SortingOptions& options = {});
 
 }  // namespace hexsort

@@ -377,19 +377,20 @@ class Flipper {
     for (int id : u.ids)
       for (int k = 0; k < 4; ++k) {
         const FaceKey key = face_key(tet_face(m_.tets[id], k));
-        auto it =
-            std::find_if(outer.begin(), outer.end(), [&](const Outer& f) { return same_key(f.key, key); });
+        auto it = std::find_if(outer.begin(), outer.end(),
+                               [&](const Outer& f) { return same_key(f.key, key); });
         if (it != outer.end()) {
           const int nb = it->outside;
           m_.neighbours[id][k] = nb;
           if (nb >= 0)
             for (int kk = 0; kk < 4; ++kk)
-              if (m_.neighbours[nb][kk] == it->inside && same_key(face_key(tet_face(m_.tets[nb], kk)), key))
+              if (m_.neighbours[nb][kk] == it->inside &&
+                  same_key(face_key(tet_face(m_.tets[nb], kk)), key))
                 m_.neighbours[nb][kk] = id;
           continue;
         }
-        auto jt =
-            std::find_if(inner.begin(), inner.end(), [&](const Inner& f) { return same_key(f.key, key); });
+        auto jt = std::find_if(inner.begin(), inner.end(),
+                               [&](const Inner& f) { return same_key(f.key, key); });
         if (jt == inner.end()) {
           inner.push_back({key, id, k});
         } else {
@@ -463,8 +464,8 @@ class Flipper {
   const TetFlipOptions& options_;
   int tried_ = 0;           // flips tried from the current seed
   const PassStart& start_;
-  const SurfaceEdgeIndex& edges_;  // surface edges by their lower vertex
-  std::vector<int> rail_count_;    // per surface edge: 54/34-tets on it
+  const SurfaceEdgeIndex& edges_;               // surface edges by their lower vertex
+  std::vector<int> rail_count_;                 // per surface edge: 54/34-tets on it
   std::vector<int> touched_initial_;            // its count when the search first touched it
   std::vector<int> touched_;                    // the edges touched since the search began
   std::vector<char> alive_;

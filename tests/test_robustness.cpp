@@ -1051,7 +1051,7 @@ TEST(Allocator, FreedLargeBlocksAreReusedWithoutFaults) {
     std::free(block);
     return thread_minor_faults() - before;
   };
-  EXPECT_GT(fill(), pages / 2);  // the first time, its pages are new
+  EXPECT_GT(fill(), pages / 2);   // the first time, its pages are new
   EXPECT_LT(fill(), pages / 20);  // then they are the same pages
 #endif
 }

@@ -49,9 +49,11 @@ void expect_same_sorting(const Sorting& a, const Sorting& b) {
   EXPECT_EQ(a.tet_block, b.tet_block);
   EXPECT_EQ(a.degeneracies, b.degeneracies);
   ASSERT_EQ(a.rails.size(), b.rails.size());
-  for (std::size_t r = 0; r < a.rails.size(); ++r) EXPECT_EQ(a.rails[r].vertices, b.rails[r].vertices);
+  for (std::size_t r = 0; r < a.rails.size(); ++r)
+    EXPECT_EQ(a.rails[r].vertices, b.rails[r].vertices);
   ASSERT_EQ(a.patches.size(), b.patches.size());
-  for (std::size_t p = 0; p < a.patches.size(); ++p) EXPECT_EQ(a.patches[p].kind, b.patches[p].kind);
+  for (std::size_t p = 0; p < a.patches.size(); ++p)
+    EXPECT_EQ(a.patches[p].kind, b.patches[p].kind);
   EXPECT_EQ(a.extrusion_pairs.size(), b.extrusion_pairs.size());
 }
 
