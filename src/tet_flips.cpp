@@ -40,10 +40,8 @@ struct PassStart {
     for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
       const int label = sorting.labels[t];
       if (label != kLabel54 && label != kLabel34) continue;
-      for (const auto& e : kTetEdges) {
-        const int edge = topology.edges.find(mesh.tets[t][e[0]], mesh.tets[t][e[1]]);
+      for (int edge : topology.edges.tet_slots(mesh.tets[t]))
         if (edge >= 0) ++rail_count[edge];
-      }
     }
   }
   const SurfaceTopology& topology;
@@ -427,9 +425,7 @@ class Flipper {
   // tet t's, noting the count each edge had when the search first touched it.
   void count_rails(int t, int sign) {
     if (!prism_label(t)) return;
-    const Tet& q = m_.tets[t];
-    for (const auto& e : kTetEdges) {
-      const int edge = surface_edge(q[e[0]], q[e[1]]);
+    for (int edge : edges_.tet_slots(m_.tets[t])) {
       if (edge < 0) continue;
       if (touched_initial_[edge] < 0) {
         touched_initial_[edge] = rail_count_[edge];
