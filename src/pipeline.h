@@ -74,7 +74,8 @@ Result<Analysis> analyze_surface(SurfaceMesh surface, const PipelineOptions& opt
 // 256 MB stay in the process for the next allocation instead of going back to
 // the system. The repair allocates and frees the same large arrays hundreds of
 // times, mostly in the distance thread, and each fresh page costs a fault
-// (about 14 µs on a VM). Peak memory does not grow: the blocks are reused.
+// (about 14 µs on a VM). Peak memory grows only a little, since the blocks are
+// reused (rocker: 128–132 MB before, 129–136 MB with it).
 // False when the allocator refuses the settings (sanitizers replace it).
 bool tune_allocator();
 
