@@ -4,6 +4,7 @@
 #include <bit>
 #include <cmath>
 #include <cstdio>
+#include <future>
 #include <numeric>
 #include <set>
 #include <unordered_map>
@@ -143,6 +144,51 @@ std::vector<double> patch_areas(const SurfaceMesh& m, const Sorting& s) {
   return area;
 }
 
+// Counts of 64-bit keys, for many updates to few distinct keys: open
+// addressing, grown at half load. ~0 is never a key.
+class KeyCounter {
+ public:
+  void add(std::uint64_t key) {
+    if (2 * (used_ + 1) > keys_.size()) grow();
+    std::size_t i = slot_of(key);
+    if (keys_[i] == kEmpty) keys_[i] = key, ++used_;
+    ++counts_[i];
+  }
+  // (key, count), by key.
+  std::vector<std::pair<std::uint64_t, int>> sorted() const {
+    std::vector<std::pair<std::uint64_t, int>> out;
+    out.reserve(used_);
+    for (std::size_t i = 0; i < keys_.size(); ++i)
+      if (keys_[i] != kEmpty) out.push_back({keys_[i], counts_[i]});
+    std::sort(out.begin(), out.end());
+    return out;
+  }
+
+ private:
+  static constexpr std::uint64_t kEmpty = ~std::uint64_t{0};
+  std::size_t slot_of(std::uint64_t key) const {
+    const std::size_t mask = keys_.size() - 1;
+    std::size_t i = static_cast<std::size_t>(mix_bits(key)) & mask;
+    while (keys_[i] != kEmpty && keys_[i] != key) i = (i + 1) & mask;
+    return i;
+  }
+  void grow() {
+    std::vector<std::uint64_t> keys = std::move(keys_);
+    std::vector<int> counts = std::move(counts_);
+    keys_.assign(std::max<std::size_t>(64, 2 * keys.size()), kEmpty);
+    counts_.assign(keys_.size(), 0);
+    for (std::size_t i = 0; i < keys.size(); ++i)
+      if (keys[i] != kEmpty) {
+        const std::size_t j = slot_of(keys[i]);
+        keys_[j] = keys[i];
+        counts_[j] = counts[i];
+      }
+  }
+  std::vector<std::uint64_t> keys_;
+  std::vector<int> counts_;
+  std::size_t used_ = 0;
+};
+
 int local_index(const Tet& t, int v) {
   for (int i = 0; i < 4; ++i)
     if (t[i] == v) return i;
@@ -160,6 +206,7 @@ class Sorter {
         surface_edges_(topology.edges),
         edge_faces_(topology.edge_faces),
         triangle_edge_slot_(topology.triangle_edge_slot),
+        triangle_across_(topology.triangle_across),
         triangle_area_(topology.triangle_area),
         triangle_normal_(topology.triangle_normal),
         vertex_triangles_(topology.vertex_triangles) {}
@@ -188,17 +235,39 @@ class Sorter {
   // The surface edge slot of edge kTetEdges[e] of tet t, or -1 (an internal edge).
   int edge_slot(std::size_t t, int e) const { return edge_slot_[6 * t + e]; }
 
-  // Step 4.2.3: labels from internal edge and face counts.
+  // Step 4.2.3: labels from internal edge and face counts. Each tet's are its
+  // own, so the upper half of the tets is labelled on a second thread: the
+  // sorting runs some seventy times in a repair, and this is its largest step.
   void label_tets() {
     const std::size_t nt = mesh_.tets.size();
-    // Per face (opposite vertex i): one of its edges (kTetEdges) and its third vertex.
-    static constexpr int kFaceEdge[4] = {3, 1, 0, 0}, kFaceThird[4] = {3, 3, 3, 2};
     face_triangle_.assign(4 * nt, -1);
     out_.labels.resize(nt);
     edge_slot_.resize(6 * nt);
     exposed_edges_.resize(nt);
-    std::array<int, kLabel144 + 1> counts{};  // labels are at most 144
-    for (std::size_t t = 0; t < nt; ++t) {
+    LabelCounts counts;
+    if (nt < kParallelLabelTets) {
+      counts = label_range(0, nt);
+    } else {
+      std::future<LabelCounts> upper =
+          std::async(std::launch::async, [this, nt] { return label_range(nt / 2, nt); });
+      counts = label_range(0, nt / 2);
+      const LabelCounts other = upper.get();
+      for (std::size_t label = 0; label < counts.size(); ++label) counts[label] += other[label];
+    }
+    for (int label = 0; label <= kLabel144; ++label)
+      if (counts[label] > 0) out_.histogram[label] = counts[label];
+  }
+
+  // Tets below this many are labelled on one thread (a thread costs more).
+  static constexpr std::size_t kParallelLabelTets = 20000;
+  using LabelCounts = std::array<int, kLabel144 + 1>;  // labels are at most 144
+
+  // Labels tets [begin, end): their edge slots, surface faces and label.
+  LabelCounts label_range(std::size_t begin, std::size_t end) {
+    // Per face (opposite vertex i): one of its edges (kTetEdges) and its third vertex.
+    static constexpr int kFaceEdge[4] = {3, 1, 0, 0}, kFaceThird[4] = {3, 3, 3, 2};
+    LabelCounts counts{};
+    for (std::size_t t = begin; t < end; ++t) {
       const Tet& tet = mesh_.tets[t];
       unsigned mask = 0;
       const std::array<int, 6> slots = surface_edges_.tet_slots(tet);
@@ -226,8 +295,7 @@ class Sorter {
       out_.labels[t] = label;
       ++counts[label];
     }
-    for (int label = 0; label <= kLabel144; ++label)
-      if (counts[label] > 0) out_.histogram[label] = counts[label];
+    return counts;
   }
 
   bool in_prism_label(int t) const {
@@ -555,6 +623,7 @@ class Sorter {
       out_.triangle_patch[f] = root_patch[root];
       out_.patches[root_patch[root]].triangles.push_back(static_cast<int>(f));
     }
+    vertex_patch_ = vertex_patches(surface_, out_);
     collect_patch_rails();
   }
 
@@ -643,9 +712,8 @@ class Sorter {
   // (patch, patch) → the 33/44-tets joining them: a 33-tet's face on one and
   // its apex inside the other, or a 44-tet's two exposed edges one in each.
   std::map<std::pair<int, int>, int> count_joins() const {
-    // Vertices inside one patch only (not on a rail).
-    const std::vector<int> vertex_patch = vertex_patches(surface_, out_);
-    std::vector<std::uint64_t> keys;  // (lower patch, higher patch) per joining tet
+    // Vertices inside one patch only (not on a rail): vertex_patch_.
+    KeyCounter counter;  // (lower patch, higher patch) per joining tet
     for (std::size_t t = 0; t < mesh_.tets.size(); ++t) {
       const Tet& tet = mesh_.tets[t];
       int a = -1, b = -1;
@@ -655,7 +723,7 @@ class Sorter {
             const int f = face_triangle(t, i);
             if (f < 0) break;
             a = out_.triangle_patch[f];
-            b = tet[i] < static_cast<int>(vertex_patch.size()) ? vertex_patch[tet[i]] : -1;
+            b = tet[i] < static_cast<int>(vertex_patch_.size()) ? vertex_patch_[tet[i]] : -1;
           }
       } else if (out_.labels[t] == kLabel44) {
         int found = 0;
@@ -663,21 +731,15 @@ class Sorter {
           if (edge_slot(t, e) >= 0) (found++ == 0 ? a : b) = slot_patch(edge_slot(t, e));
       }
       if (a >= 0 && b >= 0 && a != b)
-        keys.push_back((static_cast<std::uint64_t>(std::min(a, b)) << 32) |
-                       static_cast<std::uint32_t>(std::max(a, b)));
+        counter.add((static_cast<std::uint64_t>(std::min(a, b)) << 32) |
+                    static_cast<std::uint32_t>(std::max(a, b)));
     }
-    // Counted by sorting the keys: far cheaper than a map update per tet.
-    std::sort(keys.begin(), keys.end());
     std::map<std::pair<int, int>, int> joins;
-    for (std::size_t i = 0; i < keys.size();) {
-      std::size_t j = i;
-      while (j < keys.size() && keys[j] == keys[i]) ++j;
+    for (const auto& [key, count] : counter.sorted())
       joins.emplace_hint(joins.end(),
-                         std::pair<int, int>{static_cast<int>(keys[i] >> 32),
-                                             static_cast<int>(keys[i] & 0xffffffffu)},
-                         static_cast<int>(j - i));
-      i = j;
-    }
+                         std::pair<int, int>{static_cast<int>(key >> 32),
+                                             static_cast<int>(key & 0xffffffffu)},
+                         count);
     return joins;
   }
 
@@ -799,10 +861,8 @@ class Sorter {
   template <class Visit>
   void for_patch_neighbours(int f, int patch, Visit&& visit) const {
     for (int k = 0; k < 3; ++k) {
-      const int e = triangle_edge_slot_[3 * f + k];
-      if (on_rail_[e]) continue;
-      const auto& faces = edge_faces_[e];
-      const int other = faces[0] == f ? faces[1] : faces[0];
+      if (on_rail_[triangle_edge_slot_[3 * f + k]]) continue;
+      const int other = triangle_across_[3 * f + k];
       if (other >= 0 && out_.triangle_patch[other] == patch) visit(other);
     }
   }
@@ -818,6 +878,12 @@ class Sorter {
     keep.erase(std::remove_if(keep.begin(), keep.end(),
                               [&](int f) { return out_.triangle_patch[f] == q; }),
                keep.end());
+    for (int f : triangles)  // the moved triangles' vertices change patch
+      for (int v : surface_.triangles[f]) {
+        int patch = -1;
+        for (int g : vertex_triangles_[v]) patch = add_vertex_patch(patch, out_.triangle_patch[g]);
+        vertex_patch_[v] = patch;
+      }
     return q;
   }
 
@@ -846,7 +912,7 @@ class Sorter {
   // on opposite sides. Such a patch is split in two along the rim and the
   // halves paired, when the split agrees with the tets (two_sided_split).
   void split_sheets(const Facing& facing, std::vector<std::pair<int, int>>& forced) {
-    const std::vector<int> vertex_patch = vertex_patches(surface_, out_);
+    const std::vector<int> vertex_patch = vertex_patch_;  // as the splits found them
     const std::size_t np = out_.patches.size();
     for (std::size_t p = 0; p < np; ++p) {
       if (out_.patches[p].kind != PatchKind::kCaptive) continue;
@@ -902,7 +968,7 @@ class Sorter {
     const std::size_t np = out_.patches.size();
     std::vector<char> taken(np, 0);
     for (const auto& [a, b] : forced) taken[a] = taken[b] = 1;
-    std::vector<int> vertex_patch = vertex_patches(surface_, out_);
+    const std::vector<int>& vertex_patch = vertex_patch_;  // new_patch_of keeps it current
     // Per triangle, scratch for one C at a time: its facing weight, and its
     // index among the triangles of X looked at (-1: not looked at). `weighted`
     // and `xs` list what the last C set, to be reset before the next one.
@@ -1014,13 +1080,6 @@ class Sorter {
       taken.push_back(1);
       taken[c] = 1;
       forced.push_back({C, q});
-      for (int u : carved)  // the carved triangles' vertices change patch
-        for (int v : surface_.triangles[u]) {
-          int patch = -1;
-          for (int g : facing.vertex_triangles[v])
-            patch = add_vertex_patch(patch, out_.triangle_patch[g]);
-          vertex_patch[v] = patch;
-        }
     }
   }
 
@@ -1246,6 +1305,7 @@ class Sorter {
   const SurfaceEdgeIndex& surface_edges_;
   const std::vector<std::array<int, 2>>& edge_faces_;  // per surface edge slot: its triangles
   const std::vector<int>& triangle_edge_slot_;         // per triangle side (3 f + k): its edge slot
+  const std::vector<int>& triangle_across_;            // per triangle side: the triangle there
   const std::vector<double>& triangle_area_;           // per surface triangle: its area
   const std::vector<Vec3>& triangle_normal_;           // per surface triangle: its unit normal
   const FlatGraph& vertex_triangles_;                  // per surface vertex: its triangles
@@ -1254,6 +1314,7 @@ class Sorter {
   std::vector<std::uint8_t> exposed_edges_;   // per tet: bit e set when edge_slot(t, e) >= 0
   std::vector<std::vector<int>> rail_edges_;  // per surface edge slot: the rails through it
   std::vector<char> on_rail_;                 // per surface edge slot: rail_edges_ not empty
+  std::vector<int> vertex_patch_;  // per surface vertex: its patch, -2 on several (vertex_patches)
   std::map<std::pair<int, int>, int>
       shared_rails_;  // (rail, rail) of different prisms → shared edges
   std::set<std::pair<int, int>> bonded_prisms_;  // (prism, prism) sharing a rail
@@ -1300,6 +1361,12 @@ SurfaceTopology::SurfaceTopology(const SurfaceMesh& surface, std::size_t num_ver
     triangle_area[f] = 0.5 * len;
     triangle_normal[f] = len > 0 ? scale(n, 1.0 / len) : n;
   }
+  triangle_across.resize(3 * nf);
+  for (std::size_t f = 0; f < nf; ++f)
+    for (int k = 0; k < 3; ++k) {
+      const auto& faces = edge_faces[triangle_edge_slot[3 * f + k]];
+      triangle_across[3 * f + k] = faces[0] == static_cast<int>(f) ? faces[1] : faces[0];
+    }
   vertex_triangles =
       FlatGraph::lists_of(surface.vertices.size(), nf, [&](std::size_t f, auto&& add) {
         for (int v : surface.triangles[f]) add(v);

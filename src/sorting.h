@@ -194,6 +194,7 @@ struct SurfaceTopology {
   SurfaceTopology(const SurfaceMesh& surface, std::size_t num_vertices);
   SurfaceEdgeIndex edges;
   std::vector<int> triangle_edge_slot;         // per triangle side (3 f + k)
+  std::vector<int> triangle_across;            // per triangle side: the triangle there, or -1
   std::vector<std::array<int, 2>> edge_faces;  // per edge slot: its triangles
   std::vector<double> triangle_area;           // per triangle
   std::vector<Vec3> triangle_normal;           // per triangle, unit (zero if degenerate)
