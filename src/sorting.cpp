@@ -238,35 +238,48 @@ class Sorter {
   // Step 4.2.3: labels from internal edge and face counts. Each tet's are its
   // own, so the upper half of the tets is labelled on a second thread: the
   // sorting runs some seventy times in a repair, and this is its largest step.
+  // The same walk notes what the joins and the facing read later, so that
+  // they need not go over every tet again: each 33-tet's apex (on its
+  // surface face) and each 44-tet's two exposed edges.
   void label_tets() {
     const std::size_t nt = mesh_.tets.size();
     face_triangle_.assign(4 * nt, -1);
     out_.labels.resize(nt);
     edge_slot_.resize(6 * nt);
     exposed_edges_.resize(nt);
-    LabelCounts counts;
+    apex_.assign(surface_.triangles.size(), -1);
+    Labelled all;
     if (nt < kParallelLabelTets) {
-      counts = label_range(0, nt);
+      all = label_range(0, nt);
     } else {
-      std::future<LabelCounts> upper =
+      std::future<Labelled> upper =
           std::async(std::launch::async, [this, nt] { return label_range(nt / 2, nt); });
-      counts = label_range(0, nt / 2);
-      const LabelCounts other = upper.get();
-      for (std::size_t label = 0; label < counts.size(); ++label) counts[label] += other[label];
+      all = label_range(0, nt / 2);
+      const Labelled other = upper.get();
+      for (std::size_t label = 0; label < all.counts.size(); ++label)
+        all.counts[label] += other.counts[label];
+      all.exposed_44.insert(all.exposed_44.end(), other.exposed_44.begin(),
+                            other.exposed_44.end());
     }
     for (int label = 0; label <= kLabel144; ++label)
-      if (counts[label] > 0) out_.histogram[label] = counts[label];
+      if (all.counts[label] > 0) out_.histogram[label] = all.counts[label];
+    exposed_44_ = std::move(all.exposed_44);
   }
 
   // Tets below this many are labelled on one thread (a thread costs more).
   static constexpr std::size_t kParallelLabelTets = 20000;
-  using LabelCounts = std::array<int, kLabel144 + 1>;  // labels are at most 144
+  struct Labelled {
+    std::array<int, kLabel144 + 1> counts{};         // per label (at most 144)
+    std::vector<std::array<int, 2>> exposed_44;       // per 44-tet, in tet order
+  };
 
-  // Labels tets [begin, end): their edge slots, surface faces and label.
-  LabelCounts label_range(std::size_t begin, std::size_t end) {
+  // Labels tets [begin, end): their edge slots, surface faces and label, and
+  // the apexes of the 33-tets among them.
+  Labelled label_range(std::size_t begin, std::size_t end) {
     // Per face (opposite vertex i): one of its edges (kTetEdges) and its third vertex.
     static constexpr int kFaceEdge[4] = {3, 1, 0, 0}, kFaceThird[4] = {3, 3, 3, 2};
-    LabelCounts counts{};
+    const int nv = static_cast<int>(surface_.vertices.size());
+    Labelled done;
     for (std::size_t t = begin; t < end; ++t) {
       const Tet& tet = mesh_.tets[t];
       unsigned mask = 0;
@@ -278,6 +291,7 @@ class Sorter {
       exposed_edges_[t] = static_cast<std::uint8_t>(mask);
       // A face on the surface is the triangle on one of its edges that has
       // its third vertex (the first such, as a search by vertices finds).
+      int surface_face = -1;  // the last face found on the surface
       for (int i = 0; i < 4; ++i) {
         const int slot = slots[kFaceEdge[i]];
         if (mesh_.neighbours[t][i] >= 0 || slot < 0) continue;
@@ -287,15 +301,27 @@ class Sorter {
           const Tri& tri = surface_.triangles[f];
           if (tri[0] == third || tri[1] == third || tri[2] == third) {
             face_triangle_[4 * t + i] = f;
+            surface_face = i;
             break;
           }
         }
       }
       const int label = tet_label_of(mask, mesh_.neighbours[t]);
       out_.labels[t] = label;
-      ++counts[label];
+      ++done.counts[label];
+      // A 33-tet has one face on the surface; its triangle has no other tet,
+      // so the two threads never write the same apex.
+      if (label == kLabel33 && surface_face >= 0 && tet[surface_face] < nv)
+        apex_[face_triangle_[4 * t + surface_face]] = tet[surface_face];
+      if (label == kLabel44) {
+        std::array<int, 2> pair = {-1, -1};
+        int found = 0;
+        for (int e = 0; e < 6 && found < 2; ++e)
+          if (slots[e] >= 0) pair[found++] = slots[e];
+        done.exposed_44.push_back(pair);
+      }
     }
-    return counts;
+    return done;
   }
 
   bool in_prism_label(int t) const {
@@ -714,26 +740,14 @@ class Sorter {
   std::map<std::pair<int, int>, int> count_joins() const {
     // Vertices inside one patch only (not on a rail): vertex_patch_.
     KeyCounter counter;  // (lower patch, higher patch) per joining tet
-    for (std::size_t t = 0; t < mesh_.tets.size(); ++t) {
-      const Tet& tet = mesh_.tets[t];
-      int a = -1, b = -1;
-      if (out_.labels[t] == kLabel33) {
-        for (int i = 0; i < 4; ++i)
-          if (mesh_.neighbours[t][i] < 0) {
-            const int f = face_triangle(t, i);
-            if (f < 0) break;
-            a = out_.triangle_patch[f];
-            b = tet[i] < static_cast<int>(vertex_patch_.size()) ? vertex_patch_[tet[i]] : -1;
-          }
-      } else if (out_.labels[t] == kLabel44) {
-        int found = 0;
-        for (int e = 0; e < 6; ++e)
-          if (edge_slot(t, e) >= 0) (found++ == 0 ? a : b) = slot_patch(edge_slot(t, e));
-      }
+    const auto add = [&](int a, int b) {
       if (a >= 0 && b >= 0 && a != b)
         counter.add((static_cast<std::uint64_t>(std::min(a, b)) << 32) |
                     static_cast<std::uint32_t>(std::max(a, b)));
-    }
+    };
+    for (std::size_t f = 0; f < apex_.size(); ++f)
+      if (apex_[f] >= 0) add(out_.triangle_patch[f], vertex_patch_[apex_[f]]);
+    for (const auto& [e, g] : exposed_44_) add(slot_patch(e), slot_patch(g));
     std::map<std::pair<int, int>, int> joins;
     for (const auto& [key, count] : counter.sorted())
       joins.emplace_hint(joins.end(),
@@ -825,7 +839,7 @@ class Sorter {
   // 33-tet (-1 when it has none), its unit normal and area; per vertex its
   // triangles.
   struct Facing {
-    std::vector<int> apex;
+    const std::vector<int>& apex;       // apex_
     const std::vector<Vec3>& normal;    // the topology's
     const std::vector<double>& area;    // the topology's
     const FlatGraph& vertex_triangles;  // the topology's
@@ -840,19 +854,9 @@ class Sorter {
 
   Facing facing_data() const {
     const std::size_t nf = surface_.triangles.size();
-    Facing out{std::vector<int>(nf, -1), triangle_normal_, triangle_area_, vertex_triangles_, {}};
-    const int nv = static_cast<int>(surface_.vertices.size());
-    for (std::size_t t = 0; t < mesh_.tets.size(); ++t) {
-      if (out_.labels[t] != kLabel33) continue;
-      for (int i = 0; i < 4; ++i)
-        if (mesh_.neighbours[t][i] < 0) {
-          const int f = face_triangle(t, i);
-          if (f >= 0 && mesh_.tets[t][i] < nv) out.apex[f] = mesh_.tets[t][i];
-        }
-    }
-    const std::size_t nv_surface = surface_.vertices.size();
-    out.apex_of = FlatGraph::lists_of(nv_surface, nf, [&](std::size_t f, auto&& add) {
-      if (out.apex[f] >= 0) add(out.apex[f]);
+    Facing out{apex_, triangle_normal_, triangle_area_, vertex_triangles_, {}};
+    out.apex_of = FlatGraph::lists_of(surface_.vertices.size(), nf, [&](std::size_t f, auto&& add) {
+      if (apex_[f] >= 0) add(apex_[f]);
     });
     return out;
   }
@@ -1314,6 +1318,8 @@ class Sorter {
   std::vector<std::uint8_t> exposed_edges_;   // per tet: bit e set when edge_slot(t, e) >= 0
   std::vector<std::vector<int>> rail_edges_;  // per surface edge slot: the rails through it
   std::vector<char> on_rail_;                 // per surface edge slot: rail_edges_ not empty
+  std::vector<int> apex_;  // per surface triangle: the apex of its 33-tet (a surface vertex), or -1
+  std::vector<std::array<int, 2>> exposed_44_;  // per 44-tet: the slots of its two exposed edges
   std::vector<int> vertex_patch_;  // per surface vertex: its patch, -2 on several (vertex_patches)
   std::map<std::pair<int, int>, int>
       shared_rails_;  // (rail, rail) of different prisms → shared edges
