@@ -365,10 +365,10 @@ class Sorter {
       walk_prism(id);
     }
     UnionFind uf(out_.primary_prisms.size());
-    for (std::size_t t = 0; t < nt; ++t)
-      for (int n : mesh_.neighbours[t])
-        if (out_.tet_prism[t] >= 0 && n >= 0 && out_.tet_prism[n] >= 0)
-          uf.unite(out_.tet_prism[t], out_.tet_prism[n]);
+    for (const PrimaryPrism& prism : out_.primary_prisms)  // their tets only: few of all
+      for (int t : prism.tets)
+        for (int n : mesh_.neighbours[t])
+          if (n >= 0 && out_.tet_prism[n] >= 0) uf.unite(out_.tet_prism[t], out_.tet_prism[n]);
     for (std::size_t p = 0; p < out_.primary_prisms.size(); ++p)
       out_.prism_face_components += uf.find(static_cast<int>(p)) == static_cast<int>(p);
   }
