@@ -250,12 +250,16 @@ class Sorter {
     apex_.assign(surface_.triangles.size(), -1);
     Labelled all;
     if (nt < kParallelLabelTets) {
-      all = label_range(0, nt);
+      label_range(0, nt, all);
     } else {
-      std::future<Labelled> upper =
-          std::async(std::launch::async, [this, nt] { return label_range(nt / 2, nt); });
-      all = label_range(0, nt / 2);
-      const Labelled other = upper.get();
+      // Room made here: the other thread then never allocates, and glibc
+      // gives it no heap of its own to keep (rocker: +30 MB peak otherwise).
+      Labelled other;
+      other.exposed_44.reserve(nt - nt / 2);
+      std::future<void> upper =
+          std::async(std::launch::async, [this, nt, &other] { label_range(nt / 2, nt, other); });
+      label_range(0, nt / 2, all);
+      upper.get();
       for (std::size_t label = 0; label < all.counts.size(); ++label)
         all.counts[label] += other.counts[label];
       all.exposed_44.insert(all.exposed_44.end(), other.exposed_44.begin(),
@@ -274,12 +278,11 @@ class Sorter {
   };
 
   // Labels tets [begin, end): their edge slots, surface faces and label, and
-  // the apexes of the 33-tets among them.
-  Labelled label_range(std::size_t begin, std::size_t end) {
+  // the apexes of the 33-tets among them; counts and 44-tets go to `done`.
+  void label_range(std::size_t begin, std::size_t end, Labelled& done) {
     // Per face (opposite vertex i): one of its edges (kTetEdges) and its third vertex.
     static constexpr int kFaceEdge[4] = {3, 1, 0, 0}, kFaceThird[4] = {3, 3, 3, 2};
     const int nv = static_cast<int>(surface_.vertices.size());
-    Labelled done;
     for (std::size_t t = begin; t < end; ++t) {
       const Tet& tet = mesh_.tets[t];
       unsigned mask = 0;
@@ -321,7 +324,6 @@ class Sorter {
         done.exposed_44.push_back(pair);
       }
     }
-    return done;
   }
 
   bool in_prism_label(int t) const {
