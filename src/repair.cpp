@@ -1,6 +1,7 @@
 #include "repair.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <future>
@@ -717,11 +718,12 @@ int peel_flat_tets(TetMesh& m, SurfaceMesh& surface, SurfaceMesh& mapped, double
     int surface_faces = 0;
     for (int n : m.neighbours[t]) surface_faces += n < 0;
     if (surface_faces < 2 || surface_faces > 3) return false;
-    std::vector<Vec3> normals;
+    std::array<Vec3, 3> normals;  // of the surface faces (asked of every tet: no allocation)
+    int num_normals = 0;
     for (int i = 0; i < 4; ++i)
-      if (m.neighbours[t][i] < 0) normals.push_back(unit_normal(tet_face(m.tets[t], i)));
-    for (std::size_t i = 0; i < normals.size(); ++i)
-      for (std::size_t j = i + 1; j < normals.size(); ++j)
+      if (m.neighbours[t][i] < 0) normals[num_normals++] = unit_normal(tet_face(m.tets[t], i));
+    for (int i = 0; i < num_normals; ++i)
+      for (int j = i + 1; j < num_normals; ++j)
         if (dot(normals[i], normals[j]) < limit) return false;
     const Tet& q = m.tets[t];
     double volume6 =
