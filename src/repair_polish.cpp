@@ -186,11 +186,12 @@ PolishInfo polish_structural(PolishState& state, const AffineMap& phi, const Rep
         return d;
       };
       const SurfaceTopology topology(mapped, next.tets.vertices.size());
-      next.sorting = sort_tets(next.tets, mapped, topology, sorting_options);
+      TetSurfaceSlots slots;  // the flips' sortings reuse those of the tets they keep
+      next.sorting = sort_tets(next.tets, mapped, topology, sorting_options, slots);
       const auto t3 = Clock::now();
       if (repair.tet_flips)
         flip_small_prisms(next.tets, mapped, topology, next.sorting, sorting_options, repair.flips,
-                          &memo);
+                          &memo, &slots);
       const auto t4 = Clock::now();
       info.step_seconds["peel"] += seconds(t1, t2);
       info.step_seconds["sort"] += seconds(t2, t3);

@@ -199,8 +199,9 @@ int local_index(const Tet& t, int v) {
 class Sorter {
  public:
   Sorter(const TetMesh& mesh, const SurfaceMesh& surface, const SurfaceTopology& topology,
-         const SortingOptions& options)
-      : mesh_(mesh),
+         const SortingOptions& options, TetSurfaceSlots* slots)
+      : slots_(slots ? *slots : own_slots_),
+        mesh_(mesh),
         surface_(surface),
         options_(options),
         surface_edges_(topology.edges),
@@ -230,10 +231,10 @@ class Sorter {
   bool exposed(int a, int b) const { return surface_edges_.find(a, b) >= 0; }
 
   // The surface triangle that is face i of tet t, or -1.
-  int face_triangle(std::size_t t, int i) const { return face_triangle_[4 * t + i]; }
+  int face_triangle(std::size_t t, int i) const { return slots_.faces[t][i]; }
 
   // The surface edge slot of edge kTetEdges[e] of tet t, or -1 (an internal edge).
-  int edge_slot(std::size_t t, int e) const { return edge_slot_[6 * t + e]; }
+  int edge_slot(std::size_t t, int e) const { return slots_.edges[t][e]; }
 
   // Step 4.2.3: labels from internal edge and face counts. Each tet's are its
   // own, so the upper half of the tets is labelled on a second thread: the
@@ -243,9 +244,12 @@ class Sorter {
   // surface face) and each 44-tet's two exposed edges.
   void label_tets() {
     const std::size_t nt = mesh_.tets.size();
-    face_triangle_.assign(4 * nt, -1);
+    if (slots_.edges.size() != nt || slots_.faces.size() != nt || slots_.known.size() != nt) {
+      slots_.edges.resize(nt);
+      slots_.faces.resize(nt);
+      slots_.known.assign(nt, 0);
+    }
     out_.labels.resize(nt);
-    edge_slot_.resize(6 * nt);
     exposed_edges_.resize(nt);
     apex_.assign(surface_.triangles.size(), -1);
     Labelled all;
@@ -277,45 +281,55 @@ class Sorter {
     std::vector<std::array<int, 2>> exposed_44;       // per 44-tet, in tet order
   };
 
-  // Labels tets [begin, end): their edge slots, surface faces and label, and
-  // the apexes of the 33-tets among them; counts and 44-tets go to `done`.
-  void label_range(std::size_t begin, std::size_t end, Labelled& done) {
+  // The slots of tet t: its edges' in one scan of its vertices' edges; a face
+  // on the surface is the triangle on one of its edges that has its third
+  // vertex (the first such, as a search by vertices finds).
+  void find_slots(std::size_t t) {
     // Per face (opposite vertex i): one of its edges (kTetEdges) and its third vertex.
     static constexpr int kFaceEdge[4] = {3, 1, 0, 0}, kFaceThird[4] = {3, 3, 3, 2};
+    const Tet& tet = mesh_.tets[t];
+    const std::array<int, 6> slots = surface_edges_.tet_slots(tet);
+    slots_.edges[t] = slots;
+    std::array<int, 4>& faces = slots_.faces[t];
+    faces = {-1, -1, -1, -1};
+    for (int i = 0; i < 4; ++i) {
+      const int slot = slots[kFaceEdge[i]];
+      if (mesh_.neighbours[t][i] >= 0 || slot < 0) continue;
+      const int third = tet[kFaceThird[i]];
+      for (int f : edge_faces_[slot]) {
+        if (f < 0) continue;
+        const Tri& tri = surface_.triangles[f];
+        if (tri[0] == third || tri[1] == third || tri[2] == third) {
+          faces[i] = f;
+          break;
+        }
+      }
+    }
+    slots_.known[t] = 1;
+  }
+
+  // Labels tets [begin, end) (finding the slots not known yet), and notes the
+  // apexes of the 33-tets among them; counts and 44-tets go to `done`.
+  void label_range(std::size_t begin, std::size_t end, Labelled& done) {
     const int nv = static_cast<int>(surface_.vertices.size());
     for (std::size_t t = begin; t < end; ++t) {
       const Tet& tet = mesh_.tets[t];
+      if (!slots_.known[t]) find_slots(t);
+      const std::array<int, 6>& slots = slots_.edges[t];
       unsigned mask = 0;
-      const std::array<int, 6> slots = surface_edges_.tet_slots(tet);
-      for (int e = 0; e < 6; ++e) {
-        edge_slot_[6 * t + e] = slots[e];
+      for (int e = 0; e < 6; ++e)
         if (slots[e] >= 0) mask |= 1u << e;
-      }
       exposed_edges_[t] = static_cast<std::uint8_t>(mask);
-      // A face on the surface is the triangle on one of its edges that has
-      // its third vertex (the first such, as a search by vertices finds).
-      int surface_face = -1;  // the last face found on the surface
-      for (int i = 0; i < 4; ++i) {
-        const int slot = slots[kFaceEdge[i]];
-        if (mesh_.neighbours[t][i] >= 0 || slot < 0) continue;
-        const int third = tet[kFaceThird[i]];
-        for (int f : edge_faces_[slot]) {
-          if (f < 0) continue;
-          const Tri& tri = surface_.triangles[f];
-          if (tri[0] == third || tri[1] == third || tri[2] == third) {
-            face_triangle_[4 * t + i] = f;
-            surface_face = i;
-            break;
-          }
-        }
-      }
+      int surface_face = -1;  // the last face on the surface
+      for (int i = 0; i < 4; ++i)
+        if (slots_.faces[t][i] >= 0) surface_face = i;
       const int label = tet_label_of(mask, mesh_.neighbours[t]);
       out_.labels[t] = label;
       ++done.counts[label];
       // A 33-tet has one face on the surface; its triangle has no other tet,
       // so the two threads never write the same apex.
       if (label == kLabel33 && surface_face >= 0 && tet[surface_face] < nv)
-        apex_[face_triangle_[4 * t + surface_face]] = tet[surface_face];
+        apex_[slots_.faces[t][surface_face]] = tet[surface_face];
       if (label == kLabel44) {
         std::array<int, 2> pair = {-1, -1};
         int found = 0;
@@ -1303,6 +1317,8 @@ class Sorter {
     return normals.size() >= 2;
   }
 
+  TetSurfaceSlots own_slots_;  // when the caller keeps none
+  TetSurfaceSlots& slots_;     // per tet: where it meets the surface
   const TetMesh& mesh_;
   const SurfaceMesh& surface_;
   SortingOptions options_;
@@ -1315,8 +1331,6 @@ class Sorter {
   const std::vector<double>& triangle_area_;           // per surface triangle: its area
   const std::vector<Vec3>& triangle_normal_;           // per surface triangle: its unit normal
   const FlatGraph& vertex_triangles_;                  // per surface vertex: its triangles
-  std::vector<int> face_triangle_;            // per tet face (4 t + i): its surface triangle or -1
-  std::vector<int> edge_slot_;                // per tet edge (6 t + e): see edge_slot
   std::vector<std::uint8_t> exposed_edges_;   // per tet: bit e set when edge_slot(t, e) >= 0
   std::vector<std::vector<int>> rail_edges_;  // per surface edge slot: the rails through it
   std::vector<char> on_rail_;                 // per surface edge slot: rail_edges_ not empty
@@ -1387,7 +1401,12 @@ Sorting sort_tets(const TetMesh& tets, const SurfaceMesh& surface, const Sorting
 
 Sorting sort_tets(const TetMesh& tets, const SurfaceMesh& surface, const SurfaceTopology& topology,
                   const SortingOptions& options) {
-  return Sorter(tets, surface, topology, options).run();
+  return Sorter(tets, surface, topology, options, nullptr).run();
+}
+
+Sorting sort_tets(const TetMesh& tets, const SurfaceMesh& surface, const SurfaceTopology& topology,
+                  const SortingOptions& options, TetSurfaceSlots& slots) {
+  return Sorter(tets, surface, topology, options, &slots).run();
 }
 
 }  // namespace hexsort

@@ -201,6 +201,17 @@ struct SurfaceTopology {
   FlatGraph vertex_triangles;                  // per vertex, in triangle order
 };
 
+// Where each tet meets the surface, as its label is counted: the surface
+// edge slots of its six edges (kTetEdges order, -1 for an inner edge) and the
+// surface triangles of its four faces (face i opposite vertex i, -1 for an
+// inner face). A sorting finds them; a caller that changes few tets between
+// sortings of one surface (the tet flips) hands back those of the others.
+struct TetSurfaceSlots {
+  std::vector<std::array<int, 6>> edges;
+  std::vector<std::array<int, 4>> faces;
+  std::vector<char> known;  // per tet: edges and faces hold its slots
+};
+
 // Sorts the tets of `tets`, a constrained Delaunay tetrahedralization of
 // `surface` without boundary Steiner points (so its surface faces are exactly
 // the surface triangles). Purely combinatorial but for the flatness test.
@@ -211,5 +222,11 @@ Sorting sort_tets(const TetMesh& tets, const SurfaceMesh& surface,
 // mesh of as many vertices as `tets`: the same sorting.
 Sorting sort_tets(const TetMesh& tets, const SurfaceMesh& surface, const SurfaceTopology& topology,
                   const SortingOptions& options = {});
+
+// The same, reading the slots of the tets that `slots.known` marks (for
+// `topology`; slots that do not fit `tets` in size count as none) and
+// finding the others: the same sorting. On return `slots` holds every tet's.
+Sorting sort_tets(const TetMesh& tets, const SurfaceMesh& surface, const SurfaceTopology& topology,
+                  const SortingOptions& options, TetSurfaceSlots& slots);
 
 }  // namespace hexsort

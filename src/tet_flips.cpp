@@ -131,8 +131,9 @@ class Flipper {
     return h;
   }
 
-  // Writes the live tets back, renumbered, with their neighbours.
-  void compact() {
+  // Writes the live tets back, renumbered, with their neighbours; returns
+  // each one's index before.
+  std::vector<int> compact() {
     std::vector<int> id(m_.tets.size(), -1);
     int next = 0;
     for (std::size_t t = 0; t < m_.tets.size(); ++t)
@@ -142,14 +143,18 @@ class Flipper {
     out.input_vertices = m_.input_vertices;
     out.tets.reserve(next);
     out.neighbours.reserve(next);
+    std::vector<int> before;
+    before.reserve(next);
     for (std::size_t t = 0; t < m_.tets.size(); ++t) {
       if (!alive_[t]) continue;
       out.tets.push_back(m_.tets[t]);
       Tet nb = m_.neighbours[t];
       for (int& x : nb) x = x >= 0 ? id[x] : -1;
       out.neighbours.push_back(nb);
+      before.push_back(static_cast<int>(t));
     }
     m_ = std::move(out);
+    return before;
   }
 
  private:
@@ -480,7 +485,29 @@ TetFlipInfo flip_small_prisms(TetMesh& tets, const SurfaceMesh& surface, Sorting
 TetFlipInfo flip_small_prisms(TetMesh& tets, const SurfaceMesh& surface,
                               const SurfaceTopology& topology, Sorting& sorting,
                               const SortingOptions& sorting_options, const TetFlipOptions& options,
-                              FlipMemo* memo) {
+                              FlipMemo* memo, TetSurfaceSlots* slots) {
+  TetSurfaceSlots own;
+  TetSurfaceSlots& start_slots = slots ? *slots : own;  // those of `tets`, when known
+  // The slots of a pass's mesh: those of the tets it kept as they were (by
+  // their index before the compaction), the rest to be found by the sorting.
+  const auto slots_after = [&](const TetMesh& out, const std::vector<int>& before) {
+    TetSurfaceSlots after;
+    const std::size_t n = out.tets.size();
+    after.edges.resize(n);
+    after.faces.resize(n);
+    after.known.assign(n, 0);
+    const bool have = start_slots.known.size() == tets.tets.size();
+    for (std::size_t j = 0; have && j < n; ++j) {
+      const int o = before[j];
+      if (static_cast<std::size_t>(o) >= tets.tets.size() || !start_slots.known[o] ||
+          out.tets[j] != tets.tets[o])
+        continue;
+      after.edges[j] = start_slots.edges[o];
+      after.faces[j] = start_slots.faces[o];
+      after.known[j] = 1;
+    }
+    return after;
+  };
   TetFlipInfo info;
   DegeneracyScore left = degeneracy_score(sorting);
   for (int pass = 0; pass < options.max_passes && left.repairable > 0; ++pass) {
@@ -493,7 +520,8 @@ TetFlipInfo flip_small_prisms(TetMesh& tets, const SurfaceMesh& surface,
     // `which` receives the seed of each sequence kept.
     std::vector<char> banned(tets.tets.size(), 0), skipped(tets.tets.size(), 0);
     const PassStart start(tets, topology, sorting);
-    const auto run = [&](int limit, TetMesh& out, int& f23, int& f32, std::vector<int>* which) {
+    const auto run = [&](int limit, TetMesh& out, int& f23, int& f32, std::vector<int>* which,
+                         TetSurfaceSlots& out_slots) {
       out = tets;
       Flipper flipper(out, start, options);
       int kept = 0;
@@ -517,22 +545,23 @@ TetFlipInfo flip_small_prisms(TetMesh& tets, const SurfaceMesh& surface,
         ++kept;
         if (which) which->push_back(t);
       }
-      flipper.compact();
+      out_slots = slots_after(out, flipper.compact());
       f23 = flipper.flips_23;
       f32 = flipper.flips_32;
       return kept;
     };
     const auto acceptable = [&](const Sorting& s) { return degeneracy_score(s) < left; };
     TetMesh trial;
+    TetSurfaceSlots trial_slots;
     Sorting next;
     int f23 = 0, f32 = 0;
     bool found = false;
     for (int attempt = 0; attempt < options.max_bans_per_pass && !found; ++attempt) {
       std::vector<int> which;
       std::fill(skipped.begin(), skipped.end(), 0);
-      const int kept = run(std::numeric_limits<int>::max(), trial, f23, f32, &which);
+      const int kept = run(std::numeric_limits<int>::max(), trial, f23, f32, &which, trial_slots);
       if (kept == 0) break;
-      next = sort_tets(trial, surface, topology, sorting_options);
+      next = sort_tets(trial, surface, topology, sorting_options, trial_slots);
       if (acceptable(next)) {
         found = true;
         break;
@@ -544,9 +573,10 @@ TetFlipInfo flip_small_prisms(TetMesh& tets, const SurfaceMesh& surface,
       while (hi - lo > 1) {
         const int mid = (lo + hi) / 2;
         TetMesh m;
+        TetSurfaceSlots m_slots;
         int m23 = 0, m32 = 0;
-        run(mid, m, m23, m32, nullptr);
-        if (acceptable(sort_tets(m, surface, topology, sorting_options)))
+        run(mid, m, m23, m32, nullptr, m_slots);
+        if (acceptable(sort_tets(m, surface, topology, sorting_options, m_slots)))
           lo = mid;
         else
           hi = mid;
@@ -556,6 +586,7 @@ TetFlipInfo flip_small_prisms(TetMesh& tets, const SurfaceMesh& surface,
     }
     if (!found) break;
     tets = std::move(trial);
+    start_slots = std::move(trial_slots);
     info.flips_23 += f23;
     info.flips_32 += f32;
     sorting = std::move(next);

@@ -63,9 +63,13 @@ TetFlipInfo flip_small_prisms(TetMesh& tets, const SurfaceMesh& surface, Sorting
 
 // The same with the surface's topology built before (for `surface` and a tet
 // mesh of as many vertices as `tets`), as the caller's own sorting used it.
+// `slots`, when given, holds the tets' surface slots as that sorting left
+// them (sort_tets); the passes' sortings then find only those of the tets
+// the flips made, and it is kept current.
 TetFlipInfo flip_small_prisms(TetMesh& tets, const SurfaceMesh& surface,
                               const SurfaceTopology& topology, Sorting& sorting,
                               const SortingOptions& sorting_options,
-                              const TetFlipOptions& options = {}, FlipMemo* memo = nullptr);
+                              const TetFlipOptions& options = {}, FlipMemo* memo = nullptr,
+                              TetSurfaceSlots* slots = nullptr);
 
 }  // namespace hexsort

@@ -98,6 +98,63 @@ TEST(TetFlips, SortingsWithTheSurfaceTopologyBuiltOnceAreTheSame) {
   EXPECT_EQ(listed, 3 * c.mapped.triangles.size());
 }
 
+// The flips hand each pass's sorting the surface slots of the tets they kept
+// (TetSurfaceSlots): the sortings, and so the flips, are the same as without.
+TEST(TetFlips, SlotsHandedOnGiveTheSameSortingsAndFlips) {
+  Case a = coarse_tube(), b = coarse_tube();
+  const SurfaceTopology topology(a.mapped, a.tets.vertices.size());
+  TetSurfaceSlots slots;
+  expect_same_sorting(sort_tets(a.tets, a.mapped, topology, {}, slots), a.sorting);
+  // Every tet's slots are found: its edges' slots, and a triangle on exactly
+  // its surface faces, with that face's vertices.
+  const std::size_t nt = a.tets.tets.size();
+  ASSERT_EQ(slots.known, std::vector<char>(nt, 1));
+  for (std::size_t t = 0; t < nt; ++t) {
+    const Tet& tet = a.tets.tets[t];
+    EXPECT_EQ(slots.edges[t], topology.edges.tet_slots(tet));
+    for (int i = 0; i < 4; ++i) {
+      const int f = slots.faces[t][i];
+      ASSERT_EQ(f >= 0, a.tets.neighbours[t][i] < 0) << "tet " << t << " face " << i;
+      if (f >= 0) {
+        EXPECT_TRUE(same_key(face_key(a.mapped.triangles[f]), face_key(tet_face(tet, i))));
+      }
+    }
+  }
+  // Slots known for every other tet only (the rest wrong and not known), or
+  // of another size, give the same sorting, and every slot found again.
+  TetSurfaceSlots partial = slots;
+  for (std::size_t t = 1; t < nt; t += 2) {
+    partial.known[t] = 0;
+    partial.edges[t] = {7, 7, 7, 7, 7, 7};
+    partial.faces[t] = {7, 7, 7, 7};
+  }
+  expect_same_sorting(sort_tets(a.tets, a.mapped, topology, {}, partial), a.sorting);
+  EXPECT_EQ(partial.edges, slots.edges);
+  EXPECT_EQ(partial.faces, slots.faces);
+  TetSurfaceSlots misfit;
+  misfit.known.assign(3, 1);
+  misfit.edges.resize(3);
+  misfit.faces.resize(3);
+  expect_same_sorting(sort_tets(a.tets, a.mapped, topology, {}, misfit), a.sorting);
+  EXPECT_EQ(misfit.edges, slots.edges);
+  // The flips with the slots handed on make the flips made without them.
+  const TetFlipInfo with = flip_small_prisms(a.tets, a.mapped, topology, a.sorting, {}, {},
+                                             nullptr, &slots);
+  const TetFlipInfo without = flip_small_prisms(b.tets, b.mapped, b.sorting, {});
+  ASSERT_GT(with.flips_23 + with.flips_32, 0);
+  EXPECT_EQ(with.flips_23, without.flips_23);
+  EXPECT_EQ(with.flips_32, without.flips_32);
+  EXPECT_EQ(a.tets.tets, b.tets.tets);
+  EXPECT_EQ(a.tets.neighbours, b.tets.neighbours);
+  expect_same_sorting(a.sorting, b.sorting);
+  // The slots handed back are those of the flipped mesh.
+  TetSurfaceSlots fresh;
+  sort_tets(a.tets, a.mapped, topology, {}, fresh);
+  EXPECT_EQ(slots.edges, fresh.edges);
+  EXPECT_EQ(slots.faces, fresh.faces);
+  EXPECT_EQ(slots.known, fresh.known);
+}
+
 TEST(TetFlips, SmallPrismsAreTakenApartAndTheMeshStaysValid) {
   Case c = coarse_tube();
   expect_valid(c.tets, c.mapped);
