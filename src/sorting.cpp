@@ -1030,12 +1030,13 @@ class Sorter {
         if (v < 0 || vertex_patch[v] != X) continue;
         for (int u : facing.vertex_triangles[v]) add_weight(u, facing.weight(f, u));
       }
-      std::vector<int> inner;  // C's vertices on no rail
+      std::vector<int> inner;  // C's vertices on no rail, each once, sorted
+      std::vector<char>& listed = vertex_marks();
       for (int f : cs)
         for (int v : surface_.triangles[f])
-          if (vertex_patch[v] == C) inner.push_back(v);
-      std::sort(inner.begin(), inner.end());
-      inner.erase(std::unique(inner.begin(), inner.end()), inner.end());
+          if (vertex_patch[v] == C && !listed[v]) listed[v] = 1, inner.push_back(v);
+      for (int v : inner) listed[v] = 0;
+      sort_distinct(inner, listed);
       for (int v : inner)
         for (int u : facing.apex_of[v])
           if (out_.triangle_patch[u] == X)
@@ -1045,7 +1046,7 @@ class Sorter {
       constexpr int kReach = 32;
       for (int u : weighted)
         if (out_.triangle_patch[u] == X && weight[u] > 0) xs.push_back(u);
-      std::sort(xs.begin(), xs.end());
+      sort_distinct(xs, triangle_marks());
       for (std::size_t i = 0; i < xs.size(); ++i) local[xs[i]] = static_cast<int>(i);
       std::vector<int> hops(xs.size(), 0);
       for (std::size_t i = 0; i < xs.size(); ++i) {
@@ -1080,7 +1081,7 @@ class Sorter {
       for (std::size_t i = 0; i < xs.size(); ++i)
         if (region[i]) carved.push_back(xs[i]);
       if (carved.empty()) continue;
-      std::sort(carved.begin(), carved.end());
+      sort_distinct(carved, triangle_marks());
       // Of C's size, and facing C.
       double area_c = 0, area_s = 0;
       for (int f : cs) area_c += facing.area[f];
@@ -1101,6 +1102,29 @@ class Sorter {
       taken[c] = 1;
       forced.push_back({C, q});
     }
+  }
+
+  // Sorts `v`, distinct indices below marks.size() (`marks` all 0, and left
+  // so): many of them by marking them and reading the marks in order, which
+  // beats std::sort from some thousands on (a captive patch's vertices).
+  static void sort_distinct(std::vector<int>& v, std::vector<char>& marks) {
+    if (16 * v.size() < marks.size()) {
+      std::sort(v.begin(), v.end());
+      return;
+    }
+    for (int i : v) marks[i] = 1;
+    v.clear();
+    for (std::size_t i = 0; i < marks.size(); ++i)
+      if (marks[i]) marks[i] = 0, v.push_back(static_cast<int>(i));
+  }
+  // Scratch marks, all 0 between uses: per surface vertex, per triangle.
+  std::vector<char>& vertex_marks() {
+    vertex_marks_.resize(surface_.vertices.size(), 0);
+    return vertex_marks_;
+  }
+  std::vector<char>& triangle_marks() {
+    triangle_marks_.resize(surface_.triangles.size(), 0);
+    return triangle_marks_;
   }
 
   void find_secondary_prisms() {
@@ -1334,6 +1358,7 @@ class Sorter {
   std::vector<std::uint8_t> exposed_edges_;   // per tet: bit e set when edge_slot(t, e) >= 0
   std::vector<std::vector<int>> rail_edges_;  // per surface edge slot: the rails through it
   std::vector<char> on_rail_;                 // per surface edge slot: rail_edges_ not empty
+  std::vector<char> vertex_marks_, triangle_marks_;  // see vertex_marks
   std::vector<int> apex_;  // per surface triangle: the apex of its 33-tet (a surface vertex), or -1
   std::vector<std::array<int, 2>> exposed_44_;  // per 44-tet: the slots of its two exposed edges
   std::vector<int> vertex_patch_;  // per surface vertex: its patch, -2 on several (vertex_patches)
