@@ -1280,16 +1280,28 @@ class Sorter {
       d[name] = 0;
     const std::vector<char> corner_vertices =
         prism_end_vertices(mesh_, out_.labels, mesh_.vertices.size());
+    // Per tet, counted in plain integers: a look-up by name per tet was a
+    // tenth of the step.
+    static constexpr std::array<bool, kLabel144 + 1> kKnown = [] {
+      std::array<bool, kLabel144 + 1> known{};
+      for (int l : {kLabel64, kLabel54, kLabel44, kLabel144, kLabel34, kLabel33, kLabel23,
+                    kLabel12, kLabel01})
+        known[l] = true;
+      return known;
+    }();
+    const double flat_limit = std::cos(options_.flat_angle_degrees * M_PI / 180.0);
+    int unassigned = 0, unusual = 0, flat_12 = 0, flat_01 = 0;
     for (std::size_t t = 0; t < mesh_.tets.size(); ++t) {
-      int l = out_.labels[t];
-      if (out_.tet_block[t] < 0) d["unassigned_tets"]++;
-      static const std::set<int> kKnown = {kLabel64, kLabel54, kLabel44, kLabel144, kLabel34,
-                                           kLabel33, kLabel23, kLabel12, kLabel01};
-      if (!kKnown.count(l)) d["unusual_tets"]++;
-      if (l == kLabel12 || l == kLabel01) {
-        if (flat_tet(static_cast<int>(t))) d[l == kLabel12 ? "flat_12_tets" : "flat_01_tets"]++;
-      }
+      const int l = out_.labels[t];
+      unassigned += out_.tet_block[t] < 0;
+      unusual += l < 0 || l > kLabel144 || !kKnown[l];
+      if ((l == kLabel12 || l == kLabel01) && flat_tet(static_cast<int>(t), flat_limit))
+        ++(l == kLabel12 ? flat_12 : flat_01);
     }
+    d["unassigned_tets"] = unassigned;
+    d["unusual_tets"] = unusual;
+    d["flat_12_tets"] = flat_12;
+    d["flat_01_tets"] = flat_01;
     for (const PrimaryPrism& prism : out_.primary_prisms) {
       if (prism.tets.size() < 3) d["prisms_under_3_tets"]++;
       if (!prism.chain) d["non_chain_prisms"]++;
@@ -1321,24 +1333,25 @@ class Sorter {
     d["fused_rail_segments"] = fused_rail_segments_;
   }
 
-  // A 12/01-tet is flat when its surface faces are nearly coplanar: it sits on
-  // a smooth surface rather than on a convex feature edge or corner.
-  bool flat_tet(int t) const {
+  // A 12/01-tet is flat when its surface faces are nearly coplanar (the
+  // cosines of the angles between their normals at least `limit`): it sits
+  // on a smooth surface rather than on a convex feature edge or corner.
+  bool flat_tet(int t, double limit) const {
     const Tet& tet = mesh_.tets[t];
-    std::vector<Vec3> normals;
+    std::array<Vec3, 4> normals;
+    int count = 0;
     for (int i = 0; i < 4; ++i)
       if (mesh_.neighbours[t][i] < 0) {
         Tri f = tet_face(tet, i);
         Vec3 n = cross(sub(mesh_.vertices[f[1]], mesh_.vertices[f[0]]),
                        sub(mesh_.vertices[f[2]], mesh_.vertices[f[0]]));
         double len = std::sqrt(dot(n, n));
-        if (len > 0) normals.push_back(scale(n, 1.0 / len));
+        if (len > 0) normals[count++] = scale(n, 1.0 / len);
       }
-    const double limit = std::cos(options_.flat_angle_degrees * M_PI / 180.0);
-    for (std::size_t i = 0; i < normals.size(); ++i)
-      for (std::size_t j = i + 1; j < normals.size(); ++j)
+    for (int i = 0; i < count; ++i)
+      for (int j = i + 1; j < count; ++j)
         if (dot(normals[i], normals[j]) < limit) return false;
-    return normals.size() >= 2;
+    return count >= 2;
   }
 
   TetSurfaceSlots own_slots_;  // when the caller keeps none
