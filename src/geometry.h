@@ -181,6 +181,15 @@ struct TriangleIndex {
     return -1;
   }
   bool contains(const FaceKey& key) const { return find(key) >= 0; }
+  // Calls visit(f) for every triangle f with the vertices of `key`; their number.
+  template <class Visit>
+  int for_each_with(const FaceKey& key, Visit&& visit) const {
+    if (key[0] < 0 || static_cast<std::size_t>(key[2]) + 1 >= start.size()) return 0;
+    int n = 0;
+    for (int i = start[key[0]]; i < start[key[0] + 1]; ++i)
+      if (same_key(keys[i], key)) visit(id[i]), ++n;
+    return n;
+  }
 };
 
 // The six edges of a tet as local vertex pairs.

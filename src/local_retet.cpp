@@ -104,8 +104,10 @@ Result<TetMesh> retetrahedralize_with_rings(const TetMesh& old, const SurfaceMes
     for (int k = 0; k < 3; ++k) out[k] = vertex_map[f[k]];
     return out[0] >= 0 && out[1] >= 0 && out[2] >= 0;
   };
+  // The edited triangles that are faces of the old boundary are marked
+  // (one index, over the edited surface, answers both ways).
   const TriangleIndex new_faces(edited.triangles, edited.vertices.size());
-  std::vector<Tri> old_boundary;
+  std::vector<char> on_old_boundary(edited.triangles.size(), 0);
   for (std::size_t t = 0; t < old.tets.size(); ++t)
     for (int i = 0; i < 4; ++i) {
       if (old.neighbours[t][i] >= 0) continue;
@@ -115,14 +117,12 @@ Result<TetMesh> retetrahedralize_with_rings(const TetMesh& old, const SurfaceMes
           if (w >= 0) changed[w] = 1;
         continue;
       }
-      old_boundary.push_back(f);
-      if (!new_faces.contains(face_key(f)))
+      if (new_faces.for_each_with(face_key(f), [&](int g) { on_old_boundary[g] = 1; }) == 0)
         for (int w : f) changed[w] = 1;
     }
-  const TriangleIndex old_faces(old_boundary, edited.vertices.size());
-  for (const Tri& t : edited.triangles)
-    if (!old_faces.contains(face_key(t)))
-      for (int w : t) changed[w] = 1;
+  for (std::size_t g = 0; g < edited.triangles.size(); ++g)
+    if (!on_old_boundary[g])
+      for (int w : edited.triangles[g]) changed[w] = 1;
   LocalRetetInfo local;
   for (char c : changed) local.changed_vertices += c;
   // Grow by surface rings: an edited triangle may lean over tets of its neighbours.
@@ -154,7 +154,7 @@ Result<TetMesh> retetrahedralize_with_rings(const TetMesh& old, const SurfaceMes
   for (std::size_t t = 0; t < old.tets.size(); ++t)
     if (!in_cavity[t]) kept_id[t] = static_cast<int>(out.tets.size()), out.tets.emplace_back();
   out.neighbours.assign(out.tets.size(), {-1, -1, -1, -1});
-  std::vector<Tri> kept_boundary;
+  std::vector<char> kept_face(edited.triangles.size(), 0);  // a kept tet's face
   std::vector<Wall> walls;
   for (std::size_t t = 0; t < old.tets.size(); ++t) {
     Tet q;
@@ -171,18 +171,19 @@ Result<TetMesh> retetrahedralize_with_rings(const TetMesh& old, const SurfaceMes
         }
       } else if (n < 0) {
         const Tri f = tet_face(q, i);
-        if (!new_faces.contains(face_key(f)))
+        if (new_faces.for_each_with(face_key(f), [&](int g) { kept_face[g] = 1; }) == 0)
           return Status::Internal("local tetrahedralization: a kept tet's surface face is gone");
-        kept_boundary.push_back(f);
       } else if (!in_cavity[n]) {
         out.neighbours[kept_id[t]][i] = kept_id[n];
       }
     }
     if (!in_cavity[t]) out.tets[kept_id[t]] = q;
   }
-  const TriangleIndex kept(kept_boundary, edited.vertices.size());
-  for (const Tri& t : edited.triangles)
-    if (!kept.contains(face_key(t))) walls.push_back({face_key(t), -1, -1, t});
+  for (std::size_t g = 0; g < edited.triangles.size(); ++g)
+    if (!kept_face[g]) {
+      const Tri& t = edited.triangles[g];
+      walls.push_back({face_key(t), -1, -1, t});
+    }
   const std::size_t first_new = out.tets.size();
   // Tetrahedralize the cavity (all its pieces in one TetGen run).
   SurfaceMesh cavity;
