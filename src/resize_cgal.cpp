@@ -508,7 +508,9 @@ double RoundDistance::relative_distance(const SurfaceMesh& other) {
       return d;
     };
     for (std::size_t i : stale) here = std::max(here, query(i));
-    // A bound at or below the largest exact distance cannot raise it.
+    // A bound at or below the largest exact distance cannot raise it: those
+    // at or below it now never will (it only grows), so most go unsorted.
+    std::erase_if(bounded, [&](std::size_t i) { return impl_->bound[i] <= here; });
     std::sort(bounded.begin(), bounded.end(), [&](std::size_t a, std::size_t b) {
       return impl_->bound[a] > impl_->bound[b] || (impl_->bound[a] == impl_->bound[b] && a < b);
     });
