@@ -237,8 +237,9 @@ class Sorter {
   int edge_slot(std::size_t t, int e) const { return slots_.edges[t][e]; }
 
   // Step 4.2.3: labels from internal edge and face counts. Each tet's are its
-  // own, so the upper half of the tets is labelled on a second thread: the
-  // sorting runs some seventy times in a repair, and this is its largest step.
+  // own, so the upper half of a large mesh's tets is labelled on a second
+  // thread (SortingOptions::two_thread_labels_from; below it a thread costs
+  // more than it saves).
   // The same walk notes what the joins and the facing read later, so that
   // they need not go over every tet again: each 33-tet's apex (on its
   // surface face) and each 44-tet's two exposed edges.
@@ -253,7 +254,7 @@ class Sorter {
     exposed_edges_.resize(nt);
     apex_.assign(surface_.triangles.size(), -1);
     Labelled all;
-    if (nt < kParallelLabelTets) {
+    if (options_.two_thread_labels_from == 0 || nt < options_.two_thread_labels_from) {
       label_range(0, nt, all);
     } else {
       // Room made here: the other thread then never allocates, and glibc
@@ -274,8 +275,6 @@ class Sorter {
     exposed_44_ = std::move(all.exposed_44);
   }
 
-  // Tets below this many are labelled on one thread (a thread costs more).
-  static constexpr std::size_t kParallelLabelTets = 20000;
   struct Labelled {
     std::array<int, kLabel144 + 1> counts{};         // per label (at most 144)
     std::vector<std::array<int, 2>> exposed_44;       // per 44-tet, in tet order

@@ -149,6 +149,10 @@ struct SortingOptions {
   // failed to cut out: it is carved out and paired, when it is of a size and
   // takes in min_sheet_agreement of the captive patch's 33-tets.
   bool carve_partners = true;
+  // Meshes of this many tets or more are labelled on two threads (the labels
+  // are the largest step, and a sorting runs some seventy times in a
+  // repair); 0: always one. The sorting is the same either way.
+  std::size_t two_thread_labels_from = 20000;
 };
 
 // The edges (a < b) of a rail in rail order; a closed rail's last vertex joins

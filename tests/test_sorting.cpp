@@ -198,6 +198,37 @@ TEST(SortingDeterminism, SameInputSameSorting) {
   EXPECT_EQ(a.sorting.triangle_patch, b.sorting.triangle_patch);
 }
 
+// A mesh above the two-thread threshold is labelled on two threads: the
+// sorting is the one-thread sorting, field by field.
+TEST(SortingDeterminism, TwoThreadLabelsGiveTheOneThreadSorting) {
+  const SurfaceMesh surface = apply_forward(
+      symmetry_breaking_map(box_surface(30, 20, 10, 0.9)), box_surface(30, 20, 10, 0.9));
+  Result<TetMesh> tets = constrained_delaunay(surface, {});
+  ASSERT_TRUE(tets.ok()) << tets.status().message();
+  SortingOptions one, two;
+  one.two_thread_labels_from = 0;
+  two.two_thread_labels_from = 1000;
+  ASSERT_GT(tets->tets.size(), two.two_thread_labels_from);
+  const Sorting a = sort_tets(*tets, surface, one);
+  const Sorting b = sort_tets(*tets, surface, two);
+  EXPECT_EQ(a.labels, b.labels);
+  EXPECT_EQ(a.histogram, b.histogram);
+  EXPECT_EQ(a.tet_prism, b.tet_prism);
+  EXPECT_EQ(a.triangle_patch, b.triangle_patch);
+  EXPECT_EQ(a.tet_block, b.tet_block);
+  EXPECT_EQ(a.degeneracies, b.degeneracies);
+  ASSERT_EQ(a.patches.size(), b.patches.size());
+  for (std::size_t p = 0; p < a.patches.size(); ++p) {
+    EXPECT_EQ(a.patches[p].kind, b.patches[p].kind);
+    EXPECT_EQ(a.patches[p].partner, b.patches[p].partner);
+  }
+  ASSERT_EQ(a.extrusion_pairs.size(), b.extrusion_pairs.size());
+  for (std::size_t i = 0; i < a.extrusion_pairs.size(); ++i)
+    EXPECT_EQ(a.extrusion_pairs[i].connecting_tets, b.extrusion_pairs[i].connecting_tets);
+  EXPECT_GT(label_count(a, kLabel33), 0);
+  EXPECT_GT(label_count(a, kLabel44), 0);
+}
+
 // The heatsink's first fin (data/fin_small.stl, 4 from the base's side): the
 // prism beside the fin root and the one under it both lean on the root's
 // concave edge, and the bottom strip between their rails is their edge patch,
