@@ -916,9 +916,8 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     Sorting sorting = sort_tets(*tets, mapped, topology, sorting_options, slots);
     const auto t2b = Clock::now();
     if (options.enabled && options.tet_flips) {
-      const TetFlipInfo flipped =
-          flip_small_prisms(*tets, mapped, topology, sorting, sorting_options, options.flips,
-                            &flip_memo, &slots);
+      const TetFlipInfo flipped = flip_small_prisms(
+          *tets, mapped, topology, sorting, sorting_options, options.flips, &flip_memo, &slots);
       if (flipped.flips_23 > 0) info.repairs["flip_tets_2_3"] += flipped.flips_23;
       if (flipped.flips_32 > 0) info.repairs["flip_tets_3_2"] += flipped.flips_32;
     }

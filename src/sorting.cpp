@@ -267,8 +267,7 @@ class Sorter {
       upper.get();
       for (std::size_t label = 0; label < all.counts.size(); ++label)
         all.counts[label] += other.counts[label];
-      all.exposed_44.insert(all.exposed_44.end(), other.exposed_44.begin(),
-                            other.exposed_44.end());
+      all.exposed_44.insert(all.exposed_44.end(), other.exposed_44.begin(), other.exposed_44.end());
     }
     for (int label = 0; label <= kLabel144; ++label)
       if (all.counts[label] > 0) out_.histogram[label] = all.counts[label];
@@ -276,8 +275,8 @@ class Sorter {
   }
 
   struct Labelled {
-    std::array<int, kLabel144 + 1> counts{};         // per label (at most 144)
-    std::vector<std::array<int, 2>> exposed_44;       // per 44-tet, in tet order
+    std::array<int, kLabel144 + 1> counts{};     // per label (at most 144)
+    std::vector<std::array<int, 2>> exposed_44;  // per 44-tet, in tet order
   };
 
   // The slots of tet t: its edges' in one scan of its vertices' edges; a face
@@ -765,10 +764,10 @@ class Sorter {
     for (const auto& [e, g] : exposed_44_) add(slot_patch(e), slot_patch(g));
     std::map<std::pair<int, int>, int> joins;
     for (const auto& [key, count] : counter.sorted())
-      joins.emplace_hint(joins.end(),
-                         std::pair<int, int>{static_cast<int>(key >> 32),
-                                             static_cast<int>(key & 0xffffffffu)},
-                         count);
+      joins.emplace_hint(
+          joins.end(),
+          std::pair<int, int>{static_cast<int>(key >> 32), static_cast<int>(key & 0xffffffffu)},
+          count);
     return joins;
   }
 
@@ -1283,8 +1282,8 @@ class Sorter {
     // tenth of the step.
     static constexpr std::array<bool, kLabel144 + 1> kKnown = [] {
       std::array<bool, kLabel144 + 1> known{};
-      for (int l : {kLabel64, kLabel54, kLabel44, kLabel144, kLabel34, kLabel33, kLabel23,
-                    kLabel12, kLabel01})
+      for (int l : {kLabel64, kLabel54, kLabel44, kLabel144, kLabel34, kLabel33, kLabel23, kLabel12,
+                    kLabel01})
         known[l] = true;
       return known;
     }();

@@ -201,8 +201,8 @@ TEST(SortingDeterminism, SameInputSameSorting) {
 // A mesh above the two-thread threshold is labelled on two threads: the
 // sorting is the one-thread sorting, field by field.
 TEST(SortingDeterminism, TwoThreadLabelsGiveTheOneThreadSorting) {
-  const SurfaceMesh surface = apply_forward(
-      symmetry_breaking_map(box_surface(30, 20, 10, 0.9)), box_surface(30, 20, 10, 0.9));
+  const SurfaceMesh surface = apply_forward(symmetry_breaking_map(box_surface(30, 20, 10, 0.9)),
+                                            box_surface(30, 20, 10, 0.9));
   Result<TetMesh> tets = constrained_delaunay(surface, {});
   ASSERT_TRUE(tets.ok()) << tets.status().message();
   SortingOptions one, two;

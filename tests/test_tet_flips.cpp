@@ -138,8 +138,8 @@ TEST(TetFlips, SlotsHandedOnGiveTheSameSortingsAndFlips) {
   expect_same_sorting(sort_tets(a.tets, a.mapped, topology, {}, misfit), a.sorting);
   EXPECT_EQ(misfit.edges, slots.edges);
   // The flips with the slots handed on make the flips made without them.
-  const TetFlipInfo with = flip_small_prisms(a.tets, a.mapped, topology, a.sorting, {}, {},
-                                             nullptr, &slots);
+  const TetFlipInfo with =
+      flip_small_prisms(a.tets, a.mapped, topology, a.sorting, {}, {}, nullptr, &slots);
   const TetFlipInfo without = flip_small_prisms(b.tets, b.mapped, b.sorting, {});
   ASSERT_GT(with.flips_23 + with.flips_32, 0);
   EXPECT_EQ(with.flips_23, without.flips_23);
