@@ -8,6 +8,7 @@
 #include "pipeline.h"
 #include "shapes.h"
 #include "sorting.h"
+#include "tet_checks.h"
 
 namespace hexsort {
 namespace {
@@ -211,20 +212,7 @@ TEST(SortingDeterminism, TwoThreadLabelsGiveTheOneThreadSorting) {
   ASSERT_GT(tets->tets.size(), two.two_thread_labels_from);
   const Sorting a = sort_tets(*tets, surface, one);
   const Sorting b = sort_tets(*tets, surface, two);
-  EXPECT_EQ(a.labels, b.labels);
-  EXPECT_EQ(a.histogram, b.histogram);
-  EXPECT_EQ(a.tet_prism, b.tet_prism);
-  EXPECT_EQ(a.triangle_patch, b.triangle_patch);
-  EXPECT_EQ(a.tet_block, b.tet_block);
-  EXPECT_EQ(a.degeneracies, b.degeneracies);
-  ASSERT_EQ(a.patches.size(), b.patches.size());
-  for (std::size_t p = 0; p < a.patches.size(); ++p) {
-    EXPECT_EQ(a.patches[p].kind, b.patches[p].kind);
-    EXPECT_EQ(a.patches[p].partner, b.patches[p].partner);
-  }
-  ASSERT_EQ(a.extrusion_pairs.size(), b.extrusion_pairs.size());
-  for (std::size_t i = 0; i < a.extrusion_pairs.size(); ++i)
-    EXPECT_EQ(a.extrusion_pairs[i].connecting_tets, b.extrusion_pairs[i].connecting_tets);
+  testing::expect_same_sorting(a, b);
   EXPECT_GT(label_count(a, kLabel33), 0);
   EXPECT_GT(label_count(a, kLabel44), 0);
 }

@@ -41,21 +41,7 @@ Case coarse_tube() {
   return c;
 }
 
-void expect_same_sorting(const Sorting& a, const Sorting& b) {
-  EXPECT_EQ(a.labels, b.labels);
-  EXPECT_EQ(a.histogram, b.histogram);
-  EXPECT_EQ(a.tet_prism, b.tet_prism);
-  EXPECT_EQ(a.triangle_patch, b.triangle_patch);
-  EXPECT_EQ(a.tet_block, b.tet_block);
-  EXPECT_EQ(a.degeneracies, b.degeneracies);
-  ASSERT_EQ(a.rails.size(), b.rails.size());
-  for (std::size_t r = 0; r < a.rails.size(); ++r)
-    EXPECT_EQ(a.rails[r].vertices, b.rails[r].vertices);
-  ASSERT_EQ(a.patches.size(), b.patches.size());
-  for (std::size_t p = 0; p < a.patches.size(); ++p)
-    EXPECT_EQ(a.patches[p].kind, b.patches[p].kind);
-  EXPECT_EQ(a.extrusion_pairs.size(), b.extrusion_pairs.size());
-}
+using testing::expect_same_sorting;
 
 // The flips sort many meshes of one surface with its topology built once
 // (SurfaceTopology): each sorting is the one sort_tets makes on its own.

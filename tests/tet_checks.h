@@ -6,6 +6,7 @@
 #include <set>
 
 #include "geometry.h"
+#include "sorting.h"
 #include "types.h"
 
 namespace hexsort::testing {
@@ -35,6 +36,27 @@ inline void expect_valid(const TetMesh& m, const SurfaceMesh& surface) {
   std::multiset<FaceKey> triangles;
   for (const Tri& t : surface.triangles) triangles.insert(face_key(t));
   EXPECT_TRUE(boundary == triangles);
+}
+
+// Two sortings agree field by field (those the reports and the repair read).
+inline void expect_same_sorting(const Sorting& a, const Sorting& b) {
+  EXPECT_EQ(a.labels, b.labels);
+  EXPECT_EQ(a.histogram, b.histogram);
+  EXPECT_EQ(a.tet_prism, b.tet_prism);
+  EXPECT_EQ(a.triangle_patch, b.triangle_patch);
+  EXPECT_EQ(a.tet_block, b.tet_block);
+  EXPECT_EQ(a.degeneracies, b.degeneracies);
+  ASSERT_EQ(a.rails.size(), b.rails.size());
+  for (std::size_t r = 0; r < a.rails.size(); ++r)
+    EXPECT_EQ(a.rails[r].vertices, b.rails[r].vertices);
+  ASSERT_EQ(a.patches.size(), b.patches.size());
+  for (std::size_t p = 0; p < a.patches.size(); ++p) {
+    EXPECT_EQ(a.patches[p].kind, b.patches[p].kind);
+    EXPECT_EQ(a.patches[p].partner, b.patches[p].partner);
+  }
+  ASSERT_EQ(a.extrusion_pairs.size(), b.extrusion_pairs.size());
+  for (std::size_t i = 0; i < a.extrusion_pairs.size(); ++i)
+    EXPECT_EQ(a.extrusion_pairs[i].connecting_tets, b.extrusion_pairs[i].connecting_tets);
 }
 
 }  // namespace hexsort::testing
