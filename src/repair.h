@@ -22,7 +22,7 @@ namespace hexsort {
 
 struct PolishOptions {
   // Edits evaluated at most (each a local tetrahedralization and a sorting,
-  // about half a second on rocker); 0 turns the phase off.
+  // about 0.12 s on rocker); 0 turns the phase off.
   int max_trials = 64;
   // Captive patches of more triangles are a missing pair, not a local tie:
   // no single edit mends them.
