@@ -1001,6 +1001,7 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     surface = std::move(next);
     previous = std::move(tets.value());
   }
+  best.info.kept_distance = oracle ? best_distance : -1;
   if (options.enabled && options.polish.max_trials > 0 && best_within &&
       best_score.structural > 0) {
     const auto p0 = Clock::now();
@@ -1012,6 +1013,7 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     best.tets = std::move(state.tets);
     best.sorting = std::move(state.sorting);
     for (const auto& [kind, n] : info.polish.kept) best.info.repairs["polish_" + kind] += n;
+    if (info.polish.kept_total() > 0) best.info.kept_distance = info.polish.distance;
     for (const auto& [step, s] : info.polish.overlapped_step_seconds)
       info.overlapped_step_seconds["polish/" + step] += s;
     const double polish_seconds = seconds(p0, Clock::now());

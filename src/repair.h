@@ -37,6 +37,9 @@ struct PolishInfo {
   int trials = 0;                              // edits evaluated
   std::map<std::string, int> kept;             // edits kept, by kind ("collapse", "flip", "split")
   int over_budget = 0;                         // better edits refused for the distance budget
+  // The distance to the input (RoundDistance) of the surface handed back,
+  // when an edit was kept and measured; else -1.
+  double distance = -1;
   std::map<std::string, double> step_seconds;  // the trials' time, by step
   // Time on the other core, apart ("distance": its wait is in step_seconds).
   std::map<std::string, double> overlapped_step_seconds;
@@ -114,6 +117,9 @@ struct RepairInfo {
   // Two-sided distance between the input and the surface sorted in the end,
   // over the input's bounding-box diagonal (filled by the pipeline).
   double distance_to_input = 0;
+  // That distance as the loop measured it (RoundDistance gives exactly what
+  // relative_surface_distance gives), or -1 when it measured none.
+  double kept_distance = -1;
   PolishInfo polish;  // the single edits after the rounds
 };
 

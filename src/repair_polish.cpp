@@ -210,6 +210,7 @@ PolishInfo polish_structural(PolishState& state, const AffineMap& phi, const Rep
       state = std::move(next);
       score = s;
       shares = sh;
+      info.distance = distance ? d : -1;
       ++info.kept[edit_name(c.edit)];
       kept = true;
       break;

@@ -762,6 +762,14 @@ TEST(Repair, NoRoundAboveTheBudgetIsKept) {
   EXPECT_LE(distance[kept], o.distance_budget_relative);
   EXPECT_LE(relative_surface_distance(s, r->surface), o.distance_budget_relative);
   EXPECT_EQ(repairable_degeneracies(r->sorting), left[kept]);
+  // The distance the loop hands on is the kept round's, exactly the full one.
+  EXPECT_EQ(r->info.kept_distance, distance[kept]);
+  EXPECT_EQ(r->info.kept_distance, relative_surface_distance(s, r->surface));
+  // Without a budget nothing is measured, and the pipeline measures itself.
+  o.distance_budget_relative = 0;
+  auto free = sort_with_repairs(s, s, symmetry_breaking_map(s), o, {}, {});
+  ASSERT_TRUE(free.ok()) << free.status().message();
+  EXPECT_EQ(free->info.kept_distance, -1);
 }
 
 }  // namespace

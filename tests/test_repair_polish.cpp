@@ -42,6 +42,11 @@ TEST(RepairPolish, FinLeftByTheRoundsEndsClean) {
   const DegeneracyScore after = degeneracy_score(polished->sorting);
   EXPECT_EQ(after.structural, 0);
   const RepairInfo& info = polished->info;
+  // The distance handed on is the kept edit's, exactly the full measure of
+  // the surface handed back (and the rounds' own, without edits).
+  EXPECT_EQ(info.kept_distance, relative_surface_distance(fin, polished->surface));
+  EXPECT_EQ(info.kept_distance, info.polish.distance);
+  EXPECT_EQ(rounds_only->info.kept_distance, relative_surface_distance(fin, rounds_only->surface));
   // Every edit kept lowered the structural count: no more edits than it fell by.
   EXPECT_GE(info.polish.kept_total(), 1);
   EXPECT_LE(info.polish.kept_total(), before.structural - after.structural);
