@@ -118,9 +118,9 @@ Status run_stages(Analysis& a, SurfaceMesh surface, const PipelineOptions& optio
     a.features = find_feature_edges(a.surface, options.resize.feature_angle_degrees);
     // How far preparation and repair moved the surface, both ways: as the
     // loop measured it, else (no budget) measured here.
-    a.repair_info.distance_to_input =
-        a.repair_info.kept_distance >= 0 ? a.repair_info.kept_distance
-                                         : relative_surface_distance(a.input_surface, a.surface);
+    a.repair_info.distance_to_input = a.repair_info.kept_distance >= 0
+                                          ? a.repair_info.kept_distance
+                                          : relative_surface_distance(a.input_surface, a.surface);
   } else {
     a.repair_info.distance_to_input = a.resize_info.hausdorff;
   }
