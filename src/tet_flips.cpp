@@ -33,14 +33,19 @@ double distance(const Vec3& a, const Vec3& b) {
 // per surface edge slot, the 54/34-tets on it. Computed once a pass, since
 // the bisection runs the pass again from the same mesh and sorting.
 struct PassStart {
-  PassStart(const TetMesh& mesh, const SurfaceTopology& topology, const Sorting& sorting)
+  // `slots`: those of `mesh`'s tets where known (the sorting's).
+  PassStart(const TetMesh& mesh, const SurfaceTopology& topology, const Sorting& sorting,
+            const TetSurfaceSlots& slots)
       : topology(topology), sorting(sorting), rail_count(topology.edges.slots(), 0) {
     for (const Patch& p : sorting.patches)
       keep.push_back(p.kind != PatchKind::kCaptive && p.triangles.size() >= 3);
+    const bool known = slots.known.size() == mesh.tets.size();
     for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
       const int label = sorting.labels[t];
       if (label != kLabel54 && label != kLabel34) continue;
-      for (int edge : topology.edges.tet_slots(mesh.tets[t]))
+      const std::array<int, 6> edges =
+          known && slots.known[t] ? slots.edges[t] : topology.edges.tet_slots(mesh.tets[t]);
+      for (int edge : edges)
         if (edge >= 0) ++rail_count[edge];
     }
   }
@@ -519,7 +524,7 @@ TetFlipInfo flip_small_prisms(TetMesh& tets, const SurfaceMesh& surface,
     // The pass with at most `limit` flip sequences, on a copy of the mesh;
     // `which` receives the seed of each sequence kept.
     std::vector<char> banned(tets.tets.size(), 0), skipped(tets.tets.size(), 0);
-    const PassStart start(tets, topology, sorting);
+    const PassStart start(tets, topology, sorting, start_slots);
     const auto run = [&](int limit, TetMesh& out, int& f23, int& f32, std::vector<int>* which,
                          TetSurfaceSlots& out_slots) {
       out = tets;
