@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "geometry.h"
 #include "types.h"
 
 namespace hexsort {
@@ -34,5 +35,12 @@ struct FeatureEdges {
 // shared by exactly two triangles are skipped. Deterministic: the result depends
 // only on the input arrays.
 FeatureEdges find_feature_edges(const SurfaceMesh& mesh, double angle_degrees = 30);
+
+// Whether vertex v of `mesh` is on a concave feature edge, as
+// find_feature_edges finds them (the same arithmetic), from the triangles
+// around it alone: `vertex_triangles` lists each vertex's triangles (any
+// order). For the few vertices a caller asks about, far cheaper than all edges.
+bool on_concave_feature_edge(const SurfaceMesh& mesh, const FlatGraph& vertex_triangles, int v,
+                             double angle_degrees = 30);
 
 }  // namespace hexsort

@@ -162,25 +162,32 @@ std::vector<std::pair<int, int>> tet64_corners_beside_concave_nodes(const Surfac
                                                                     const TetMesh& tets,
                                                                     const Sorting& s,
                                                                     double feature_angle_degrees) {
-  const FeatureEdges fe = find_feature_edges(surface, feature_angle_degrees);
   const std::size_t nv = surface.vertices.size();
-  std::vector<char> concave(nv, 0);
-  for (std::size_t e = 0; e < fe.edges.size(); ++e)
-    if (!fe.convex[e]) concave[fe.edges[e][0]] = concave[fe.edges[e][1]] = 1;
-  std::vector<std::vector<int>> ring(nv);
-  for (const Tri& t : surface.triangles)
-    for (int k = 0; k < 3; ++k) ring[t[k]].push_back(t[(k + 1) % 3]);
+  // On a concave feature edge, asked of the corners and their rings only
+  // (-1: not asked yet): all the surface's feature edges cost far more.
+  const FlatGraph vertex_triangles =
+      FlatGraph::lists_of(nv, surface.triangles.size(), [&](std::size_t f, auto&& add) {
+        for (int v : surface.triangles[f]) add(v);
+      });
+  std::vector<signed char> concave_memo(nv, -1);
+  const auto concave = [&](int v) {
+    if (concave_memo[v] < 0)
+      concave_memo[v] = on_concave_feature_edge(surface, vertex_triangles, v, feature_angle_degrees);
+    return concave_memo[v] == 1;
+  };
   std::vector<std::pair<int, int>> out;
   std::vector<char> seen(nv, 0);
   for (std::size_t t = 0; t < tets.tets.size() && t < s.labels.size(); ++t) {
     if (s.labels[t] != kLabel64) continue;
     for (int v : tets.tets[t]) {
-      if (v < 0 || static_cast<std::size_t>(v) >= nv || concave[v] || seen[v]) continue;
+      if (v < 0 || static_cast<std::size_t>(v) >= nv || seen[v] || concave(v)) continue;
       seen[v] = 1;
       int best = -1;
       double best_d = std::numeric_limits<double>::infinity();
-      for (int w : ring[v]) {
-        if (!concave[w]) continue;
+      for (int f : vertex_triangles[v]) {  // its ring: the vertex after it in each triangle
+        const Tri& tri = surface.triangles[f];
+        const int w = tri[tri[0] == v ? 1 : tri[1] == v ? 2 : 0];
+        if (!concave(w)) continue;
         double d = length2(surface, v, w);
         if (d < best_d || (d == best_d && w < best)) best = w, best_d = d;
       }

@@ -5,10 +5,12 @@
 #include <algorithm>
 #include <cmath>
 #include <set>
+#include <string>
 #include <utility>
 #include <vector>
 
 #include "feature_edges.h"
+#include "io.h"
 #include "shapes.h"
 #include "surface.h"
 
@@ -114,6 +116,38 @@ TEST(Features, LShapeHasOneConcaveEdge) {
   const FeatureEdges g = find_feature_edges(inside_out);
   EXPECT_EQ(g.edges, f.edges);
   EXPECT_EQ(g.num_concave(), 17);
+}
+
+// One vertex at a time, from its triangles alone, the concave feature
+// vertices are find_feature_edges' own: on the L (one concave edge), inside
+// out (17), on the heatsink fin (its root's valleys) and at two thresholds.
+TEST(Features, ConcaveVertexAloneAgreesWithTheWholeSurface) {
+  SurfaceMesh inside_out = l_shape();
+  for (Tri& t : inside_out.triangles) std::swap(t[1], t[2]);
+  auto fin = read_surface(std::string(HEXSORT_DATA_DIR) + "/fin_small.stl");
+  ASSERT_TRUE(fin.ok()) << fin.status().message();
+  const std::vector<SurfaceMesh> meshes = {l_shape(), inside_out, *fin};
+  std::vector<int> concave_vertices(meshes.size(), 0);  // at 30 deg
+  for (std::size_t i = 0; i < meshes.size(); ++i)
+    for (double angle : {30.0, 60.0}) {
+      const SurfaceMesh& m = meshes[i];
+      const FeatureEdges f = find_feature_edges(m, angle);
+      std::vector<char> expected(m.vertices.size(), 0);
+      for (std::size_t e = 0; e < f.edges.size(); ++e)
+        if (!f.convex[e]) expected[f.edges[e][0]] = expected[f.edges[e][1]] = 1;
+      const FlatGraph around =
+          FlatGraph::lists_of(m.vertices.size(), m.triangles.size(), [&](std::size_t t, auto&& add) {
+            for (int v : m.triangles[t]) add(v);
+          });
+      for (std::size_t v = 0; v < m.vertices.size(); ++v) {
+        ASSERT_EQ(on_concave_feature_edge(m, around, static_cast<int>(v), angle), expected[v] == 1)
+            << "mesh " << i << " vertex " << v << " at " << angle << " deg";
+        if (angle == 30.0) concave_vertices[i] += expected[v];
+      }
+    }
+  EXPECT_EQ(concave_vertices[0], 2);   // the L's one valley
+  EXPECT_EQ(concave_vertices[1], 12);  // inside out: every vertex
+  EXPECT_GT(concave_vertices[2], 0);   // the fin's root
 }
 
 TEST(Features, ThresholdDecides) {
