@@ -38,8 +38,9 @@ FeatureEdges find_feature_edges(const SurfaceMesh& mesh, double angle_degrees = 
 
 // Whether vertex v of `mesh` is on a concave feature edge, as
 // find_feature_edges finds them (the same arithmetic), from the triangles
-// around it alone: `vertex_triangles` lists each vertex's triangles (any
-// order). For the few vertices a caller asks about, far cheaper than all edges.
+// around it alone (`vertex_triangles`, as vertex_triangles(mesh) lists
+// them, any order). For the few vertices a caller asks about, far cheaper
+// than all edges.
 bool on_concave_feature_edge(const SurfaceMesh& mesh, const FlatGraph& vertex_triangles, int v,
                              double angle_degrees = 30);
 

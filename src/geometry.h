@@ -154,6 +154,13 @@ struct FlatGraph {
   }
 };
 
+// Each vertex's triangles, in triangle order.
+inline FlatGraph vertex_triangles(const SurfaceMesh& m) {
+  return FlatGraph::lists_of(m.vertices.size(), m.triangles.size(), [&](std::size_t f, auto&& add) {
+    for (int v : m.triangles[f]) add(v);
+  });
+}
+
 // Triangles (as vertex sets) by their lowest vertex (CSR): whether a face is
 // one of them is a scan of a handful of keys, not a hash lookup.
 struct TriangleIndex {

@@ -165,14 +165,11 @@ std::vector<std::pair<int, int>> tet64_corners_beside_concave_nodes(const Surfac
   const std::size_t nv = surface.vertices.size();
   // On a concave feature edge, asked of the corners and their rings only
   // (-1: not asked yet): all the surface's feature edges cost far more.
-  const FlatGraph vertex_triangles =
-      FlatGraph::lists_of(nv, surface.triangles.size(), [&](std::size_t f, auto&& add) {
-        for (int v : surface.triangles[f]) add(v);
-      });
+  const FlatGraph around = vertex_triangles(surface);
   std::vector<signed char> concave_memo(nv, -1);
   const auto concave = [&](int v) {
     if (concave_memo[v] < 0)
-      concave_memo[v] = on_concave_feature_edge(surface, vertex_triangles, v, feature_angle_degrees);
+      concave_memo[v] = on_concave_feature_edge(surface, around, v, feature_angle_degrees);
     return concave_memo[v] == 1;
   };
   std::vector<std::pair<int, int>> out;
@@ -184,7 +181,7 @@ std::vector<std::pair<int, int>> tet64_corners_beside_concave_nodes(const Surfac
       seen[v] = 1;
       int best = -1;
       double best_d = std::numeric_limits<double>::infinity();
-      for (int f : vertex_triangles[v]) {  // its ring: the vertex after it in each triangle
+      for (int f : around[v]) {  // its ring: the vertex after it in each triangle
         const Tri& tri = surface.triangles[f];
         const int w = tri[tri[0] == v ? 1 : tri[1] == v ? 2 : 0];
         if (!concave(w)) continue;

@@ -1425,10 +1425,7 @@ SurfaceTopology::SurfaceTopology(const SurfaceMesh& surface, std::size_t num_ver
       const auto& faces = edge_faces[triangle_edge_slot[3 * f + k]];
       triangle_across[3 * f + k] = faces[0] == static_cast<int>(f) ? faces[1] : faces[0];
     }
-  vertex_triangles =
-      FlatGraph::lists_of(surface.vertices.size(), nf, [&](std::size_t f, auto&& add) {
-        for (int v : surface.triangles[f]) add(v);
-      });
+  vertex_triangles = hexsort::vertex_triangles(surface);
 }
 
 Sorting sort_tets(const TetMesh& tets, const SurfaceMesh& surface, const SortingOptions& options) {

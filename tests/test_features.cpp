@@ -135,10 +135,7 @@ TEST(Features, ConcaveVertexAloneAgreesWithTheWholeSurface) {
       std::vector<char> expected(m.vertices.size(), 0);
       for (std::size_t e = 0; e < f.edges.size(); ++e)
         if (!f.convex[e]) expected[f.edges[e][0]] = expected[f.edges[e][1]] = 1;
-      const FlatGraph around =
-          FlatGraph::lists_of(m.vertices.size(), m.triangles.size(), [&](std::size_t t, auto&& add) {
-            for (int v : m.triangles[t]) add(v);
-          });
+      const FlatGraph around = vertex_triangles(m);
       for (std::size_t v = 0; v < m.vertices.size(); ++v) {
         ASSERT_EQ(on_concave_feature_edge(m, around, static_cast<int>(v), angle), expected[v] == 1)
             << "mesh " << i << " vertex " << v << " at " << angle << " deg";
