@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cstddef>
+#include <future>
 #include <limits>
 #include <utility>
 #include <vector>
@@ -95,6 +96,46 @@ bool triangles_intersect(const std::vector<Point>& pts, const Tri& s, const Tri&
 // before it gets here, and CGAL's predicates require proper triangles.
 namespace {
 
+// From this many boxes to search among, the search runs on two threads: each
+// takes one half of the boxes, split by the x of their centres, and keeps its
+// own smallest pair; the smaller of the two is the answer of one search.
+constexpr std::size_t kTwoThreadBoxes = 20000;
+
+struct Halves {
+  std::vector<TriBox> low, high;
+  double low_end = 0;     // the largest x of a box in `low`
+  double high_start = 0;  // the smallest x of a box in `high`
+};
+
+Halves split_in_halves(const std::vector<TriBox>& boxes) {
+  std::vector<double> centres(boxes.size());
+  for (std::size_t i = 0; i < boxes.size(); ++i) centres[i] = boxes[i].lo[0] + boxes[i].hi[0];
+  std::nth_element(centres.begin(), centres.begin() + centres.size() / 2, centres.end());
+  const double middle = centres[centres.size() / 2];
+  Halves h;
+  h.low_end = -std::numeric_limits<double>::infinity();
+  h.high_start = std::numeric_limits<double>::infinity();
+  for (const TriBox& box : boxes)
+    if (box.lo[0] + box.hi[0] < middle) {
+      h.low.push_back(box);
+      h.low_end = std::max(h.low_end, box.hi[0]);
+    } else {
+      h.high.push_back(box);
+      h.high_start = std::min(h.high_start, box.lo[0]);
+    }
+  return h;
+}
+
+// The smallest intersecting pair among those one search is handed.
+struct Smallest {
+  bool found = false;
+  std::pair<std::size_t, std::size_t> best{0, 0};
+};
+
+Smallest smaller(const Smallest& a, const Smallest& b) {
+  return b.found && (!a.found || b.best < a.best) ? b : a;
+}
+
 // All pairs when `among` is null, else the pairs with a triangle in it.
 bool first_self_intersection(const SurfaceMesh& mesh, const std::vector<int>* among, int* a,
                              int* b) {
@@ -123,16 +164,20 @@ bool first_self_intersection(const SurfaceMesh& mesh, const std::vector<int>* am
     boxes.push_back(box);
   }
 
-  bool found = false;
-  std::pair<std::size_t, std::size_t> best{0, 0};
-  auto callback = [&](const TriBox& x, const TriBox& y) {
-    const std::pair<std::size_t, std::size_t> pair = std::minmax(x.index, y.index);
-    if (pair.first == pair.second || (found && pair >= best)) return;
-    if (triangles_intersect(pts, mesh.triangles[pair.first], mesh.triangles[pair.second])) {
-      best = pair;
-      found = true;
-    }
+  const auto callback_into = [&](Smallest& out) {
+    return [&pts, &mesh, &out](const TriBox& x, const TriBox& y) {
+      const std::pair<std::size_t, std::size_t> pair = std::minmax(x.index, y.index);
+      if (pair.first == pair.second || (out.found && pair >= out.best)) return;
+      if (triangles_intersect(pts, mesh.triangles[pair.first], mesh.triangles[pair.second])) {
+        out.best = pair;
+        out.found = true;
+      }
+    };
   };
+  Smallest smallest;
+  auto callback = callback_into(smallest);
+  const auto traits = CGAL::Box_intersection_d::Box_traits_d<TriBox>();
+  constexpr auto kClosed = CGAL::Box_intersection_d::CLOSED;
   // Closed boxes: triangles that merely touch still have touching boxes.
   if (among) {
     std::vector<char> wanted(mesh.triangles.size(), 0);
@@ -159,19 +204,54 @@ bool first_self_intersection(const SurfaceMesh& mesh, const std::vector<int>* am
         if (box.hi[d] < around.lo[d] || box.lo[d] > around.hi[d]) return true;
       return false;
     });
-    CGAL::box_intersection_d(some.begin(), some.end(), boxes.begin(), boxes.end(), callback,
-                             CGAL::Box_intersection_d::Box_traits_d<TriBox>(), 10,
-                             CGAL::Box_intersection_d::CLOSED);
+    if (boxes.size() < kTwoThreadBoxes) {
+      CGAL::box_intersection_d(some.begin(), some.end(), boxes.begin(), boxes.end(), callback,
+                               traits, 10, kClosed);
+    } else {
+      // Each half of the surface against the triangles that reach into it.
+      Halves halves = split_in_halves(boxes);
+      std::vector<TriBox> some_low, some_high;
+      for (const TriBox& box : some) {
+        if (box.lo[0] <= halves.low_end) some_low.push_back(box);
+        if (box.hi[0] >= halves.high_start) some_high.push_back(box);
+      }
+      Smallest other;
+      std::future<void> upper = std::async(std::launch::async, [&] {
+        CGAL::box_intersection_d(some_high.begin(), some_high.end(), halves.high.begin(),
+                                 halves.high.end(), callback_into(other), traits, 10, kClosed);
+      });
+      CGAL::box_intersection_d(some_low.begin(), some_low.end(), halves.low.begin(),
+                               halves.low.end(), callback, traits, 10, kClosed);
+      upper.get();
+      smallest = smaller(smallest, other);
+    }
+  } else if (boxes.size() < kTwoThreadBoxes) {
+    CGAL::box_self_intersection_d(boxes.begin(), boxes.end(), callback, traits, 10, kClosed);
   } else {
-    CGAL::box_self_intersection_d(boxes.begin(), boxes.end(), callback,
-                                  CGAL::Box_intersection_d::Box_traits_d<TriBox>(), 10,
-                                  CGAL::Box_intersection_d::CLOSED);
+    // Each half on its own thread, the second also against the boxes of the
+    // first that reach into it: every pair is in one of the three searches.
+    Halves halves = split_in_halves(boxes);
+    std::vector<TriBox> reaching;
+    for (const TriBox& box : halves.low)
+      if (box.hi[0] >= halves.high_start) reaching.push_back(box);
+    Smallest other;
+    std::future<void> upper = std::async(std::launch::async, [&] {
+      auto into_other = callback_into(other);
+      CGAL::box_self_intersection_d(halves.high.begin(), halves.high.end(), into_other, traits, 10,
+                                    kClosed);
+      CGAL::box_intersection_d(reaching.begin(), reaching.end(), halves.high.begin(),
+                               halves.high.end(), into_other, traits, 10, kClosed);
+    });
+    CGAL::box_self_intersection_d(halves.low.begin(), halves.low.end(), callback, traits, 10,
+                                  kClosed);
+    upper.get();
+    smallest = smaller(smallest, other);
   }
-  if (found) {
-    if (a) *a = static_cast<int>(best.first);
-    if (b) *b = static_cast<int>(best.second);
+  if (smallest.found) {
+    if (a) *a = static_cast<int>(smallest.best.first);
+    if (b) *b = static_cast<int>(smallest.best.second);
   }
-  return found;
+  return smallest.found;
 }
 
 }  // namespace

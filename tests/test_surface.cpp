@@ -495,6 +495,55 @@ TEST(SurfaceSelfIntersection, TouchingWithoutSharedIndexCounts) {
   EXPECT_FALSE(find_self_intersection(m, nullptr, nullptr));
 }
 
+// From 20,000 triangles the whole-surface search splits the boxes in two
+// halves by x, one thread each (the pairs across go to the second). Cubes
+// poked through a sphere of 32,768 triangles in either half, across the
+// split, and all at once: the answer is the one the single-threaded search
+// gives, and a sphere alone has none.
+TEST(SurfaceSelfIntersection, TwoThreadSearchGivesTheSmallestPair) {
+  const SurfaceMesh ball = sphere(6);
+  ASSERT_EQ(ball.triangles.size(), 32768u);
+  EXPECT_FALSE(find_self_intersection(ball, nullptr, nullptr));
+  const std::vector<Vec3> pokes = {{-1.0, -0.05, -0.05}, {0.95, 0.1, -0.05}, {-0.05, 0.98, 0.1}};
+  for (unsigned which = 1; which < 8; ++which) {
+    SurfaceMesh m = ball;
+    for (std::size_t k = 0; k < pokes.size(); ++k)
+      if (which & (1u << k)) append(m, cube(pokes[k], 0.1));
+    // Among all triangles: two threads as well. Among the cubes' alone: the
+    // boxes near them only, one thread, the reference (every pair that
+    // intersects has a cube triangle).
+    std::vector<int> all(m.triangles.size()), cubes;
+    for (std::size_t t = 0; t < all.size(); ++t) all[t] = static_cast<int>(t);
+    for (std::size_t t = ball.triangles.size(); t < all.size(); ++t) cubes.push_back(all[t]);
+    int a = -1, b = -1, x = -1, y = -1, u = -1, w = -1;
+    ASSERT_TRUE(find_self_intersection(m, &a, &b)) << which;
+    ASSERT_TRUE(find_self_intersection(m, all, &x, &y)) << which;
+    ASSERT_TRUE(find_self_intersection(m, cubes, &u, &w)) << which;
+    EXPECT_EQ(std::make_pair(a, b), std::make_pair(u, w)) << which;
+    EXPECT_EQ(std::make_pair(x, y), std::make_pair(u, w)) << which;
+    EXPECT_LT(a, 32768) << which;  // a sphere triangle meets a cube's
+    EXPECT_GE(b, 32768) << which;
+  }
+  // Two triangles inside the ball, one in the plane x = -0.01 (the lower
+  // half), the other from x = -0.02 to 0.05 (the upper one) through it: the
+  // one pair is found only by the search across.
+  SurfaceMesh m = ball;
+  const int n = static_cast<int>(m.vertices.size());
+  for (const Vec3& p : {Vec3{-0.01, -0.1, -0.1}, Vec3{-0.01, 0.1, -0.1}, Vec3{-0.01, 0, 0.1},
+                        Vec3{-0.02, 0, 0}, Vec3{0.05, 0.01, 0}, Vec3{0.05, -0.01, 0.01}})
+    m.vertices.push_back(p);
+  m.triangles.push_back({n, n + 1, n + 2});
+  m.triangles.push_back({n + 3, n + 4, n + 5});
+  int a = -1, b = -1;
+  EXPECT_TRUE(find_self_intersection(m, &a, &b));
+  EXPECT_EQ(std::make_pair(a, b), std::make_pair(32768, 32769));
+  std::vector<int> all(m.triangles.size());
+  for (std::size_t t = 0; t < all.size(); ++t) all[t] = static_cast<int>(t);
+  a = b = -1;
+  EXPECT_TRUE(find_self_intersection(m, all, &a, &b));
+  EXPECT_EQ(std::make_pair(a, b), std::make_pair(32768, 32769));
+}
+
 TEST(SurfacePerformance, HundredThousandTriangles) {
   const SurfaceMesh s = sphere(7);  // 131072 triangles
   ASSERT_EQ(s.triangles.size(), 131072u);
