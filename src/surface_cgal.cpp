@@ -1,9 +1,9 @@
 // Self-intersection test of stage 2. The only translation unit that includes CGAL:
 // its headers are slow to compile, so they stay out of everything else.
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
-#include <CGAL/box_intersection_d.h>
 #include <CGAL/Intersections_3/Segment_3_Triangle_3.h>
 #include <CGAL/Intersections_3/Triangle_3_Triangle_3.h>
+#include <CGAL/box_intersection_d.h>
 
 #include <algorithm>
 #include <cstddef>
