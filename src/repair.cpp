@@ -882,11 +882,35 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     Result<TetMesh> tets = Status::Internal("no local tetrahedralization");
     if (round > 0 && options.local_tetrahedralization)
       tets = retetrahedralize_locally(previous, mapped, vertex_map, delaunay);
+    // The first round's distance measures the whole surface (0.65 s on
+    // rocker); later ones only what changed. Most of it is done here, on the
+    // other core while TetGen runs, on the surface before the peel: the value
+    // of a RoundDistance does not depend on what it measured before, so the
+    // round's own measure, after the peel, is the same, only cheaper.
+    std::future<double> warm_up;
+    double warm_up_seconds = 0;  // timed in its thread, read once it is joined
+    if (round == 0 && round_distance) {
+      prefork_tetgen();  // TetGen's spawner forked before the thread starts
+      warm_up = std::async(std::launch::async, [&] {
+        const auto w0 = Clock::now();
+        const double d = round_distance->relative_distance(surface);
+        warm_up_seconds = seconds(w0, Clock::now());
+        return d;
+      });
+    }
     if (tets.ok())
       ++info.local_tetrahedralizations;
     else
       tets = constrained_delaunay(mapped, delaunay);
     const auto t1 = Clock::now();
+    if (warm_up.valid()) {
+      warm_up.get();
+      const double wait = seconds(t1, Clock::now());
+      info.repair_step_seconds["distance"] += wait;
+      info.repair_seconds += wait;
+      info.overlapped_step_seconds["distance"] += warm_up_seconds;
+    }
+    const auto t1b = Clock::now();
     if (!tets.ok()) {
       if (round == 0) return tets.status();
       // An edit made a surface TetGen cannot mesh: keep the best so far.
@@ -932,27 +956,42 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     if (round == 0) {
       info.delaunay_seconds = seconds(t0, t1);
       info.sorting_seconds = sort_seconds;
-      info.repair_seconds += seconds(t1, t2) + flip_seconds;
+      info.repair_seconds += seconds(t1b, t2) + flip_seconds;
     } else {
       info.repair_seconds += seconds(t0, t3);
       steps["tetrahedralize"] += seconds(t0, t1);
       steps["sort"] += sort_seconds;
     }
-    steps["peel"] += seconds(t1, t2);
+    steps["peel"] += seconds(t1b, t2);
     if (options.tet_flips) steps["tet_flips"] += flip_seconds;
     const DegeneracyScore score = degeneracy_score(sorting);
     const int left = score.repairable;
     info.degeneracies_per_round.push_back(left);
     info.structural_per_round.push_back(score.structural);
     info.shares_per_round.push_back(patch_area_shares(surface, sorting));
+    // The next round's edits are planned while the distance is still being
+    // measured: the plan does not read it. Only a stall, which needs the
+    // distance, can still make this round the last, and its plan is then
+    // dropped.
+    const bool last_anyway = !options.enabled || left == 0 || round >= options.max_rounds;
+    std::map<std::string, int> applied, refused;
+    SurfaceMesh next;
+    std::unordered_set<std::uint64_t> features_before;  // the plan renumbers them for `next`
+    int replans = 0;
     const auto t4 = Clock::now();
+    if (!last_anyway) {
+      features_before = features;
+      next = plan_without_self_intersections(surface, *tets, sorting, features, options, applied,
+                                             oracle, &refused, vertex_map, &replans);
+    }
+    const auto t5 = Clock::now();
     // Two-sided, as the report measures it: the edits check only what they
     // create, not how far the input's own points end up from the surface.
     const double distance = distance_to_input.valid() ? distance_to_input.get() : 0;
     if (oracle) info.distance_per_round.push_back(distance);
-    const auto t5 = Clock::now();
+    const auto t6 = Clock::now();
     // The wait for it here; its own time, on the other core, apart.
-    steps["distance"] += seconds(t4, t5);
+    steps["distance"] += seconds(t5, t6);
     info.overlapped_step_seconds["distance"] += distance_seconds;
     const bool within = distance <= budget || !oracle;
     const bool improved =
@@ -963,24 +1002,25 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     const auto fused = sorting.degeneracies.find("fused_rail_segments");
     const bool only_fused = fused != sorting.degeneracies.end() && fused->second == left;
     const int patience = only_fused ? std::min(1, options.stall_rounds) : options.stall_rounds;
-    bool last = !options.enabled || left == 0 || round >= options.max_rounds || stalled >= patience;
-    std::map<std::string, int> applied, refused;
-    SurfaceMesh next;
-    if (improved) best_features = features;  // the plan renumbers them for `next`
-    if (!last) {
-      next = plan_without_self_intersections(surface, *tets, sorting, features, options, applied,
-                                             oracle, &refused, vertex_map,
-                                             &info.self_intersection_replans);
-    } else if (improved && options.enabled && left > 0) {
+    const bool last = last_anyway || stalled >= patience;
+    if (last && !last_anyway) {  // the plan of a round that does not come
+      features = std::move(features_before);
+      applied.clear();
+      refused.clear();
+    } else if (!last) {
+      info.self_intersection_replans += replans;
+    }
+    if (improved) best_features = last ? features : std::move(features_before);
+    if (last && improved && options.enabled && left > 0) {
       // The loop ends here on this round: plan once more, on a copy, only to
       // say which checks held back the repairs of what is left.
       std::unordered_set<std::uint64_t> copy = features;
       std::map<std::string, int> unused;
       plan_and_apply_repairs(surface, *tets, sorting, copy, options, unused, oracle, &refused);
     }
-    const auto t6 = Clock::now();
-    steps["plan_and_edit"] += seconds(t5, t6);
-    info.repair_seconds += seconds(t4, t6);
+    const auto t7 = Clock::now();
+    steps["plan_and_edit"] += seconds(t4, t5) + seconds(t6, t7);
+    info.repair_seconds += seconds(t4, t7);
     if (improved) {
       best_score = score;
       best_within = within;
