@@ -106,8 +106,11 @@ Result<TetMesh> retetrahedralize_with_rings(const TetMesh& old, const SurfaceMes
   };
   // The edited triangles that are faces of the old boundary are marked
   // (one index, over the edited surface, answers both ways).
+  // Per old boundary face (4 t + i), the edited triangle on it, -1 for none
+  // and -2 for several: a kept tet's surface faces are found once.
   const TriangleIndex new_faces(edited.triangles, edited.vertices.size());
   std::vector<char> on_old_boundary(edited.triangles.size(), 0);
+  std::vector<int> old_face_triangle(4 * old.tets.size(), -1);
   for (std::size_t t = 0; t < old.tets.size(); ++t)
     for (int i = 0; i < 4; ++i) {
       if (old.neighbours[t][i] >= 0) continue;
@@ -117,7 +120,11 @@ Result<TetMesh> retetrahedralize_with_rings(const TetMesh& old, const SurfaceMes
           if (w >= 0) changed[w] = 1;
         continue;
       }
-      if (new_faces.for_each_with(face_key(f), [&](int g) { on_old_boundary[g] = 1; }) == 0)
+      int& match = old_face_triangle[4 * t + i];
+      if (new_faces.for_each_with(face_key(f), [&](int g) {
+            on_old_boundary[g] = 1;
+            match = match == -1 ? g : -2;
+          }) == 0)
         for (int w : f) changed[w] = 1;
     }
   for (std::size_t g = 0; g < edited.triangles.size(); ++g)
@@ -170,8 +177,11 @@ Result<TetMesh> retetrahedralize_with_rings(const TetMesh& old, const SurfaceMes
           walls.push_back({face_key(f), kept_id[n], back, f});
         }
       } else if (n < 0) {
-        const Tri f = tet_face(q, i);
-        if (new_faces.for_each_with(face_key(f), [&](int g) { kept_face[g] = 1; }) == 0)
+        const int g = old_face_triangle[4 * t + i];
+        if (g >= 0)
+          kept_face[g] = 1;
+        else if (new_faces.for_each_with(face_key(tet_face(q, i)),
+                                         [&](int h) { kept_face[h] = 1; }) == 0)
           return Status::Internal("local tetrahedralization: a kept tet's surface face is gone");
       } else if (!in_cavity[n]) {
         out.neighbours[kept_id[t]][i] = kept_id[n];
@@ -224,9 +234,10 @@ Result<TetMesh> retetrahedralize_with_rings(const TetMesh& old, const SurfaceMes
         orient3d(out.vertices[q[0]], out.vertices[q[1]], out.vertices[q[2]], out.vertices[q[3]]);
     if (!(o > 0)) return Status::Internal("local tetrahedralization: a tet is not positive");
     volume6 += o;
+    // A kept tet's open faces are its surface faces, found above.
     for (int i = 0; i < 4; ++i)
       if (out.neighbours[t][i] < 0) {
-        if (!new_faces.contains(face_key(tet_face(q, i))))
+        if (t >= first_new && !new_faces.contains(face_key(tet_face(q, i))))
           return Status::Internal("local tetrahedralization: a boundary face is no triangle");
         ++boundary;
       }
