@@ -317,11 +317,15 @@ Result<SurfaceMesh> resize(const SurfaceMesh& in, const ResizeOptions& options, 
         return Status::Internal("re-meshing reversed the orientation of the surface");
       return valid;
     };
+    // The distance to the input is built on the other core while the
+    // re-meshing, which runs on one, goes on.
+    std::future<SurfaceDistance> building =
+        std::async(std::launch::async, [&in] { return SurfaceDistance(in); });
     Result<SurfaceMesh> first = pass(kept);
+    const SurfaceDistance to_input = building.get();
     if (!first.ok()) return first.status();
     out = std::move(first.value());
     r.protected_edges = static_cast<int>(kept.edges.size());
-    const SurfaceDistance to_input(in);
     r.hausdorff = to_input.relative_distance(out);
     // Most of the move is soft creases cut off (docs/resize.md): above half the
     // budget, a second pass pins those above 2/3 of the feature angle too,
