@@ -104,10 +104,10 @@ Result<TetMesh> retetrahedralize_with_rings(const TetMesh& old, const SurfaceMes
     for (int k = 0; k < 3; ++k) out[k] = vertex_map[f[k]];
     return out[0] >= 0 && out[1] >= 0 && out[2] >= 0;
   };
-  // The edited triangles that are faces of the old boundary are marked
-  // (one index, over the edited surface, answers both ways).
-  // Per old boundary face (4 t + i), the edited triangle on it, -1 for none
-  // and -2 for several: a kept tet's surface faces are found once.
+  // The edited triangles that are faces of the old boundary are marked (one
+  // index, over the edited surface, answers both ways), and each old boundary
+  // face (4 t + i) notes its edited triangle (-1: none, -2: several), so that
+  // a kept tet's surface faces are not looked up again.
   const TriangleIndex new_faces(edited.triangles, edited.vertices.size());
   std::vector<char> on_old_boundary(edited.triangles.size(), 0);
   std::vector<int> old_face_triangle(4 * old.tets.size(), -1);

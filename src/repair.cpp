@@ -887,15 +887,14 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     // other core while TetGen runs, on the surface before the peel: the value
     // of a RoundDistance does not depend on what it measured before, so the
     // round's own measure, after the peel, is the same, only cheaper.
-    std::future<double> warm_up;
+    std::future<void> warm_up;
     double warm_up_seconds = 0;  // timed in its thread, read once it is joined
     if (round == 0 && round_distance) {
       prefork_tetgen();  // TetGen's spawner forked before the thread starts
       warm_up = std::async(std::launch::async, [&] {
         const auto w0 = Clock::now();
-        const double d = round_distance->relative_distance(surface);
+        round_distance->relative_distance(surface);
         warm_up_seconds = seconds(w0, Clock::now());
-        return d;
       });
     }
     if (tets.ok())

@@ -176,6 +176,14 @@ bool first_self_intersection(const SurfaceMesh& mesh, const std::vector<int>* am
   };
   Smallest smallest;
   auto callback = callback_into(smallest);
+  // Two searches, the second on another thread, each keeping its own smallest pair.
+  const auto on_two_threads = [&](auto&& here, auto&& there) {
+    Smallest other;
+    std::future<void> upper = std::async(std::launch::async, [&] { there(callback_into(other)); });
+    here(callback);
+    upper.get();
+    smallest = smaller(smallest, other);
+  };
   const auto traits = CGAL::Box_intersection_d::Box_traits_d<TriBox>();
   constexpr auto kClosed = CGAL::Box_intersection_d::CLOSED;
   // Closed boxes: triangles that merely touch still have touching boxes.
@@ -215,15 +223,15 @@ bool first_self_intersection(const SurfaceMesh& mesh, const std::vector<int>* am
         if (box.lo[0] <= halves.low_end) some_low.push_back(box);
         if (box.hi[0] >= halves.high_start) some_high.push_back(box);
       }
-      Smallest other;
-      std::future<void> upper = std::async(std::launch::async, [&] {
-        CGAL::box_intersection_d(some_high.begin(), some_high.end(), halves.high.begin(),
-                                 halves.high.end(), callback_into(other), traits, 10, kClosed);
-      });
-      CGAL::box_intersection_d(some_low.begin(), some_low.end(), halves.low.begin(),
-                               halves.low.end(), callback, traits, 10, kClosed);
-      upper.get();
-      smallest = smaller(smallest, other);
+      on_two_threads(
+          [&](auto visit) {
+            CGAL::box_intersection_d(some_low.begin(), some_low.end(), halves.low.begin(),
+                                     halves.low.end(), visit, traits, 10, kClosed);
+          },
+          [&](auto visit) {
+            CGAL::box_intersection_d(some_high.begin(), some_high.end(), halves.high.begin(),
+                                     halves.high.end(), visit, traits, 10, kClosed);
+          });
     }
   } else if (boxes.size() < kTwoThreadBoxes) {
     CGAL::box_self_intersection_d(boxes.begin(), boxes.end(), callback, traits, 10, kClosed);
@@ -234,18 +242,17 @@ bool first_self_intersection(const SurfaceMesh& mesh, const std::vector<int>* am
     std::vector<TriBox> reaching;
     for (const TriBox& box : halves.low)
       if (box.hi[0] >= halves.high_start) reaching.push_back(box);
-    Smallest other;
-    std::future<void> upper = std::async(std::launch::async, [&] {
-      auto into_other = callback_into(other);
-      CGAL::box_self_intersection_d(halves.high.begin(), halves.high.end(), into_other, traits, 10,
-                                    kClosed);
-      CGAL::box_intersection_d(reaching.begin(), reaching.end(), halves.high.begin(),
-                               halves.high.end(), into_other, traits, 10, kClosed);
-    });
-    CGAL::box_self_intersection_d(halves.low.begin(), halves.low.end(), callback, traits, 10,
-                                  kClosed);
-    upper.get();
-    smallest = smaller(smallest, other);
+    on_two_threads(
+        [&](auto visit) {
+          CGAL::box_self_intersection_d(halves.low.begin(), halves.low.end(), visit, traits, 10,
+                                        kClosed);
+        },
+        [&](auto visit) {
+          CGAL::box_self_intersection_d(halves.high.begin(), halves.high.end(), visit, traits, 10,
+                                        kClosed);
+          CGAL::box_intersection_d(reaching.begin(), reaching.end(), halves.high.begin(),
+                                   halves.high.end(), visit, traits, 10, kClosed);
+        });
   }
   if (smallest.found) {
     if (a) *a = static_cast<int>(smallest.best.first);
