@@ -902,14 +902,14 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     else
       tets = constrained_delaunay(mapped, delaunay);
     const auto t1 = Clock::now();
+    auto t1b = t1;  // after the wait for the warm-up, if any
     if (warm_up.valid()) {
       warm_up.get();
-      const double wait = seconds(t1, Clock::now());
-      info.repair_step_seconds["distance"] += wait;
-      info.repair_seconds += wait;
+      t1b = Clock::now();
+      info.repair_step_seconds["distance"] += seconds(t1, t1b);
+      info.repair_seconds += seconds(t1, t1b);
       info.overlapped_step_seconds["distance"] += warm_up_seconds;
     }
-    const auto t1b = Clock::now();
     if (!tets.ok()) {
       if (round == 0) return tets.status();
       // An edit made a surface TetGen cannot mesh: keep the best so far.
