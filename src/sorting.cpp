@@ -8,7 +8,6 @@
 #include <numeric>
 #include <set>
 #include <unordered_map>
-#include <unordered_set>
 
 #include "geometry.h"
 #include "sheet_split.h"
@@ -229,6 +228,13 @@ class Sorter {
 
  private:
   bool exposed(int a, int b) const { return surface_edges_.find(a, b) >= 0; }
+  // exposed(a, b) for vertices a and b of tet t, read from its edge bits.
+  bool exposed_in(int t, int a, int b) const {
+    static constexpr int kEdge[4][4] = {{-1, 0, 1, 2}, {0, -1, 3, 4}, {1, 3, -1, 5}, {2, 4, 5, -1}};
+    const int i = local_index(mesh_.tets[t], a), j = local_index(mesh_.tets[t], b);
+    if (i < 0 || j < 0 || i == j) return exposed(a, b);
+    return (exposed_edges_[t] >> kEdge[i][j]) & 1u;
+  }
 
   // The surface triangle that is face i of tet t, or -1.
   int face_triangle(std::size_t t, int i) const { return slots_.faces[t][i]; }
@@ -440,7 +446,15 @@ class Sorter {
             bool& closed) {
     PrimaryPrism& prism = out_.primary_prisms[id];
     std::vector<int> order;
-    std::unordered_set<int> visited;
+    // The tets walked (those in `order`), marked per tet and unmarked on the way out.
+    walked_.resize(mesh_.tets.size(), 0);
+    struct Unmark {
+      std::vector<char>& marks;
+      const std::vector<int>& tets;
+      ~Unmark() {
+        for (int t : tets) marks[t] = 0;
+      }
+    } unmark{walked_, order};
     int cur = -1, entry = -1;
     Tri slots{};
     auto start_at = [&](int t, int face) {
@@ -471,7 +485,7 @@ class Sorter {
         int w = mesh_.tets[t34][face];
         for (int k = 0; k < 3; ++k) rails[k] = {w, f[k]};
         order.push_back(t34);
-        visited.insert(t34);
+        walked_[t34] = 1;
         prism.cross_sections.push_back(f);
         slots = f;
         cur = next;
@@ -494,19 +508,19 @@ class Sorter {
     const Tri start_slots = slots;
     for (;;) {
       const Tet& tet = mesh_.tets[cur];
-      visited.insert(cur);
+      walked_[cur] = 1;
       order.push_back(cur);
       const int w = tet[entry];
       if (out_.labels[cur] == kLabel34) {
         // The stack closes at a corner: every rail ends at w.
         for (int k = 0; k < 3; ++k)
-          if (!exposed(slots[k], w)) return false;
+          if (!exposed_in(cur, slots[k], w)) return false;
         for (int k = 0; k < 3; ++k) rails[k].push_back(w);
         break;
       }
       int advancing = -1;
       for (int k = 0; k < 3; ++k)
-        if (exposed(slots[k], w)) {
+        if (exposed_in(cur, slots[k], w)) {
           if (advancing >= 0) return false;
           advancing = k;
         }
@@ -528,7 +542,7 @@ class Sorter {
         prism.cross_sections.pop_back();
         break;
       }
-      if (visited.count(next)) return false;
+      if (walked_[next]) return false;
       int e = -1;
       for (int i = 0; i < 4; ++i)
         if (mesh_.neighbours[next][i] == cur) e = i;
@@ -537,7 +551,7 @@ class Sorter {
       entry = e;
     }
     if (order.size() != prism.tets.size()) return false;
-    prism.tets = std::move(order);
+    prism.tets = order;  // a copy: `unmark` reads `order`
     return true;
   }
 
@@ -1367,6 +1381,7 @@ class Sorter {
   const std::vector<Vec3>& triangle_normal_;           // per surface triangle: its unit normal
   const FlatGraph& vertex_triangles_;                  // per surface vertex: its triangles
   std::vector<std::uint8_t> exposed_edges_;   // per tet: bit e set when edge_slot(t, e) >= 0
+  std::vector<char> walked_;                  // per tet, scratch of walk: all 0 between walks
   std::vector<std::vector<int>> rail_edges_;  // per surface edge slot: the rails through it
   std::vector<char> on_rail_;                 // per surface edge slot: rail_edges_ not empty
   std::vector<char> vertex_marks_, triangle_marks_;  // see vertex_marks
