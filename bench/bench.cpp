@@ -1,7 +1,8 @@
 // Timed driver: runs the analysis pipeline on parts and prints per-stage
 // seconds (median of --repeat runs; "repair/…" splits the repair stage by
 // step) as one JSON line per part, with the peak resident memory of the
-// analysis and of TetGen's child processes.
+// analysis and of TetGen's child processes. "delaunay_alone" is the first
+// tetrahedralization of --repeat more runs without repair.
 //   hexsort_bench [--repeat N] PART.stl...
 // Default part: ../shared/models/brick_two_cylinders.stl (the paper's part).
 
@@ -83,6 +84,23 @@ int main(int argc, char** argv) {
               {"tets", a->tets.tets.size()},
               {"repair_rounds_run", a->repair_info.degeneracies_per_round.size() - 1}};
     }
+    // Issue 3's denominator alone: the first tetrahedralization of runs
+    // without repair, where nothing else runs beside TetGen (with repair, the
+    // first round's distance to the input is measured on the other core
+    // meanwhile).
+    std::vector<double> delaunay_alone;
+    hexsort::PipelineOptions no_repair;
+    no_repair.repair.enabled = false;
+    for (int r = 0; r < repeat; ++r) {
+      auto a = hexsort::analyze_file(part, no_repair);
+      if (!a.ok()) {
+        std::fprintf(stderr, "hexsort_bench: %s\n", a.status().message().c_str());
+        return 1;
+      }
+      for (const auto& [stage, s] : a->timings.stages)
+        if (stage == "delaunay") delaunay_alone.push_back(s);
+    }
+    std::sort(delaunay_alone.begin(), delaunay_alone.end());
     nlohmann::json out = {{"part", part}, {"repeat", repeat}, {"size", last}};
     for (auto& [stage, v] : seconds) {
       std::sort(v.begin(), v.end());
@@ -94,6 +112,11 @@ int main(int argc, char** argv) {
     double prepare = out["median_seconds"].value("prepare", 0.0);
     double repair = out["median_seconds"].value("repair", 0.0);
     out["prepare_repair_over_delaunay"] = (prepare + repair) / delaunay;
+    if (!delaunay_alone.empty()) {
+      const double alone = delaunay_alone[delaunay_alone.size() / 2];
+      out["median_seconds"]["delaunay_alone"] = alone;
+      out["prepare_repair_over_delaunay_alone"] = (prepare + repair) / alone;
+    }
     // Children cannot be reset: TetGen's figure is the largest of this run so far.
     out["memory_mb"] = {{"peak_rss", std::round(peak_rss_mb())},
                         {"tetgen_peak_rss_so_far", std::round(children_peak_rss_mb())}};
