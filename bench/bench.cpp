@@ -13,10 +13,10 @@
 #include <cstring>
 #include <fstream>
 #include <map>
-#include <string>
-#include <vector>
-
 #include <nlohmann/json.hpp>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "delaunay.h"
 #include "pipeline.h"
@@ -49,6 +49,17 @@ double children_peak_rss_mb() {
   return static_cast<double>(hexsort::tetgen_peak_rss_bytes()) / (1 << 20);
 }
 
+// The analysis of `part`; a message and exit code 1 when it fails.
+hexsort::Analysis analyze_or_exit(const std::string& part,
+                                  const hexsort::PipelineOptions& options) {
+  auto a = hexsort::analyze_file(part, options);
+  if (!a.ok()) {
+    std::fprintf(stderr, "hexsort_bench: %s\n", a.status().message().c_str());
+    std::exit(1);
+  }
+  return std::move(a.value());
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -67,22 +78,18 @@ int main(int argc, char** argv) {
     nlohmann::json last;
     reset_peak_rss();
     for (int r = 0; r < repeat; ++r) {
-      auto a = hexsort::analyze_file(part);
-      if (!a.ok()) {
-        std::fprintf(stderr, "hexsort_bench: %s\n", a.status().message().c_str());
-        return 1;
-      }
-      for (const auto& [stage, s] : a->timings.stages) seconds[stage].push_back(s);
-      for (const auto& [step, s] : a->repair_info.repair_step_seconds)
+      const hexsort::Analysis a = analyze_or_exit(part, {});
+      for (const auto& [stage, s] : a.timings.stages) seconds[stage].push_back(s);
+      for (const auto& [step, s] : a.repair_info.repair_step_seconds)
         seconds["repair/" + step].push_back(s);
-      for (const auto& [step, s] : a->repair_info.overlapped_step_seconds)
+      for (const auto& [step, s] : a.repair_info.overlapped_step_seconds)
         seconds["repair/" + step + " (overlapped)"].push_back(s);
-      for (const auto& [step, s] : a->repair_info.polish.step_seconds)
+      for (const auto& [step, s] : a.repair_info.polish.step_seconds)
         seconds["repair/polish/" + step].push_back(s);
-      seconds["total"].push_back(a->timings.total);
-      last = {{"triangles", a->input_triangles},
-              {"tets", a->tets.tets.size()},
-              {"repair_rounds_run", a->repair_info.degeneracies_per_round.size() - 1}};
+      seconds["total"].push_back(a.timings.total);
+      last = {{"triangles", a.input_triangles},
+              {"tets", a.tets.tets.size()},
+              {"repair_rounds_run", a.repair_info.degeneracies_per_round.size() - 1}};
     }
     // Issue 3's denominator alone: the first tetrahedralization of runs
     // without repair, where nothing else runs beside TetGen (with repair, the
@@ -92,12 +99,8 @@ int main(int argc, char** argv) {
     hexsort::PipelineOptions no_repair;
     no_repair.repair.enabled = false;
     for (int r = 0; r < repeat; ++r) {
-      auto a = hexsort::analyze_file(part, no_repair);
-      if (!a.ok()) {
-        std::fprintf(stderr, "hexsort_bench: %s\n", a.status().message().c_str());
-        return 1;
-      }
-      for (const auto& [stage, s] : a->timings.stages)
+      const hexsort::Analysis a = analyze_or_exit(part, no_repair);
+      for (const auto& [stage, s] : a.timings.stages)
         if (stage == "delaunay") delaunay_alone.push_back(s);
     }
     std::sort(delaunay_alone.begin(), delaunay_alone.end());
