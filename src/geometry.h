@@ -66,6 +66,12 @@ inline Tri tet_face(const Tet& t, int i) {
   return {t[kFace[i][0]], t[kFace[i][1]], t[kFace[i][2]]};
 }
 
+// The six edges of a tet as local vertex pairs, and which of them joins local
+// vertices i and j (-1 when i == j).
+inline constexpr int kTetEdges[6][2] = {{0, 1}, {0, 2}, {0, 3}, {1, 2}, {1, 3}, {2, 3}};
+inline constexpr int kTetEdgeBetween[4][4] = {
+    {-1, 0, 1, 2}, {0, -1, 3, 4}, {1, 3, -1, 5}, {2, 4, 5, -1}};
+
 // The edges of a triangle surface by their lower vertex (CSR): an edge is found
 // by scanning a handful of ints, far cheaper than a hash lookup in an inner
 // loop. Each edge has one slot (its index); vertices from `num_vertices` on
@@ -110,7 +116,6 @@ struct SurfaceEdgeIndex {
   // as find gives them, with one scan of each vertex's edges instead of a
   // search per edge. The highest vertex has none to the others.
   std::array<int, 6> tet_slots(const std::array<int, 4>& t) const {
-    static constexpr int kEdge[4][4] = {{-1, 0, 1, 2}, {0, -1, 3, 4}, {1, 3, -1, 5}, {2, 4, 5, -1}};
     std::array<int, 6> slot = {-1, -1, -1, -1, -1, -1};
     const int top = std::max(std::max(t[0], t[1]), std::max(t[2], t[3]));
     for (int i = 0; i < 4; ++i) {
@@ -118,7 +123,7 @@ struct SurfaceEdgeIndex {
       if (a == top || a < 0 || static_cast<std::size_t>(a) + 1 >= start.size()) continue;
       for (int k = start[a]; k < start[a + 1]; ++k)
         for (int j = 0; j < 4; ++j)
-          if (t[j] == other[k]) slot[kEdge[i][j]] = k;
+          if (t[j] == other[k]) slot[kTetEdgeBetween[i][j]] = k;
     }
     return slot;
   }
@@ -198,9 +203,6 @@ struct TriangleIndex {
     return n;
   }
 };
-
-// The six edges of a tet as local vertex pairs.
-inline constexpr int kTetEdges[6][2] = {{0, 1}, {0, 2}, {0, 3}, {1, 2}, {1, 3}, {2, 3}};
 
 inline Vec3 sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
 inline Vec3 add(const Vec3& a, const Vec3& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }

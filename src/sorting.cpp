@@ -230,10 +230,9 @@ class Sorter {
   bool exposed(int a, int b) const { return surface_edges_.find(a, b) >= 0; }
   // exposed(a, b) for vertices a and b of tet t, read from its edge bits.
   bool exposed_in(int t, int a, int b) const {
-    static constexpr int kEdge[4][4] = {{-1, 0, 1, 2}, {0, -1, 3, 4}, {1, 3, -1, 5}, {2, 4, 5, -1}};
     const int i = local_index(mesh_.tets[t], a), j = local_index(mesh_.tets[t], b);
     if (i < 0 || j < 0 || i == j) return exposed(a, b);
-    return (exposed_edges_[t] >> kEdge[i][j]) & 1u;
+    return (exposed_edges_[t] >> kTetEdgeBetween[i][j]) & 1u;
   }
 
   // The surface triangle that is face i of tet t, or -1.
