@@ -657,8 +657,24 @@ SurfaceMesh plan_and_apply_repairs(const SurfaceMesh& surface, const TetMesh& te
   return editor.result(&features, vertex_map);
 }
 
+std::future<SurfaceTopology> topology_ahead(const SurfaceMesh& mapped) {
+  return std::async(std::launch::async,
+                    [&mapped] { return SurfaceTopology(mapped, mapped.vertices.size()); });
+}
+
+std::optional<SurfaceTopology> topology_after_peel(const std::optional<SurfaceTopology>& unpeeled,
+                                                   int peeled, const SurfaceMesh& mapped,
+                                                   const TetMesh& tets) {
+  // Vertices past the surface's have no edge, so a topology counting only
+  // the surface's serves a tet mesh with no Steiner point.
+  if (unpeeled && peeled == 0 && tets.vertices.size() == mapped.vertices.size())
+    return std::nullopt;
+  return SurfaceTopology(mapped, tets.vertices.size());
+}
+
 int peel_flat_tets(TetMesh& m, SurfaceMesh& surface, SurfaceMesh& mapped, double flat_angle,
-                   double tolerance, const SurfaceDistance* input, double input_limit) {
+                   double tolerance, const SurfaceDistance* input, double input_limit,
+                   const SurfaceEdgeIndex* given_edges) {
   const std::size_t nt = m.tets.size();
   std::vector<char> removed(nt, 0);
   std::vector<int> tets_at(m.vertices.size(), 0);
@@ -670,7 +686,9 @@ int peel_flat_tets(TetMesh& m, SurfaceMesh& surface, SurfaceMesh& mapped, double
   for (std::size_t t = 0; t < nt; ++t)
     for (int i = 0; i < 4; ++i)
       if (m.neighbours[t][i] < 0) boundary.push_back(tet_face(m.tets[t], i));
-  const SurfaceEdgeIndex boundary_edges(boundary, m.vertices.size());
+  std::optional<SurfaceEdgeIndex> own_edges;
+  if (!given_edges) own_edges.emplace(boundary, m.vertices.size());
+  const SurfaceEdgeIndex& boundary_edges = given_edges ? *given_edges : *own_edges;
   std::vector<int> edge_uses(boundary_edges.slots(), 0);
   std::unordered_map<std::uint64_t, int> exposed_edge_uses;
   auto uses = [&](int a, int b) -> int& {
@@ -880,8 +898,14 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     const auto t0 = Clock::now();
     // After the first round, only where the edits reached, when that works.
     Result<TetMesh> tets = Status::Internal("no local tetrahedralization");
-    if (round > 0 && options.local_tetrahedralization)
+    // The surface's topology, built on the other core while TetGen meshes the
+    // cavity: the peel looks up the boundary's edges in it, and the sorting
+    // takes it when the peel removed nothing.
+    std::future<SurfaceTopology> ahead;
+    if (round > 0 && options.local_tetrahedralization) {
+      ahead = topology_ahead(mapped);
       tets = retetrahedralize_locally(previous, mapped, vertex_map, delaunay);
+    }
     // The first round's distance measures the whole surface (0.65 s on
     // rocker); later ones only what changed. Most of it is done here, on the
     // other core while TetGen runs, on the surface before the peel: the value
@@ -917,11 +941,15 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
                          tets.status().message() + ")";
       break;
     }
+    std::optional<SurfaceTopology> unpeeled;  // of `mapped` before the peel
+    if (ahead.valid()) unpeeled.emplace(ahead.get());
+    int peeled = 0;
     if (options.enabled) {
       // 4.2.1: flat 12/01-tets are discarded from the tet mesh itself.
       double tolerance = options.tolerance_relative * bbox_diagonal(surface);
-      int peeled = peel_flat_tets(*tets, surface, mapped, sorting_options.flat_angle_degrees,
-                                  tolerance, oracle, oracle ? input_limit(options, *oracle) : 0);
+      peeled = peel_flat_tets(*tets, surface, mapped, sorting_options.flat_angle_degrees, tolerance,
+                              oracle, oracle ? input_limit(options, *oracle) : 0,
+                              unpeeled ? &unpeeled->edges : nullptr);
       if (peeled > 0) info.repairs["discard_flat_tets"] += peeled;
     }
     const auto t2 = Clock::now();
@@ -938,7 +966,9 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
         distance_seconds = seconds(d0, Clock::now());
         return d;
       });
-    const SurfaceTopology topology(mapped, tets->vertices.size());
+    const std::optional<SurfaceTopology> built =
+        topology_after_peel(unpeeled, peeled, mapped, *tets);
+    const SurfaceTopology& topology = built ? *built : *unpeeled;
     TetSurfaceSlots slots;  // the flips' sortings reuse those of the tets they keep
     Sorting sorting = sort_tets(*tets, mapped, topology, sorting_options, slots);
     const auto t2b = Clock::now();

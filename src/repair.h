@@ -3,7 +3,9 @@
 // sorting, until no repairable degeneracy is left or the round limit is hit.
 #pragma once
 
+#include <future>
 #include <map>
+#include <optional>
 #include <string>
 #include <unordered_set>
 #include <utility>
@@ -249,10 +251,26 @@ SurfaceMesh plan_without_self_intersections(
 // vertex numbering of all three stays shared. With `input` (part frame), a tet
 // is kept when a centroid or a new edge's midpoint of the faces it would
 // expose lies farther than `input_limit` (absolute) from it: each layer is
-// thinner than `tolerance`, but layers add up. Returns how many were discarded.
+// thinner than `tolerance`, but layers add up. `boundary_edges`, when given,
+// indexes the edges of the tets' boundary faces (those of `mapped` before the
+// peel), built already; an edge it lacks is still found. Returns how many
+// were discarded.
 int peel_flat_tets(TetMesh& tets, SurfaceMesh& surface, SurfaceMesh& mapped,
                    double flat_angle_degrees, double tolerance,
-                   const SurfaceDistance* input = nullptr, double input_limit = 0);
+                   const SurfaceDistance* input = nullptr, double input_limit = 0,
+                   const SurfaceEdgeIndex* boundary_edges = nullptr);
+
+// The topology of `mapped`, built on another thread: for a caller with a wait
+// to fill, TetGen's child meshing it. `mapped` must stay as it is until the
+// future is joined.
+std::future<SurfaceTopology> topology_ahead(const SurfaceMesh& mapped);
+
+// The topology to sort `tets` with after the peel: none (std::nullopt) when
+// `unpeeled`, that of `mapped` before the peel, still serves (the peel removed
+// nothing and the tets have no Steiner point); else a new one of `mapped`.
+std::optional<SurfaceTopology> topology_after_peel(const std::optional<SurfaceTopology>& unpeeled,
+                                                   int peeled, const SurfaceMesh& mapped,
+                                                   const TetMesh& tets);
 
 // Tetrahedralizes and sorts `surface` (part frame), then repairs and repeats.
 // `input` is the surface before re-sizing (part frame): the distance budget is

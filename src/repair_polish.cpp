@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <future>
+#include <optional>
 #include <set>
 #include <utility>
 
@@ -154,13 +155,17 @@ PolishInfo polish_structural(PolishState& state, const AffineMap& phi, const Rep
       ++info.trials;
       SurfaceMesh mapped = apply_forward(phi, next.surface);
       const auto t0 = Clock::now();
+      // The topology on the other core meanwhile, as in the rounds.
+      std::future<SurfaceTopology> ahead = topology_ahead(mapped);
       Result<TetMesh> tets = retetrahedralize_locally(state.tets, mapped, vertex_map, delaunay);
       const auto t1 = Clock::now();
       info.step_seconds["tetrahedralize"] += seconds(t0, t1);
       if (!tets.ok()) continue;
       next.tets = std::move(tets.value());
-      peel_flat_tets(next.tets, next.surface, mapped, sorting_options.flat_angle_degrees,
-                     edit.tolerance, edit.input, edit.input_limit);
+      std::optional<SurfaceTopology> unpeeled(ahead.get());
+      const int peeled =
+          peel_flat_tets(next.tets, next.surface, mapped, sorting_options.flat_angle_degrees,
+                         edit.tolerance, edit.input, edit.input_limit, &unpeeled->edges);
       const auto t2 = Clock::now();
       // The distance needs only the peeled surface: it runs on the other core
       // while this one sorts and flips, as in the rounds. Its value does not
@@ -185,7 +190,9 @@ PolishInfo polish_structural(PolishState& state, const AffineMap& phi, const Rep
         info.overlapped_step_seconds["distance"] += distance_seconds;
         return d;
       };
-      const SurfaceTopology topology(mapped, next.tets.vertices.size());
+      const std::optional<SurfaceTopology> built =
+          topology_after_peel(unpeeled, peeled, mapped, next.tets);
+      const SurfaceTopology& topology = built ? *built : *unpeeled;
       TetSurfaceSlots slots;  // the flips' sortings reuse those of the tets they keep
       next.sorting = sort_tets(next.tets, mapped, topology, sorting_options, slots);
       const auto t3 = Clock::now();

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <future>
+#include <optional>
 
 #include "affine.h"
 #include "delaunay.h"
@@ -832,6 +834,62 @@ TEST(RepairPeel, TetsBeyondTheInputLimitStay) {
   // Every centroid of the new boundary (and its vertices) lies within the limit.
   EXPECT_LE(input.max_distance(tight_part), limit);
   ASSERT_TRUE(validate_surface(tight_part).ok());
+}
+
+// The boundary's edges built ahead (those of the surface before the peel, or
+// only some of them) change nothing: an edge the index lacks is still found.
+TEST(RepairPeel, GivenBoundaryEdgesGiveTheSamePeel) {
+  SurfaceMesh s = testing::tube_surface(15, 25, 60, 1.5, 1, 0.2);
+  AffineMap phi = symmetry_breaking_map(s);
+  const SurfaceMesh mapped0 = apply_forward(phi, s);
+  auto tets = constrained_delaunay(mapped0);
+  ASSERT_TRUE(tets.ok());
+  const SurfaceTopology unpeeled(mapped0, mapped0.vertices.size());
+  const std::vector<Tri> half(mapped0.triangles.begin(),
+                              mapped0.triangles.begin() + mapped0.triangles.size() / 2);
+  const SurfaceEdgeIndex some_edges(half, mapped0.vertices.size());
+  struct Peeled {
+    int count;
+    TetMesh tets;
+    SurfaceMesh part, mapped;
+  };
+  auto peel = [&](const SurfaceEdgeIndex* edges) {
+    Peeled out{0, *tets, s, mapped0};
+    out.count =
+        peel_flat_tets(out.tets, out.part, out.mapped, 30.0, 1e-3 * 85.0, nullptr, 0, edges);
+    return out;
+  };
+  const Peeled own = peel(nullptr);
+  ASSERT_GT(own.count, 0);
+  for (const SurfaceEdgeIndex* edges : {&unpeeled.edges, &some_edges}) {
+    const Peeled given = peel(edges);
+    EXPECT_EQ(given.count, own.count);
+    EXPECT_EQ(given.tets.tets, own.tets.tets);
+    EXPECT_EQ(given.tets.neighbours, own.tets.neighbours);
+    EXPECT_EQ(given.part.triangles, own.part.triangles);
+    EXPECT_EQ(given.mapped.vertices, own.mapped.vertices);
+  }
+  // After the peel the topology is made again; without one, the one before serves.
+  const std::optional<SurfaceTopology> unchanged(unpeeled);
+  EXPECT_FALSE(topology_after_peel(unchanged, 0, mapped0, *tets).has_value());
+  const std::optional<SurfaceTopology> rebuilt =
+      topology_after_peel(unchanged, own.count, own.mapped, own.tets);
+  ASSERT_TRUE(rebuilt.has_value());
+  const SurfaceTopology fresh(own.mapped, own.tets.vertices.size());
+  EXPECT_EQ(rebuilt->edges.other, fresh.edges.other);
+  EXPECT_EQ(rebuilt->triangle_across, fresh.triangle_across);
+  EXPECT_NE(own.mapped.triangles, mapped0.triangles);  // so the one before would not do
+  EXPECT_NE(rebuilt->triangle_across, unpeeled.triangle_across);
+  // A tet mesh with a vertex past the surface's gets its own, and so does a caller with none.
+  TetMesh steiner = *tets;
+  steiner.vertices.push_back({0, 0, 0});
+  EXPECT_TRUE(topology_after_peel(unchanged, 0, mapped0, steiner).has_value());
+  EXPECT_TRUE(topology_after_peel(std::nullopt, 0, mapped0, *tets).has_value());
+  // Built on another thread, it is the same topology.
+  std::future<SurfaceTopology> ahead = topology_ahead(mapped0);
+  const SurfaceTopology threaded = ahead.get();
+  EXPECT_EQ(threaded.edges.other, unpeeled.edges.other);
+  EXPECT_EQ(threaded.triangle_edge_slot, unpeeled.triangle_edge_slot);
 }
 
 TEST(RepairPeel, NothingFlatNothingPeeled) {
