@@ -780,6 +780,21 @@ TEST(Repair, NoRoundAboveTheBudgetIsKept) {
 namespace hexsort {
 namespace {
 
+// A thin-walled tube whose first tetrahedralization has flat tets to peel: the
+// part, its Φ frame and the tets there (none if TetGen failed).
+struct FlatTube {
+  SurfaceMesh part = testing::tube_surface(15, 25, 60, 1.5, 1, 0.2);
+  AffineMap phi = symmetry_breaking_map(part);
+  SurfaceMesh mapped = apply_forward(phi, part);
+  TetMesh tets;
+};
+FlatTube flat_tube() {
+  FlatTube tube;
+  Result<TetMesh> tets = constrained_delaunay(tube.mapped);
+  if (tets.ok()) tube.tets = std::move(tets.value());
+  return tube;
+}
+
 TEST(RepairPeel, FlatTetsAreDiscardedFromTheTetMesh) {
   SurfaceMesh s = testing::tube_surface(15, 25, 60, 1.5, 1, 0.2);
   AffineMap phi = symmetry_breaking_map(s);
@@ -810,16 +825,13 @@ TEST(RepairPeel, FlatTetsAreDiscardedFromTheTetMesh) {
 // Each flat tet is thinner than the tolerance, but the input check holds back
 // the ones whose exposed faces leave the input by more than the limit.
 TEST(RepairPeel, TetsBeyondTheInputLimitStay) {
-  SurfaceMesh s = testing::tube_surface(15, 25, 60, 1.5, 1, 0.2);
-  AffineMap phi = symmetry_breaking_map(s);
-  const SurfaceMesh mapped0 = apply_forward(phi, s);
-  auto tets = constrained_delaunay(mapped0);
-  ASSERT_TRUE(tets.ok());
-  const SurfaceDistance input(s);
+  const FlatTube tube = flat_tube();
+  ASSERT_FALSE(tube.tets.tets.empty());
+  const SurfaceDistance input(tube.part);
   auto peel = [&](const SurfaceDistance* oracle, double limit, SurfaceMesh& part) {
-    TetMesh m = *tets;
-    SurfaceMesh mapped = mapped0;
-    part = s;
+    TetMesh m = tube.tets;
+    SurfaceMesh mapped = tube.mapped;
+    part = tube.part;
     return peel_flat_tets(m, part, mapped, 30.0, 1e-3 * 85.0, oracle, limit);
   };
   SurfaceMesh free_part, loose_part, tight_part;
@@ -839,11 +851,9 @@ TEST(RepairPeel, TetsBeyondTheInputLimitStay) {
 // The boundary's edges built ahead (those of the surface before the peel, or
 // only some of them) change nothing: an edge the index lacks is still found.
 TEST(RepairPeel, GivenBoundaryEdgesGiveTheSamePeel) {
-  SurfaceMesh s = testing::tube_surface(15, 25, 60, 1.5, 1, 0.2);
-  AffineMap phi = symmetry_breaking_map(s);
-  const SurfaceMesh mapped0 = apply_forward(phi, s);
-  auto tets = constrained_delaunay(mapped0);
-  ASSERT_TRUE(tets.ok());
+  const FlatTube tube = flat_tube();
+  ASSERT_FALSE(tube.tets.tets.empty());
+  const SurfaceMesh& mapped0 = tube.mapped;
   const SurfaceTopology unpeeled(mapped0, mapped0.vertices.size());
   const std::vector<Tri> half(mapped0.triangles.begin(),
                               mapped0.triangles.begin() + mapped0.triangles.size() / 2);
@@ -854,7 +864,7 @@ TEST(RepairPeel, GivenBoundaryEdgesGiveTheSamePeel) {
     SurfaceMesh part, mapped;
   };
   auto peel = [&](const SurfaceEdgeIndex* edges) {
-    Peeled out{0, *tets, s, mapped0};
+    Peeled out{0, tube.tets, tube.part, mapped0};
     out.count =
         peel_flat_tets(out.tets, out.part, out.mapped, 30.0, 1e-3 * 85.0, nullptr, 0, edges);
     return out;
@@ -871,7 +881,7 @@ TEST(RepairPeel, GivenBoundaryEdgesGiveTheSamePeel) {
   }
   // After the peel the topology is made again; without one, the one before serves.
   const std::optional<SurfaceTopology> unchanged(unpeeled);
-  EXPECT_FALSE(topology_after_peel(unchanged, 0, mapped0, *tets).has_value());
+  EXPECT_FALSE(topology_after_peel(unchanged, 0, mapped0, tube.tets).has_value());
   const std::optional<SurfaceTopology> rebuilt =
       topology_after_peel(unchanged, own.count, own.mapped, own.tets);
   ASSERT_TRUE(rebuilt.has_value());
@@ -881,10 +891,10 @@ TEST(RepairPeel, GivenBoundaryEdgesGiveTheSamePeel) {
   EXPECT_NE(own.mapped.triangles, mapped0.triangles);  // so the one before would not do
   EXPECT_NE(rebuilt->triangle_across, unpeeled.triangle_across);
   // A tet mesh with a vertex past the surface's gets its own, and so does a caller with none.
-  TetMesh steiner = *tets;
+  TetMesh steiner = tube.tets;
   steiner.vertices.push_back({0, 0, 0});
   EXPECT_TRUE(topology_after_peel(unchanged, 0, mapped0, steiner).has_value());
-  EXPECT_TRUE(topology_after_peel(std::nullopt, 0, mapped0, *tets).has_value());
+  EXPECT_TRUE(topology_after_peel(std::nullopt, 0, mapped0, tube.tets).has_value());
   // Built on another thread, it is the same topology.
   std::future<SurfaceTopology> ahead = topology_ahead(mapped0);
   const SurfaceTopology threaded = ahead.get();
