@@ -658,6 +658,7 @@ SurfaceMesh plan_and_apply_repairs(const SurfaceMesh& surface, const TetMesh& te
 }
 
 std::future<SurfaceTopology> topology_ahead(const SurfaceMesh& mapped) {
+  prefork_tetgen();  // TetGen's spawner forked before the thread starts, as for the distances
   return std::async(std::launch::async,
                     [&mapped] { return SurfaceTopology(mapped, mapped.vertices.size()); });
 }
