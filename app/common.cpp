@@ -38,6 +38,10 @@ void add_common_options(CLI::App* cmd, CommonOptions& o) {
                 "tetrahedralization");
   cmd->add_flag("--no-self-intersection-check", o.no_self_intersection_check,
                 "trust the input not to self-intersect (saves the test on huge inputs)");
+  cmd->add_flag("--no-tetgen-optimization", o.no_tetgen_optimization,
+                "TetGen without its own mesh optimization (-O0), which by default flips the "
+                "tets towards larger dihedral angles, away from the Delaunay mesh the method "
+                "assumes");
   cmd->add_option("--timeout", o.timeout, "seconds the tetrahedralization may take (default 600)")
       ->check(kFinite)
       ->check(CLI::Range(1e-3, 86400.0));
@@ -97,6 +101,7 @@ PipelineOptions pipeline_options(const CommonOptions& o) {
   p.affine = !o.no_affine;
   p.validate.check_self_intersections = !o.no_self_intersection_check;
   p.delaunay.time_limit_seconds = o.timeout;
+  p.delaunay.tetgen_optimization = !o.no_tetgen_optimization;
   p.delaunay.memory_limit_bytes = static_cast<std::size_t>(o.memory_limit_mb * 1024 * 1024);
   p.max_triangles = o.max_triangles;
   p.resize_enabled = !o.no_resize;

@@ -484,8 +484,18 @@ std::size_t tetgen_peak_rss_bytes() {
   return g_child_peak_rss;
 }
 
-Result<TetMesh> constrained_delaunay(const SurfaceMesh& surface, const DelaunayOptions& options) {
+std::string tetgen_switches(const DelaunayOptions& options) {
+  std::string switches = options.switches;
+  if (!options.tetgen_optimization) switches += "O0";
+  return switches;
+}
+
+Result<TetMesh> constrained_delaunay(const SurfaceMesh& surface, const DelaunayOptions& given) {
   if (surface.triangles.empty()) return Status::BadInput("surface has no triangles");
+  // The child, the spawner's or this process's, runs options.switches as given.
+  const std::string switches = tetgen_switches(given);
+  DelaunayOptions options = given;
+  options.switches = switches.c_str();
   std::unique_lock<std::mutex> lock(g_spawn_mutex);
   Spawner::instance().ensure_started();  // before the pipe: it must not inherit it
   int fds[2];

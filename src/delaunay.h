@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstddef>
+#include <string>
 
 #include "status.h"
 #include "types.h"
@@ -12,6 +13,12 @@ struct DelaunayOptions {
   // TetGen's switches: PLC, no boundary Steiner points, quiet, neighbours. No
   // quality switch: the method needs the Delaunay mesh of the surface points.
   const char* switches = "pYQn";
+  // TetGen's own mesh optimization after the constrained tetrahedralization:
+  // its default -O2 flips tets towards larger dihedral angles, away from the
+  // Delaunay mesh the paper assumes (which, keeping every surface triangle
+  // without Steiner points, TetGen cannot always reach). Off: -O0;
+  // docs/repair.md compares the two on the corpus.
+  bool tetgen_optimization = true;
   // Back the child's heap with transparent huge pages: the same tets, fewer
   // page faults (rocker: 0.87 s a run for 1.10 s; the analysis 15.3 s for 19.6 s).
   bool huge_pages = true;
@@ -26,6 +33,10 @@ struct DelaunayOptions {
 // cavities (regions on the outer side of an input triangle) are removed and
 // every tet is positively oriented.
 Result<TetMesh> constrained_delaunay(const SurfaceMesh& surface, const DelaunayOptions& options = {});
+
+// The switches TetGen runs with: `options.switches`, and -O0 when its own
+// optimization is off.
+std::string tetgen_switches(const DelaunayOptions& options);
 
 // The children are forked by a small process of their own, itself forked once
 // (at the first call, or here: call it while this process is small, before

@@ -125,6 +125,7 @@ Status run_stages(Analysis& a, SurfaceMesh surface, const PipelineOptions& optio
     a.repair_info.distance_to_input = a.resize_info.hausdorff;
   }
   a.tets = std::move(r->tets);
+  a.tetgen_switches = tetgen_switches(options.delaunay);
   a.sorting = std::move(r->sorting);
   return Status::Ok();
 }

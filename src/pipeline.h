@@ -52,6 +52,7 @@ struct Analysis {
   RepairInfo repair_info;   // what the repair loop did; `surface` is the repaired surface
   AffineMap phi;
   TetMesh tets;         // in Φ coordinates
+  std::string tetgen_switches;  // those every tetrahedralization ran with
   Sorting sorting;
   Timings timings;
 

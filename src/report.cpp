@@ -32,7 +32,8 @@ nlohmann::json make_report(const Analysis& a) {
   r["affine"] = {{"applied", !a.phi.identity()}, {"scale", a.phi.scale}, {"centre", a.phi.centre}};
   r["delaunay"] = {{"tets", a.tets.tets.size()},
                    {"vertices", a.tets.vertices.size()},
-                   {"steiner_points", a.tets.steiner_points()}};
+                   {"steiner_points", a.tets.steiner_points()},
+                   {"switches", a.tetgen_switches}};
   json labels = json::object();
   for (const auto& [label, count] : s.histogram) labels[label_name(label)] = count;
   r["labels"] = labels;

@@ -72,6 +72,7 @@ TEST_F(Cli, AnalyzeBoxWritesReportAndStages) {
   EXPECT_EQ(j["extrusion_pairs"], 1);
   EXPECT_EQ(j["secondary_prisms"], 12);
   EXPECT_EQ(j["delaunay"]["steiner_points"], 0);
+  EXPECT_EQ(j["delaunay"]["switches"], "pYQn");
   EXPECT_TRUE(j["timings"].contains("delaunay"));
   EXPECT_TRUE(j["timings"].contains("sorting"));
   EXPECT_TRUE(j["timings"].contains("total"));
@@ -103,6 +104,23 @@ TEST_F(Cli, AnalyzeBoxWritesReportAndStages) {
 
 // A thin lens has no rim prism: one patch facing itself, which the sorting
 // splits into the two sides of a sheet unless told to pair by rails only.
+
+// The box sorts the same with TetGen's optimization off, and the report says
+// which switches ran.
+TEST_F(Cli, NoTetGenOptimizationOption) {
+  std::string in = write("box.stl", testing::box_surface(100, 60, 40, 2.0));
+  RunResult r =
+      run("analyze " + in + " --no-tetgen-optimization --report " + path("r.json") + " -q");
+  ASSERT_EQ(r.code, 0) << r.out;
+  std::ifstream f(path("r.json"));
+  nlohmann::json j = nlohmann::json::parse(f);
+  EXPECT_EQ(j["delaunay"]["switches"], "pYQnO0");
+  EXPECT_EQ(j["delaunay"]["steiner_points"], 0);
+  EXPECT_EQ(j["labels"]["64"], 4);
+  EXPECT_EQ(j["prisms"]["primary"], 12);
+  EXPECT_EQ(j["patches"]["total"], 14);
+  EXPECT_EQ(j["extrusion_pairs"], 1);
+}
 TEST_F(Cli, NoFacingPairsLeavesTheLensOneCaptivePatch) {
   std::string in = write("lens.stl", testing::ellipsoid_surface(6, 5, 1, 10, 1.0));
   for (bool facing : {true, false}) {

@@ -4,6 +4,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cmath>
 #include <set>
 
 #include "affine.h"
@@ -111,6 +113,59 @@ TEST(Delaunay, HugePagesChangeNothingButTime) {
   EXPECT_EQ(a->tets, b->tets);
   EXPECT_EQ(a->neighbours, b->neighbours);
   EXPECT_EQ(a->vertices, b->vertices);
+}
+
+// Internal faces whose opposite vertex lies inside the other tet's
+// circumsphere by more than `slack` of its radius (not locally Delaunay).
+int non_delaunay_faces(const TetMesh& m, double slack) {
+  int n = 0;
+  for (std::size_t t = 0; t < m.tets.size(); ++t)
+    for (int i = 0; i < 4; ++i) {
+      const int u = m.neighbours[t][i];
+      if (u < static_cast<int>(t)) continue;  // each face once; none on the surface
+      int far = -1;
+      for (int v : m.tets[u])
+        if (std::find(m.tets[t].begin(), m.tets[t].end(), v) == m.tets[t].end()) far = v;
+      const Tet& q = m.tets[t];
+      const Vec3 a = m.vertices[q[0]], b = m.vertices[q[1]], c = m.vertices[q[2]],
+                 d = m.vertices[q[3]];
+      const Vec3 ab = sub(b, a), ac = sub(c, a), ad = sub(d, a);
+      const double det = 2 * dot(ab, cross(ac, ad));
+      const Vec3 o =
+          scale(add(add(scale(cross(ac, ad), dot(ab, ab)), scale(cross(ad, ab), dot(ac, ac))),
+                    scale(cross(ab, ac), dot(ad, ad))),
+                1 / det);
+      const double radius = std::sqrt(dot(o, o));
+      const Vec3 to_far = sub(m.vertices[far], add(a, o));
+      n += std::sqrt(dot(to_far, to_far)) < (1 - slack) * radius;
+    }
+  return n;
+}
+
+// TetGen's own optimization (the default) flips tets towards larger dihedral
+// angles after the constrained tetrahedralization: without it, fewer internal
+// faces are not locally Delaunay.
+TEST(Delaunay, WithoutTetGensOptimizationFewerFacesAreNotDelaunay) {
+  const SurfaceMesh s =
+      apply_forward(symmetry_breaking_map(testing::tube_surface(15, 25, 60, 1.5, 1, 0.2)),
+                    testing::tube_surface(15, 25, 60, 1.5, 1, 0.2));
+  DelaunayOptions exact;
+  exact.tetgen_optimization = false;
+  EXPECT_EQ(tetgen_switches(exact), "pYQnO0");
+  EXPECT_EQ(tetgen_switches({}), "pYQn");
+  auto optimized = constrained_delaunay(s);
+  auto delaunay = constrained_delaunay(s, exact);
+  ASSERT_TRUE(optimized.ok() && delaunay.ok());
+  ASSERT_EQ(delaunay->steiner_points(), 0);
+  // 70 against 83 here, of 28,181 tets: keeping every surface triangle with no
+  // Steiner point, the mesh cannot always be Delaunay.
+  EXPECT_LT(non_delaunay_faces(*delaunay, 1e-9), non_delaunay_faces(*optimized, 1e-9));
+  EXPECT_NE(delaunay->tets, optimized->tets);
+  // Both fill the same volume with the surface's own triangles.
+  double v_optimized = 0, v_delaunay = 0;
+  for (const Tet& t : optimized->tets) v_optimized += tet_volume(*optimized, t);
+  for (const Tet& t : delaunay->tets) v_delaunay += tet_volume(*delaunay, t);
+  EXPECT_NEAR(v_optimized, v_delaunay, 1e-9 * v_delaunay);
 }
 
 TEST(Delaunay, TwoShellsAreBothMeshed) {
