@@ -23,7 +23,7 @@ struct CommonOptions {
   bool no_affine = false;
   bool quiet = false;
   bool no_self_intersection_check = false;
-  bool no_tetgen_optimization = false;  // --no-tetgen-optimization: TetGen -O0, the CDT itself
+  bool no_tetgen_optimization = false;  // --no-tetgen-optimization: TetGen -O0
   double timeout = 600;
   std::size_t max_triangles = 20'000'000;  // --max-triangles N: refuse larger inputs
   double memory_limit_mb = 0;              // --memory-limit MB for TetGen (0: 3/4 of the machine)

@@ -663,14 +663,13 @@ std::future<SurfaceTopology> topology_ahead(const SurfaceMesh& mapped) {
                     [&mapped] { return SurfaceTopology(mapped, mapped.vertices.size()); });
 }
 
-std::optional<SurfaceTopology> topology_after_peel(const std::optional<SurfaceTopology>& unpeeled,
-                                                   int peeled, const SurfaceMesh& mapped,
-                                                   const TetMesh& tets) {
+const SurfaceTopology& topology_after_peel(std::optional<SurfaceTopology>& topology, int peeled,
+                                           const SurfaceMesh& mapped, const TetMesh& tets) {
   // Vertices past the surface's have no edge, so a topology counting only
   // the surface's serves a tet mesh with no Steiner point.
-  if (unpeeled && peeled == 0 && tets.vertices.size() == mapped.vertices.size())
-    return std::nullopt;
-  return SurfaceTopology(mapped, tets.vertices.size());
+  if (!topology || peeled > 0 || tets.vertices.size() != mapped.vertices.size())
+    topology.emplace(mapped, tets.vertices.size());
+  return *topology;
 }
 
 int peel_flat_tets(TetMesh& m, SurfaceMesh& surface, SurfaceMesh& mapped, double flat_angle,
@@ -942,15 +941,15 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
                          tets.status().message() + ")";
       break;
     }
-    std::optional<SurfaceTopology> unpeeled;  // of `mapped` before the peel
-    if (ahead.valid()) unpeeled.emplace(ahead.get());
+    std::optional<SurfaceTopology> surface_topology;  // of `mapped`, before the peel and after
+    if (ahead.valid()) surface_topology.emplace(ahead.get());
     int peeled = 0;
     if (options.enabled) {
       // 4.2.1: flat 12/01-tets are discarded from the tet mesh itself.
       double tolerance = options.tolerance_relative * bbox_diagonal(surface);
       peeled = peel_flat_tets(*tets, surface, mapped, sorting_options.flat_angle_degrees, tolerance,
                               oracle, oracle ? input_limit(options, *oracle) : 0,
-                              unpeeled ? &unpeeled->edges : nullptr);
+                              surface_topology ? &surface_topology->edges : nullptr);
       if (peeled > 0) info.repairs["discard_flat_tets"] += peeled;
     }
     const auto t2 = Clock::now();
@@ -967,9 +966,7 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
         distance_seconds = seconds(d0, Clock::now());
         return d;
       });
-    const std::optional<SurfaceTopology> built =
-        topology_after_peel(unpeeled, peeled, mapped, *tets);
-    const SurfaceTopology& topology = built ? *built : *unpeeled;
+    const SurfaceTopology& topology = topology_after_peel(surface_topology, peeled, mapped, *tets);
     TetSurfaceSlots slots;  // the flips' sortings reuse those of the tets they keep
     Sorting sorting = sort_tets(*tets, mapped, topology, sorting_options, slots);
     const auto t2b = Clock::now();

@@ -265,12 +265,12 @@ int peel_flat_tets(TetMesh& tets, SurfaceMesh& surface, SurfaceMesh& mapped,
 // future is joined.
 std::future<SurfaceTopology> topology_ahead(const SurfaceMesh& mapped);
 
-// The topology to sort `tets` with after the peel: none (std::nullopt) when
-// `unpeeled`, that of `mapped` before the peel, still serves (the peel removed
-// nothing and the tets have no Steiner point); else a new one of `mapped`.
-std::optional<SurfaceTopology> topology_after_peel(const std::optional<SurfaceTopology>& unpeeled,
-                                                   int peeled, const SurfaceMesh& mapped,
-                                                   const TetMesh& tets);
+// The topology to sort `tets` with after a peel that removed `peeled` tets:
+// `topology`, that of `mapped` before the peel (if any), when it still serves
+// (nothing was removed and the tets have no Steiner point), else a new one of
+// `mapped` put in its place.
+const SurfaceTopology& topology_after_peel(std::optional<SurfaceTopology>& topology, int peeled,
+                                           const SurfaceMesh& mapped, const TetMesh& tets);
 
 // Tetrahedralizes and sorts `surface` (part frame), then repairs and repeats.
 // `input` is the surface before re-sizing (part frame): the distance budget is

@@ -162,10 +162,10 @@ PolishInfo polish_structural(PolishState& state, const AffineMap& phi, const Rep
       info.step_seconds["tetrahedralize"] += seconds(t0, t1);
       if (!tets.ok()) continue;
       next.tets = std::move(tets.value());
-      std::optional<SurfaceTopology> unpeeled(ahead.get());
+      std::optional<SurfaceTopology> surface_topology(ahead.get());  // before the peel and after
       const int peeled =
           peel_flat_tets(next.tets, next.surface, mapped, sorting_options.flat_angle_degrees,
-                         edit.tolerance, edit.input, edit.input_limit, &unpeeled->edges);
+                         edit.tolerance, edit.input, edit.input_limit, &surface_topology->edges);
       const auto t2 = Clock::now();
       // The distance needs only the peeled surface: it runs on the other core
       // while this one sorts and flips, as in the rounds. Its value does not
@@ -190,9 +190,8 @@ PolishInfo polish_structural(PolishState& state, const AffineMap& phi, const Rep
         info.overlapped_step_seconds["distance"] += distance_seconds;
         return d;
       };
-      const std::optional<SurfaceTopology> built =
-          topology_after_peel(unpeeled, peeled, mapped, next.tets);
-      const SurfaceTopology& topology = built ? *built : *unpeeled;
+      const SurfaceTopology& topology =
+          topology_after_peel(surface_topology, peeled, mapped, next.tets);
       TetSurfaceSlots slots;  // the flips' sortings reuse those of the tets they keep
       next.sorting = sort_tets(next.tets, mapped, topology, sorting_options, slots);
       const auto t3 = Clock::now();

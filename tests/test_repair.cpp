@@ -879,22 +879,26 @@ TEST(RepairPeel, GivenBoundaryEdgesGiveTheSamePeel) {
     EXPECT_EQ(given.part.triangles, own.part.triangles);
     EXPECT_EQ(given.mapped.vertices, own.mapped.vertices);
   }
-  // After the peel the topology is made again; without one, the one before serves.
-  const std::optional<SurfaceTopology> unchanged(unpeeled);
-  EXPECT_FALSE(topology_after_peel(unchanged, 0, mapped0, tube.tets).has_value());
-  const std::optional<SurfaceTopology> rebuilt =
-      topology_after_peel(unchanged, own.count, own.mapped, own.tets);
-  ASSERT_TRUE(rebuilt.has_value());
+  // After a peel the topology is made again; after none, the one before serves.
+  std::optional<SurfaceTopology> kept(unpeeled);
+  const SurfaceTopology* before = &*kept;
+  EXPECT_EQ(&topology_after_peel(kept, 0, mapped0, tube.tets), before);
+  EXPECT_EQ(kept->edges.other, unpeeled.edges.other);
+  std::optional<SurfaceTopology> remade(unpeeled);
+  const SurfaceTopology& rebuilt = topology_after_peel(remade, own.count, own.mapped, own.tets);
   const SurfaceTopology fresh(own.mapped, own.tets.vertices.size());
-  EXPECT_EQ(rebuilt->edges.other, fresh.edges.other);
-  EXPECT_EQ(rebuilt->triangle_across, fresh.triangle_across);
+  EXPECT_EQ(rebuilt.edges.other, fresh.edges.other);
+  EXPECT_EQ(rebuilt.triangle_across, fresh.triangle_across);
   EXPECT_NE(own.mapped.triangles, mapped0.triangles);  // so the one before would not do
-  EXPECT_NE(rebuilt->triangle_across, unpeeled.triangle_across);
+  EXPECT_NE(rebuilt.triangle_across, unpeeled.triangle_across);
   // A tet mesh with a vertex past the surface's gets its own, and so does a caller with none.
   TetMesh steiner = tube.tets;
   steiner.vertices.push_back({0, 0, 0});
-  EXPECT_TRUE(topology_after_peel(unchanged, 0, mapped0, steiner).has_value());
-  EXPECT_TRUE(topology_after_peel(std::nullopt, 0, mapped0, tube.tets).has_value());
+  std::optional<SurfaceTopology> widened(unpeeled);
+  EXPECT_EQ(topology_after_peel(widened, 0, mapped0, steiner).edges.start.size(),
+            steiner.vertices.size() + 1);
+  std::optional<SurfaceTopology> none;
+  EXPECT_EQ(topology_after_peel(none, 0, mapped0, tube.tets).edges.other, unpeeled.edges.other);
   // Built on another thread, it is the same topology.
   std::future<SurfaceTopology> ahead = topology_ahead(mapped0);
   const SurfaceTopology threaded = ahead.get();
