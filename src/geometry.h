@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <array>
 #include <bit>
+#include <cmath>
 #include <cstdint>
 #include <functional>
 #include <span>
@@ -216,6 +217,20 @@ inline Vec3 cross(const Vec3& a, const Vec3& b) {
 // of the normal (b − a) × (c − a).
 inline double orient3d(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {
   return dot(cross(sub(b, a), sub(c, a)), sub(d, a));
+}
+
+// Centre and radius of the sphere through a, b, c, d; false when they are flat.
+inline bool circumsphere(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d, Vec3& centre,
+                         double& radius) {
+  const Vec3 u = sub(b, a), v = sub(c, a), w = sub(d, a);
+  const double det = 2 * dot(u, cross(v, w));
+  if (std::fabs(det) < 1e-300) return false;
+  const Vec3 x = add(add(scale(cross(v, w), dot(u, u)), scale(cross(w, u), dot(v, v))),
+                     scale(cross(u, v), dot(w, w)));
+  const Vec3 o = scale(x, 1 / det);
+  centre = add(a, o);
+  radius = std::sqrt(dot(o, o));
+  return std::isfinite(radius);
 }
 
 }  // namespace hexsort

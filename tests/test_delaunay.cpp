@@ -127,16 +127,12 @@ int non_delaunay_faces(const TetMesh& m, double slack) {
       for (int v : m.tets[u])
         if (std::find(m.tets[t].begin(), m.tets[t].end(), v) == m.tets[t].end()) far = v;
       const Tet& q = m.tets[t];
-      const Vec3 a = m.vertices[q[0]], b = m.vertices[q[1]], c = m.vertices[q[2]],
-                 d = m.vertices[q[3]];
-      const Vec3 ab = sub(b, a), ac = sub(c, a), ad = sub(d, a);
-      const double det = 2 * dot(ab, cross(ac, ad));
-      const Vec3 o =
-          scale(add(add(scale(cross(ac, ad), dot(ab, ab)), scale(cross(ad, ab), dot(ac, ac))),
-                    scale(cross(ab, ac), dot(ad, ad))),
-                1 / det);
-      const double radius = std::sqrt(dot(o, o));
-      const Vec3 to_far = sub(m.vertices[far], add(a, o));
+      Vec3 centre;
+      double radius;
+      if (!circumsphere(m.vertices[q[0]], m.vertices[q[1]], m.vertices[q[2]], m.vertices[q[3]],
+                        centre, radius))
+        continue;
+      const Vec3 to_far = sub(m.vertices[far], centre);
       n += std::sqrt(dot(to_far, to_far)) < (1 - slack) * radius;
     }
   return n;
@@ -146,9 +142,8 @@ int non_delaunay_faces(const TetMesh& m, double slack) {
 // angles after the constrained tetrahedralization: without it, fewer internal
 // faces are not locally Delaunay.
 TEST(Delaunay, WithoutTetGensOptimizationFewerFacesAreNotDelaunay) {
-  const SurfaceMesh s =
-      apply_forward(symmetry_breaking_map(testing::tube_surface(15, 25, 60, 1.5, 1, 0.2)),
-                    testing::tube_surface(15, 25, 60, 1.5, 1, 0.2));
+  const SurfaceMesh part = testing::tube_surface(15, 25, 60, 1.5, 1, 0.2);
+  const SurfaceMesh s = apply_forward(symmetry_breaking_map(part), part);
   DelaunayOptions exact;
   exact.tetgen_optimization = false;
   EXPECT_EQ(tetgen_switches(exact), "pYQnO0");
