@@ -657,6 +657,22 @@ SurfaceMesh plan_and_apply_repairs(const SurfaceMesh& surface, const TetMesh& te
   return editor.result(&features, vertex_map);
 }
 
+DistanceBeside::DistanceBeside(RoundDistance* distance, const SurfaceMesh& surface) {
+  if (!distance) return;
+  prefork_tetgen();  // TetGen's spawner forked before the thread starts
+  measured_ = std::async(std::launch::async, [distance, &surface] {
+    const auto start = std::chrono::steady_clock::now();
+    Measured m;
+    m.value = distance->relative_distance(surface);
+    m.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return m;
+  });
+}
+
+DistanceBeside::Measured DistanceBeside::get() {
+  return measured_.valid() ? measured_.get() : Measured{};
+}
+
 std::future<SurfaceTopology> topology_ahead(const SurfaceMesh& mapped) {
   prefork_tetgen();  // TetGen's spawner forked before the thread starts, as for the distances
   return std::async(std::launch::async,
@@ -879,6 +895,7 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
   const SurfaceDistance* oracle = to_input ? &*to_input : nullptr;
   std::optional<RoundDistance> round_distance;  // each round's, querying what changed
   if (oracle) round_distance.emplace(*oracle);
+  RoundDistance* const round_measure = round_distance ? &*round_distance : nullptr;
   if (options.enabled) {
     // Before the first tetrahedralization: a locally Delaunay surface leaves
     // Delaunay no flat 12-tets between coplanar triangles to make.
@@ -911,24 +928,15 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     // other core while TetGen runs, on the surface before the peel: the value
     // of a RoundDistance does not depend on what it measured before, so the
     // round's own measure, after the peel, is the same, only cheaper.
-    std::future<void> warm_up;
-    double warm_up_seconds = 0;  // timed in its thread, read once it is joined
-    if (round == 0 && round_distance) {
-      prefork_tetgen();  // TetGen's spawner forked before the thread starts
-      warm_up = std::async(std::launch::async, [&] {
-        const auto w0 = Clock::now();
-        round_distance->relative_distance(surface);
-        warm_up_seconds = seconds(w0, Clock::now());
-      });
-    }
+    DistanceBeside warm_up(round == 0 ? round_measure : nullptr, surface);
     if (tets.ok())
       ++info.local_tetrahedralizations;
     else
       tets = constrained_delaunay(mapped, delaunay);
     const auto t1 = Clock::now();
     auto t1b = t1;  // after the wait for the warm-up, if any
-    if (warm_up.valid()) {
-      warm_up.get();
+    if (warm_up.started()) {
+      const double warm_up_seconds = warm_up.get().seconds;
       t1b = Clock::now();
       info.repair_step_seconds["distance"] += seconds(t1, t1b);
       info.repair_seconds += seconds(t1, t1b);
@@ -957,15 +965,7 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     // on the other core while this one sorts and flips (both only read the
     // surface), and is joined before anything changes it again, and before
     // the next round forks TetGen's child.
-    std::future<double> distance_to_input;
-    double distance_seconds = 0;  // timed in its thread, read once it is joined
-    if (round_distance)
-      distance_to_input = std::async(std::launch::async, [&] {
-        const auto d0 = Clock::now();
-        const double d = round_distance->relative_distance(surface);
-        distance_seconds = seconds(d0, Clock::now());
-        return d;
-      });
+    DistanceBeside distance_to_input(round_measure, surface);
     const SurfaceTopology& topology = topology_after_peel(surface_topology, peeled, mapped, *tets);
     TetSurfaceSlots slots;  // the flips' sortings reuse those of the tets they keep
     Sorting sorting = sort_tets(*tets, mapped, topology, sorting_options, slots);
@@ -1014,12 +1014,13 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     const auto t5 = Clock::now();
     // Two-sided, as the report measures it: the edits check only what they
     // create, not how far the input's own points end up from the surface.
-    const double distance = distance_to_input.valid() ? distance_to_input.get() : 0;
+    const DistanceBeside::Measured measured = distance_to_input.get();
+    const double distance = measured.value;
     if (oracle) info.distance_per_round.push_back(distance);
     const auto t6 = Clock::now();
     // The wait for it here; its own time, on the other core, apart.
     steps["distance"] += seconds(t5, t6);
-    info.overlapped_step_seconds["distance"] += distance_seconds;
+    info.overlapped_step_seconds["distance"] += measured.seconds;
     const bool within = distance <= budget || !oracle;
     const bool improved =
         within ? !best_within || score < best_score : !best_within && distance < best_distance;
@@ -1078,8 +1079,8 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     const auto p0 = Clock::now();
     PolishState state{std::move(best.surface), std::move(best.tets), std::move(best.sorting),
                       std::move(best_features)};
-    info.polish = polish_structural(state, phi, options, delaunay, sorting_options, oracle,
-                                    round_distance ? &*round_distance : nullptr);
+    info.polish =
+        polish_structural(state, phi, options, delaunay, sorting_options, oracle, round_measure);
     best.surface = std::move(state.surface);
     best.tets = std::move(state.tets);
     best.sorting = std::move(state.sorting);

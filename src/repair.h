@@ -260,6 +260,26 @@ int peel_flat_tets(TetMesh& tets, SurfaceMesh& surface, SurfaceMesh& mapped,
                    const SurfaceDistance* input = nullptr, double input_limit = 0,
                    const SurfaceEdgeIndex* boundary_edges = nullptr);
 
+// The distance of `surface` to the input (RoundDistance), measured on another
+// thread and timed there, while the caller goes on; no thread when `distance`
+// is null. TetGen's spawner is forked before the thread starts. `surface` and
+// `distance` must stay as they are until get(), which the destructor also
+// waits for.
+class DistanceBeside {
+ public:
+  struct Measured {
+    double value = 0;    // RoundDistance::relative_distance (0: none measured)
+    double seconds = 0;  // the thread's own time
+  };
+  DistanceBeside(RoundDistance* distance, const SurfaceMesh& surface);
+  bool started() const { return measured_.valid(); }
+  // Waits for it; {0, 0} when none was started.
+  Measured get();
+
+ private:
+  std::future<Measured> measured_;
+};
+
 // The topology of `mapped`, built on another thread: for a caller with a wait
 // to fill, TetGen's child meshing it. `mapped` must stay as it is until the
 // future is joined.

@@ -170,25 +170,16 @@ PolishInfo polish_structural(PolishState& state, const AffineMap& phi, const Rep
       // The distance needs only the peeled surface: it runs on the other core
       // while this one sorts and flips, as in the rounds. Its value does not
       // depend on the surfaces measured before (RoundDistance), so measuring
-      // every trial gives the verdicts of measuring only the better ones. The
-      // future is joined before `next` goes, and before the next trial forks
-      // TetGen's child.
-      double distance_seconds = 0;  // timed in its thread, read once it is joined
-      std::future<double> distance_to_input;
-      if (distance)
-        distance_to_input = std::async(std::launch::async, [&] {
-          const auto d0 = Clock::now();
-          const double d = distance->relative_distance(next.surface);
-          distance_seconds = seconds(d0, Clock::now());
-          return d;
-        });
+      // every trial gives the verdicts of measuring only the better ones. It is
+      // joined before `next` goes, and before the next trial forks TetGen's child.
+      DistanceBeside distance_to_input(distance, next.surface);
       const auto join_distance = [&] {
-        if (!distance_to_input.valid()) return 0.0;
+        if (!distance_to_input.started()) return 0.0;
         const auto w0 = Clock::now();
-        const double d = distance_to_input.get();
+        const DistanceBeside::Measured measured = distance_to_input.get();
         info.step_seconds["distance"] += seconds(w0, Clock::now());
-        info.overlapped_step_seconds["distance"] += distance_seconds;
-        return d;
+        info.overlapped_step_seconds["distance"] += measured.seconds;
+        return measured.value;
       };
       const SurfaceTopology& topology =
           topology_after_peel(surface_topology, peeled, mapped, next.tets);
