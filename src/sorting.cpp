@@ -1059,33 +1059,35 @@ class Sorter {
         if (out_.triangle_patch[u] == X && weight[u] > 0) xs.push_back(u);
       sort_distinct(xs, triangle_marks());
       for (std::size_t i = 0; i < xs.size(); ++i) local[xs[i]] = static_cast<int>(i);
+      // Breadth first from the shadow, each triangle's neighbours listed as it
+      // is reached: those within reach are all taken in, and a triangle at the
+      // reach with a neighbour outside leads on (anchored).
       std::vector<int> hops(xs.size(), 0);
+      FlatGraph neighbours;
+      neighbours.start.reserve(xs.size() + 1);
+      neighbours.items.reserve(3 * xs.size());
+      std::vector<char> anchored;
       for (std::size_t i = 0; i < xs.size(); ++i) {
-        if (hops[i] >= kReach) continue;
+        const bool within = hops[i] < kReach;
+        char leads_on = 0;
         for_patch_neighbours(xs[i], X, [&](int o) {
           if (local[o] < 0) {
+            if (!within) {
+              leads_on = 1;
+              return;
+            }
             local[o] = static_cast<int>(xs.size());
             xs.push_back(o);
             hops.push_back(hops[i] + 1);
           }
-        });
-      }
-      if (xs.empty()) continue;
-      FlatGraph neighbours;
-      neighbours.start.reserve(xs.size() + 1);
-      neighbours.items.reserve(3 * xs.size());
-      std::vector<double> marks(xs.size(), 0);
-      std::vector<char> anchored(xs.size(), 0);
-      for (std::size_t i = 0; i < xs.size(); ++i) {
-        for_patch_neighbours(xs[i], X, [&](int o) {
-          if (local[o] < 0)
-            anchored[i] = 1;
-          else
-            neighbours.items.push_back(local[o]);
+          neighbours.items.push_back(local[o]);
         });
         neighbours.end_node();
-        marks[i] = weight[xs[i]];
+        anchored.push_back(leads_on);
       }
+      if (xs.empty()) continue;
+      std::vector<double> marks(xs.size(), 0);
+      for (std::size_t i = 0; i < xs.size(); ++i) marks[i] = weight[xs[i]];
       const std::vector<char> region = marked_region(neighbours, marks, anchored);
       const auto in_region = [&](int u) { return local[u] >= 0 && region[local[u]]; };
       std::vector<int> carved;
