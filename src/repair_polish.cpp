@@ -75,24 +75,19 @@ std::vector<Candidate> tier_candidates(const SurfaceMesh& surface,
   return out;
 }
 
-// The edits tried at a site: first on the surface edges between its
-// vertices, then on those from them to their neighbours.
-std::vector<Candidate> candidates(const SurfaceMesh& surface, const std::vector<int>& site) {
-  std::set<std::pair<int, int>> inner, ring;
+// The edits of one tier at a site: tier 0 on the surface edges between its
+// vertices, tier 1 on those from them to their neighbours.
+std::vector<Candidate> candidates(const SurfaceMesh& surface, const std::vector<int>& site,
+                                  int tier) {
+  std::set<std::pair<int, int>> edges;
   for (const Tri& t : surface.triangles)
     for (int k = 0; k < 3; ++k) {
       const int a = std::min(t[k], t[(k + 1) % 3]), b = std::max(t[k], t[(k + 1) % 3]);
-      const bool in_a = std::binary_search(site.begin(), site.end(), a);
-      const bool in_b = std::binary_search(site.begin(), site.end(), b);
-      if (in_a && in_b)
-        inner.insert({a, b});
-      else if (in_a || in_b)
-        ring.insert({a, b});
+      const int ends = std::binary_search(site.begin(), site.end(), a) +
+                       std::binary_search(site.begin(), site.end(), b);
+      if (ends == 2 - tier) edges.insert({a, b});
     }
-  std::vector<Candidate> out = tier_candidates(surface, inner);
-  const std::vector<Candidate> outer = tier_candidates(surface, ring);
-  out.insert(out.end(), outer.begin(), outer.end());
-  return out;
+  return tier_candidates(surface, edges);
 }
 
 const char* edit_name(Edit e) {
@@ -100,6 +95,17 @@ const char* edit_name(Edit e) {
 }
 
 }  // namespace
+
+SiteTier next_site_tier(int num_sites, int kept, const std::function<int(int, int)>& failed_at) {
+  SiteTier retry;
+  for (int tier = 0; tier < 2; ++tier)
+    for (int i = 0; i < num_sites; ++i) {
+      const int failed = failed_at(i, tier);
+      if (failed < 0) return {i, tier};
+      if (failed < kept && retry.site < 0) retry = {i, tier};
+    }
+  return retry;
+}
 
 PolishInfo polish_structural(PolishState& state, const AffineMap& phi, const RepairOptions& repair,
                              const DelaunayOptions& delaunay, const SortingOptions& sorting_options,
@@ -110,34 +116,30 @@ PolishInfo polish_structural(PolishState& state, const AffineMap& phi, const Rep
   FlipMemo memo;
   DegeneracyScore score = degeneracy_score(state.sorting);
   PatchAreaShares shares = patch_area_shares(state.surface, state.sorting);
-  // Sites whose every edit failed, by the positions of their vertices, with
-  // the number of edits kept then. Sites never tried go first; a failed one
-  // is tried again only after an edit has been kept since (the sorting
-  // around it may have changed).
+  // Site tiers whose every edit failed, by the positions of the site's
+  // vertices and the tier, with the number of edits kept then (next_site_tier).
   std::map<std::uint64_t, int> exhausted;
-  auto site_key = [&](const std::vector<int>& site) {
+  auto tier_key = [&](const std::vector<int>& site, int tier) {
     std::vector<std::uint64_t> h;
     for (int v : site) h.push_back(coordinates_hash(state.surface.vertices[v]));
     std::sort(h.begin(), h.end());
-    std::uint64_t key = h.size();
+    std::uint64_t key = mix_bits(h.size() ^ (static_cast<std::uint64_t>(tier) << 32));
     for (std::uint64_t x : h) key = mix_bits(key ^ x);
     return key;
   };
   while (score.structural > 0 && info.trials < options.max_trials) {
-    std::vector<int> site, retry;
-    for (std::vector<int>& s : structural_sites(state, options.max_site_triangles)) {
-      const auto it = exhausted.find(site_key(s));
-      if (it == exhausted.end()) {
-        site = std::move(s);
-        break;
-      }
-      if (it->second < info.kept_total() && retry.empty()) retry = std::move(s);
-    }
-    if (site.empty()) site = std::move(retry);
-    if (site.empty()) break;
+    const std::vector<std::vector<int>> sites = structural_sites(state, options.max_site_triangles);
+    const SiteTier next =
+        next_site_tier(static_cast<int>(sites.size()), info.kept_total(), [&](int i, int tier) {
+          const auto it = exhausted.find(tier_key(sites[i], tier));
+          return it == exhausted.end() ? -1 : it->second;
+        });
+    if (next.site < 0) break;
+    const int pick = next.site, pick_tier = next.tier;
+    const std::vector<int>& site = sites[pick];
     bool kept = false;
     const EditOptions edit = repair_edit_options(state.surface, repair, input);
-    for (const Candidate& c : candidates(state.surface, site)) {
+    for (const Candidate& c : candidates(state.surface, site, pick_tier)) {
       if (info.trials >= options.max_trials) break;
       SurfaceEditor editor(state.surface, state.features, edit);
       const bool done = c.edit == Edit::kCollapse ? editor.collapse(c.a, c.b)
@@ -212,7 +214,8 @@ PolishInfo polish_structural(PolishState& state, const AffineMap& phi, const Rep
       kept = true;
       break;
     }
-    if (!kept && info.trials < options.max_trials) exhausted[site_key(site)] = info.kept_total();
+    if (!kept && info.trials < options.max_trials)
+      exhausted[tier_key(site, pick_tier)] = info.kept_total();
   }
   return info;
 }

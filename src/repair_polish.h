@@ -8,6 +8,7 @@
 // when the structural count falls without losing structure elsewhere.
 #pragma once
 
+#include <functional>
 #include <map>
 #include <string>
 #include <unordered_set>
@@ -32,14 +33,28 @@ struct PolishState {
   std::unordered_set<std::uint64_t> features;  // feature edge keys of `surface`
 };
 
-// Tries, site by site, the collapses (both ways), flips and splits of the
-// surface edges at each prism of fewer than 3 tets and each captive patch of
-// at most `max_site_triangles` triangles, and keeps an edit when the sorting
-// after it (local tetrahedralization, peel, sort, tet flips, as in a round)
-// has a lower structural count (degeneracy_score), the same or lower total,
-// the area shares within `max_share_change`, and the surface within the
-// distance budget. Sites are visited again after every edit kept, until no
-// edit helps or the trials run out. `state` is left at the last edit kept.
+// Which tier of edits at which site the single edits try next: the first
+// tier never tried, with every site's tier 0 (the edges between its vertices)
+// before any site's tier 1 (the edges from them to their neighbours), since a
+// stubborn site would otherwise spend the trials on its ring while the others
+// wait (rocker turned by 90°: 57 of 64 trials on one site, three captive
+// patches never tried); else the first tier that failed before an edit was
+// last kept (the sorting around it may have changed). `kept`: edits kept so
+// far; `failed_at(site, tier)`: the edits kept when that tier last failed, -1
+// if it never did. {-1, 0} when none is left.
+struct SiteTier {
+  int site = -1, tier = 0;
+};
+SiteTier next_site_tier(int num_sites, int kept, const std::function<int(int, int)>& failed_at);
+
+// Tries, site by site and tier by tier (next_site_tier), the collapses (both
+// ways), flips and splits of the surface edges at each prism of fewer than 3
+// tets and each captive patch of at most `max_site_triangles` triangles, and
+// keeps an edit when the sorting after it (local tetrahedralization, peel,
+// sort, tet flips, as in a round) has a lower structural count
+// (degeneracy_score), the area shares within `max_share_change`, and the
+// surface within the distance budget. Sites are visited again after every
+// edit kept, until no edit helps or the trials run out. `state` is left at the last edit kept.
 // `distance` measures the two-sided distance to the input (nullptr: no budget).
 // Uses repair.polish; the other options of `repair` as the rounds do.
 PolishInfo polish_structural(PolishState& state, const AffineMap& phi, const RepairOptions& repair,

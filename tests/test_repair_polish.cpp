@@ -1,11 +1,14 @@
 // The single edits after the repair rounds (src/repair_polish.*).
 #include <gtest/gtest.h>
 
+#include <map>
 #include <string>
+#include <utility>
 
 #include "affine.h"
 #include "io.h"
 #include "repair.h"
+#include "repair_polish.h"
 #include "resize.h"
 #include "surface.h"
 #include "tet_checks.h"
@@ -133,6 +136,35 @@ TEST(RepairPolish, CleanPartTriesNothing) {
   EXPECT_EQ(degeneracy_score(r->sorting).structural, 0);
   EXPECT_EQ(r->info.polish.trials, 0);
   EXPECT_FALSE(r->info.repair_step_seconds.count("polish"));
+}
+
+// Every site's inner edges go before any site's ring; a tier that failed is
+// tried again only once an edit has been kept since, first in the same order.
+TEST(RepairPolish, InnerTiersOfEverySiteBeforeAnyRing) {
+  std::map<std::pair<int, int>, int> failed;  // (site, tier) → edits kept when it failed
+  const auto next = [&](int sites, int kept) {
+    return next_site_tier(sites, kept, [&](int i, int tier) {
+      const auto it = failed.find({i, tier});
+      return it == failed.end() ? -1 : it->second;
+    });
+  };
+  const auto is = [](SiteTier st, int site, int tier) {
+    return st.site == site && st.tier == tier;
+  };
+  EXPECT_TRUE(is(next(3, 0), 0, 0));
+  failed[{0, 0}] = 0;
+  EXPECT_TRUE(is(next(3, 0), 1, 0));  // not site 0's ring
+  failed[{1, 0}] = 0;
+  failed[{2, 0}] = 0;
+  EXPECT_TRUE(is(next(3, 0), 0, 1));  // every inner tier failed: the rings
+  failed[{0, 1}] = 0;
+  failed[{1, 1}] = 0;
+  failed[{2, 1}] = 0;
+  EXPECT_TRUE(is(next(3, 0), -1, 0));  // all failed, nothing kept since
+  EXPECT_TRUE(is(next(3, 1), 0, 0));   // an edit kept since: again, in order
+  failed[{0, 0}] = 1;
+  EXPECT_TRUE(is(next(3, 1), 1, 0));
+  EXPECT_TRUE(is(next(0, 0), -1, 0));  // no site
 }
 
 }  // namespace
