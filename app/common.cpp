@@ -68,12 +68,14 @@ void add_common_options(CLI::App* cmd, CommonOptions& o) {
                 "pair patches by their rails only: no sheet split, no partner carved out by "
                 "the 33-tets' facing");
   cmd->add_option("--max-repair-rounds", o.max_repair_rounds,
-                  "tetrahedralizations the repair loop may add (default 12)")
+                  "tetrahedralizations the repair loop may add (default " +
+                      std::to_string(RepairOptions{}.max_rounds) + ")")
       ->check(CLI::Range(0, 100));
   cmd->add_option("--max-polish-trials", o.max_polish_trials,
                   "single edits the repair may try, each judged by a new sorting, at the "
                   "prisms of fewer than 3 tets and small captive patches the rounds leave "
-                  "(default 64; 0: none)")
+                  "(default " +
+                      std::to_string(PolishOptions{}.max_trials) + "; 0: none)")
       ->check(CLI::Range(0, 100000));
   cmd->add_flag("-q,--quiet", o.quiet, "no progress lines on stderr");
   // Outputs never replace the input (hard links and symlinks included).

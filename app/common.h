@@ -33,8 +33,9 @@ struct CommonOptions {
   bool no_repair = false;     // --no-repair: sort the first tetrahedralization as it is
   // --no-facing-pairs: pair patches by rails only (docs/facing.md)
   bool no_facing_pairs = false;
-  int max_repair_rounds = 12; // --max-repair-rounds N
-  int max_polish_trials = 64;  // --max-polish-trials N: single edits after the rounds
+  int max_repair_rounds = RepairOptions{}.max_rounds;  // --max-repair-rounds N
+  // --max-polish-trials N: single edits after the rounds
+  int max_polish_trials = PolishOptions{}.max_trials;
 };
 
 // Adds INPUT, --report, --stages, --no-affine, --no-self-intersection-check,

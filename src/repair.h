@@ -24,8 +24,9 @@ namespace hexsort {
 
 struct PolishOptions {
   // Edits evaluated at most (each a local tetrahedralization and a sorting,
-  // about 0.12 s on rocker); 0 turns the phase off.
-  int max_trials = 64;
+  // about 0.1 s on rocker); 0 turns the phase off. Placed otherwise, rocker
+  // needs up to 108 (bench/placements.py, docs/repair.md).
+  int max_trials = 128;
   // Captive patches of more triangles are a missing pair, not a local tie:
   // no single edit mends them.
   int max_site_triangles = 16;

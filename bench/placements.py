@@ -1,0 +1,111 @@
+#!/usr/bin/python3
+"""Runs `hexsort analyze` on each part as given and placed otherwise (turned,
+mirrored, scaled and moved), and prints a Markdown table: whether each ends
+clean (the corpus table's rule) and what is left. A part's shape is the same
+in every placement, so what changes is only where the Delaunay mesh's near
+ties fall: this measures how much of a clean result is the repair's and how
+much the placement's.
+usage: bench/placements.py [PART.stl ...] [--hexsort build/hexsort] [-- extra analyze options]
+(default parts: fandisk, wrench and rocker of ../shared/models)"""
+import json, math, os, struct, subprocess, sys, tempfile
+
+import numpy as np
+
+
+def read_stl(path):
+    """Triangles of an ASCII or binary STL as an (n, 3, 3) array."""
+    data = open(path, "rb").read()
+    if len(data) >= 84:
+        n = struct.unpack_from("<I", data, 80)[0]
+        if 84 + 50 * n == len(data):
+            rec = np.dtype([("normal", "<f4", 3), ("v", "<f4", (3, 3)), ("attr", "<u2")])
+            return np.frombuffer(data, rec, n, 84)["v"].astype(float)
+    coords = [list(map(float, line.split()[1:4])) for line in data.decode().splitlines()
+              if line.strip().startswith("vertex")]
+    return np.array(coords, float).reshape(-1, 3, 3)
+
+
+def write_stl(path, tris):
+    with open(path, "wb") as f:
+        f.write(b"hexsort placement".ljust(80, b" "))
+        f.write(struct.pack("<I", len(tris)))
+        rec = np.zeros(len(tris), np.dtype([("normal", "<f4", 3), ("v", "<f4", (3, 3)), ("attr", "<u2")]))
+        rec["v"] = tris
+        f.write(rec.tobytes())
+
+
+def rotation(degrees_xyz):
+    """Turns about x, then y, then z (degrees)."""
+    m = np.eye(3)
+    for axis, deg in enumerate(degrees_xyz):
+        c, s = math.cos(math.radians(deg)), math.sin(math.radians(deg))
+        i, j = [(1, 2), (2, 0), (0, 1)][axis]
+        r = np.eye(3)
+        r[i, i], r[i, j], r[j, i], r[j, j] = c, -s, s, c
+        m = r @ m
+    return m
+
+
+# name → (3×3 matrix, shift as a share of the bounding-box diagonal)
+PLACEMENTS = {
+    "as given": (np.eye(3), 0.0),
+    "z 90°": (rotation([0, 0, 90]), 0.0),
+    "z 30°": (rotation([0, 0, 30]), 0.0),
+    "y 45°": (rotation([0, 45, 0]), 0.0),
+    "x 60°": (rotation([60, 0, 0]), 0.0),
+    "x 90°, y 90°": (rotation([90, 90, 0]), 0.0),
+    "10°, 20°, 30°": (rotation([10, 20, 30]), 0.0),
+    "23°, −41°, 67°": (rotation([23, -41, 67]), 0.0),
+    "−35°, 50°, −15°": (rotation([-35, 50, -15]), 0.0),
+    "mirrored in x": (np.diag([-1.0, 1.0, 1.0]), 0.0),
+    "×10, moved": (10.0 * np.eye(3), 3.0),
+}
+
+args = sys.argv[1:]
+extra = []
+if "--" in args:
+    i = args.index("--")
+    args, extra = args[:i], args[i + 1:]
+binary = "build/hexsort"
+if "--hexsort" in args:
+    i = args.index("--hexsort")
+    binary = args[i + 1]
+    del args[i:i + 2]
+parts = args or [f"../shared/models/{p}.stl" for p in ("fandisk", "wrench", "rocker")]
+print("| part | placement | clean | captive | <3 tets | loose rail ends | distance % | largest patch % | paired % | single edits kept/tried | s |")
+print("|---|---|---|---|---|---|---|---|---|---|---|")
+clean_count = total = 0
+with tempfile.TemporaryDirectory() as tmp:
+    for part in parts:
+        tris = read_stl(part)
+        centre = 0.5 * (tris.reshape(-1, 3).min(0) + tris.reshape(-1, 3).max(0))
+        diag = float(np.linalg.norm(tris.reshape(-1, 3).max(0) - tris.reshape(-1, 3).min(0)))
+        name = os.path.basename(part)[:-4]
+        for placement, (m, shift) in PLACEMENTS.items():
+            spath, rpath = os.path.join(tmp, "part.stl"), os.path.join(tmp, "report.json")
+            if placement == "as given":
+                spath = part  # the file itself, not a copy rounded again
+            else:
+                placed = (tris - centre) @ m.T + centre + shift * diag
+                if np.linalg.det(m) < 0:  # a mirror turns the triangles inside out
+                    placed = placed[:, ::-1, :]
+                write_stl(spath, placed)
+            r = subprocess.run([binary, "analyze", spath, "--report", rpath, "-q"] + extra,
+                               capture_output=True, text=True)
+            total += 1
+            if r.returncode != 0:
+                print(f"| {name} | {placement} | failed: {r.stderr.strip()[:120]} |")
+                continue
+            d = json.load(open(rpath))
+            P, Q, D = d["prisms"], d["patches"], d["degeneracies"]
+            dist = d.get("surface", {}).get("distance_to_input_relative", 0.0)
+            loose = D.get("rails_with_loose_ends", 0)
+            clean = Q["captive"] == 0 and P["under_3_tets"] == 0 and loose == 0 and dist <= 1e-3
+            clean_count += clean
+            polish = d.get("repair_polish", {})
+            kept = sum(polish.get("kept", {}).values())
+            print(f"| {name} | {placement} | {'yes' if clean else 'no'} | {Q['captive']} | "
+                  f"{P['under_3_tets']} | {loose} | {100 * dist:.3f} | "
+                  f"{100 * Q.get('largest_area_share', 0):.0f} | {100 * Q.get('paired_area_share', 0):.0f} | "
+                  f"{kept}/{polish.get('trials', 0)} | {d['timings']['total']:.1f} |")
+print(f"\n{clean_count} of {total} clean.")
