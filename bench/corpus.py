@@ -4,16 +4,9 @@ of the sorting figures (the README's corpus table).
 usage: bench/corpus.py [MODELS_DIR] [--hexsort build/hexsort] [-- extra analyze options]"""
 import json, os, subprocess, sys, tempfile
 
-args = sys.argv[1:]
-extra = []
-if "--" in args:
-    i = args.index("--")
-    args, extra = args[:i], args[i + 1:]
-binary = "build/hexsort"
-if "--hexsort" in args:
-    i = args.index("--hexsort")
-    binary = args[i + 1]
-    del args[i:i + 2]
+import bench_args
+
+args, binary, extra = bench_args.parse(sys.argv[1:])
 folder = args[0] if args else "../shared/models"
 parts = sorted(f for f in os.listdir(folder) if f.endswith(".stl"))
 print("| part | triangles | tets | Steiner | 64 | 54 | 34 | 144 | prisms (face comp.) | reg/loop/deg/knife | <3 tets | patches | ext/edge/capt | largest patch % | paired % | pairs | repairs | rounds | degeneracies left | distance % | clean | s |")

@@ -11,6 +11,8 @@ import json, math, os, struct, subprocess, sys, tempfile
 
 import numpy as np
 
+import bench_args
+
 
 def read_stl(path):
     """Triangles of an ASCII or binary STL as an (n, 3, 3) array."""
@@ -61,16 +63,7 @@ PLACEMENTS = {
     "×10, moved": (10.0 * np.eye(3), 3.0),
 }
 
-args = sys.argv[1:]
-extra = []
-if "--" in args:
-    i = args.index("--")
-    args, extra = args[:i], args[i + 1:]
-binary = "build/hexsort"
-if "--hexsort" in args:
-    i = args.index("--hexsort")
-    binary = args[i + 1]
-    del args[i:i + 2]
+args, binary, extra = bench_args.parse(sys.argv[1:])
 parts = args or [f"../shared/models/{p}.stl" for p in ("fandisk", "wrench", "rocker")]
 print("| part | placement | clean | captive | <3 tets | loose rail ends | distance % | largest patch % | paired % | single edits kept/tried | s |")
 print("|---|---|---|---|---|---|---|---|---|---|---|")
