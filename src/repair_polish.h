@@ -37,11 +37,11 @@ struct PolishState {
 // tier never tried, with every site's tier 0 (the edges between its vertices)
 // before any site's tier 1 (the edges from them to their neighbours), since a
 // stubborn site would otherwise spend the trials on its ring while the others
-// wait (rocker turned by 90°: 57 of 64 trials on one site, three captive
-// patches never tried); else the first tier that failed before an edit was
-// last kept (the sorting around it may have changed). `kept`: edits kept so
-// far; `failed_at(site, tier)`: the edits kept when that tier last failed, -1
-// if it never did. {-1, 0} when none is left.
+// wait (rocker turned by 90° about its centroid: 57 of 64 trials on one site,
+// three captive patches never tried); else the first tier that failed before
+// an edit was last kept (the sorting around it may have changed). `kept`:
+// edits kept so far; `failed_at(site, tier)`: the edits kept when that tier
+// last failed, -1 if it never did. {-1, 0} when none is left.
 struct SiteTier {
   int site = -1, tier = 0;
 };
@@ -54,9 +54,10 @@ SiteTier next_site_tier(int num_sites, int kept, const std::function<int(int, in
 // sort, tet flips, as in a round) has a lower structural count
 // (degeneracy_score), the area shares within `max_share_change`, and the
 // surface within the distance budget. Sites are visited again after every
-// edit kept, until no edit helps or the trials run out. `state` is left at the last edit kept.
-// `distance` measures the two-sided distance to the input (nullptr: no budget).
-// Uses repair.polish; the other options of `repair` as the rounds do.
+// edit kept, until no edit helps or the trials run out. `state` is left at
+// the last edit kept. `distance` measures the two-sided distance to the input
+// (nullptr: no budget). Uses repair.polish; the other options of `repair` as
+// the rounds do.
 PolishInfo polish_structural(PolishState& state, const AffineMap& phi, const RepairOptions& repair,
                              const DelaunayOptions& delaunay, const SortingOptions& sorting_options,
                              const SurfaceDistance* input, RoundDistance* distance);
