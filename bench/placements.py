@@ -67,13 +67,14 @@ args, binary, extra = bench_args.parse(sys.argv[1:])
 parts = args or [f"../shared/models/{p}.stl" for p in ("fandisk", "wrench", "rocker")]
 print("| part | placement | clean | captive | <3 tets | loose rail ends | distance % | largest patch % | paired % | single edits kept/tried | s |")
 print("|---|---|---|---|---|---|---|---|---|---|---|")
-clean_count = total = 0
+results = {}  # part → [clean or not, per placement]
 with tempfile.TemporaryDirectory() as tmp:
     for part in parts:
         tris = read_stl(part)
         centre = 0.5 * (tris.reshape(-1, 3).min(0) + tris.reshape(-1, 3).max(0))
         diag = float(np.linalg.norm(tris.reshape(-1, 3).max(0) - tris.reshape(-1, 3).min(0)))
         name = os.path.basename(part)[:-4]
+        results[name] = []
         for placement, (m, shift) in PLACEMENTS.items():
             spath, rpath = os.path.join(tmp, "part.stl"), os.path.join(tmp, "report.json")
             if placement == "as given":
@@ -85,20 +86,22 @@ with tempfile.TemporaryDirectory() as tmp:
                 write_stl(spath, placed)
             r = subprocess.run([binary, "analyze", spath, "--report", rpath, "-q"] + extra,
                                capture_output=True, text=True)
-            total += 1
             if r.returncode != 0:
                 print(f"| {name} | {placement} | failed: {r.stderr.strip()[:120]} |")
+                results[name].append(False)
                 continue
             d = json.load(open(rpath))
             P, Q, D = d["prisms"], d["patches"], d["degeneracies"]
             dist = d.get("surface", {}).get("distance_to_input_relative", 0.0)
             loose = D.get("rails_with_loose_ends", 0)
             clean = Q["captive"] == 0 and P["under_3_tets"] == 0 and loose == 0 and dist <= 1e-3
-            clean_count += clean
+            results[name].append(clean)
             polish = d.get("repair_polish", {})
             kept = sum(polish.get("kept", {}).values())
             print(f"| {name} | {placement} | {'yes' if clean else 'no'} | {Q['captive']} | "
                   f"{P['under_3_tets']} | {loose} | {100 * dist:.3f} | "
                   f"{100 * Q.get('largest_area_share', 0):.0f} | {100 * Q.get('paired_area_share', 0):.0f} | "
                   f"{kept}/{polish.get('trials', 0)} | {d['timings']['total']:.1f} |")
-print(f"\n{clean_count} of {total} clean.")
+every = [c for cleans in results.values() for c in cleans]
+print(f"\n{sum(every)} of {len(every)} clean: " +
+      ", ".join(f"{name} {sum(c)} of {len(c)}" for name, c in results.items()) + ".")
