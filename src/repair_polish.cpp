@@ -129,17 +129,16 @@ PolishInfo polish_structural(PolishState& state, const AffineMap& phi, const Rep
   };
   while (score.structural > 0 && info.trials < options.max_trials) {
     const std::vector<std::vector<int>> sites = structural_sites(state, options.max_site_triangles);
-    const SiteTier next =
+    const SiteTier chosen =
         next_site_tier(static_cast<int>(sites.size()), info.kept_total(), [&](int i, int tier) {
           const auto it = exhausted.find(tier_key(sites[i], tier));
           return it == exhausted.end() ? -1 : it->second;
         });
-    if (next.site < 0) break;
-    const int pick = next.site, pick_tier = next.tier;
-    const std::vector<int>& site = sites[pick];
+    if (chosen.site < 0) break;
+    const std::vector<int>& site = sites[chosen.site];
     bool kept = false;
     const EditOptions edit = repair_edit_options(state.surface, repair, input);
-    for (const Candidate& c : candidates(state.surface, site, pick_tier)) {
+    for (const Candidate& c : candidates(state.surface, site, chosen.tier)) {
       if (info.trials >= options.max_trials) break;
       SurfaceEditor editor(state.surface, state.features, edit);
       const bool done = c.edit == Edit::kCollapse ? editor.collapse(c.a, c.b)
@@ -215,7 +214,7 @@ PolishInfo polish_structural(PolishState& state, const AffineMap& phi, const Rep
       break;
     }
     if (!kept && info.trials < options.max_trials)
-      exhausted[tier_key(site, pick_tier)] = info.kept_total();
+      exhausted[tier_key(site, chosen.tier)] = info.kept_total();
   }
   return info;
 }
