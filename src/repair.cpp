@@ -15,6 +15,7 @@
 #include "geometry.h"
 #include "local_retet.h"
 #include "repair_polish.h"
+#include "repair_round.h"
 #include "surface.h"
 #include "surface_edit.h"
 
@@ -912,85 +913,61 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
   };
   for (int round = 0;; ++round) {
     SurfaceMesh mapped = apply_forward(phi, surface);
-    const auto t0 = Clock::now();
     // After the first round, only where the edits reached, when that works.
-    Result<TetMesh> tets = Status::Internal("no local tetrahedralization");
-    // The surface's topology, built on the other core while TetGen meshes the
-    // cavity: the peel looks up the boundary's edges in it, and the sorting
-    // takes it when the peel removed nothing.
-    std::future<SurfaceTopology> ahead;
-    if (round > 0 && options.local_tetrahedralization) {
-      ahead = topology_ahead(mapped);
-      tets = retetrahedralize_locally(previous, mapped, vertex_map, delaunay);
-    }
     // The first round's distance measures the whole surface (0.65 s on
-    // rocker); later ones only what changed. Most of it is done here, on the
-    // other core while TetGen runs, on the surface before the peel: the value
-    // of a RoundDistance does not depend on what it measured before, so the
+    // rocker); later ones only what changed. Most of it is done on the other
+    // core while TetGen runs, on the surface before the peel: the value of a
+    // RoundDistance does not depend on what it measured before, so the
     // round's own measure, after the peel, is the same, only cheaper.
-    DistanceBeside warm_up(round == 0 ? round_measure : nullptr, surface);
-    if (tets.ok())
-      ++info.local_tetrahedralizations;
-    else
-      tets = constrained_delaunay(mapped, delaunay);
-    const auto t1 = Clock::now();
-    auto t1b = t1;  // after the wait for the warm-up, if any
-    if (warm_up.started()) {
-      const double warm_up_seconds = warm_up.get().seconds;
-      t1b = Clock::now();
-      info.repair_step_seconds["distance"] += seconds(t1, t1b);
-      info.repair_seconds += seconds(t1, t1b);
-      info.overlapped_step_seconds["distance"] += warm_up_seconds;
+    RoundSortingOptions step;
+    if (round > 0 && options.local_tetrahedralization) {
+      step.previous = &previous;
+      step.vertex_map = &vertex_map;
     }
-    if (!tets.ok()) {
-      if (round == 0) return tets.status();
-      // An edit made a surface TetGen cannot mesh: keep the best so far.
-      info.stop_reason = "round " + std::to_string(round) + " could not be tetrahedralized (" +
-                         tets.status().message() + ")";
-      break;
-    }
-    std::optional<SurfaceTopology> surface_topology;  // of `mapped`, before the peel and after
-    if (ahead.valid()) surface_topology.emplace(ahead.get());
-    int peeled = 0;
-    if (options.enabled) {
-      // 4.2.1: flat 12/01-tets are discarded from the tet mesh itself.
-      double tolerance = options.tolerance_relative * bbox_diagonal(surface);
-      peeled = peel_flat_tets(*tets, surface, mapped, sorting_options.flat_angle_degrees, tolerance,
-                              oracle, oracle ? input_limit(options, *oracle) : 0,
-                              surface_topology ? &surface_topology->edges : nullptr);
-      if (peeled > 0) info.repairs["discard_flat_tets"] += peeled;
-    }
-    const auto t2 = Clock::now();
+    const EditOptions peel = repair_edit_options(surface, options, oracle);
+    if (options.enabled) step.peel = &peel;  // 4.2.1: flat 12/01-tets off the tet mesh itself
+    step.flat_angle_degrees = sorting_options.flat_angle_degrees;
+    if (options.enabled && options.tet_flips) step.flips = &options.flips;
+    step.flip_memo = &flip_memo;
+    step.warm_up = round == 0 ? round_measure : nullptr;
     // The round's distance to the input needs only the peeled surface: it runs
     // on the other core while this one sorts and flips (both only read the
     // surface), and is joined before anything changes it again, and before
     // the next round forks TetGen's child.
-    DistanceBeside distance_to_input(round_measure, surface);
-    const SurfaceTopology& topology = topology_after_peel(surface_topology, peeled, mapped, *tets);
-    TetSurfaceSlots slots;  // the flips' sortings reuse those of the tets they keep
-    Sorting sorting = sort_tets(*tets, mapped, topology, sorting_options, slots);
-    const auto t2b = Clock::now();
-    if (options.enabled && options.tet_flips) {
-      const TetFlipInfo flipped = flip_small_prisms(
-          *tets, mapped, topology, sorting, sorting_options, options.flips, &flip_memo, &slots);
-      if (flipped.flips_23 > 0) info.repairs["flip_tets_2_3"] += flipped.flips_23;
-      if (flipped.flips_32 > 0) info.repairs["flip_tets_3_2"] += flipped.flips_32;
-    }
-    const auto t3 = Clock::now();
+    step.distance = round_measure;
+    std::optional<DistanceBeside> distance_to_input;
+    RoundSorting sorted = tetrahedralize_and_sort(surface, mapped, delaunay, sorting_options, step,
+                                                  distance_to_input);
     auto& steps = info.repair_step_seconds;
-    const double sort_seconds = seconds(t2, t2b);
-    const double flip_seconds = seconds(t2b, t3);
-    if (round == 0) {
-      info.delaunay_seconds = seconds(t0, t1);
-      info.sorting_seconds = sort_seconds;
-      info.repair_seconds += seconds(t1b, t2) + flip_seconds;
-    } else {
-      info.repair_seconds += seconds(t0, t3);
-      steps["tetrahedralize"] += seconds(t0, t1);
-      steps["sort"] += sort_seconds;
+    // The wait for the first round's warm-up, booked as the distance's.
+    steps["distance"] += sorted.warm_up_wait_seconds;
+    info.repair_seconds += sorted.warm_up_wait_seconds;
+    info.overlapped_step_seconds["distance"] += sorted.warm_up.seconds;
+    if (!sorted.status.ok()) {
+      if (round == 0) return sorted.status;
+      // An edit made a surface TetGen cannot mesh: keep the best so far.
+      info.stop_reason = "round " + std::to_string(round) + " could not be tetrahedralized (" +
+                         sorted.status.message() + ")";
+      break;
     }
-    steps["peel"] += seconds(t1b, t2);
-    if (options.tet_flips) steps["tet_flips"] += flip_seconds;
+    if (sorted.local) ++info.local_tetrahedralizations;
+    if (sorted.peeled > 0) info.repairs["discard_flat_tets"] += sorted.peeled;
+    if (sorted.flipped.flips_23 > 0) info.repairs["flip_tets_2_3"] += sorted.flipped.flips_23;
+    if (sorted.flipped.flips_32 > 0) info.repairs["flip_tets_3_2"] += sorted.flipped.flips_32;
+    TetMesh& tets = sorted.tets;
+    Sorting& sorting = sorted.sorting;
+    if (round == 0) {
+      info.delaunay_seconds = sorted.tetrahedralize_seconds;
+      info.sorting_seconds = sorted.sort_seconds;
+      info.repair_seconds += sorted.peel_seconds + sorted.flip_seconds;
+    } else {
+      info.repair_seconds += sorted.tetrahedralize_seconds + sorted.peel_seconds +
+                             sorted.sort_seconds + sorted.flip_seconds;
+      steps["tetrahedralize"] += sorted.tetrahedralize_seconds;
+      steps["sort"] += sorted.sort_seconds;
+    }
+    steps["peel"] += sorted.peel_seconds;
+    if (options.tet_flips) steps["tet_flips"] += sorted.flip_seconds;
     const DegeneracyScore score = degeneracy_score(sorting);
     const int left = score.repairable;
     info.degeneracies_per_round.push_back(left);
@@ -1008,13 +985,13 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     const auto t4 = Clock::now();
     if (!last_anyway) {
       features_before = features;
-      next = plan_without_self_intersections(surface, *tets, sorting, features, options, applied,
+      next = plan_without_self_intersections(surface, tets, sorting, features, options, applied,
                                              oracle, &refused, vertex_map, &replans);
     }
     const auto t5 = Clock::now();
     // Two-sided, as the report measures it: the edits check only what they
     // create, not how far the input's own points end up from the surface.
-    const DistanceBeside::Measured measured = distance_to_input.get();
+    const DistanceBeside::Measured measured = distance_to_input->get();
     const double distance = measured.value;
     if (oracle) info.distance_per_round.push_back(distance);
     const auto t6 = Clock::now();
@@ -1044,7 +1021,7 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
       // say which checks held back the repairs of what is left.
       std::unordered_set<std::uint64_t> copy = features;
       std::map<std::string, int> unused;
-      plan_and_apply_repairs(surface, *tets, sorting, copy, options, unused, oracle, &refused);
+      plan_and_apply_repairs(surface, tets, sorting, copy, options, unused, oracle, &refused);
     }
     const auto t7 = Clock::now();
     steps["plan_and_edit"] += seconds(t4, t5) + seconds(t6, t7);
@@ -1054,7 +1031,7 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
       best_within = within;
       best_distance = distance;
       best.surface = std::move(surface);
-      best.tets = tets.value();
+      best.tets = tets;
       best.sorting = std::move(sorting);
       best.info.rounds = round;
       best.info.repairs = info.repairs;
@@ -1071,7 +1048,7 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     }
     for (const auto& [name, n] : applied) info.repairs[name] += n;
     surface = std::move(next);
-    previous = std::move(tets.value());
+    previous = std::move(tets);
   }
   best.info.kept_distance = oracle ? best_distance : -1;
   if (options.enabled && options.polish.max_trials > 0 && best_within &&

@@ -2,13 +2,12 @@
 
 #include <algorithm>
 #include <chrono>
-#include <future>
 #include <optional>
 #include <set>
 #include <utility>
 
 #include "geometry.h"
-#include "local_retet.h"
+#include "repair_round.h"
 #include "surface.h"
 #include "surface_edit.h"
 
@@ -155,45 +154,40 @@ PolishInfo polish_structural(PolishState& state, const AffineMap& phi, const Rep
         continue;
       ++info.trials;
       SurfaceMesh mapped = apply_forward(phi, next.surface);
-      const auto t0 = Clock::now();
-      // The topology on the other core meanwhile, as in the rounds.
-      std::future<SurfaceTopology> ahead = topology_ahead(mapped);
-      Result<TetMesh> tets = retetrahedralize_locally(state.tets, mapped, vertex_map, delaunay);
-      const auto t1 = Clock::now();
-      info.step_seconds["tetrahedralize"] += seconds(t0, t1);
-      if (!tets.ok()) continue;
-      next.tets = std::move(tets.value());
-      std::optional<SurfaceTopology> surface_topology(ahead.get());  // before the peel and after
-      const int peeled =
-          peel_flat_tets(next.tets, next.surface, mapped, sorting_options.flat_angle_degrees,
-                         edit.tolerance, edit.input, edit.input_limit, &surface_topology->edges);
-      const auto t2 = Clock::now();
-      // The distance needs only the peeled surface: it runs on the other core
-      // while this one sorts and flips, as in the rounds. Its value does not
-      // depend on the surfaces measured before (RoundDistance), so measuring
-      // every trial gives the verdicts of measuring only the better ones. It is
-      // joined before `next` goes, and before the next trial forks TetGen's child.
-      DistanceBeside distance_to_input(distance, next.surface);
+      // As in a round: the tets redone only around the edit, the topology on
+      // the other core meanwhile, and the distance, which needs only the
+      // peeled surface, on the other core while this one sorts and flips. Its
+      // value does not depend on the surfaces measured before (RoundDistance),
+      // so measuring every trial gives the verdicts of measuring only the
+      // better ones. It is joined before `next` goes, and before the next
+      // trial forks TetGen's child.
+      RoundSortingOptions step;
+      step.previous = &state.tets;
+      step.vertex_map = &vertex_map;
+      step.whole_when_local_fails = false;
+      step.peel = &edit;
+      step.flat_angle_degrees = sorting_options.flat_angle_degrees;
+      if (repair.tet_flips) step.flips = &repair.flips;
+      step.flip_memo = &memo;
+      step.distance = distance;
+      std::optional<DistanceBeside> distance_to_input;
+      RoundSorting sorted = tetrahedralize_and_sort(next.surface, mapped, delaunay, sorting_options,
+                                                    step, distance_to_input);
+      info.step_seconds["tetrahedralize"] += sorted.tetrahedralize_seconds;
+      if (!sorted.status.ok()) continue;
+      next.tets = std::move(sorted.tets);
+      next.sorting = std::move(sorted.sorting);
+      info.step_seconds["peel"] += sorted.peel_seconds;
+      info.step_seconds["sort"] += sorted.sort_seconds;
+      info.step_seconds["tet_flips"] += sorted.flip_seconds;
       const auto join_distance = [&] {
-        if (!distance_to_input.started()) return 0.0;
+        if (!distance_to_input->started()) return 0.0;
         const auto w0 = Clock::now();
-        const DistanceBeside::Measured measured = distance_to_input.get();
+        const DistanceBeside::Measured measured = distance_to_input->get();
         info.step_seconds["distance"] += seconds(w0, Clock::now());
         info.overlapped_step_seconds["distance"] += measured.seconds;
         return measured.value;
       };
-      const SurfaceTopology& topology =
-          topology_after_peel(surface_topology, peeled, mapped, next.tets);
-      TetSurfaceSlots slots;  // the flips' sortings reuse those of the tets they keep
-      next.sorting = sort_tets(next.tets, mapped, topology, sorting_options, slots);
-      const auto t3 = Clock::now();
-      if (repair.tet_flips)
-        flip_small_prisms(next.tets, mapped, topology, next.sorting, sorting_options, repair.flips,
-                          &memo, &slots);
-      const auto t4 = Clock::now();
-      info.step_seconds["peel"] += seconds(t1, t2);
-      info.step_seconds["sort"] += seconds(t2, t3);
-      info.step_seconds["tet_flips"] += seconds(t3, t4);
       const DegeneracyScore s = degeneracy_score(next.sorting);
       const PatchAreaShares sh = patch_area_shares(next.surface, next.sorting);
       const double d = join_distance();

@@ -1,8 +1,9 @@
 // Stage 6 between rounds: the tets of an edited surface redone only where the
-// edits reached, and the loop that uses it.
+// edits reached, the step of a round that does it, and the loop that uses it.
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <optional>
 #include <set>
 
 #include "affine.h"
@@ -10,6 +11,8 @@
 #include "geometry.h"
 #include "local_retet.h"
 #include "repair.h"
+#include "repair_round.h"
+#include "resize.h"
 #include "shapes.h"
 #include "surface_edit.h"
 #include "tet_checks.h"
@@ -146,6 +149,75 @@ TEST(LocalRetet, RepairLoopUsesItAndStaysValid) {
   ASSERT_TRUE(c.ok());
   EXPECT_EQ(c->info.local_tetrahedralizations, 0);
   expect_valid(c->tets, apply_forward(phi, c->surface));
+}
+
+// The step a round and a single edit share (repair_round.h): the edited box
+// redone around the edits, peeled, sorted, flipped and measured, as the
+// same tets sorted afresh would be.
+TEST(RepairRound, EditedSurfaceIsRedoneLocallyAndSorted) {
+  Edited e = edited_box();
+  const SurfaceDistance input(e.before);
+  RoundDistance measure(input);
+  EditOptions peel;
+  peel.tolerance = 1e-6;
+  const TetFlipOptions flips;
+  FlipMemo memo;
+  RoundSortingOptions step;
+  step.previous = &e.tets;
+  step.vertex_map = &e.vertex_map;
+  step.peel = &peel;
+  step.flat_angle_degrees = 1.0;
+  step.flips = &flips;
+  step.flip_memo = &memo;
+  step.distance = &measure;
+  SurfaceMesh surface = e.after, mapped = e.after;
+  std::optional<DistanceBeside> distance;
+  RoundSorting r = tetrahedralize_and_sort(surface, mapped, {}, {}, step, distance);
+  ASSERT_TRUE(r.status.ok()) << r.status.message();
+  EXPECT_TRUE(r.local);
+  expect_valid(r.tets, mapped);
+  EXPECT_EQ(surface.triangles, mapped.triangles);  // a peel changes both alike
+  ASSERT_TRUE(distance && distance->started());
+  const DistanceBeside::Measured d = distance->get();
+  EXPECT_GE(d.value, 0.0);
+  EXPECT_LT(d.value, 1e-3);           // the box's faces are flat: the edits keep them
+  EXPECT_EQ(r.warm_up.seconds, 0.0);  // none asked for
+  const Sorting fresh = sort_tets(r.tets, mapped);
+  EXPECT_EQ(r.sorting.labels, fresh.labels);
+  EXPECT_EQ(r.sorting.triangle_patch, fresh.triangle_patch);
+  EXPECT_EQ(r.sorting.degeneracies, fresh.degeneracies);
+}
+
+TEST(RepairRound, LocalFailureIsReturnedOrMeshedWhole) {
+  Edited e = edited_box();
+  TetMesh steiner = e.tets;  // its tets cannot be renumbered: the local run fails
+  steiner.vertices.push_back({50, 30, 20});
+  std::vector<int> map = e.vertex_map;
+  map.push_back(-1);
+  const SurfaceDistance input(e.before);
+  RoundDistance measure(input);
+  RoundSortingOptions step;
+  step.previous = &steiner;
+  step.vertex_map = &map;
+  step.whole_when_local_fails = false;
+  step.warm_up = &measure;
+  step.distance = &measure;
+  SurfaceMesh surface = e.after, mapped = e.after;
+  std::optional<DistanceBeside> distance;
+  RoundSorting dropped = tetrahedralize_and_sort(surface, mapped, {}, {}, step, distance);
+  EXPECT_FALSE(dropped.status.ok());
+  EXPECT_TRUE(dropped.tets.tets.empty());
+  EXPECT_FALSE(distance.has_value());       // nothing to measure
+  EXPECT_EQ(dropped.warm_up.seconds, 0.0);  // no whole run, so no warm-up
+  step.whole_when_local_fails = true;
+  RoundSorting whole = tetrahedralize_and_sort(surface, mapped, {}, {}, step, distance);
+  ASSERT_TRUE(whole.status.ok()) << whole.status.message();
+  EXPECT_FALSE(whole.local);
+  EXPECT_GT(whole.warm_up.seconds, 0.0);  // measured while TetGen ran
+  expect_valid(whole.tets, mapped);
+  EXPECT_EQ(whole.peeled, 0);  // no peel asked for
+  ASSERT_TRUE(distance.has_value());
+  EXPECT_NEAR(distance->get().value, whole.warm_up.value, 1e-12);  // same surface, same value
 }
 
 TEST(RepairPlan, FrozenVerticesAreNotEdited) {
