@@ -65,8 +65,8 @@ PLACEMENTS = {
 
 args, binary, extra = bench_args.parse(sys.argv[1:])
 parts = args or [f"../shared/models/{p}.stl" for p in ("fandisk", "wrench", "rocker")]
-print("| part | placement | clean | captive | <3 tets | loose rail ends | distance % | largest patch % | paired % | single edits kept/tried | s |")
-print("|---|---|---|---|---|---|---|---|---|---|---|")
+print("| part | placement | clean | captive | <3 tets | loose rail ends | distance % | largest patch % | paired % | rounds kept/run | single edits kept/tried | s |")
+print("|---|---|---|---|---|---|---|---|---|---|---|---|")
 results = {}  # part → [clean or not, per placement]
 with tempfile.TemporaryDirectory() as tmp:
     for part in parts:
@@ -98,10 +98,11 @@ with tempfile.TemporaryDirectory() as tmp:
             results[name].append(clean)
             polish = d.get("repair_polish", {})
             kept = sum(polish.get("kept", {}).values())
+            rounds_run = len(d.get("repair_degeneracies_per_round", [None])) - 1
             print(f"| {name} | {placement} | {'yes' if clean else 'no'} | {Q['captive']} | "
                   f"{P['under_3_tets']} | {loose} | {100 * dist:.3f} | "
                   f"{100 * Q.get('largest_area_share', 0):.0f} | {100 * Q.get('paired_area_share', 0):.0f} | "
-                  f"{kept}/{polish.get('trials', 0)} | {d['timings']['total']:.1f} |")
+                  f"{d.get('repair_rounds', 0)}/{rounds_run} | {kept}/{polish.get('trials', 0)} | {d['timings']['total']:.1f} |")
 every = [c for cleans in results.values() for c in cleans]
 print(f"\n{sum(every)} of {len(every)} clean: " +
       ", ".join(f"{name} {sum(c)} of {len(c)}" for name, c in results.items()) + ".")

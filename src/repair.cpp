@@ -7,6 +7,7 @@
 #include <future>
 #include <limits>
 #include <map>
+#include <memory>
 #include <optional>
 #include <set>
 #include <unordered_map>
@@ -68,6 +69,32 @@ bool collapse_shortest(SurfaceEditor& editor, const SurfaceMesh& m,
   for (const auto& [a, b] : by_length(m, std::move(edges), false))
     if (collapse_edge(editor, a, b)) return true;
   return false;
+}
+
+// A round the loop may hand on, with what it was ranked by (sort_with_repairs).
+struct KeptRound {
+  int round = -1;
+  DegeneracyScore score{std::numeric_limits<int>::max(), std::numeric_limits<int>::max()};
+  bool within = false;  // within the distance budget
+  double distance = std::numeric_limits<double>::infinity();
+  PatchAreaShares shares;
+  PolishState state;                   // surface, tets, sorting, feature edges
+  std::map<std::string, int> repairs;  // the edits that led to it
+  std::map<std::string, int> refusals;
+};
+
+// Whether a round ranks above `kept` by its counts alone: within the budget a
+// lower score, else (while none is within) a smaller distance.
+bool ranks_above(const KeptRound* kept, const DegeneracyScore& score, bool within,
+                 double distance) {
+  if (!kept) return true;
+  return within ? !kept->within || score < kept->score : !kept->within && distance < kept->distance;
+}
+
+// Whether `now` keeps the structure of `before`: the paired share of the area
+// falls, and the largest patch's share grows, by at most `max_change`.
+bool keeps_structure(const PatchAreaShares& now, const PatchAreaShares& before, double max_change) {
+  return now.paired >= before.paired - max_change && now.largest <= before.largest + max_change;
 }
 
 // Tries to split the edges in order of decreasing length.
@@ -877,18 +904,19 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
   // among those within the distance budget: a repair that makes things worse,
   // or takes the surface too far from the input, is never the answer. Only
   // while no round is within the budget does the closest one stand in.
-  Repaired best;
-  DegeneracyScore best_score{std::numeric_limits<int>::max(), std::numeric_limits<int>::max()};
-  bool best_within = false;
-  double best_distance = std::numeric_limits<double>::infinity();
-  int stalled = 0;              // rounds since the best one
+  // Two rounds are kept: the best by the counts alone, and the best of those
+  // that keep the structure of the one kept before them (keeps_structure):
+  // a round whose edits merge patches may count fewer degeneracies because
+  // the patches that had them are gone (rocker turned by 90° about x, then
+  // y: the largest patch from 71% of the area to 96%). Often the same one.
+  std::shared_ptr<KeptRound> count_only, guarded;
+  int stalled = 0;              // rounds since either was last replaced
   TetMesh previous;             // the last round's tets (Φ frame), flips included
   std::vector<int> vertex_map;  // its vertices in the edited surface (-1: removed)
   FlipMemo flip_memo;           // flip searches that failed, for the passes and rounds after
   RepairInfo info;
   std::unordered_set<std::uint64_t> features =
       dihedral_feature_edges(surface, options.feature_angle_degrees);
-  std::unordered_set<std::uint64_t> best_features;  // those of best.surface
   const auto start = std::chrono::steady_clock::now();
   const double budget = options.distance_budget_relative;
   std::optional<SurfaceDistance> to_input;  // built once: every edit and round asks it
@@ -999,8 +1027,13 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     steps["distance"] += seconds(t5, t6);
     info.overlapped_step_seconds["distance"] += measured.seconds;
     const bool within = distance <= budget || !oracle;
-    const bool improved =
-        within ? !best_within || score < best_score : !best_within && distance < best_distance;
+    const PatchAreaShares shares = info.shares_per_round.back();
+    const bool lower = ranks_above(count_only.get(), score, within, distance);
+    const bool guarded_lower =
+        ranks_above(guarded.get(), score, within, distance) &&
+        (!guarded || !within || !guarded->within ||
+         keeps_structure(shares, guarded->shares, options.max_round_share_change));
+    const bool improved = lower || guarded_lower;
     stalled = improved ? 0 : stalled + 1;
     // Fused rail segments alone do not stop the method (the acceptance allows
     // them): one round without progress on them is enough.
@@ -1015,7 +1048,8 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     } else if (!last) {
       info.self_intersection_replans += replans;
     }
-    if (improved) best_features = last ? features : std::move(features_before);
+    std::unordered_set<std::uint64_t> kept_features;  // those of `surface`
+    if (improved) kept_features = last ? features : std::move(features_before);
     if (last && improved && options.enabled && left > 0) {
       // The loop ends here on this round: plan once more, on a copy, only to
       // say which checks held back the repairs of what is left.
@@ -1027,15 +1061,18 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     steps["plan_and_edit"] += seconds(t4, t5) + seconds(t6, t7);
     info.repair_seconds += seconds(t4, t7);
     if (improved) {
-      best_score = score;
-      best_within = within;
-      best_distance = distance;
-      best.surface = std::move(surface);
-      best.tets = tets;
-      best.sorting = std::move(sorting);
-      best.info.rounds = round;
-      best.info.repairs = info.repairs;
-      best.info.collapse_refusals = std::move(refused);
+      auto kept = std::make_shared<KeptRound>();
+      kept->round = round;
+      kept->score = score;
+      kept->within = within;
+      kept->distance = distance;
+      kept->shares = shares;
+      kept->state =
+          PolishState{std::move(surface), tets, std::move(sorting), std::move(kept_features)};
+      kept->repairs = info.repairs;
+      kept->refusals = std::move(refused);
+      if (lower) count_only = kept;
+      if (guarded_lower) guarded = kept;
     }
     if (last || applied.empty()) {
       info.stop_reason = !options.enabled              ? "repair disabled"
@@ -1050,25 +1087,57 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     surface = std::move(next);
     previous = std::move(tets);
   }
-  best.info.kept_distance = oracle ? best_distance : -1;
-  if (options.enabled && options.polish.max_trials > 0 && best_within &&
-      best_score.structural > 0) {
-    const auto p0 = Clock::now();
-    PolishState state{std::move(best.surface), std::move(best.tets), std::move(best.sorting),
-                      std::move(best_features)};
-    info.polish =
-        polish_structural(state, phi, options, delaunay, sorting_options, oracle, round_measure);
-    best.surface = std::move(state.surface);
-    best.tets = std::move(state.tets);
-    best.sorting = std::move(state.sorting);
-    for (const auto& [kind, n] : info.polish.kept) best.info.repairs["polish_" + kind] += n;
-    if (info.polish.kept_total() > 0) best.info.kept_distance = info.polish.distance;
-    for (const auto& [step, s] : info.polish.overlapped_step_seconds)
-      info.overlapped_step_seconds["polish/" + step] += s;
-    const double polish_seconds = seconds(p0, Clock::now());
-    info.repair_step_seconds["polish"] = polish_seconds;
-    info.repair_seconds += polish_seconds;
+  // The single edits, from a kept round, when it has structural degeneracies.
+  struct Finished {
+    PolishState state;
+    DegeneracyScore score;
+    double distance = -1;
+    PolishInfo polish;
+  };
+  const auto finish = [&](KeptRound& from) {
+    Finished f{std::move(from.state), from.score, from.distance, {}};
+    if (options.enabled && options.polish.max_trials > 0 && from.within &&
+        from.score.structural > 0) {
+      const auto p0 = Clock::now();
+      f.polish = polish_structural(f.state, phi, options, delaunay, sorting_options, oracle,
+                                   round_measure);
+      f.score = degeneracy_score(f.state.sorting);
+      if (f.polish.kept_total() > 0) f.distance = f.polish.distance;
+      for (const auto& [step, s] : f.polish.overlapped_step_seconds)
+        info.overlapped_step_seconds["polish/" + step] += s;
+      const double polish_seconds = seconds(p0, Clock::now());
+      info.repair_step_seconds["polish"] += polish_seconds;
+      info.repair_seconds += polish_seconds;
+    }
+    return f;
+  };
+  // The guarded round is handed on, unless its single edits leave more than
+  // the count-only round's do.
+  KeptRound* handed = guarded.get();
+  Finished kept = finish(*guarded);
+  info.count_only_round = count_only->round;
+  if (count_only != guarded && kept.score.structural > 0 && count_only->within) {
+    Finished other = finish(*count_only);
+    Finished* dropped = &other;
+    if (other.score < kept.score) {
+      std::swap(kept, other);
+      handed = count_only.get();
+    }
+    // The steps of both in the report's split of "polish".
+    info.discarded_polish_trials = dropped->polish.trials;
+    for (const auto& [step, s] : dropped->polish.step_seconds) kept.polish.step_seconds[step] += s;
   }
+  info.count_only_handed_on = handed == count_only.get();
+  Repaired best;
+  best.surface = std::move(kept.state.surface);
+  best.tets = std::move(kept.state.tets);
+  best.sorting = std::move(kept.state.sorting);
+  info.polish = kept.polish;
+  best.info.rounds = handed->round;
+  best.info.repairs = handed->repairs;
+  best.info.collapse_refusals = handed->refusals;
+  for (const auto& [kind, n] : info.polish.kept) best.info.repairs["polish_" + kind] += n;
+  best.info.kept_distance = oracle ? kept.distance : -1;
   // The counts reported but not minimized, once, for the round handed on:
   // nothing in the loop reads them.
   count_informative_degeneracies(best.surface, best.tets, best.sorting,
@@ -1086,6 +1155,9 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
   best.info.repair_seconds = info.repair_seconds;
   best.info.repair_step_seconds = info.repair_step_seconds;
   best.info.overlapped_step_seconds = info.overlapped_step_seconds;
+  best.info.count_only_round = info.count_only_round;
+  best.info.count_only_handed_on = info.count_only_handed_on;
+  best.info.discarded_polish_trials = info.discarded_polish_trials;
   return best;
 }
 

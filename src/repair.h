@@ -58,6 +58,11 @@ struct RepairOptions {
   bool enabled = true;
   int max_rounds = 12;
   int stall_rounds = 3;  // stop after this many rounds without a new best
+  // A round that lowers the paired share of the area, or raises the largest
+  // patch's share, by more than this (absolute) against the round kept before
+  // it loses structure: it is kept only as the count-only candidate, handed on
+  // when the other's single edits leave more (RepairInfo::count_only_round).
+  double max_round_share_change = 0.2;
   // An edit may move the surface by at most this share of the bounding-box diagonal.
   double tolerance_relative = 5e-4;
   // The surface kept may be at most this share of the input's bounding-box
@@ -124,6 +129,13 @@ struct RepairInfo {
   // relative_surface_distance gives), or -1 when it measured none.
   double kept_distance = -1;
   PolishInfo polish;  // the single edits after the rounds
+  // The round ranked best by its counts alone (-1: none), which is `rounds`
+  // unless a round that lost structure ranked best
+  // (RepairOptions::max_round_share_change); whether it was handed on after
+  // all, and the trials of the single edits that were not.
+  int count_only_round = -1;
+  bool count_only_handed_on = false;
+  int discarded_polish_trials = 0;
 };
 
 // The result of the loop: the surface it ended with and its sorting.

@@ -92,6 +92,10 @@ nlohmann::json make_report(const Analysis& a) {
   r["repair_polish"] = {{"trials", polish.trials},
                         {"kept", polish.kept},
                         {"refused_over_budget", polish.over_budget}};
+  r["repair_structure_guard"] = {
+      {"count_only_round", a.repair_info.count_only_round},
+      {"count_only_handed_on", a.repair_info.count_only_handed_on},
+      {"discarded_polish_trials", a.repair_info.discarded_polish_trials}};
   json timings = json::object();
   for (const auto& [stage, seconds] : a.timings.stages) timings[stage] = seconds;
   timings["total"] = a.timings.total;

@@ -82,6 +82,9 @@ TEST_F(Cli, AnalyzeBoxWritesReportAndStages) {
   EXPECT_TRUE(j["timings"]["repair_overlapped"].contains("distance"));
   EXPECT_EQ(j["repair_polish"]["trials"], 0);  // nothing structural to polish
   EXPECT_EQ(j["repair_rounds"], 0);  // the box is clean: nothing to repair
+  EXPECT_EQ(j["repair_structure_guard"]["count_only_round"], 0);  // the same round
+  EXPECT_EQ(j["repair_structure_guard"]["count_only_handed_on"], true);
+  EXPECT_EQ(j["repair_structure_guard"]["discarded_polish_trials"], 0);
   EXPECT_EQ(j["surface"]["distance_to_input_relative"], 0.0);
   for (const auto& n : j["repair_structural_per_round"]) EXPECT_EQ(n, 0);
   // Every round after the first was tetrahedralized where its edits reached.

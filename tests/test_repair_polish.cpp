@@ -128,6 +128,57 @@ TEST(RepairPolish, SharesGuardRefusesEveryEdit) {
   EXPECT_EQ(degeneracy_score(r->sorting), degeneracy_score(rounds_only->sorting));
 }
 
+// The rounds keep two candidates (RepairOptions::max_round_share_change). With
+// a guard every later round fails, the guarded one is the first round and the
+// count-only one the rounds' best; the second is handed on only when the
+// single edits from the first leave more than it does.
+Result<Repaired> repair_guarded(const SurfaceMesh& s, double max_round_share_change) {
+  RepairOptions options;
+  options.max_round_share_change = max_round_share_change;
+  return sort_with_repairs(s, s, symmetry_breaking_map(s), options, {}, {});
+}
+
+TEST(RepairGuard, FirstRoundWithItsSingleEditsBeatsALaterRound) {
+  // Round 1 mends the first round's one structural degeneracy; so does one
+  // single edit from the first round (OneTrialAfterTheFirstSorting).
+  const SurfaceMesh plate = data_part("plate_holes_small.stl");
+  auto loose = repair_guarded(plate, 2.0);  // no round can fail it
+  ASSERT_TRUE(loose.ok()) << loose.status().message();
+  ASSERT_EQ(loose->info.rounds, 1);
+  EXPECT_EQ(loose->info.count_only_round, 1);
+  EXPECT_TRUE(loose->info.count_only_handed_on);
+  EXPECT_EQ(loose->info.polish.trials, 0);
+  auto strict = repair_guarded(plate, -1.0);  // every round after the first fails it
+  ASSERT_TRUE(strict.ok()) << strict.status().message();
+  EXPECT_EQ(strict->info.degeneracies_per_round, loose->info.degeneracies_per_round);
+  EXPECT_EQ(strict->info.rounds, 0);
+  EXPECT_EQ(strict->info.count_only_round, 1);
+  EXPECT_FALSE(strict->info.count_only_handed_on);
+  EXPECT_EQ(strict->info.polish.kept_total(), 1);
+  EXPECT_EQ(strict->info.discarded_polish_trials, 0);  // none needed from round 1
+  EXPECT_EQ(degeneracy_score(strict->sorting).structural, 0);
+  testing::expect_valid(strict->tets, apply_forward(symmetry_breaking_map(plate), strict->surface));
+}
+
+TEST(RepairGuard, LaterRoundHandedOnWhenTheFirstStaysDegenerate) {
+  // The first round's structural degeneracy is no single edit's site: the
+  // guarded candidate keeps it, and the count-only round, clean, goes on.
+  const SurfaceMesh bracket = data_part("bracket.stl");
+  auto loose = repair_guarded(bracket, 2.0);
+  ASSERT_TRUE(loose.ok()) << loose.status().message();
+  ASSERT_GT(loose->info.rounds, 0);
+  ASSERT_EQ(degeneracy_score(loose->sorting).structural, 0);
+  auto strict = repair_guarded(bracket, -1.0);
+  ASSERT_TRUE(strict.ok()) << strict.status().message();
+  ASSERT_GT(strict->info.structural_per_round.at(0), 0);
+  EXPECT_EQ(strict->info.degeneracies_per_round, loose->info.degeneracies_per_round);
+  EXPECT_TRUE(strict->info.count_only_handed_on);
+  EXPECT_EQ(strict->info.rounds, loose->info.rounds);
+  EXPECT_EQ(strict->surface.triangles, loose->surface.triangles);
+  EXPECT_EQ(strict->info.repairs, loose->info.repairs);
+  EXPECT_EQ(degeneracy_score(strict->sorting), degeneracy_score(loose->sorting));
+}
+
 // A clean part has no site: the phase tries nothing.
 TEST(RepairPolish, CleanPartTriesNothing) {
   const SurfaceMesh plate = data_part("plate_holes_small.stl");
