@@ -25,6 +25,13 @@ const CLI::Validator kFinite(
     },
     "FINITE");
 
+// A default share as the help gives it ("0.2", not "0.200000").
+std::string share_text(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g", v);
+  return text;
+}
+
 }  // namespace
 
 void add_common_options(CLI::App* cmd, CommonOptions& o) {
@@ -77,6 +84,12 @@ void add_common_options(CLI::App* cmd, CommonOptions& o) {
                   "(default " +
                       std::to_string(PolishOptions{}.max_trials) + "; 0: none)")
       ->check(CLI::Range(0, 100000));
+  cmd->add_option("--max-round-share-change", o.max_round_share_change,
+                  "largest fall of the paired share of the area, or rise of the largest "
+                  "patch's share, for a repair round to keep the structure (default " +
+                      share_text(RepairOptions{}.max_round_share_change) +
+                      "; 1: rounds ranked by their counts alone)")
+      ->check(kFinite & CLI::Range(0.0, 1.0));
   cmd->add_flag("-q,--quiet", o.quiet, "no progress lines on stderr");
   // Outputs never replace the input (hard links and symlinks included).
   cmd->parse_complete_callback([&o] {
@@ -110,6 +123,7 @@ PipelineOptions pipeline_options(const CommonOptions& o) {
   p.repair.enabled = !o.no_repair;
   p.repair.max_rounds = o.max_repair_rounds;
   p.repair.polish.max_trials = o.max_polish_trials;
+  p.repair.max_round_share_change = o.max_round_share_change;
   p.sorting.split_sheets = p.sorting.carve_partners = !o.no_facing_pairs;
   p.resize.feature_angle_degrees = o.feature_angle;
   p.resize.target_size = o.size;

@@ -36,11 +36,14 @@ struct CommonOptions {
   int max_repair_rounds = RepairOptions{}.max_rounds;  // --max-repair-rounds N
   // --max-polish-trials N: single edits after the rounds
   int max_polish_trials = PolishOptions{}.max_trials;
+  // --max-round-share-change X: the repair rounds' guard on structure
+  double max_round_share_change = RepairOptions{}.max_round_share_change;
 };
 
 // Adds INPUT, --report, --stages, --no-affine, --no-self-intersection-check,
 // --timeout, --max-triangles, --memory-limit, --feature-angle, --size, --no-resize,
-// --no-repair, --no-facing-pairs, --max-repair-rounds, --max-polish-trials and --quiet
+// --no-repair, --no-facing-pairs, --max-repair-rounds, --max-polish-trials,
+// --max-round-share-change and --quiet
 // to `cmd`. A --report or --stages path that is the input itself is a usage error.
 void add_common_options(CLI::App* cmd, CommonOptions& options);
 

@@ -166,6 +166,19 @@ TEST_F(Cli, PolishTrialsOption) {
     }
   }
   EXPECT_EQ(run("analyze " + in + " --max-polish-trials -1").code, 2);
+  // The rounds' guard on structure: a share, so 0 to 1 and finite.
+  for (const char* bad : {"1.5", "-0.1", "nan"}) {
+    const RunResult r = run("analyze " + in + " --max-round-share-change " + bad);
+    EXPECT_EQ(r.code, 2) << bad;
+    EXPECT_NE(r.out.find("--max-round-share-change"), std::string::npos) << r.out;
+  }
+  const std::string report = path("guard.json");
+  ASSERT_EQ(run("analyze " + in + " --max-round-share-change 1 -q --report " + report).code, 0);
+  std::ifstream f(report);
+  const nlohmann::json j = nlohmann::json::parse(f);
+  // With no guard the two candidates are the same round.
+  EXPECT_EQ(j["repair_structure_guard"]["count_only_round"], j["repair_rounds"]);
+  EXPECT_EQ(j["repair_structure_guard"]["count_only_handed_on"], true);
 }
 
 TEST_F(Cli, StageFilesOpenInMeshio) {
