@@ -312,9 +312,8 @@ Result<SurfaceMesh> resize(const SurfaceMesh& in, const ResizeOptions& options, 
       if (!distance) distance.emplace(building.get());
       return *distance;
     };
-    // One pass: re-mesh with `protect` fixed, then validate it and measure
-    // its distance to the input (`moved`) at once: validation only reverses
-    // shells, which moves no point.
+    // One pass: re-mesh with `protect` fixed, validate, and measure the
+    // distance to the input (`moved`).
     auto pass = [&](const FeatureEdges& protect, double& moved) -> Result<SurfaceMesh> {
       Result<SurfaceMesh> remeshed = remesh(in, protect, decision.target_size, options.iterations);
       const SurfaceDistance& input = to_input();  // joined even when the re-meshing failed
@@ -322,15 +321,16 @@ Result<SurfaceMesh> resize(const SurfaceMesh& in, const ResizeOptions& options, 
       ValidateOptions vo;
       vo.check_self_intersections = options.check_self_intersections;
       ValidateInfo vi;
-      std::future<Result<SurfaceMesh>> validating = std::async(
-          std::launch::async, [&] { return validate_surface(remeshed.value(), vo, &vi); });
-      moved = input.relative_distance(remeshed.value());
-      Result<SurfaceMesh> valid = validating.get();
+      // Not on the other core beside the distance: the memory it frees there
+      // stays in that thread's arena, and rocker's peak grew by 32 MB (by
+      // 120 MB over the bench's repeated runs) to save 0.085 s.
+      Result<SurfaceMesh> valid = validate_surface(remeshed.value(), vo, &vi);
       if (!valid.ok())
         return Status::Internal("re-meshing at size " + std::to_string(decision.target_size) +
                                 " produced an invalid surface: " + valid.status().message());
       if (vi.reoriented)
         return Status::Internal("re-meshing reversed the orientation of the surface");
+      moved = input.relative_distance(valid.value());
       return valid;
     };
     Result<SurfaceMesh> first = pass(kept, r.hausdorff);
@@ -435,7 +435,8 @@ double SurfaceDistance::relative_distance(const SurfaceMesh& other) const {
   if (impl_->list.empty() || other.triangles.empty() || !(impl_->diag > 0)) return 0;
   // The other direction needs a tree over `other` only for the samples of
   // this surface that `other` does not share. It runs on the other core (the
-  // two only read): a whole re-meshed rocker takes 0.28 s on one.
+  // two only read): a whole re-meshed rocker takes 0.28 s on one, 0.21 s so,
+  // for 13 MB more at rocker's peak (what the thread frees stays in its arena).
   std::future<double> back_distance = std::async(std::launch::async, [this, &other] {
     const Keys shared = keys(other);
     const std::vector<Vec3> back = samples(impl_->surface, &shared);
