@@ -17,7 +17,6 @@
 #include <exception>
 #include <functional>
 #include <future>
-#include <optional>
 #include <string>
 #include <unordered_map>
 #include <utility>
@@ -303,40 +302,31 @@ Result<SurfaceMesh> resize(const SurfaceMesh& in, const ResizeOptions& options, 
       return Status::Usage("re-meshing at size " + std::to_string(decision.target_size) +
                            " would need more than " +
                            std::to_string(25 * options.max_triangles) + " triangles");
-    // The distance to the input is built on the other core while the
-    // re-meshing, which runs on one, goes on.
-    std::future<SurfaceDistance> building =
-        std::async(std::launch::async, [&in] { return SurfaceDistance(in); });
-    std::optional<SurfaceDistance> distance;
-    const auto to_input = [&]() -> const SurfaceDistance& {
-      if (!distance) distance.emplace(building.get());
-      return *distance;
-    };
-    // One pass: re-mesh with `protect` fixed, validate, and measure the
-    // distance to the input (`moved`).
-    auto pass = [&](const FeatureEdges& protect, double& moved) -> Result<SurfaceMesh> {
+    // One pass: re-mesh with `protect` fixed, then validate.
+    auto pass = [&](const FeatureEdges& protect) -> Result<SurfaceMesh> {
       Result<SurfaceMesh> remeshed = remesh(in, protect, decision.target_size, options.iterations);
-      const SurfaceDistance& input = to_input();  // joined even when the re-meshing failed
       if (!remeshed.ok()) return remeshed.status();
       ValidateOptions vo;
       vo.check_self_intersections = options.check_self_intersections;
       ValidateInfo vi;
-      // Not on the other core beside the distance: the memory it frees there
-      // stays in that thread's arena, and rocker's peak grew by 32 MB (by
-      // 120 MB over the bench's repeated runs) to save 0.085 s.
-      Result<SurfaceMesh> valid = validate_surface(remeshed.value(), vo, &vi);
+      Result<SurfaceMesh> valid = validate_surface(std::move(remeshed.value()), vo, &vi);
       if (!valid.ok())
         return Status::Internal("re-meshing at size " + std::to_string(decision.target_size) +
                                 " produced an invalid surface: " + valid.status().message());
       if (vi.reoriented)
         return Status::Internal("re-meshing reversed the orientation of the surface");
-      moved = input.relative_distance(valid.value());
       return valid;
     };
-    Result<SurfaceMesh> first = pass(kept, r.hausdorff);
+    // The distance to the input is built on the other core while the
+    // re-meshing, which runs on one, goes on.
+    std::future<SurfaceDistance> building =
+        std::async(std::launch::async, [&in] { return SurfaceDistance(in); });
+    Result<SurfaceMesh> first = pass(kept);
+    const SurfaceDistance to_input = building.get();
     if (!first.ok()) return first.status();
     out = std::move(first.value());
     r.protected_edges = static_cast<int>(kept.edges.size());
+    r.hausdorff = to_input.relative_distance(out);
     // Most of the move is soft creases cut off (docs/resize.md): above half the
     // budget, a second pass pins those above 2/3 of the feature angle too,
     // unless they already were; the closer pass wins.
@@ -346,9 +336,9 @@ Result<SurfaceMesh> resize(const SurfaceMesh& in, const ResizeOptions& options, 
     const double retry_angle = 2.0 / 3.0 * options.feature_angle_degrees;
     if (budget > 0 && r.hausdorff > 0.5 * budget && retry_angle < protect_angle) {
       const FeatureEdges more = find_feature_edges(in, retry_angle);
-      double h = r.hausdorff;
-      Result<SurfaceMesh> second = pass(more, h);
+      Result<SurfaceMesh> second = pass(more);
       // A second pass that fails validation is no worse than none: the first stands.
+      const double h = second.ok() ? to_input.relative_distance(*second) : r.hausdorff;
       if (second.ok() && h < r.hausdorff) {
         r.reason += "; re-meshed again with the creases above " + number(retry_angle) +
                     " deg protected (the first pass moved the surface by " + percent(r.hausdorff) +
@@ -433,21 +423,18 @@ double SurfaceDistance::max_distance(const SurfaceMesh& other) const {
 
 double SurfaceDistance::relative_distance(const SurfaceMesh& other) const {
   if (impl_->list.empty() || other.triangles.empty() || !(impl_->diag > 0)) return 0;
+  const double there = max_distance(other);
   // The other direction needs a tree over `other` only for the samples of
-  // this surface that `other` does not share. It runs on the other core (the
-  // two only read): a whole re-meshed rocker takes 0.28 s on one, 0.21 s so,
-  // for 13 MB more at rocker's peak (what the thread frees stays in its arena).
-  std::future<double> back_distance = std::async(std::launch::async, [this, &other] {
-    const Keys shared = keys(other);
-    const std::vector<Vec3> back = samples(impl_->surface, &shared);
-    if (back.empty()) return 0.0;
+  // this surface that `other` does not share.
+  const Keys shared = keys(other);
+  const std::vector<Vec3> back = samples(impl_->surface, &shared);
+  double here = 0;
+  if (!back.empty()) {
     const TriangleList list = triangles(other);
     Tree tree(list.begin(), list.end());
     tree.accelerate_distance_queries();
-    return farthest(back, tree);
-  });
-  const double there = max_distance(other);
-  const double here = back_distance.get();
+    here = farthest(back, tree);
+  }
   return std::max(there, here) / impl_->diag;
 }
 
