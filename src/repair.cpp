@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <array>
-#include <chrono>
 #include <cmath>
 #include <future>
 #include <limits>
@@ -689,10 +688,10 @@ DistanceBeside::DistanceBeside(RoundDistance* distance, const SurfaceMesh& surfa
   if (!distance) return;
   prefork_tetgen();  // TetGen's spawner forked before the thread starts
   measured_ = std::async(std::launch::async, [distance, &surface] {
-    const auto start = std::chrono::steady_clock::now();
+    const auto start = StepClock::now();
     Measured m;
     m.value = distance->relative_distance(surface);
-    m.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    m.seconds = seconds_between(start, StepClock::now());
     return m;
   });
 }
@@ -917,7 +916,7 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
   RepairInfo info;
   std::unordered_set<std::uint64_t> features =
       dihedral_feature_edges(surface, options.feature_angle_degrees);
-  const auto start = std::chrono::steady_clock::now();
+  const auto start = StepClock::now();
   const double budget = options.distance_budget_relative;
   std::optional<SurfaceDistance> to_input;  // built once: every edit and round asks it
   if (options.enabled && budget > 0) to_input.emplace(input);
@@ -932,13 +931,8 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
         flip_to_surface_delaunay(surface, features, repair_edit_options(surface, options, oracle));
     if (flips > 0) info.repairs["surface_delaunay_flips"] = flips;
   }
-  info.repair_seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  info.repair_seconds = seconds_between(start, StepClock::now());
   info.repair_step_seconds["surface_flips"] = info.repair_seconds;
-  using Clock = std::chrono::steady_clock;
-  const auto seconds = [](Clock::time_point a, Clock::time_point b) {
-    return std::chrono::duration<double>(b - a).count();
-  };
   for (int round = 0;; ++round) {
     SurfaceMesh mapped = apply_forward(phi, surface);
     // After the first round, only where the edits reached, when that works.
@@ -1010,21 +1004,21 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     SurfaceMesh next;
     std::unordered_set<std::uint64_t> features_before;  // the plan renumbers them for `next`
     int replans = 0;
-    const auto t4 = Clock::now();
+    const auto t4 = StepClock::now();
     if (!last_anyway) {
       features_before = features;
       next = plan_without_self_intersections(surface, tets, sorting, features, options, applied,
                                              oracle, &refused, vertex_map, &replans);
     }
-    const auto t5 = Clock::now();
+    const auto t5 = StepClock::now();
     // Two-sided, as the report measures it: the edits check only what they
     // create, not how far the input's own points end up from the surface.
     const DistanceBeside::Measured measured = distance_to_input->get();
     const double distance = measured.value;
     if (oracle) info.distance_per_round.push_back(distance);
-    const auto t6 = Clock::now();
+    const auto t6 = StepClock::now();
     // The wait for it here; its own time, on the other core, apart.
-    steps["distance"] += seconds(t5, t6);
+    steps["distance"] += seconds_between(t5, t6);
     info.overlapped_step_seconds["distance"] += measured.seconds;
     const bool within = distance <= budget || !oracle;
     const PatchAreaShares shares = info.shares_per_round.back();
@@ -1057,9 +1051,9 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
       std::map<std::string, int> unused;
       plan_and_apply_repairs(surface, tets, sorting, copy, options, unused, oracle, &refused);
     }
-    const auto t7 = Clock::now();
-    steps["plan_and_edit"] += seconds(t4, t5) + seconds(t6, t7);
-    info.repair_seconds += seconds(t4, t7);
+    const auto t7 = StepClock::now();
+    steps["plan_and_edit"] += seconds_between(t4, t5) + seconds_between(t6, t7);
+    info.repair_seconds += seconds_between(t4, t7);
     if (improved) {
       auto kept = std::make_shared<KeptRound>();
       kept->round = round;
@@ -1098,14 +1092,14 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     Finished f{std::move(from.state), from.score, from.distance, {}};
     if (options.enabled && options.polish.max_trials > 0 && from.within &&
         from.score.structural > 0) {
-      const auto p0 = Clock::now();
+      const auto p0 = StepClock::now();
       f.polish = polish_structural(f.state, phi, options, delaunay, sorting_options, oracle,
                                    round_measure);
       f.score = degeneracy_score(f.state.sorting);
       if (f.polish.kept_total() > 0) f.distance = f.polish.distance;
       for (const auto& [step, s] : f.polish.overlapped_step_seconds)
         info.overlapped_step_seconds["polish/" + step] += s;
-      const double polish_seconds = seconds(p0, Clock::now());
+      const double polish_seconds = seconds_between(p0, StepClock::now());
       info.repair_step_seconds["polish"] += polish_seconds;
       info.repair_seconds += polish_seconds;
     }

@@ -1,7 +1,6 @@
 #include "repair_polish.h"
 
 #include <algorithm>
-#include <chrono>
 #include <optional>
 #include <set>
 #include <utility>
@@ -13,11 +12,6 @@
 
 namespace hexsort {
 namespace {
-
-using Clock = std::chrono::steady_clock;
-double seconds(Clock::time_point a, Clock::time_point b) {
-  return std::chrono::duration<double>(b - a).count();
-}
 
 // The surface vertices of one structural degeneracy.
 std::vector<std::vector<int>> structural_sites(const PolishState& state, int max_triangles) {
@@ -182,9 +176,9 @@ PolishInfo polish_structural(PolishState& state, const AffineMap& phi, const Rep
       info.step_seconds["tet_flips"] += sorted.flip_seconds;
       const auto join_distance = [&] {
         if (!distance_to_input->started()) return 0.0;
-        const auto w0 = Clock::now();
+        const auto w0 = StepClock::now();
         const DistanceBeside::Measured measured = distance_to_input->get();
-        info.step_seconds["distance"] += seconds(w0, Clock::now());
+        info.step_seconds["distance"] += seconds_between(w0, StepClock::now());
         info.overlapped_step_seconds["distance"] += measured.seconds;
         return measured.value;
       };

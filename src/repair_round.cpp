@@ -1,19 +1,10 @@
 #include "repair_round.h"
 
-#include <chrono>
 #include <future>
 
 #include "local_retet.h"
 
 namespace hexsort {
-namespace {
-
-using Clock = std::chrono::steady_clock;
-double seconds(Clock::time_point a, Clock::time_point b) {
-  return std::chrono::duration<double>(b - a).count();
-}
-
-}  // namespace
 
 RoundSorting tetrahedralize_and_sort(SurfaceMesh& surface, SurfaceMesh& mapped,
                                      const DelaunayOptions& delaunay,
@@ -21,7 +12,7 @@ RoundSorting tetrahedralize_and_sort(SurfaceMesh& surface, SurfaceMesh& mapped,
                                      const RoundSortingOptions& options,
                                      std::optional<DistanceBeside>& distance) {
   RoundSorting out;
-  const auto t0 = Clock::now();
+  const auto t0 = StepClock::now();
   Result<TetMesh> tets = Status::Internal("no local tetrahedralization");
   // The surface's topology, built on the other core while TetGen meshes the
   // cavity: the peel looks up the boundary's edges in it, and the sorting
@@ -37,13 +28,13 @@ RoundSorting tetrahedralize_and_sort(SurfaceMesh& surface, SurfaceMesh& mapped,
     warm_up.emplace(options.warm_up, surface);
     tets = constrained_delaunay(mapped, delaunay);
   }
-  const auto t1 = Clock::now();
-  out.tetrahedralize_seconds = seconds(t0, t1);
+  const auto t1 = StepClock::now();
+  out.tetrahedralize_seconds = seconds_between(t0, t1);
   auto t2 = t1;  // after the wait for the warm-up, if any
   if (warm_up && warm_up->started()) {
     out.warm_up = warm_up->get();
-    t2 = Clock::now();
-    out.warm_up_wait_seconds = seconds(t1, t2);
+    t2 = StepClock::now();
+    out.warm_up_wait_seconds = seconds_between(t1, t2);
   }
   // The peel's time from here: it includes the wait for the topology.
   std::optional<SurfaceTopology> topology;  // of `mapped`, before the peel and after
@@ -57,19 +48,19 @@ RoundSorting tetrahedralize_and_sort(SurfaceMesh& surface, SurfaceMesh& mapped,
     out.peeled = peel_flat_tets(out.tets, surface, mapped, options.flat_angle_degrees,
                                 options.peel->tolerance, options.peel->input,
                                 options.peel->input_limit, topology ? &topology->edges : nullptr);
-  const auto t3 = Clock::now();
+  const auto t3 = StepClock::now();
   distance.emplace(options.distance, surface);
   const SurfaceTopology& sorted_with = topology_after_peel(topology, out.peeled, mapped, out.tets);
   TetSurfaceSlots slots;  // the flips' sortings reuse those of the tets they keep
   out.sorting = sort_tets(out.tets, mapped, sorted_with, sorting_options, slots);
-  const auto t4 = Clock::now();
+  const auto t4 = StepClock::now();
   if (options.flips)
     out.flipped = flip_small_prisms(out.tets, mapped, sorted_with, out.sorting, sorting_options,
                                     *options.flips, options.flip_memo, &slots);
-  const auto t5 = Clock::now();
-  out.peel_seconds = seconds(t2, t3);
-  out.sort_seconds = seconds(t3, t4);
-  out.flip_seconds = seconds(t4, t5);
+  const auto t5 = StepClock::now();
+  out.peel_seconds = seconds_between(t2, t3);
+  out.sort_seconds = seconds_between(t3, t4);
+  out.flip_seconds = seconds_between(t4, t5);
   return out;
 }
 

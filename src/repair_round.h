@@ -4,6 +4,7 @@
 // caller then judges the sorting its own way.
 #pragma once
 
+#include <chrono>
 #include <optional>
 #include <vector>
 
@@ -16,6 +17,12 @@
 #include "types.h"
 
 namespace hexsort {
+
+// The clock the repair steps are timed with, and the seconds from a to b.
+using StepClock = std::chrono::steady_clock;
+inline double seconds_between(StepClock::time_point a, StepClock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
 
 struct RoundSortingOptions {
   // The tets before the edits (Φ frame) and the map of their vertices into
