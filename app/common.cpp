@@ -90,6 +90,9 @@ void add_common_options(CLI::App* cmd, CommonOptions& o) {
                       share_text(RepairOptions{}.max_round_share_change) +
                       "; 1: rounds ranked by their counts alone)")
       ->check(kFinite & CLI::Range(0.0, 1.0));
+  cmd->add_flag("--no-second-look", o.no_second_look,
+                "leave the captive patches the repair ends with as they are: no second "
+                "sorting that reads the 33-tets' facing more freely");
   cmd->add_flag("-q,--quiet", o.quiet, "no progress lines on stderr");
   // Outputs never replace the input (hard links and symlinks included).
   cmd->parse_complete_callback([&o] {
@@ -124,6 +127,7 @@ PipelineOptions pipeline_options(const CommonOptions& o) {
   p.repair.max_rounds = o.max_repair_rounds;
   p.repair.polish.max_trials = o.max_polish_trials;
   p.repair.max_round_share_change = o.max_round_share_change;
+  p.repair.second_look_facing = !o.no_second_look;
   p.sorting.split_sheets = p.sorting.carve_partners = !o.no_facing_pairs;
   p.resize.feature_angle_degrees = o.feature_angle;
   p.resize.target_size = o.size;

@@ -38,12 +38,14 @@ struct CommonOptions {
   int max_polish_trials = PolishOptions{}.max_trials;
   // --max-round-share-change X: the repair rounds' guard on structure
   double max_round_share_change = RepairOptions{}.max_round_share_change;
+  // --no-second-look: no freer facing for the captive patches the repair leaves
+  bool no_second_look = false;
 };
 
 // Adds INPUT, --report, --stages, --no-affine, --no-self-intersection-check,
 // --timeout, --max-triangles, --memory-limit, --feature-angle, --size, --no-resize,
 // --no-repair, --no-facing-pairs, --max-repair-rounds, --max-polish-trials,
-// --max-round-share-change and --quiet
+// --max-round-share-change, --no-second-look and --quiet
 // to `cmd`. A --report or --stages path that is the input itself is a usage error.
 void add_common_options(CLI::App* cmd, CommonOptions& options);
 

@@ -1122,6 +1122,25 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     for (const auto& [step, s] : dropped->polish.step_seconds) kept.polish.step_seconds[step] += s;
   }
   info.count_only_handed_on = handed == count_only.get();
+  // A second look at captive patches left after all that: a facing read more
+  // freely, only for the sorting handed on, kept when it scores lower.
+  const auto captive = kept.state.sorting.degeneracies.find("captive_patches");
+  if (options.enabled && options.second_look_facing && sorting_options.carve_partners &&
+      captive != kept.state.sorting.degeneracies.end() && captive->second > 0) {
+    const auto s0 = StepClock::now();
+    Sorting again = sort_tets(kept.state.tets, apply_forward(phi, kept.state.surface),
+                              second_look_options(sorting_options));
+    const DegeneracyScore score = degeneracy_score(again);
+    info.second_look_ran = true;
+    if (score < kept.score) {
+      kept.state.sorting = std::move(again);
+      kept.score = score;
+      info.second_look_handed_on = true;
+    }
+    const double seconds = seconds_between(s0, StepClock::now());
+    info.repair_step_seconds["second_look"] += seconds;
+    info.repair_seconds += seconds;
+  }
   Repaired best;
   best.surface = std::move(kept.state.surface);
   best.tets = std::move(kept.state.tets);
@@ -1152,6 +1171,8 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
   best.info.count_only_round = info.count_only_round;
   best.info.count_only_handed_on = info.count_only_handed_on;
   best.info.discarded_polish_trials = info.discarded_polish_trials;
+  best.info.second_look_ran = info.second_look_ran;
+  best.info.second_look_handed_on = info.second_look_handed_on;
   return best;
 }
 

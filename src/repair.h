@@ -95,6 +95,10 @@ struct RepairOptions {
   // After the rounds: single edits at each structural degeneracy left
   // (src/repair_polish.h).
   PolishOptions polish;
+  // When captive patches are left after all that, the tets handed on are
+  // sorted once more with second_look_options, and that sorting is handed on
+  // when it scores lower (degeneracy_score).
+  bool second_look_facing = true;
 };
 
 struct RepairInfo {
@@ -136,6 +140,10 @@ struct RepairInfo {
   int count_only_round = -1;
   bool count_only_handed_on = false;
   int discarded_polish_trials = 0;
+  // Whether the second look at the captive patches left ran
+  // (RepairOptions::second_look_facing), and whether its sorting was handed on.
+  bool second_look_ran = false;
+  bool second_look_handed_on = false;
 };
 
 // The result of the loop: the surface it ended with and its sorting.

@@ -96,6 +96,8 @@ nlohmann::json make_report(const Analysis& a) {
       {"count_only_round", a.repair_info.count_only_round},
       {"count_only_handed_on", a.repair_info.count_only_handed_on},
       {"discarded_polish_trials", a.repair_info.discarded_polish_trials}};
+  r["repair_second_look"] = {{"ran", a.repair_info.second_look_ran},
+                             {"handed_on", a.repair_info.second_look_handed_on}};
   json timings = json::object();
   for (const auto& [stage, seconds] : a.timings.stages) timings[stage] = seconds;
   timings["total"] = a.timings.total;

@@ -1016,19 +1016,38 @@ class Sorter {
       if (taken[c] || out_.patches[c].kind != PatchKind::kCaptive) continue;
       const int C = static_cast<int>(c);
       const std::vector<int>& cs = out_.patches[c].triangles;
-      std::map<int, int> reach;  // patch → C's 33-tets with their apex inside it
+      // The patch each of C's 33-tets faces: that of its apex, or with
+      // facing_through_rail_apexes, for an apex on a rail, that of the
+      // triangle around it faced most squarely (-1: none).
+      std::size_t apex_inside = 0;
+      for (int f : cs) apex_inside += facing.apex[f] >= 0 && vertex_patch[facing.apex[f]] >= 0;
+      const bool through_rails = options_.facing_through_rail_apexes && 4 * apex_inside < cs.size();
+      const auto faced_patch = [&](int f) {
+        const int v = facing.apex[f];
+        if (v < 0) return -1;
+        if (vertex_patch[v] >= 0 || !through_rails)
+          return vertex_patch[v] >= 0 ? vertex_patch[v] : -1;
+        int best_patch = -1;
+        double best_weight = 0;
+        for (int u : facing.vertex_triangles[v]) {
+          const double w = facing.weight(f, u);
+          if (w > best_weight) best_weight = w, best_patch = out_.triangle_patch[u];
+        }
+        return best_patch;
+      };
+      std::map<int, int> reach;  // patch → C's 33-tets facing it
       int facing_tets = 0;
       for (int f : cs) {
-        const int v = facing.apex[f];
-        if (v < 0 || vertex_patch[v] < 0) continue;
+        const int patch = faced_patch(f);
+        if (patch < 0) continue;
         ++facing_tets;
-        ++reach[vertex_patch[v]];
+        ++reach[patch];
       }
       int X = -1, best = 0;
       for (const auto& [patch, count] : reach)
         if (count > best) best = count, X = patch;
       if (X < 0 || X == C || best < options_.min_sheet_self_facing * facing_tets || taken[X] ||
-          out_.patches[X].kind == PatchKind::kExtrusion)
+          (out_.patches[X].kind == PatchKind::kExtrusion && !options_.carve_from_extrusion_patches))
         continue;
       // The shadow of C in X, by facing weight both ways: C's 33-tets reaching
       // into X, and X's reaching into C.
@@ -1037,8 +1056,8 @@ class Sorter {
         weight[u] += w;
       };
       for (int f : cs) {
+        if (faced_patch(f) != X) continue;
         const int v = facing.apex[f];
-        if (v < 0 || vertex_patch[v] != X) continue;
         for (int u : facing.vertex_triangles[v]) add_weight(u, facing.weight(f, u));
       }
       std::vector<int> inner;  // C's vertices on no rail, each once, sorted
@@ -1101,8 +1120,8 @@ class Sorter {
       for (int u : carved) area_s += facing.area[u];
       int into_shadow = 0;
       for (int f : cs) {
+        if (faced_patch(f) < 0) continue;
         const int v = facing.apex[f];
-        if (v < 0 || vertex_patch[v] < 0) continue;
         bool on = false;
         for (int u : facing.vertex_triangles[v]) on |= in_region(u);
         into_shadow += on;
@@ -1442,6 +1461,11 @@ SurfaceTopology::SurfaceTopology(const SurfaceMesh& surface, std::size_t num_ver
       triangle_across[3 * f + k] = faces[0] == static_cast<int>(f) ? faces[1] : faces[0];
     }
   vertex_triangles = hexsort::vertex_triangles(surface);
+}
+
+SortingOptions second_look_options(SortingOptions options) {
+  options.facing_through_rail_apexes = options.carve_from_extrusion_patches = true;
+  return options;
 }
 
 Sorting sort_tets(const TetMesh& tets, const SurfaceMesh& surface, const SortingOptions& options) {

@@ -149,11 +149,27 @@ struct SortingOptions {
   // failed to cut out: it is carved out and paired, when it is of a size and
   // takes in min_sheet_agreement of the captive patch's 33-tets.
   bool carve_partners = true;
+  // Two freer readings of the facing, off by default (second_look_options):
+  // a captive patch's 33-tet whose apex lies on a rail, which faces no one
+  // patch by its apex, counts for the patch of the triangle around the apex
+  // it faces most squarely (when fewer than a quarter of the captive patch's
+  // triangles have their apex inside a patch: else those say enough); and a
+  // partner may be carved out of an extrusion patch too, whose pair keeps
+  // the rest.
+  bool facing_through_rail_apexes = false;
+  bool carve_from_extrusion_patches = false;
   // Meshes of this many tets or more are labelled on two threads (the labels
   // are the largest step, and a sorting runs some seventy times in a
   // repair); 0: always one. The sorting is the same either way.
   std::size_t two_thread_labels_from = 20000;
 };
+
+// `options` with both freer readings of the facing on. The repair loop sorts
+// its result so once more when captive patches are left: on rocker placed
+// otherwise, the loop's own sorting leaves them where the rails stop short of
+// a vertex, or where the partner lies in an extrusion patch
+// (RepairOptions::second_look_facing).
+SortingOptions second_look_options(SortingOptions options);
 
 // The edges (a < b) of a rail in rail order; a closed rail's last vertex joins
 // its first. A rail that folds back lists its edge twice.

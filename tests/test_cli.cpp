@@ -181,6 +181,24 @@ TEST_F(Cli, PolishTrialsOption) {
   EXPECT_EQ(j["repair_structure_guard"]["count_only_handed_on"], true);
 }
 
+// The bracket after its first round keeps a captive patch that only the
+// second look's freer facing pairs; --no-second-look leaves it.
+TEST_F(Cli, SecondLookOption) {
+  const std::string in = std::string(HEXSORT_DATA_DIR) + "/bracket.stl";
+  for (bool look : {true, false}) {
+    const std::string report = path(look ? "look.json" : "nolook.json");
+    RunResult r = run("analyze " + in + " --max-repair-rounds 0 --max-polish-trials 0 -q" +
+                      (look ? "" : " --no-second-look") + " --report " + report);
+    ASSERT_EQ(r.code, 0) << r.out;
+    std::ifstream f(report);
+    const nlohmann::json j = nlohmann::json::parse(f);
+    EXPECT_EQ(j["degeneracies"]["captive_patches"], look ? 0 : 1);
+    EXPECT_EQ(j["repair_second_look"]["ran"], look);
+    EXPECT_EQ(j["repair_second_look"]["handed_on"], look);
+    EXPECT_EQ(j["timings"]["repair_steps"].contains("second_look"), look);
+  }
+}
+
 TEST_F(Cli, StageFilesOpenInMeshio) {
   std::string in = write("tube.stl", testing::tube_surface(15, 25, 60, 3.0));
   ASSERT_EQ(run("analyze " + in + " --stages " + path("st") + " -q").code, 0);

@@ -218,5 +218,61 @@ TEST(RepairPolish, InnerTiersOfEverySiteBeforeAnyRing) {
   EXPECT_TRUE(is(next(0, 0), -1, 0));  // no site
 }
 
+// The bracket after its first round alone keeps one captive patch, whose
+// partner lies in an extrusion patch: the second look's sorting pairs it and
+// is handed on, as a fresh sorting of the tets handed on with its options.
+TEST(RepairSecondLook, BracketsCaptivePatchPairedBySecondLook) {
+  const SurfaceMesh bracket = data_part("bracket.stl");
+  RepairOptions options;
+  options.polish.max_trials = 0;
+  options.max_rounds = 0;
+  options.second_look_facing = false;
+  const AffineMap phi = symmetry_breaking_map(bracket);
+  auto without = sort_with_repairs(bracket, bracket, phi, options, {}, {});
+  ASSERT_TRUE(without.ok()) << without.status().message();
+  EXPECT_EQ(without->sorting.degeneracies.at("captive_patches"), 1);
+  EXPECT_FALSE(without->info.second_look_ran);
+  EXPECT_FALSE(without->info.repair_step_seconds.count("second_look"));
+
+  options.second_look_facing = true;
+  auto with = sort_with_repairs(bracket, bracket, phi, options, {}, {});
+  ASSERT_TRUE(with.ok()) << with.status().message();
+  const RepairInfo& info = with->info;
+  EXPECT_TRUE(info.second_look_ran);
+  EXPECT_TRUE(info.second_look_handed_on);
+  EXPECT_TRUE(info.repair_step_seconds.count("second_look"));
+  EXPECT_EQ(with->sorting.degeneracies.at("captive_patches"), 0);
+  EXPECT_LT(degeneracy_score(with->sorting), degeneracy_score(without->sorting));
+  // Only the sorting differs: the same surface and tets.
+  EXPECT_EQ(with->surface.triangles, without->surface.triangles);
+  EXPECT_EQ(with->tets.tets, without->tets.tets);
+  const Sorting fresh =
+      sort_tets(with->tets, apply_forward(phi, with->surface), second_look_options({}));
+  EXPECT_EQ(with->sorting.triangle_patch, fresh.triangle_patch);
+  EXPECT_EQ(with->sorting.extrusion_pairs.size(), fresh.extrusion_pairs.size());
+}
+
+// The heatsink's fin keeps its captive patch whichever way its facing is
+// read: the second look runs and its sorting is dropped.
+TEST(RepairSecondLook, DroppedWhenItPairsNothingMore) {
+  const SurfaceMesh fin = data_part("fin_small.stl");
+  auto r = repair(fin, 0);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(r->sorting.degeneracies.at("captive_patches"), 1);
+  EXPECT_TRUE(r->info.second_look_ran);
+  EXPECT_FALSE(r->info.second_look_handed_on);
+  const Sorting fresh = sort_tets(r->tets, apply_forward(symmetry_breaking_map(fin), r->surface));
+  EXPECT_EQ(r->sorting.triangle_patch, fresh.triangle_patch);
+}
+
+// A clean result needs no second look.
+TEST(RepairSecondLook, CleanPartsGetNone) {
+  const SurfaceMesh plate = data_part("plate_holes_small.stl");
+  auto r = repair(plate, 128);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(r->sorting.degeneracies.at("captive_patches"), 0);
+  EXPECT_FALSE(r->info.second_look_ran);
+}
+
 }  // namespace
 }  // namespace hexsort

@@ -8,6 +8,8 @@
 #include <map>
 
 #include "affine.h"
+#include "geometry.h"
+#include "io.h"
 #include "pipeline.h"
 #include "shapes.h"
 #include "sheet_split.h"
@@ -279,6 +281,110 @@ TEST(SortingSheets, PartsWithRimPrismsAreNotSplit) {
   auto box = analyze_surface(testing::box_surface(10, 6, 4, 1.0), options);
   ASSERT_TRUE(box.ok()) << box.status().message();
   EXPECT_EQ(box.value().sorting.sheet_splits, 0);
+}
+
+// The freer readings of the facing (second_look_options), on small parts
+// sorted straight from their first tetrahedralization. Each reading pairs a
+// captive patch the default leaves; neither changes a sorting it does not
+// need (every carve still needs its partner of a size and facing it).
+Analysis first_sorting(SurfaceMesh surface) {
+  PipelineOptions options;
+  options.repair.enabled = false;
+  options.resize_enabled = false;
+  auto a = analyze_surface(std::move(surface), options);
+  EXPECT_TRUE(a.ok()) << a.status().message();
+  return a.ok() ? std::move(a.value()) : Analysis{};
+}
+
+SurfaceMesh data_part(const std::string& name) {
+  auto m = read_surface(std::string(HEXSORT_DATA_DIR) + "/" + name);
+  EXPECT_TRUE(m.ok()) << m.status().message();
+  return m.ok() ? *m : SurfaceMesh{};
+}
+
+// Turned about its bounding-box centre by x, then y, then z degrees.
+SurfaceMesh turned(SurfaceMesh m, double x, double y, double z) {
+  Vec3 lo = m.vertices.front(), hi = lo;
+  for (const Vec3& v : m.vertices)
+    for (int k = 0; k < 3; ++k) lo[k] = std::min(lo[k], v[k]), hi[k] = std::max(hi[k], v[k]);
+  const Vec3 c = scale(add(lo, hi), 0.5);
+  const double degrees[3] = {x, y, z};
+  for (Vec3& v : m.vertices) {
+    Vec3 p = sub(v, c);
+    for (int axis = 0; axis < 3; ++axis) {
+      const double a = degrees[axis] * std::acos(-1.0) / 180;
+      const int i = (axis + 1) % 3, j = (axis + 2) % 3;
+      const double pi = p[i], pj = p[j];
+      p[i] = std::cos(a) * pi - std::sin(a) * pj;
+      p[j] = std::sin(a) * pi + std::cos(a) * pj;
+    }
+    v = add(p, c);
+  }
+  return m;
+}
+
+int captive(const Sorting& s) {
+  return s.degeneracies.at("captive_patches");
+}
+
+// The bracket's first sorting leaves one captive patch whose 33-tets face an
+// extrusion patch: its partner is carved out of it, and the pair it was in
+// keeps the rest.
+TEST(SortingFacing, PartnerCarvedOutOfAnExtrusionPatch) {
+  const Analysis an = first_sorting(data_part("bracket.stl"));
+  const SurfaceMesh mapped = apply_forward(an.phi, an.surface);
+  const Sorting& plain = an.sorting;
+  ASSERT_EQ(captive(plain), 1);
+  EXPECT_EQ(plain.carved_partners, 0);
+  SortingOptions rails;
+  rails.facing_through_rail_apexes = true;
+  EXPECT_EQ(captive(sort_tets(an.tets, mapped, rails)), 1);  // not what this one needs
+  SortingOptions extrusion;
+  extrusion.carve_from_extrusion_patches = true;
+  const Sorting s = sort_tets(an.tets, mapped, extrusion);
+  EXPECT_EQ(captive(s), 0);
+  EXPECT_EQ(s.carved_partners, 1);
+  EXPECT_EQ(s.extrusion_pairs.size(), plain.extrusion_pairs.size() + 1);
+  EXPECT_EQ(s.patches.size(), plain.patches.size() + 1);
+  for (const Patch& p : s.patches) EXPECT_NE(p.kind, PatchKind::kCaptive);
+  const Sorting both = sort_tets(an.tets, mapped, second_look_options({}));
+  EXPECT_EQ(both.triangle_patch, s.triangle_patch);
+}
+
+// The small plate turned by −35°, 50°, −15°: captive patches whose 33-tets
+// mostly have their apex on a rail. Counted for the patch they face most
+// squarely, they find partners for some of them.
+TEST(SortingFacing, ApexesOnRailsCountForThePatchTheyFace) {
+  const Analysis an = first_sorting(turned(data_part("plate_holes_small.stl"), -35, 50, -15));
+  const SurfaceMesh mapped = apply_forward(an.phi, an.surface);
+  const Sorting& plain = an.sorting;
+  ASSERT_GT(captive(plain), 0);
+  SortingOptions extrusion;
+  extrusion.carve_from_extrusion_patches = true;
+  EXPECT_EQ(captive(sort_tets(an.tets, mapped, extrusion)), captive(plain));
+  SortingOptions rails;
+  rails.facing_through_rail_apexes = true;
+  const Sorting s = sort_tets(an.tets, mapped, rails);
+  const int paired = captive(plain) - captive(s);
+  EXPECT_GT(paired, 0);
+  EXPECT_EQ(s.carved_partners, plain.carved_partners + paired);
+  EXPECT_EQ(s.extrusion_pairs.size(), plain.extrusion_pairs.size() + paired);
+  EXPECT_GT(patch_area_shares(an.surface, s).paired, patch_area_shares(an.surface, plain).paired);
+}
+
+// Where the default leaves nothing captive, the freer readings change nothing.
+TEST(SortingFacing, CleanSortingsStayAsTheyAre) {
+  for (const char* name : {"tee_small.stl", "bracket.stl"}) {
+    const Analysis an = first_sorting(
+        name == std::string("bracket.stl") ? turned(data_part(name), 0, 45, 0) : data_part(name));
+    ASSERT_EQ(captive(an.sorting), 0) << name;
+    const SurfaceMesh mapped = apply_forward(an.phi, an.surface);
+    const Sorting plain = sort_tets(an.tets, mapped);
+    const Sorting s = sort_tets(an.tets, mapped, second_look_options({}));
+    EXPECT_EQ(s.triangle_patch, plain.triangle_patch) << name;
+    EXPECT_EQ(s.degeneracies, plain.degeneracies) << name;
+    EXPECT_EQ(s.extrusion_pairs.size(), plain.extrusion_pairs.size()) << name;
+  }
 }
 
 }  // namespace
