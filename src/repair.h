@@ -25,11 +25,13 @@ namespace hexsort {
 struct PolishOptions {
   // Edits evaluated at most (each a local tetrahedralization and a sorting,
   // about 0.1 s on rocker); 0 turns the phase off. Placed otherwise, rocker
-  // needs up to 108 (bench/placements.py, docs/repair.md).
-  int max_trials = 128;
+  // needs up to 163 (turned by 45° about y; bench/placements.py,
+  // docs/repair.md). Only what ends unclean spends them all.
+  int max_trials = 256;
   // Captive patches of more triangles are a missing pair, not a local tie:
-  // no single edit mends them.
-  int max_site_triangles = 16;
+  // no single edit mends them. Rocker turned by 45° about y keeps one of 17
+  // triangles between 8 rails, which single edits do mend.
+  int max_site_triangles = 24;
   // An edit may not lower the paired share of the surface area, nor raise
   // the largest patch's share, by more than this (absolute): fewer
   // degeneracies through merged patches is less structure, not more.
