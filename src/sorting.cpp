@@ -1016,29 +1016,30 @@ class Sorter {
       if (taken[c] || out_.patches[c].kind != PatchKind::kCaptive) continue;
       const int C = static_cast<int>(c);
       const std::vector<int>& cs = out_.patches[c].triangles;
-      // The patch each of C's 33-tets faces: that of its apex, or with
-      // facing_through_rail_apexes, for an apex on a rail, that of the
-      // triangle around it faced most squarely (-1: none).
+      // The patch each of C's 33-tets faces (by C's triangle): that of its
+      // apex, or with facing_through_rail_apexes, for an apex on a rail, that
+      // of the triangle around it faced most squarely (-1: none).
       std::size_t apex_inside = 0;
       for (int f : cs) apex_inside += facing.apex[f] >= 0 && vertex_patch[facing.apex[f]] >= 0;
       const bool through_rails = options_.facing_through_rail_apexes && 4 * apex_inside < cs.size();
-      const auto faced_patch = [&](int f) {
-        const int v = facing.apex[f];
-        if (v < 0) return -1;
-        if (vertex_patch[v] >= 0 || !through_rails)
-          return vertex_patch[v] >= 0 ? vertex_patch[v] : -1;
-        int best_patch = -1;
+      std::vector<int> faced(cs.size(), -1);
+      for (std::size_t i = 0; i < cs.size(); ++i) {
+        const int f = cs[i], v = facing.apex[f];
+        if (v < 0) continue;
+        if (vertex_patch[v] >= 0) {
+          faced[i] = vertex_patch[v];
+          continue;
+        }
+        if (!through_rails) continue;
         double best_weight = 0;
         for (int u : facing.vertex_triangles[v]) {
           const double w = facing.weight(f, u);
-          if (w > best_weight) best_weight = w, best_patch = out_.triangle_patch[u];
+          if (w > best_weight) best_weight = w, faced[i] = out_.triangle_patch[u];
         }
-        return best_patch;
-      };
+      }
       std::map<int, int> reach;  // patch → C's 33-tets facing it
       int facing_tets = 0;
-      for (int f : cs) {
-        const int patch = faced_patch(f);
+      for (int patch : faced) {
         if (patch < 0) continue;
         ++facing_tets;
         ++reach[patch];
@@ -1055,10 +1056,10 @@ class Sorter {
         if (!has_weight[u]) has_weight[u] = 1, weighted.push_back(u);
         weight[u] += w;
       };
-      for (int f : cs) {
-        if (faced_patch(f) != X) continue;
-        const int v = facing.apex[f];
-        for (int u : facing.vertex_triangles[v]) add_weight(u, facing.weight(f, u));
+      for (std::size_t i = 0; i < cs.size(); ++i) {
+        if (faced[i] != X) continue;
+        const int f = cs[i];
+        for (int u : facing.vertex_triangles[facing.apex[f]]) add_weight(u, facing.weight(f, u));
       }
       std::vector<int> inner;  // C's vertices on no rail, each once, sorted
       std::vector<char>& listed = vertex_marks();
@@ -1119,11 +1120,10 @@ class Sorter {
       for (int f : cs) area_c += facing.area[f];
       for (int u : carved) area_s += facing.area[u];
       int into_shadow = 0;
-      for (int f : cs) {
-        if (faced_patch(f) < 0) continue;
-        const int v = facing.apex[f];
+      for (std::size_t i = 0; i < cs.size(); ++i) {
+        if (faced[i] < 0) continue;
         bool on = false;
-        for (int u : facing.vertex_triangles[v]) on |= in_region(u);
+        for (int u : facing.vertex_triangles[facing.apex[cs[i]]]) on |= in_region(u);
         into_shadow += on;
       }
       if (std::min(area_c, area_s) < options_.min_pair_area_ratio * std::max(area_c, area_s) ||
