@@ -123,7 +123,8 @@ struct RepairInfo {
   // Where repair_seconds went: "surface_flips" (before the first round),
   // "tetrahedralize" and "sort" (rounds after the first), "peel" (4.2.1 discards),
   // "distance" (the wait for each round's two-sided distance to the input,
-  // measured on another thread), "plan_and_edit".
+  // measured on another thread), "plan_and_edit", "polish" (the single edits)
+  // and "second_look" (RepairOptions::second_look_facing).
   std::map<std::string, double> repair_step_seconds;
   // Work done on another thread while the steps above ran, by step (its own
   // seconds; the wait for it is in repair_step_seconds).
