@@ -27,6 +27,11 @@ void print_summary(const nlohmann::json& r) {
               q["total"].get<int>(), q["extrusion"].get<int>(), q["edge"].get<int>(),
               q["captive"].get<int>(), r["extrusion_pairs"].get<int>(),
               r["secondary_prisms"].get<int>(), r["ducts"].get<int>());
+  // What the hex mesh can extrude: a clean sorting can still hold most of the
+  // surface in one patch (rails broken on blends), and then pairs little.
+  std::printf("area: %.0f%% in extrusion pairs, %.0f%% in the largest patch\n",
+              100 * q["paired_area_share"].get<double>(),
+              100 * q["largest_area_share"].get<double>());
   std::string left;
   for (const auto& [name, count] : r["degeneracies"].items())
     if (count.get<int>() > 0) left += " " + name + ":" + std::to_string(count.get<int>());

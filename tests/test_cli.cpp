@@ -68,6 +68,12 @@ TEST_F(Cli, AnalyzeBoxWritesReportAndStages) {
   EXPECT_EQ(j["degeneracies"]["rail_end_gaps"], 0);
   EXPECT_EQ(j["patches"]["total"], 14);
   EXPECT_EQ(j["patches"]["extrusion"], 2);
+  // The summary says how much of the area the pairs hold, as the report does.
+  char area[96];
+  std::snprintf(area, sizeof area, "area: %.0f%% in extrusion pairs, %.0f%% in the largest patch",
+                100 * j["patches"]["paired_area_share"].get<double>(),
+                100 * j["patches"]["largest_area_share"].get<double>());
+  EXPECT_NE(r.out.find(area), std::string::npos) << r.out;
   EXPECT_EQ(j["patches"]["edge"], 12);
   EXPECT_EQ(j["extrusion_pairs"], 1);
   EXPECT_EQ(j["secondary_prisms"], 12);
