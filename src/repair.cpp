@@ -1145,34 +1145,18 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
   best.surface = std::move(kept.state.surface);
   best.tets = std::move(kept.state.tets);
   best.sorting = std::move(kept.state.sorting);
+  // What the loop did as a whole, with what belongs to the round handed on.
   info.polish = kept.polish;
+  best.info = std::move(info);
   best.info.rounds = handed->round;
   best.info.repairs = handed->repairs;
   best.info.collapse_refusals = handed->refusals;
-  for (const auto& [kind, n] : info.polish.kept) best.info.repairs["polish_" + kind] += n;
+  for (const auto& [kind, n] : best.info.polish.kept) best.info.repairs["polish_" + kind] += n;
   best.info.kept_distance = oracle ? kept.distance : -1;
   // The counts reported but not minimized, once, for the round handed on:
   // nothing in the loop reads them.
   count_informative_degeneracies(best.surface, best.tets, best.sorting,
                                  options.feature_angle_degrees);
-  best.info.polish = info.polish;
-  best.info.stop_reason = info.stop_reason;
-  best.info.degeneracies_per_round = info.degeneracies_per_round;
-  best.info.structural_per_round = info.structural_per_round;
-  best.info.shares_per_round = info.shares_per_round;
-  best.info.local_tetrahedralizations = info.local_tetrahedralizations;
-  best.info.self_intersection_replans = info.self_intersection_replans;
-  best.info.distance_per_round = info.distance_per_round;
-  best.info.delaunay_seconds = info.delaunay_seconds;
-  best.info.sorting_seconds = info.sorting_seconds;
-  best.info.repair_seconds = info.repair_seconds;
-  best.info.repair_step_seconds = info.repair_step_seconds;
-  best.info.overlapped_step_seconds = info.overlapped_step_seconds;
-  best.info.count_only_round = info.count_only_round;
-  best.info.count_only_handed_on = info.count_only_handed_on;
-  best.info.discarded_polish_trials = info.discarded_polish_trials;
-  best.info.second_look_ran = info.second_look_ran;
-  best.info.second_look_handed_on = info.second_look_handed_on;
   return best;
 }
 
