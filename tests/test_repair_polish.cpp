@@ -6,6 +6,7 @@
 #include <utility>
 
 #include "affine.h"
+#include "data_parts.h"
 #include "io.h"
 #include "repair.h"
 #include "repair_polish.h"
@@ -16,11 +17,7 @@
 namespace hexsort {
 namespace {
 
-SurfaceMesh data_part(const char* name) {
-  auto m = read_surface(std::string(HEXSORT_DATA_DIR) + "/" + name);
-  EXPECT_TRUE(m.ok()) << m.status().message();
-  return m.ok() ? *m : SurfaceMesh{};
-}
+using testing::data_part;
 
 Result<Repaired> repair(const SurfaceMesh& s, int max_trials, int max_rounds = 12) {
   RepairOptions options;

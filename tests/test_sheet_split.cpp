@@ -8,8 +8,8 @@
 #include <map>
 
 #include "affine.h"
+#include "data_parts.h"
 #include "geometry.h"
-#include "io.h"
 #include "pipeline.h"
 #include "shapes.h"
 #include "sheet_split.h"
@@ -296,11 +296,7 @@ Analysis first_sorting(SurfaceMesh surface) {
   return a.ok() ? std::move(a.value()) : Analysis{};
 }
 
-SurfaceMesh data_part(const std::string& name) {
-  auto m = read_surface(std::string(HEXSORT_DATA_DIR) + "/" + name);
-  EXPECT_TRUE(m.ok()) << m.status().message();
-  return m.ok() ? *m : SurfaceMesh{};
-}
+using testing::data_part;
 
 // Turned about its bounding-box centre by x, then y, then z degrees.
 SurfaceMesh turned(SurfaceMesh m, double x, double y, double z) {
