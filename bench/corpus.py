@@ -24,11 +24,10 @@ with tempfile.TemporaryDirectory() as tmp:
         left = sum(v for k, v in d["degeneracies"].items())
         surf = d.get("surface", {}).get("triangles", d["input"]["triangles"])
         dist = d.get("surface", {}).get("distance_to_input_relative", 0.0)
-        D = d["degeneracies"]
-        # The acceptance: no captive patch, no prism under 3 tets, every
-        # rail ends on a 64/34/144 vertex or closes, within 0.1% of the input.
-        clean = (Q["captive"] == 0 and P["under_3_tets"] == 0 and D.get("rails_with_loose_ends", 0) == 0
-                 and dist <= 1e-3)
+        # The acceptance, as the report states it: no captive patch, no
+        # prism under 3 tets, every rail ends on a 64/34/144 vertex or closes,
+        # within the distance budget (0.1% of the input's diagonal).
+        clean = d["clean"]
         print(f"| {part[:-4]} | {surf:,} | {d['delaunay']['tets']:,} | {d['delaunay']['steiner_points']} | "
               f"{L.get('64', 0)} | {L.get('54', 0):,} | {L.get('34', 0):,} | {L.get('144', 0):,} | "
               f"{P['primary']:,} ({P['face_components']:,}) | {P['regular']}/{P['loop']}/{P['degenerate']}/{P['knife']} | "

@@ -94,7 +94,7 @@ with tempfile.TemporaryDirectory() as tmp:
             P, Q, D = d["prisms"], d["patches"], d["degeneracies"]
             dist = d.get("surface", {}).get("distance_to_input_relative", 0.0)
             loose = D.get("rails_with_loose_ends", 0)
-            clean = Q["captive"] == 0 and P["under_3_tets"] == 0 and loose == 0 and dist <= 1e-3
+            clean = d["clean"]  # the corpus table's rule, as the report states it
             results[name].append(clean)
             polish = d.get("repair_polish", {})
             kept = sum(polish.get("kept", {}).values())

@@ -93,6 +93,7 @@ Status run_stages(Analysis& a, SurfaceMesh surface, const PipelineOptions& optio
   // One budget for re-sizing and repair: the repairs measure against the
   // input, so they spend what the re-sizing left of it.
   repair.distance_budget_relative = options.resize.distance_budget_relative;
+  a.distance_budget = options.resize.distance_budget_relative;
   Result<Repaired> r = sort_with_repairs(a.surface, a.input_surface, a.phi, repair,
                                          options.delaunay, options.sorting);
   if (!r.ok()) return r.status();

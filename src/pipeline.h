@@ -54,6 +54,7 @@ struct Analysis {
   TetMesh tets;         // in Φ coordinates
   std::string tetgen_switches;  // those every tetrahedralization ran with
   Sorting sorting;
+  double distance_budget = 0;  // options.resize.distance_budget_relative (0: none)
   Timings timings;
 
   // Coordinates of tet-mesh vertex v in the part's own frame (Φ⁻¹): exact

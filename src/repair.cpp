@@ -482,7 +482,7 @@ int repairable_degeneracies(const Sorting& s) {
 
 DegeneracyScore degeneracy_score(const Sorting& s) {
   DegeneracyScore score;
-  for (const char* name : {"prisms_under_3_tets", "captive_patches", "rails_with_loose_ends"}) {
+  for (const char* name : kStructuralDegeneracies) {
     auto it = s.degeneracies.find(name);
     if (it != s.degeneracies.end()) score.structural += it->second;
   }

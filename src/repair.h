@@ -3,6 +3,7 @@
 // sorting, until no repairable degeneracy is left or the round limit is hit.
 #pragma once
 
+#include <array>
 #include <future>
 #include <map>
 #include <optional>
@@ -160,13 +161,19 @@ struct Repaired {
 // The degeneracies that count as "left" (a repair targets each).
 int repairable_degeneracies(const Sorting& sorting);
 
+// The degeneracies that stop the method, by their names in
+// Sorting::degeneracies: a sorting with none of them is clean (within the
+// distance budget).
+inline constexpr std::array<const char*, 3> kStructuralDegeneracies = {
+    "prisms_under_3_tets", "captive_patches", "rails_with_loose_ends"};
+
 // What the loop minimizes, compared lexicographically. First the structural
 // degeneracies, those that stop the method (prisms of under 3 tets, captive
 // patches, rails with loose ends); then all repairable ones. The plain sum
 // would trade a captive patch for a few flat 12-tets on a curved face, which
 // are far more numerous (rocker: 2,176 of 2,814) and harmless once sorted.
 struct DegeneracyScore {
-  int structural = 0;
+  int structural = 0;  // the sum of kStructuralDegeneracies' counts
   int repairable = 0;
   auto operator<=>(const DegeneracyScore&) const = default;
 };

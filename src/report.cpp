@@ -71,6 +71,12 @@ nlohmann::json make_report(const Analysis& a) {
   r["ducts"] = s.ducts.size();
   r["cables"] = s.cables;
   r["degeneracies"] = s.degeneracies;
+  // The method can go on from a clean sorting: none of the structural
+  // degeneracies, and the surface it was built on within the distance budget.
+  const int structural = degeneracy_score(s).structural;
+  r["structural_degeneracies"] = structural;
+  r["clean"] = structural == 0 &&
+               (a.distance_budget <= 0 || a.repair_info.distance_to_input <= a.distance_budget);
   r["repairs"] = a.repair_info.repairs;
   r["repair_rounds"] = a.repair_info.rounds;
   r["repair_stop"] = a.repair_info.stop_reason;

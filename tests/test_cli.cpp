@@ -66,6 +66,10 @@ TEST_F(Cli, AnalyzeBoxWritesReportAndStages) {
   EXPECT_EQ(j["prisms"]["lone_34_components"], 0);  // the box's 34-tets all end prisms
   EXPECT_EQ(j["patches"]["sheet_splits"], 0);  // its patches are bounded by rails
   EXPECT_EQ(j["degeneracies"]["rail_end_gaps"], 0);
+  EXPECT_EQ(j["structural_degeneracies"], 0);
+  EXPECT_EQ(j["clean"], true);
+  EXPECT_NE(r.out.find("; clean\n"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("stop the method:"), std::string::npos) << r.out;
   EXPECT_EQ(j["patches"]["total"], 14);
   EXPECT_EQ(j["patches"]["extrusion"], 2);
   // The summary says how much of the area the pairs hold, as the report does.
@@ -158,6 +162,14 @@ TEST_F(Cli, PolishTrialsOption) {
     nlohmann::json j = nlohmann::json::parse(f);
     const nlohmann::json& polish = j["repair_polish"];
     EXPECT_EQ(j["degeneracies"]["captive_patches"], trials ? 0 : 1);
+    // The summary and the report say whether the method can go on.
+    EXPECT_EQ(j["clean"], trials != 0);
+    EXPECT_EQ(j["structural_degeneracies"].get<int>() > 0, trials == 0);
+    EXPECT_EQ(
+        r.out.find("degeneracies that stop the method: captive_patches:1") != std::string::npos,
+        trials == 0)
+        << r.out;
+    EXPECT_NE(r.out.find(trials ? "; clean\n" : "; not clean\n"), std::string::npos) << r.out;
     if (trials) {
       EXPECT_GE(polish["trials"].get<int>(), 1);
       EXPECT_LE(polish["trials"].get<int>(), trials);

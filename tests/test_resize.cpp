@@ -516,6 +516,21 @@ TEST(ResizePipeline, PrepareStageLeavesTheTestBoxAlone) {
   EXPECT_EQ(r["surface"]["feature_edges"], 120);
 }
 
+// The report's `clean`: no structural degeneracy, and within the distance
+// budget the re-sizing and the repair share.
+TEST(ResizePipeline, CleanNeedsTheSurfaceWithinTheDistanceBudget) {
+  Result<Analysis> a = analyze_surface(testing::box_surface(30, 20, 10, 2.0));
+  ASSERT_TRUE(a.ok()) << a.status().message();
+  EXPECT_EQ(a->distance_budget, PipelineOptions{}.resize.distance_budget_relative);
+  nlohmann::json r = make_report(*a);
+  EXPECT_EQ(r["structural_degeneracies"], 0);
+  EXPECT_EQ(r["clean"], true);
+  a->repair_info.distance_to_input = 2 * a->distance_budget;  // as if moved past it
+  EXPECT_EQ(make_report(*a)["clean"], false);
+  a->distance_budget = 0;  // no budget
+  EXPECT_EQ(make_report(*a)["clean"], true);
+}
+
 TEST(ResizePipeline, ResizedSurfaceIsTheOneTetrahedralized) {
   PipelineOptions o;
   o.resize.force = true;
