@@ -72,7 +72,8 @@ int aggregate(const std::vector<std::vector<int>>& neighbours, int radius,
 std::vector<double> signed_laplacian_eigenvector(
     const std::vector<std::vector<int>>& neighbours,
     const std::vector<std::vector<std::pair<int, double>>>& facing, const std::vector<int>& group,
-    int groups, const std::vector<double>& start, const TwoSidedSplitOptions& options) {
+    int groups, const std::vector<double>& start, const TwoSidedSplitOptions& options,
+    int& iterations) {
   std::vector<Eigen::Triplet<double>> entries;
   std::vector<double> diagonal(groups, 0);
   for (std::size_t i = 0; i < neighbours.size(); ++i) {
@@ -100,6 +101,7 @@ std::vector<double> signed_laplacian_eigenvector(
   for (int a = 0; a < groups; ++a) x[a] = start[a];
   if (!(x.norm() > 0)) return {};
   x.normalize();
+  int stable = 0;  // iterations since a group last changed sides
   for (int it = 0; it < options.spectral_iterations; ++it) {
     Eigen::VectorXd y = solver.solve(x);
     const double norm = y.norm();
@@ -107,8 +109,14 @@ std::vector<double> signed_laplacian_eigenvector(
     y /= norm;
     if (y.dot(x) < 0) y = -y;
     const double change = (y - x).norm();
+    bool same_sides = true;
+    for (int a = 0; a < groups && same_sides; ++a) same_sides = (y[a] < 0) == (x[a] < 0);
+    stable = same_sides ? stable + 1 : 0;
     x = y;
-    if (change < 1e-7) break;
+    ++iterations;
+    if (change < 1e-7 ||
+        (options.stable_sides_iterations > 0 && stable >= options.stable_sides_iterations))
+      break;
   }
   return std::vector<double>(x.data(), x.data() + groups);
 }
@@ -167,8 +175,8 @@ TwoSidedSplit two_sided_split(const std::vector<std::vector<int>>& neighbours,
     }
     std::vector<double> start(groups, 0);
     for (std::size_t i = 0; i < n; ++i) start[group[i]] += out.side[i] ? -1.0 : 1.0;
-    const std::vector<double> x =
-        signed_laplacian_eigenvector(neighbours, facing, group, groups, start, options);
+    const std::vector<double> x = signed_laplacian_eigenvector(
+        neighbours, facing, group, groups, start, options, out.spectral_iterations);
     if (!x.empty())
       for (std::size_t i = 0; i < n; ++i) out.side[i] = x[group[i]] < 0;
   }

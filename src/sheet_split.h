@@ -14,6 +14,10 @@ struct TwoSidedSplitOptions {
   double neighbour_weight = 0.5;  // cost of two neighbours on different sides
   int max_sweeps = 50;            // local-improvement sweeps (each stops early when stable)
   int spectral_iterations = 100;  // inverse iterations on the signed Laplacian (0: none)
+  // They stop once no node has changed sides over this many (0: only when the
+  // vector has converged): the sides are what the split reads, and near the
+  // rim, where the vector is near 0, the local improvement settles them.
+  int stable_sides_iterations = 10;
   // Above this many nodes the eigenvector is taken on groups of the nodes
   // within `aggregate_radius` links of a seed (about 10 triangles each at 2).
   int aggregate_above = 20000;
@@ -24,6 +28,7 @@ struct TwoSidedSplit {
   std::vector<char> side;  // per node: 0 or 1
   double agreement = 0;    // facing weight across the two sides over all facing weight
   int cut_links = 0;       // neighbour links between the sides
+  int spectral_iterations = 0;  // inverse iterations run
 };
 
 // Splits the nodes 0..n-1 of a connected graph into two sides such that

@@ -109,6 +109,25 @@ TEST(TwoSidedSplit, DeterministicAndIndependentOfTheSpectralStepOnACleanBand) {
   EXPECT_EQ(two_sided_split(b.neighbours, b.facing, grown_only).agreement, a.agreement);
 }
 
+// The inverse iterations stop once the sides have held for
+// stable_sides_iterations, long before the vector converges on a long band
+// (its two smallest eigenvalues are close), with the same sides.
+TEST(TwoSidedSplit, SpectralStepStopsOnceTheSidesHold) {
+  Band b = band(200);
+  for (int i : {50, 120}) {  // a few wrong links, so that the growth is not the answer
+    b.facing[i].push_back({i + 1, 0.5});
+    b.facing[i + 1].push_back({i, 0.5});
+  }
+  TwoSidedSplitOptions converged;
+  converged.stable_sides_iterations = 0;
+  const TwoSidedSplit full = two_sided_split(b.neighbours, b.facing, converged);
+  const TwoSidedSplit early = two_sided_split(b.neighbours, b.facing);
+  EXPECT_EQ(early.side, full.side);
+  EXPECT_EQ(early.agreement, full.agreement);
+  EXPECT_GE(early.spectral_iterations, TwoSidedSplitOptions{}.stable_sides_iterations);
+  EXPECT_LT(early.spectral_iterations, full.spectral_iterations);
+}
+
 TEST(TwoSidedSplit, OnGroupsOfNodesTheBandSplitsTheSame) {
   const Band b = band(40);
   TwoSidedSplitOptions grouped;
