@@ -7,6 +7,7 @@
 // Default part: ../shared/models/brick_two_cylinders.stl (the paper's part).
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -75,6 +76,7 @@ int main(int argc, char** argv) {
   if (parts.empty()) parts.emplace_back("../shared/models/brick_two_cylinders.stl");
   for (const std::string& part : parts) {
     std::map<std::string, std::vector<double>> seconds;
+    std::map<std::string, std::array<std::vector<double>, 2>> cpu;  // main thread, all threads
     nlohmann::json last;
     reset_peak_rss();
     for (int r = 0; r < repeat; ++r) {
@@ -87,6 +89,10 @@ int main(int argc, char** argv) {
       for (const auto& [step, s] : a.repair_info.polish.step_seconds)
         seconds["repair/polish/" + step].push_back(s);
       seconds["total"].push_back(a.timings.total);
+      for (const auto& [stage, c] : a.timings.cpu) {
+        cpu[stage][0].push_back(c.main_thread);
+        cpu[stage][1].push_back(c.all_threads);
+      }
       last = {{"triangles", a.input_triangles},
               {"tets", a.tets.tets.size()},
               {"repair_rounds_run", a.repair_info.degeneracies_per_round.size() - 1}};
@@ -120,6 +126,19 @@ int main(int argc, char** argv) {
       out["median_seconds"]["delaunay_alone"] = alone;
       out["prepare_repair_over_delaunay_alone"] = (prepare + repair) / alone;
     }
+    // The same budget in CPU seconds of this process (all its threads; TetGen's
+    // children apart), which the machine's other load moves far less than
+    // wall time. "delaunay_sorting_repair" holds the first sorting too.
+    for (auto& [stage, v] : cpu) {
+      for (auto& w : v) std::sort(w.begin(), w.end());
+      out["median_cpu_seconds"][stage] = {{"main_thread", v[0][v[0].size() / 2]},
+                                          {"all_threads", v[1][v[1].size() / 2]}};
+    }
+    if (cpu.count("prepare") && cpu.count("delaunay_sorting_repair"))
+      out["prepare_repair_cpu_over_delaunay"] =
+          (out["median_cpu_seconds"]["prepare"]["all_threads"].get<double>() +
+           out["median_cpu_seconds"]["delaunay_sorting_repair"]["all_threads"].get<double>()) /
+          delaunay;
     // Children cannot be reset: TetGen's figure is the largest of this run so far.
     out["memory_mb"] = {{"peak_rss", std::round(peak_rss_mb())},
                         {"tetgen_peak_rss_so_far", std::round(children_peak_rss_mb())}};

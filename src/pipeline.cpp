@@ -1,6 +1,7 @@
 #include "pipeline.h"
 
 #include <malloc.h>
+#include <time.h>
 
 #include <chrono>
 
@@ -10,18 +11,35 @@
 namespace hexsort {
 namespace {
 
-// Times one stage into `timings` and tells the progress callback.
+double clock_seconds(clockid_t clock) {
+  timespec t{};
+  if (clock_gettime(clock, &t) != 0) return 0.0;
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+// The CPU seconds since `start`, into `timings.cpu` under `name`.
+void add_cpu(Timings& timings, const std::string& name, const CpuSeconds& start) {
+  const CpuSeconds now = cpu_seconds_now();
+  timings.cpu.emplace_back(
+      name, CpuSeconds{now.main_thread - start.main_thread, now.all_threads - start.all_threads});
+}
+
+// Times one stage into `timings` (wall and CPU) and tells the progress callback.
 class StageClock {
  public:
   StageClock(const PipelineOptions& options, Timings& timings, std::string name)
-      : options_(options), timings_(timings), name_(std::move(name)),
-        start_(std::chrono::steady_clock::now()) {
+      : options_(options),
+        timings_(timings),
+        name_(std::move(name)),
+        start_(std::chrono::steady_clock::now()),
+        cpu_start_(cpu_seconds_now()) {
     if (options_.progress) options_.progress(name_, -1.0);
   }
   ~StageClock() {
     double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
     timings_.stages.emplace_back(name_, s);
     timings_.total += s;
+    add_cpu(timings_, name_, cpu_start_);
     if (options_.progress) options_.progress(name_, s);
   }
 
@@ -30,6 +48,7 @@ class StageClock {
   Timings& timings_;
   std::string name_;
   std::chrono::steady_clock::time_point start_;
+  CpuSeconds cpu_start_;
 };
 
 // Stage "prepare": re-size (automatic rule or forced), then the feature edges
@@ -94,9 +113,11 @@ Status run_stages(Analysis& a, SurfaceMesh surface, const PipelineOptions& optio
   // input, so they spend what the re-sizing left of it.
   repair.distance_budget_relative = options.resize.distance_budget_relative;
   a.distance_budget = options.resize.distance_budget_relative;
+  const CpuSeconds cpu_start = cpu_seconds_now();
   Result<Repaired> r = sort_with_repairs(a.surface, a.input_surface, a.phi, repair,
                                          options.delaunay, options.sorting);
   if (!r.ok()) return r.status();
+  add_cpu(a.timings, "delaunay_sorting_repair", cpu_start);
   a.repair_info = std::move(r->info);
   a.timings.stages.emplace_back("delaunay", a.repair_info.delaunay_seconds);
   a.timings.stages.emplace_back("sorting", a.repair_info.sorting_seconds);
@@ -132,6 +153,10 @@ Status run_stages(Analysis& a, SurfaceMesh surface, const PipelineOptions& optio
 }
 
 }  // namespace
+
+CpuSeconds cpu_seconds_now() {
+  return {clock_seconds(CLOCK_THREAD_CPUTIME_ID), clock_seconds(CLOCK_PROCESS_CPUTIME_ID)};
+}
 
 Result<Analysis> analyze_surface(SurfaceMesh surface, const PipelineOptions& options) {
   prefork_tetgen();  // while this process is at its smallest (else at the first run)

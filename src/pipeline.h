@@ -34,9 +34,24 @@ struct PipelineOptions {
 };
 
 // Seconds per stage, in pipeline order.
+// CPU seconds this process spent (TetGen's children apart): on the thread
+// that ran the stage, and on all of its threads (the other core's distances,
+// labels, topologies). Less noisy than wall time on a shared machine, and the
+// work a time budget is up against.
+struct CpuSeconds {
+  double main_thread = 0.0;
+  double all_threads = 0.0;
+};
+
+// The current thread's and the process's CPU seconds so far.
+CpuSeconds cpu_seconds_now();
+
 struct Timings {
   std::vector<std::pair<std::string, double>> stages;
   double total = 0.0;
+  // Per stage as above, and "delaunay_sorting_repair" for the three stages
+  // the repair loop runs as one.
+  std::vector<std::pair<std::string, CpuSeconds>> cpu;
 };
 
 struct Analysis {

@@ -107,6 +107,10 @@ nlohmann::json make_report(const Analysis& a) {
   json timings = json::object();
   for (const auto& [stage, seconds] : a.timings.stages) timings[stage] = seconds;
   timings["total"] = a.timings.total;
+  json cpu = json::object();
+  for (const auto& [stage, c] : a.timings.cpu)
+    cpu[stage] = {{"main_thread", c.main_thread}, {"all_threads", c.all_threads}};
+  timings["cpu"] = cpu;
   timings["repair_steps"] = a.repair_info.repair_step_seconds;  // where "repair" went
   timings["repair_overlapped"] = a.repair_info.overlapped_step_seconds;  // on another thread
   timings["repair_polish_steps"] = a.repair_info.polish.step_seconds;    // inside "polish"

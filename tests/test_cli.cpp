@@ -177,6 +177,14 @@ TEST_F(Cli, PolishTrialsOption) {
       EXPECT_EQ(j["repairs"]["polish_collapse"], polish["kept"]["collapse"]);
       EXPECT_TRUE(j["timings"]["repair_steps"].contains("polish"));
       EXPECT_TRUE(j["timings"]["repair_polish_steps"].contains("sort"));
+      // CPU seconds per stage: the distances to the input run on another
+      // thread, so the process spends more than its main thread.
+      const nlohmann::json& cpu = j["timings"]["cpu"];
+      for (const char* stage : {"read", "validate", "prepare", "affine", "delaunay_sorting_repair"})
+        EXPECT_TRUE(cpu.contains(stage)) << stage;
+      const nlohmann::json& loop = cpu["delaunay_sorting_repair"];
+      EXPECT_GT(loop["main_thread"].get<double>(), 0.0);
+      EXPECT_GT(loop["all_threads"].get<double>(), loop["main_thread"].get<double>());
     } else {
       EXPECT_EQ(polish["trials"], 0);
       EXPECT_TRUE(polish["kept"].empty());
