@@ -308,4 +308,39 @@ inline SurfaceMesh ellipsoid_surface(double a, double b, double c, int rings, do
   return m;
 }
 
+// The torus of tube radius r round a circle of radius R in the xy plane, on
+// jittered vertices about `h` apart; Delaunay flipped as one smooth face. No
+// feature edge and no rim: its whole surface is one sheet facing itself
+// across the tube.
+inline SurfaceMesh torus_surface(double R, double r, double h, std::uint64_t seed = 4) {
+  SurfaceMesh m;
+  Jitter jitter(seed);
+  const int around = std::max(8, static_cast<int>(std::lround(2 * M_PI * (R + r) / h)));
+  const int across = std::max(6, static_cast<int>(std::lround(2 * M_PI * r / h)));
+  for (int i = 0; i < around; ++i)
+    for (int k = 0; k < across; ++k) {
+      const double phi = 2 * M_PI * (i + 0.1 * jitter.next()) / around;
+      const double theta = 2 * M_PI * (k + 0.5 * (i % 2) + 0.1 * jitter.next()) / across;
+      const double rho = R + r * std::cos(theta);
+      m.vertices.push_back({rho * std::cos(phi), rho * std::sin(phi), r * std::sin(theta)});
+    }
+  const auto at = [&](int i, int k) { return (i % around) * across + (k % across); };
+  // Outward: away from the tube's centre circle.
+  const auto outward = [&](int x, int y, int z) {
+    Vec3 c{0, 0, 0};
+    for (int v : {x, y, z})
+      for (int d = 0; d < 3; ++d) c[d] += m.vertices[v][d] / 3;
+    const double rho = std::hypot(c[0], c[1]);
+    return Vec3{c[0] - R * c[0] / rho, c[1] - R * c[1] / rho, c[2]};
+  };
+  for (int i = 0; i < around; ++i)
+    for (int k = 0; k < across; ++k) {
+      const int p = at(i, k), q = at(i + 1, k), s = at(i, k + 1), t = at(i + 1, k + 1);
+      add_oriented(m, p, q, t, outward(p, q, t));
+      add_oriented(m, p, t, s, outward(p, t, s));
+    }
+  flip_to_delaunay(m, std::vector<int>(m.triangles.size(), 0));
+  return m;
+}
+
 }  // namespace hexsort::testing

@@ -205,6 +205,28 @@ TEST(MarkedRegion, APieceLeadingOnBeyondTheGraphIsNoHole) {
   EXPECT_EQ(r[5 * n + 1], 0);
 }
 
+// A torus is one sheet facing itself all round its tube, with no rim at all:
+// the sorting splits it into two sides and pairs them, and the repair ends
+// clean. Its split's eigenvector converges slowly (close eigenvalues), which
+// is where the iterations stop once the sides hold.
+TEST(SortingSheets, TorusEndsCleanAsOnePairOfSides) {
+  const SurfaceMesh torus = testing::torus_surface(3, 1, 0.3);
+  Result<Analysis> a = analyze_surface(torus);
+  ASSERT_TRUE(a.ok()) << a.status().message();
+  const Sorting& s = a->sorting;
+  EXPECT_EQ(degeneracy_score(s).structural, 0);
+  ASSERT_EQ(s.extrusion_pairs.size(), 1u);
+  EXPECT_EQ(s.patches.size(), 2u);
+  const PatchAreaShares shares = patch_area_shares(a->surface, s);
+  EXPECT_GT(shares.paired, 0.99);
+  // Without the split the torus is one captive patch, which nothing repairs.
+  PipelineOptions no_split;
+  no_split.sorting.split_sheets = false;
+  Result<Analysis> b = analyze_surface(torus, no_split);
+  ASSERT_TRUE(b.ok()) << b.status().message();
+  EXPECT_GT(b->sorting.degeneracies.at("captive_patches"), 0);
+}
+
 // A 12 × 10 × 2 lens: no feature edge, no rim prism, so its whole surface is
 // one patch facing itself through its 33-tets.
 TEST(SortingSheets, ThinLensIsOnePairOfUpperAndLowerHalves) {
