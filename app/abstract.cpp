@@ -24,17 +24,8 @@ struct AbstractOptions {
   bool no_projection = false;
 };
 
-bool same_file(const std::string& a, const std::string& b) {
-  std::error_code ec;
-  if (fs::exists(a, ec) && fs::exists(b, ec)) return fs::equivalent(a, b, ec);
-  fs::path ca = fs::weakly_canonical(a, ec);
-  if (ec) return a == b;
-  fs::path cb = fs::weakly_canonical(b, ec);
-  if (ec) return a == b;
-  return ca == cb;
-}
-
 void print_summary(const nlohmann::json& r) {
+  print_sorting_verdict(r);  // the abstraction holds the extrusion pairs the sorting found
   const auto& a = r["abstraction"];
   std::printf("abstraction: %d sheets, %d vertices, %d triangles, area %.6g\n",
               a["sheets"].get<int>(), a["vertices"].get<int>(), a["triangles"].get<int>(),
@@ -84,7 +75,7 @@ Command add_abstract_command(CLI::App& app) {
       return fail(Status::Usage(o.output + ": unknown output format '" +
                                 fs::path(o.output).extension().string() +
                                 "' (expected .vtu, .obj, .inp or .msh)"));
-    if (same_file(o.common.input, o.output))
+    if (names_same_file(o.common.input, o.output))
       return fail(Status::Usage(o.output + ": the output would overwrite the input"));
     {
       // Fail before the pipeline runs rather than after.

@@ -1,5 +1,4 @@
 // `hexsort analyze`: tetrahedralize and sort, report and stage files.
-#include <algorithm>
 #include <cstdio>
 #include <memory>
 
@@ -33,25 +32,7 @@ void print_summary(const nlohmann::json& r) {
   std::printf("area: %.0f%% in extrusion pairs, %.0f%% in the largest patch\n",
               100 * q["paired_area_share"].get<double>(),
               100 * q["largest_area_share"].get<double>());
-  // Those that stop the method apart from those only counted, which a clean
-  // sorting may keep (flat 12-tets on a curved face, fused rail segments…).
-  std::string stopping, counted;
-  for (const auto& [name, count] : r["degeneracies"].items()) {
-    if (count.get<int>() <= 0) continue;
-    const bool stops = std::any_of(kStructuralDegeneracies.begin(), kStructuralDegeneracies.end(),
-                                   [&](const char* s) { return name == s; });
-    (stops ? stopping : counted) += " " + name + ":" + std::to_string(count.get<int>());
-  }
-  if (stopping.empty() && counted.empty())
-    std::printf("degeneracies: none\n");
-  else if (stopping.empty())
-    std::printf("degeneracies: none that stop the method; also counted:%s\n", counted.c_str());
-  else
-    std::printf("degeneracies that stop the method:%s%s%s\n", stopping.c_str(),
-                counted.empty() ? "" : "; also counted:", counted.c_str());
-  const double distance = r["surface"]["distance_to_input_relative"].get<double>();
-  std::printf("distance to the input: %.3f%% of the diagonal; %s\n", 100 * distance,
-              r["clean"].get<bool>() ? "clean" : "not clean");
+  print_sorting_verdict(r);
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 #include "common.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -112,6 +113,28 @@ bool names_same_file(const std::string& a, const std::string& b) {
   const fs::path cb = fs::weakly_canonical(b, ec);
   if (ec) return a == b;
   return ca == cb;
+}
+
+void print_sorting_verdict(const nlohmann::json& r) {
+  // Those that stop the method apart from those only counted, which a clean
+  // sorting may keep (flat 12-tets on a curved face, fused rail segments…).
+  std::string stopping, counted;
+  for (const auto& [name, count] : r["degeneracies"].items()) {
+    if (count.get<int>() <= 0) continue;
+    const bool stops = std::any_of(kStructuralDegeneracies.begin(), kStructuralDegeneracies.end(),
+                                   [&](const char* s) { return name == s; });
+    (stops ? stopping : counted) += " " + name + ":" + std::to_string(count.get<int>());
+  }
+  if (stopping.empty() && counted.empty())
+    std::printf("degeneracies: none\n");
+  else if (stopping.empty())
+    std::printf("degeneracies: none that stop the method; also counted:%s\n", counted.c_str());
+  else
+    std::printf("degeneracies that stop the method:%s%s%s\n", stopping.c_str(),
+                counted.empty() ? "" : "; also counted:", counted.c_str());
+  const double distance = r["surface"]["distance_to_input_relative"].get<double>();
+  std::printf("distance to the input: %.3f%% of the diagonal; %s\n", 100 * distance,
+              r["clean"].get<bool>() ? "clean" : "not clean");
 }
 
 PipelineOptions pipeline_options(const CommonOptions& o) {

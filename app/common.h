@@ -3,6 +3,7 @@
 
 #include <CLI/CLI.hpp>
 #include <functional>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -51,6 +52,11 @@ void add_common_options(CLI::App* cmd, CommonOptions& options);
 
 // True when paths `a` and `b` name the same file (or would, once created).
 bool names_same_file(const std::string& a, const std::string& b);
+
+// Prints what the report says of the sorting: the degeneracies that stop the
+// method apart from those only counted, then the distance to the input and
+// whether the sorting is clean.
+void print_sorting_verdict(const nlohmann::json& report);
 
 // The pipeline options those flags select, with progress lines on stderr unless quiet.
 PipelineOptions pipeline_options(const CommonOptions& options);

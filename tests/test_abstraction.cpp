@@ -442,6 +442,9 @@ TEST_F(AbstractionFiles, CliWritesAbstractionReportAndStages) {
     EXPECT_TRUE(a.contains(key)) << key;
   EXPECT_EQ(a["sheets"].get<int>(), 1);
   EXPECT_GT(a["area"].get<double>(), 1000.0);
+  // The summary says, as analyze's does, whether the sorting behind it is clean.
+  EXPECT_EQ(j["clean"], true);
+  EXPECT_NE(r.out.find("; clean\n"), std::string::npos) << r.out;
   for (const char* key : {"midmesh", "extension", "smoothing"})
     EXPECT_TRUE(j["timings"].contains(key)) << key;
   EXPECT_TRUE(fs::exists(path("st/midmeshes.vtu")));
