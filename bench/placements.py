@@ -12,6 +12,7 @@ import json, math, os, struct, subprocess, sys, tempfile
 import numpy as np
 
 import bench_args
+import outcome
 
 
 def read_stl(path):
@@ -65,7 +66,7 @@ PLACEMENTS = {
 
 args, binary, extra = bench_args.parse(sys.argv[1:])
 parts = args or [f"../shared/models/{p}.stl" for p in ("fandisk", "wrench", "rocker")]
-print("| part | placement | clean | captive | <3 tets | loose rail ends | distance % | largest patch % | paired % | rounds kept/run | single edits kept/tried | s |")
+print(f"| part | placement | {outcome.HEADER} |")
 print("|---|---|---|---|---|---|---|---|---|---|---|---|")
 results = {}  # part → [clean or not, per placement]
 with tempfile.TemporaryDirectory() as tmp:
@@ -91,18 +92,8 @@ with tempfile.TemporaryDirectory() as tmp:
                 results[name].append(False)
                 continue
             d = json.load(open(rpath))
-            P, Q, D = d["prisms"], d["patches"], d["degeneracies"]
-            dist = d.get("surface", {}).get("distance_to_input_relative", 0.0)
-            loose = D.get("rails_with_loose_ends", 0)
-            clean = d["clean"]  # the corpus table's rule, as the report states it
-            results[name].append(clean)
-            polish = d.get("repair_polish", {})
-            kept = sum(polish.get("kept", {}).values())
-            rounds_run = len(d.get("repair_degeneracies_per_round", [None])) - 1
-            print(f"| {name} | {placement} | {'yes' if clean else 'no'} | {Q['captive']} | "
-                  f"{P['under_3_tets']} | {loose} | {100 * dist:.3f} | "
-                  f"{100 * Q.get('largest_area_share', 0):.0f} | {100 * Q.get('paired_area_share', 0):.0f} | "
-                  f"{d.get('repair_rounds', 0)}/{rounds_run} | {kept}/{polish.get('trials', 0)} | {d['timings']['total']:.1f} |")
+            results[name].append(d["clean"])  # the corpus table's rule, as the report states it
+            print(f"| {name} | {placement} | {outcome.cells(d)} |")
 every = [c for cleans in results.values() for c in cleans]
 print(f"\n{sum(every)} of {len(every)} clean: " +
       ", ".join(f"{name} {sum(c)} of {len(c)}" for name, c in results.items()) + ".")

@@ -9,6 +9,7 @@ usage: bench/shapes.py [--hexsort build/hexsort] [-- extra analyze options]"""
 import json, os, subprocess, sys, tempfile
 
 import bench_args
+import outcome
 
 try:
     import gmsh
@@ -70,7 +71,7 @@ SHAPES = {
 args, binary, extra = bench_args.parse(sys.argv[1:])
 gmsh.initialize()
 gmsh.option.setNumber("General.Terminal", 0)
-print("| shape | triangles | clean | captive | <3 tets | loose rail ends | distance % | largest patch % | paired % | rounds kept/run | single edits kept/tried | s |")
+print(f"| shape | triangles | {outcome.HEADER} |")
 print("|---|---|---|---|---|---|---|---|---|---|---|---|")
 cleans = []
 with tempfile.TemporaryDirectory() as tmp:
@@ -91,16 +92,7 @@ with tempfile.TemporaryDirectory() as tmp:
             cleans.append(False)
             continue
         d = json.load(open(rpath))
-        P, Q, D = d["prisms"], d["patches"], d["degeneracies"]
         cleans.append(d["clean"])
-        polish = d.get("repair_polish", {})
-        rounds_run = len(d.get("repair_degeneracies_per_round", [None])) - 1
-        print(f"| {name} | {d['input']['triangles']:,} | {'yes' if d['clean'] else 'no'} | "
-              f"{Q['captive']} | {P['under_3_tets']} | {D.get('rails_with_loose_ends', 0)} | "
-              f"{100 * d['surface']['distance_to_input_relative']:.3f} | "
-              f"{100 * Q['largest_area_share']:.0f} | {100 * Q['paired_area_share']:.0f} | "
-              f"{d.get('repair_rounds', 0)}/{rounds_run} | "
-              f"{sum(polish.get('kept', {}).values())}/{polish.get('trials', 0)} | "
-              f"{d['timings']['total']:.1f} |")
+        print(f"| {name} | {d['input']['triangles']:,} | {outcome.cells(d)} |")
 gmsh.finalize()
 print(f"\n{sum(cleans)} of {len(cleans)} clean.")
