@@ -137,11 +137,14 @@ class SurfaceDistance {
 };
 
 // SurfaceDistance::relative_distance for a sequence of surfaces that differ
-// locally (the repair rounds), the same value each time but cheaper: a point's
-// distance to the input is looked up once, and an input sample keeps the
-// distance to its closest triangle as a bound while that triangle stays, so
-// only samples whose triangle went and those whose bound exceeds the largest
-// exact distance are queried again. `input` must outlive this.
+// locally (the repair rounds), the same value each time but cheaper. It keeps
+// the last surface's vertices and triangles, each with its sample's distance
+// to the input, and its triangles in a grid; a new surface is compared with
+// the last (in order first, by hash where that fails), so only what came or
+// went is measured or moved. An input sample keeps the distance to its closest
+// triangle as a bound while that triangle stays, so only samples whose
+// triangle went and those whose bound exceeds the largest exact distance are
+// queried again. `input` must outlive this.
 class RoundDistance {
  public:
   explicit RoundDistance(const SurfaceDistance& input);

@@ -17,6 +17,8 @@
 #include <exception>
 #include <functional>
 #include <future>
+#include <limits>
+#include <optional>
 #include <string>
 #include <unordered_map>
 #include <utility>
@@ -181,6 +183,250 @@ double farthest(const std::vector<Vec3>& points, const Tree& tree) {
   const double second = worst_of(n / 2, n);
   return std::sqrt(std::max({start, first.get(), second}));
 }
+
+// Keys (positions, or a triangle's corners) held in numbered slots, found by
+// their hash (open addressing, linear probing). A slot is reused after its
+// key is erased; `generation` tells its tenants apart.
+template <class Key>
+class SlotTable {
+ public:
+  // The slot of `key`, and whether it was added now.
+  std::pair<int, bool> find_or_add(const Key& key) {
+    if (2 * (size_ + 1) > table_.size()) rehash(std::max<std::size_t>(64, 2 * table_.size()));
+    const std::uint64_t h = ValueHash{}(key);
+    std::size_t i = h & (table_.size() - 1);
+    for (; table_[i] >= 0; i = (i + 1) & (table_.size() - 1))
+      if (hash_[table_[i]] == h && keys_[table_[i]] == key) return {table_[i], false};
+    int slot;
+    if (!free_.empty()) {
+      slot = free_.back();
+      free_.pop_back();
+    } else {
+      slot = static_cast<int>(keys_.size());
+      keys_.emplace_back();
+      hash_.push_back(0);
+      alive_.push_back(0);
+      generation_.push_back(0);
+    }
+    keys_[slot] = key;
+    hash_[slot] = h;
+    alive_[slot] = 1;
+    ++generation_[slot];
+    table_[i] = slot;
+    ++size_;
+    return {slot, true};
+  }
+
+  void erase(int slot) {
+    const std::size_t mask = table_.size() - 1;
+    std::size_t i = hash_[slot] & mask;
+    while (table_[i] != slot) i = (i + 1) & mask;
+    // Backward shift: later entries of the run move up into the hole.
+    for (std::size_t j = (i + 1) & mask; table_[j] >= 0; j = (j + 1) & mask) {
+      const std::size_t home = hash_[table_[j]] & mask;
+      if (((j - home) & mask) >= ((j - i) & mask)) {
+        table_[i] = table_[j];
+        i = j;
+      }
+    }
+    table_[i] = -1;
+    alive_[slot] = 0;
+    free_.push_back(slot);
+    --size_;
+  }
+
+  std::size_t slots() const { return keys_.size(); }
+  bool alive(int slot) const { return alive_[slot] != 0; }
+  std::uint32_t generation(int slot) const { return generation_[slot]; }
+  const Key& key(int slot) const { return keys_[slot]; }
+
+ private:
+  void rehash(std::size_t capacity) {
+    table_.assign(capacity, -1);
+    for (std::size_t slot = 0; slot < keys_.size(); ++slot) {
+      if (!alive_[slot]) continue;
+      std::size_t i = hash_[slot] & (capacity - 1);
+      while (table_[i] >= 0) i = (i + 1) & (capacity - 1);
+      table_[i] = static_cast<int>(slot);
+    }
+  }
+
+  std::vector<int> table_;
+  std::vector<Key> keys_;
+  std::vector<std::uint64_t> hash_;
+  std::vector<char> alive_;
+  std::vector<std::uint32_t> generation_;
+  std::vector<int> free_;
+  std::size_t size_ = 0;
+};
+
+// The triangles of a surface that changes a little at a time (the repair's
+// rounds and trials), in a uniform grid of cells: each triangle is listed in
+// every cell its box overlaps, those of more than kMaxCells cells on a list of
+// their own. Triangles come and go by id without a rebuild, which is what
+// makes the rounds' distances cheap: a CGAL tree over the whole surface, built
+// again for each, cost most of their time.
+class TriangleGrid {
+ public:
+  // `cell`: the cells' edge, a few triangle edges.
+  explicit TriangleGrid(double cell) : cell_(cell) {}
+
+  void insert(int id, const Triangle& t) {
+    const std::size_t need = static_cast<std::size_t>(id) + 1;
+    if (triangles_.size() < need) {
+      triangles_.resize(need);
+      boxes_.resize(need);
+      stamp_.resize(need, 0);
+    }
+    triangles_[id] = t;
+    boxes_[id] = t.bbox();
+    for_cells(
+        t, [&](std::uint64_t key) { cells_[key].push_back(id); },
+        [&] { oversized_.push_back(id); });
+  }
+
+  void erase(int id) {
+    const auto drop = [id](std::vector<int>& list) {
+      const auto it = std::find(list.begin(), list.end(), id);
+      *it = list.back();
+      list.pop_back();
+    };
+    for_cells(
+        triangles_[id],
+        [&](std::uint64_t key) {
+          const auto it = cells_.find(key);
+          drop(it->second);
+          if (it->second.empty()) cells_.erase(it);
+        },
+        [&] { drop(oversized_); });
+  }
+
+  // The same corners in another order: the same cells.
+  void replace(int id, const Triangle& t) { triangles_[id] = t; }
+
+  const Triangle& triangle(int id) const { return triangles_[id]; }
+
+  // The triangle closest to q and its squared distance, as CGAL's tree finds
+  // it: the projection of q onto each candidate. Equally close candidates go
+  // to the smaller in corner order, so the answer does not depend on the order
+  // the triangles came in. {inf, -1} when there is none.
+  std::pair<double, int> closest(const Point& q) {
+    ++query_;
+    const std::array<double, 3> x = {q.x(), q.y(), q.z()};
+    double best = std::numeric_limits<double>::infinity();
+    int best_id = -1;
+    const auto consider = [&](int id) {
+      if (stamp_[id] == query_) return;  // met in another cell
+      stamp_[id] = query_;
+      const Triangle& t = triangles_[id];
+      // Nearer than its box, it cannot be the closest: most candidates stop here.
+      const CGAL::Bbox_3& b = boxes_[id];
+      double outside = 0;
+      for (int d = 0; d < 3; ++d) {
+        const double below = b.min(d) - x[d], above = x[d] - b.max(d);
+        if (below > 0) outside += below * below;
+        if (above > 0) outside += above * above;
+      }
+      if (outside > best) return;
+      const double d = CGAL::squared_distance(q, project_(t, q));
+      if (d < best || (d == best && (best_id < 0 || corners_less(t, triangles_[best_id])))) {
+        best = d;
+        best_id = id;
+      }
+    };
+    for (int id : oversized_) consider(id);
+    if (cells_.empty()) return {best, best_id};
+    std::array<std::int64_t, 3> c;
+    for (int d = 0; d < 3; ++d) c[d] = coordinate(x[d]);
+    for (std::int64_t r = 0;; ++r) {
+      // The shell of cells r steps (Chebyshev) from q's cell.
+      for (std::int64_t i = c[0] - r; i <= c[0] + r; ++i)
+        for (std::int64_t j = c[1] - r; j <= c[1] + r; ++j) {
+          const bool side = i == c[0] - r || i == c[0] + r || j == c[1] - r || j == c[1] + r;
+          const std::int64_t step = side ? 1 : 2 * r;
+          for (std::int64_t k = c[2] - r; k <= c[2] + r; k += step) {
+            const auto it = cells_.find(key(i, j, k));
+            if (it != cells_.end())
+              for (int id : it->second) consider(id);
+          }
+        }
+      // Every triangle not met lies outside the block of cells searched: one
+      // strictly nearer than that (less a hair for the rounding of the cell
+      // coordinates) has all the closest ones met.
+      double margin = std::numeric_limits<double>::infinity();
+      for (int d = 0; d < 3; ++d)
+        margin = std::min({margin, x[d] - static_cast<double>(c[d] - r) * cell_,
+                           static_cast<double>(c[d] + r + 1) * cell_ - x[d]});
+      margin *= 1 - 1e-9;
+      if (margin > 0 && best < margin * margin) break;
+      if (covers(c, r)) break;
+    }
+    return {best, best_id};
+  }
+
+ private:
+  static constexpr std::int64_t kMaxCells = 64;
+
+  std::int64_t coordinate(double x) const {
+    return static_cast<std::int64_t>(std::floor(x / cell_));
+  }
+  static std::uint64_t key(std::int64_t i, std::int64_t j, std::int64_t k) {
+    return mix_bits(static_cast<std::uint64_t>(i) * 0x9E3779B97F4A7C15ull ^
+                    static_cast<std::uint64_t>(j) * 0xC2B2AE3D27D4EB4Full ^
+                    static_cast<std::uint64_t>(k));
+  }
+
+  // Calls `in_cell(key)` for each cell of t's box, or `too_many()` once.
+  template <class InCell, class TooMany>
+  void for_cells(const Triangle& t, InCell&& in_cell, TooMany&& too_many) {
+    const CGAL::Bbox_3 box = t.bbox();
+    const std::array<std::int64_t, 3> lo = {coordinate(box.xmin()), coordinate(box.ymin()),
+                                            coordinate(box.zmin())};
+    const std::array<std::int64_t, 3> hi = {coordinate(box.xmax()), coordinate(box.ymax()),
+                                            coordinate(box.zmax())};
+    if ((hi[0] - lo[0] + 1) * (hi[1] - lo[1] + 1) * (hi[2] - lo[2] + 1) > kMaxCells) {
+      too_many();
+      return;
+    }
+    for (int d = 0; d < 3; ++d) {
+      low_[d] = std::min(low_[d], lo[d]);
+      high_[d] = std::max(high_[d], hi[d]);
+    }
+    for (std::int64_t i = lo[0]; i <= hi[0]; ++i)
+      for (std::int64_t j = lo[1]; j <= hi[1]; ++j)
+        for (std::int64_t k = lo[2]; k <= hi[2]; ++k) in_cell(key(i, j, k));
+  }
+
+  // Whether the block of cells within r of c holds every cell ever used.
+  bool covers(const std::array<std::int64_t, 3>& c, std::int64_t r) const {
+    for (int d = 0; d < 3; ++d)
+      if (c[d] - r > low_[d] || c[d] + r < high_[d]) return false;
+    return true;
+  }
+
+  static bool corners_less(const Triangle& a, const Triangle& b) {
+    for (int k = 0; k < 3; ++k) {
+      if (a[k] < b[k]) return true;
+      if (b[k] < a[k]) return false;
+    }
+    return false;
+  }
+
+  double cell_;
+  std::unordered_map<std::uint64_t, std::vector<int>> cells_;
+  std::vector<int> oversized_;
+  std::vector<Triangle> triangles_;
+  std::vector<CGAL::Bbox_3> boxes_;
+  std::vector<std::uint64_t> stamp_;
+  std::uint64_t query_ = 0;
+  std::array<std::int64_t, 3> low_ = {std::numeric_limits<std::int64_t>::max(),
+                                      std::numeric_limits<std::int64_t>::max(),
+                                      std::numeric_limits<std::int64_t>::max()};
+  std::array<std::int64_t, 3> high_ = {std::numeric_limits<std::int64_t>::min(),
+                                       std::numeric_limits<std::int64_t>::min(),
+                                       std::numeric_limits<std::int64_t>::min()};
+  Kernel::Construct_projected_point_3 project_;
+};
 
 std::string number(double x) {
   char buf[32];
@@ -440,27 +686,185 @@ double SurfaceDistance::relative_distance(const SurfaceMesh& other) const {
 
 struct RoundDistance::Impl {
   const SurfaceDistance::Impl* input = nullptr;
-  // Squared distance to the input of every point of a surface seen so far.
-  std::unordered_map<Vec3, double, ValueHash> to_input;
-  // The input's own samples; per sample, a squared distance to the last
-  // surface that is exact for its triangle `closest` (an upper bound once
-  // other triangles come near), and whether `closest` is set.
+  // The input's own samples (its vertices, then its triangles' centroids);
+  // per sample, a squared distance to the current surface that is exact for
+  // the triangle in slot `closest` (generation `closest_generation`), an upper
+  // bound while that triangle stays, and whether it is set.
   std::vector<Vec3> samples;
-  std::vector<Corners> input_corners;  // per input triangle (the samples after its vertices)
+  std::size_t num_vertices = 0;
   std::vector<double> bound;
-  std::vector<Corners> closest;
+  std::vector<int> closest;
+  std::vector<std::uint32_t> closest_generation;
   std::vector<char> known;
+  // Per sample, the current surface's triangles through it (a vertex) or on
+  // it (a centroid): a sample on the surface is at distance 0, not queried.
+  std::vector<int> on_surface;
+  // The samples at each input vertex position and at each input triangle
+  // (corners sorted).
+  std::unordered_multimap<Vec3, int, ValueHash> vertex_samples;
+  std::unordered_multimap<Corners, int, ValueHash> centroid_samples;
+
+  // The current surface: its vertex positions and its triangles (by their
+  // corners sorted, as the bounds know them), each with the squared distance
+  // of its sample to the input (0 on the input) and the number of the last
+  // surface it was seen in; a triangle also with its corners in the order the
+  // surface lists them, which its centroid's and CGAL's arithmetic follow.
+  SlotTable<Vec3> vertices;
+  std::vector<double> vertex_to_input;
+  std::vector<std::uint64_t> vertex_seen;
+  SlotTable<Corners> triangles;
+  std::vector<Corners> listed;
+  std::vector<Vec3> centroids;
+  std::vector<double> centroid_to_input;
+  std::vector<std::uint64_t> triangle_seen;
+  std::optional<TriangleGrid> grid;  // the triangles by slot
+  // The slots of the last surface's vertices and triangles in its order, and
+  // per slot its place there (-1: none).
+  std::vector<int> last_vertices, last_triangles;
+  std::vector<int> vertex_place, triangle_place;
+  std::uint64_t surfaces = 0;
+
+  // Each sample of the input at the vertices and on the triangle `c` is on
+  // the surface `step` more times.
+  void count_on_surface(const Corners& sorted, int step) {
+    for (const Vec3& p : sorted) {
+      const auto [from, to] = vertex_samples.equal_range(p);
+      for (auto it = from; it != to; ++it) on_surface[it->second] += step;
+    }
+    const auto [from, to] = centroid_samples.equal_range(sorted);
+    for (auto it = from; it != to; ++it) on_surface[it->second] += step;
+  }
+
+  // Brings the tables to `other`: only its vertices and triangles that came
+  // or went are looked at beyond their lookup.
+  void update(const SurfaceMesh& other) {
+    const SurfaceDistance::Impl& in = *input;
+    if (!grid) {
+      double sum = 0;
+      for (const Tri& t : other.triangles)
+        for (int k = 0; k < 3; ++k) {
+          const Vec3 e = sub(other.vertices[static_cast<std::size_t>(t[k])],
+                             other.vertices[static_cast<std::size_t>(t[(k + 1) % 3])]);
+          sum += std::sqrt(dot(e, e));
+        }
+      const double mean = sum / (3.0 * static_cast<double>(other.triangles.size()));
+      grid.emplace(mean > 0 && std::isfinite(mean) ? 2 * mean : 1.0);
+    }
+    ++surfaces;
+    // The edits keep the order of what they keep: each vertex and triangle is
+    // first compared with the one after the last match in the previous
+    // surface, and looked up only when that fails.
+    std::vector<int> vertex_slots(other.vertices.size());
+    std::size_t j = 0;
+    for (std::size_t v = 0; v < other.vertices.size(); ++v) {
+      const Vec3& p = other.vertices[v];
+      if (j < last_vertices.size() && vertex_seen[last_vertices[j]] != surfaces &&
+          vertices.key(last_vertices[j]) == p) {
+        vertex_slots[v] = last_vertices[j++];
+        vertex_seen[vertex_slots[v]] = surfaces;
+        continue;
+      }
+      const auto [slot, fresh] = vertices.find_or_add(p);
+      if (fresh) {
+        const std::size_t need = static_cast<std::size_t>(slot) + 1;
+        if (vertex_seen.size() < need)
+          vertex_seen.resize(need), vertex_to_input.resize(need), vertex_place.resize(need, -1);
+        vertex_to_input[slot] = in.keys.vertices.count(p) ? 0 : in.tree.squared_distance(point(p));
+        vertex_place[slot] = -1;
+      } else if (vertex_place[slot] >= 0) {
+        j = static_cast<std::size_t>(vertex_place[slot]) + 1;
+      }
+      vertex_seen[slot] = surfaces;
+      vertex_slots[v] = slot;
+    }
+    for (std::size_t slot = 0; slot < vertices.slots(); ++slot)
+      if (vertices.alive(static_cast<int>(slot)) && vertex_seen[slot] != surfaces)
+        vertices.erase(static_cast<int>(slot));
+    for (int slot : last_vertices) vertex_place[slot] = -1;
+    for (std::size_t v = 0; v < vertex_slots.size(); ++v)
+      vertex_place[vertex_slots[v]] = static_cast<int>(v);
+    last_vertices = std::move(vertex_slots);
+
+    std::vector<int> triangle_slots(other.triangles.size());
+    j = 0;
+    for (std::size_t f = 0; f < other.triangles.size(); ++f) {
+      const Tri& t = other.triangles[f];
+      const Corners c{other.vertices[static_cast<std::size_t>(t[0])],
+                      other.vertices[static_cast<std::size_t>(t[1])],
+                      other.vertices[static_cast<std::size_t>(t[2])]};
+      if (j < last_triangles.size() && triangle_seen[last_triangles[j]] != surfaces &&
+          listed[last_triangles[j]] == c) {
+        triangle_slots[f] = last_triangles[j++];
+        triangle_seen[triangle_slots[f]] = surfaces;
+        continue;
+      }
+      Corners sorted = c;
+      std::sort(sorted.begin(), sorted.end());
+      const auto [slot, fresh] = triangles.find_or_add(sorted);
+      triangle_slots[f] = slot;
+      if (fresh) {
+        const std::size_t need = static_cast<std::size_t>(slot) + 1;
+        if (triangle_seen.size() < need)
+          triangle_seen.resize(need), centroid_to_input.resize(need), listed.resize(need),
+              centroids.resize(need), triangle_place.resize(need, -1);
+        triangle_place[slot] = -1;
+        count_on_surface(sorted, 1);
+      } else {
+        if (triangle_place[slot] >= 0) j = static_cast<std::size_t>(triangle_place[slot]) + 1;
+        if (triangle_seen[slot] == surfaces || listed[slot] == c) {
+          triangle_seen[slot] = surfaces;
+          continue;
+        }
+      }
+      // New, or listed in another order (the edits turn triangles round): its
+      // centroid and CGAL's triangle follow the order, as a tree built over
+      // `other` would.
+      triangle_seen[slot] = surfaces;
+      listed[slot] = c;
+      // The centroid summed in the surface's order, as samples() does.
+      Vec3 centroid{0, 0, 0};
+      for (const Vec3& p : c)
+        for (std::size_t d = 0; d < 3; ++d) centroid[d] += p[d] / 3;
+      if (fresh || centroid != centroids[slot])
+        centroid_to_input[slot] =
+            in.keys.triangles.count(sorted) ? 0 : in.tree.squared_distance(point(centroid));
+      centroids[slot] = centroid;
+      const Triangle triangle(point(c[0]), point(c[1]), point(c[2]));
+      if (fresh)
+        grid->insert(slot, triangle);
+      else
+        grid->replace(slot, triangle);
+    }
+    for (std::size_t slot = 0; slot < triangles.slots(); ++slot) {
+      const int s = static_cast<int>(slot);
+      if (!triangles.alive(s) || triangle_seen[slot] == surfaces) continue;
+      count_on_surface(triangles.key(s), -1);
+      grid->erase(s);
+      triangles.erase(s);
+    }
+    for (int slot : last_triangles) triangle_place[slot] = -1;
+    for (std::size_t f = 0; f < triangle_slots.size(); ++f)
+      triangle_place[triangle_slots[f]] = static_cast<int>(f);
+    last_triangles = std::move(triangle_slots);
+  }
 };
 
 RoundDistance::RoundDistance(const SurfaceDistance& input) : impl_(std::make_unique<Impl>()) {
-  impl_->input = input.impl_.get();
-  impl_->samples = samples(impl_->input->surface, nullptr);
-  const SurfaceMesh& in = impl_->input->surface;
-  impl_->input_corners.reserve(in.triangles.size());
-  for (const Tri& t : in.triangles) impl_->input_corners.push_back(corners(in, t));
-  impl_->bound.assign(impl_->samples.size(), 0);
-  impl_->closest.resize(impl_->samples.size());
-  impl_->known.assign(impl_->samples.size(), 0);
+  Impl& m = *impl_;
+  m.input = input.impl_.get();
+  const SurfaceMesh& in = m.input->surface;
+  m.samples = samples(in, nullptr);
+  m.num_vertices = in.vertices.size();
+  for (std::size_t v = 0; v < in.vertices.size(); ++v)
+    m.vertex_samples.emplace(in.vertices[v], static_cast<int>(v));
+  for (std::size_t t = 0; t < in.triangles.size(); ++t)
+    m.centroid_samples.emplace(corners(in, in.triangles[t]), static_cast<int>(m.num_vertices + t));
+  const std::size_t n = m.samples.size();
+  m.bound.assign(n, 0);
+  m.closest.assign(n, -1);
+  m.closest_generation.assign(n, 0);
+  m.known.assign(n, 0);
+  m.on_surface.assign(n, 0);
 }
 
 RoundDistance::~RoundDistance() = default;
@@ -468,60 +872,48 @@ RoundDistance::RoundDistance(RoundDistance&&) noexcept = default;
 RoundDistance& RoundDistance::operator=(RoundDistance&&) noexcept = default;
 
 double RoundDistance::relative_distance(const SurfaceMesh& other) {
-  const SurfaceDistance::Impl& in = *impl_->input;
+  Impl& m = *impl_;
+  const SurfaceDistance::Impl& in = *m.input;
   if (in.list.empty() || other.triangles.empty() || !(in.diag > 0)) return 0;
-  // From `other` to the input: its samples off the input, each queried once ever.
+  m.update(other);
+  // From `other` to the input: its vertices and centroids off the input.
   double there = 0;
-  for (const Vec3& p : samples(other, &in.keys)) {
-    auto [it, fresh] = impl_->to_input.try_emplace(p, 0.0);
-    if (fresh) it->second = in.tree.squared_distance(point(p));
-    there = std::max(there, it->second);
-  }
+  for (std::size_t slot = 0; slot < m.vertices.slots(); ++slot)
+    if (m.vertices.alive(static_cast<int>(slot))) there = std::max(there, m.vertex_to_input[slot]);
+  for (std::size_t slot = 0; slot < m.triangles.slots(); ++slot)
+    if (m.triangles.alive(static_cast<int>(slot)))
+      there = std::max(there, m.centroid_to_input[slot]);
   // From the input to `other`: samples on `other` are at 0 and skipped, as
   // relative_distance does; the rest keep their bound while its triangle stays.
-  const Keys shared = keys(other);
-  const std::size_t n = impl_->samples.size();
-  const std::size_t num_vertices = in.surface.vertices.size();
+  const std::size_t n = m.samples.size();
   std::vector<std::size_t> stale, bounded;
   for (std::size_t i = 0; i < n; ++i) {
-    const bool on_other = i < num_vertices
-                              ? shared.vertices.count(impl_->samples[i]) > 0
-                              : shared.triangles.count(impl_->input_corners[i - num_vertices]) > 0;
-    if (on_other) continue;
-    if (impl_->known[i] && shared.triangles.count(impl_->closest[i]))
+    if (m.on_surface[i] > 0) continue;
+    const int c = m.closest[i];
+    if (m.known[i] && m.triangles.alive(c) && m.triangles.generation(c) == m.closest_generation[i])
       bounded.push_back(i);
     else
       stale.push_back(i);
   }
+  const auto query = [&](std::size_t i) {
+    const auto [d, slot] = m.grid->closest(point(m.samples[i]));
+    m.bound[i] = d;
+    m.closest[i] = slot;
+    m.closest_generation[i] = m.triangles.generation(slot);
+    m.known[i] = 1;
+    return d;
+  };
   double here = 0;
-  if (!stale.empty() || !bounded.empty()) {
-    const TriangleList list = triangles(other);
-    Tree tree(list.begin(), list.end());
-    tree.accelerate_distance_queries();
-    const auto query = [&](std::size_t i) {
-      const Point q = point(impl_->samples[i]);
-      const auto [nearest, primitive] = tree.closest_point_and_primitive(q);
-      const double d = CGAL::squared_distance(q, nearest);
-      const Triangle& t = *primitive;
-      Corners c;
-      for (int k = 0; k < 3; ++k) c[k] = {t[k].x(), t[k].y(), t[k].z()};
-      std::sort(c.begin(), c.end());
-      impl_->bound[i] = d;
-      impl_->closest[i] = c;
-      impl_->known[i] = 1;
-      return d;
-    };
-    for (std::size_t i : stale) here = std::max(here, query(i));
-    // A bound at or below the largest exact distance cannot raise it: those
-    // at or below it now never will (it only grows), so most go unsorted.
-    std::erase_if(bounded, [&](std::size_t i) { return impl_->bound[i] <= here; });
-    std::sort(bounded.begin(), bounded.end(), [&](std::size_t a, std::size_t b) {
-      return impl_->bound[a] > impl_->bound[b] || (impl_->bound[a] == impl_->bound[b] && a < b);
-    });
-    for (std::size_t i : bounded) {
-      if (impl_->bound[i] <= here) break;
-      here = std::max(here, query(i));
-    }
+  for (std::size_t i : stale) here = std::max(here, query(i));
+  // A bound at or below the largest exact distance cannot raise it: those
+  // at or below it now never will (it only grows), so most go unsorted.
+  std::erase_if(bounded, [&](std::size_t i) { return m.bound[i] <= here; });
+  std::sort(bounded.begin(), bounded.end(), [&](std::size_t a, std::size_t b) {
+    return m.bound[a] > m.bound[b] || (m.bound[a] == m.bound[b] && a < b);
+  });
+  for (std::size_t i : bounded) {
+    if (m.bound[i] <= here) break;
+    here = std::max(here, query(i));
   }
   return std::sqrt(std::max(there, here)) / in.diag;
 }

@@ -496,6 +496,63 @@ TEST(ResizeDistance, RoundDistanceDoesNotDependOnTheSurfacesMeasuredBefore) {
   }
 }
 
+// What the repair's surfaces do between two measures, on a jittered torus
+// (no two triangles equally near a sample): triangles turned round in their
+// listing, the whole surface renumbered, a triangle split at a raised centre,
+// every vertex moved, the surface moved off by a few cells of the round
+// distance's grid, and triangles far larger than those it was sized by. Each
+// measure equals the full computation.
+TEST(ResizeDistance, RoundDistanceFollowsTurnedRenumberedMovedAndLargeTriangles) {
+  const SurfaceMesh input = testing::torus_surface(10, 3, 1.0);
+  const SurfaceDistance full(input);
+  RoundDistance rounds(full);
+  std::vector<std::pair<std::string, SurfaceMesh>> sequence;
+  SurfaceMesh s = input;
+  for (int v : {3, 40, 41, 200}) s.vertices[v] = scale(s.vertices[v], 1.01);
+  sequence.push_back({"bumps", s});
+  for (std::size_t f = 0; f < s.triangles.size(); f += 3) {
+    const Tri t = s.triangles[f];
+    s.triangles[f] = {t[1], t[2], t[0]};
+  }
+  sequence.push_back({"turned", s});
+  {
+    SurfaceMesh r;
+    const std::size_t nv = s.vertices.size();
+    std::vector<int> to(nv);
+    for (std::size_t v = 0; v < nv; ++v) to[v] = static_cast<int>((v * 7919) % nv);
+    r.vertices.resize(nv);
+    for (std::size_t v = 0; v < nv; ++v) r.vertices[to[v]] = s.vertices[v];
+    for (auto it = s.triangles.rbegin(); it != s.triangles.rend(); ++it)
+      r.triangles.push_back({to[(*it)[0]], to[(*it)[1]], to[(*it)[2]]});
+    ASSERT_EQ(nv % 7919 != 0, true);
+    s = r;
+  }
+  sequence.push_back({"renumbered", s});
+  {
+    const Tri t = s.triangles[10];
+    Vec3 c{0, 0, 0};
+    for (int v : t) c = add(c, scale(s.vertices[v], 1.0 / 3));
+    const int m = static_cast<int>(s.vertices.size());
+    s.vertices.push_back(scale(c, 1.02));
+    s.triangles[10] = {t[0], t[1], m};
+    s.triangles.push_back({t[1], t[2], m});
+    s.triangles.push_back({t[2], t[0], m});
+  }
+  sequence.push_back({"split", s});
+  for (Vec3& p : s.vertices) p = scale(p, 1.001);
+  sequence.push_back({"scaled", s});
+  for (Vec3& p : s.vertices) p[0] += 7.3;
+  sequence.push_back({"moved off", s});
+  SurfaceMesh large = testing::coarse_box(60, 50, 20);
+  for (Vec3& p : large.vertices) p = add(p, Vec3{-30, -25, -10});
+  sequence.push_back({"large", large});
+  sequence.push_back({"input", input});
+  for (const auto& [name, surface] : sequence)
+    EXPECT_EQ(rounds.relative_distance(surface), full.relative_distance(surface)) << name;
+  EXPECT_GT(full.relative_distance(sequence[5].second), 0.1);
+  EXPECT_EQ(rounds.relative_distance(input), 0.0);
+}
+
 TEST(ResizePipeline, PrepareStageLeavesTheTestBoxAlone) {
   PipelineOptions no_repair;  // the repair stage may edit the surface; this is about prepare
   no_repair.repair.enabled = false;
