@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/mman.h>
 #include <sys/resource.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
@@ -1051,8 +1052,18 @@ TEST(Allocator, FreedLargeBlocksAreReusedWithoutFaults) {
     std::free(block);
     return thread_minor_faults() - before;
   };
-  EXPECT_GT(fill(), pages / 2);   // the first time, its pages are new
-  EXPECT_LT(fill(), pages / 20);  // then they are the same pages
+  // What fresh pages cost: at least a fault per 2 MB (the kernel may hand
+  // out huge pages). A malloc'd first fill cannot be the reference: a block
+  // an earlier test freed may already be in the process.
+  const long before = thread_minor_faults();
+  void* fresh = mmap(nullptr, bytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+  ASSERT_NE(fresh, MAP_FAILED);
+  std::memset(fresh, 1, bytes);
+  munmap(fresh, bytes);
+  const long fresh_faults = thread_minor_faults() - before;
+  EXPECT_GE(fresh_faults, static_cast<long>(bytes >> 21));
+  fill();  // faulted in now, if it was not already
+  EXPECT_LT(fill(), std::min(pages / 20, fresh_faults / 4));  // then the same pages come back
 #endif
 }
 
