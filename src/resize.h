@@ -110,9 +110,11 @@ Result<SurfaceMesh> resize_surface(const SurfaceMesh& in, const ResizeOptions& o
 
 // Distance to one fixed surface (the pipeline's input), for checking edits
 // against the input rather than against the surface they change, so that
-// their moves cannot add up. A CGAL AABB tree over the surface's triangles,
-// built once by the constructor; queries are exact point-triangle distances
-// and do not change the object. The surface is copied: it need not outlive this.
+// their moves cannot add up. A grid of the surface's triangles (cells twice
+// its median edge; larger triangles in coarser cells), built once by the
+// constructor; a query projects the point onto the triangles of the cells
+// around it, as CGAL's AABB tree would, and does not change the object. The
+// surface is copied: it need not outlive this.
 class SurfaceDistance {
  public:
   explicit SurfaceDistance(const SurfaceMesh& surface);
@@ -161,7 +163,7 @@ class RoundDistance {
 
 // Two-sided distance between two surfaces over `a`'s bounding-box diagonal:
 // the largest distance from a vertex or triangle centroid of either surface to
-// the other surface (a sampled Hausdorff distance). CGAL AABB trees.
+// the other surface (a sampled Hausdorff distance), through SurfaceDistance's grids.
 double relative_surface_distance(const SurfaceMesh& a, const SurfaceMesh& b);
 
 }  // namespace hexsort

@@ -1,8 +1,5 @@
 // Stage 2: isotropic re-meshing with protected feature edges and the sampled
 // surface distance. The second (and last) translation unit that includes CGAL.
-#include <CGAL/AABB_traits.h>
-#include <CGAL/AABB_tree.h>
-#include <CGAL/AABB_triangle_primitive.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Polygon_mesh_processing/remesh.h>
 #include <CGAL/Surface_mesh.h>
@@ -39,10 +36,6 @@ using Mesh = CGAL::Surface_mesh<Point>;
 using VertexIndex = Mesh::Vertex_index;
 using EdgeIndex = Mesh::Edge_index;
 
-using TriangleList = std::vector<Triangle>;
-using Primitive = CGAL::AABB_triangle_primitive<Kernel, TriangleList::const_iterator>;
-using Tree = CGAL::AABB_tree<CGAL::AABB_traits<Kernel, Primitive>>;
-
 Point point(const Vec3& p) { return {p[0], p[1], p[2]}; }
 
 double bbox_diagonal(const SurfaceMesh& m) {
@@ -56,16 +49,6 @@ double bbox_diagonal(const SurfaceMesh& m) {
   double s = 0;
   for (std::size_t d = 0; d < 3; ++d) s += (hi[d] - lo[d]) * (hi[d] - lo[d]);
   return std::sqrt(s);
-}
-
-TriangleList triangles(const SurfaceMesh& m) {
-  TriangleList list;
-  list.reserve(m.triangles.size());
-  for (const Tri& t : m.triangles)
-    list.emplace_back(point(m.vertices[static_cast<std::size_t>(t[0])]),
-                      point(m.vertices[static_cast<std::size_t>(t[1])]),
-                      point(m.vertices[static_cast<std::size_t>(t[2])]));
-  return list;
 }
 
 // The exact vertex positions and triangles (corner positions, sorted) of a
@@ -164,26 +147,6 @@ std::vector<Vec3> samples(const SurfaceMesh& from, const Keys* on) {
   return out;
 }
 
-// Largest distance from `points` to the surface held by `tree`. Many points
-// are split between two threads: the first query, made before, builds what
-// the tree builds lazily, later ones only read it, and the largest value is
-// the same whichever half finds it.
-double farthest(const std::vector<Vec3>& points, const Tree& tree) {
-  if (tree.empty()) return 0;
-  const auto worst_of = [&](std::size_t begin, std::size_t end) {
-    double worst = 0;
-    for (std::size_t i = begin; i < end; ++i)
-      worst = std::max(worst, tree.squared_distance(point(points[i])));
-    return worst;
-  };
-  const std::size_t n = points.size();
-  if (n < 20000) return std::sqrt(worst_of(0, n));
-  const double start = worst_of(0, 1);
-  std::future<double> first = std::async(std::launch::async, worst_of, 1, n / 2);
-  const double second = worst_of(n / 2, n);
-  return std::sqrt(std::max({start, first.get(), second}));
-}
-
 // Keys (positions, or a triangle's corners) held in numbered slots, found by
 // their hash (open addressing, linear probing). A slot is reused after its
 // key is erased; `generation` tells its tenants apart.
@@ -260,45 +223,75 @@ class SlotTable {
   std::size_t size_ = 0;
 };
 
-// The triangles of a surface that changes a little at a time (the repair's
-// rounds and trials), in a uniform grid of cells: each triangle is listed in
-// every cell its box overlaps, those of more than kMaxCells cells on a list of
-// their own. Triangles come and go by id without a rebuild, which is what
-// makes the rounds' distances cheap: a CGAL tree over the whole surface, built
-// again for each, cost most of their time.
+// The triangles of a surface in uniform grids of cells, for the closest
+// triangle to a point: each triangle is listed in every cell its box overlaps,
+// in the fine grid when that is at most kMaxCells cells, else in the coarse one
+// (kCoarse times the cell), else on a list of its own. Triangles come and go by
+// id without a rebuild, which makes the repair rounds' distances cheap (a CGAL
+// tree over the whole surface, built again for each, cost most of their time),
+// and a query meets fewer candidates than a tree's descent.
 class TriangleGrid {
  public:
-  // `cell`: the cells' edge, a few triangle edges.
-  explicit TriangleGrid(double cell) : cell_(cell) {}
+  // `cell`: the fine cells' edge, a few triangle edges.
+  explicit TriangleGrid(double cell) : levels_{Level(cell), Level(kCoarse * cell)} {}
+
+  // The fine cells' edge for `m`'s triangles: twice its median edge.
+  static double cell_for(const SurfaceMesh& m) {
+    std::vector<double> lengths;
+    lengths.reserve(3 * m.triangles.size());
+    for (const Tri& t : m.triangles)
+      for (int k = 0; k < 3; ++k) {
+        const Vec3 e = sub(m.vertices[static_cast<std::size_t>(t[k])],
+                           m.vertices[static_cast<std::size_t>(t[(k + 1) % 3])]);
+        lengths.push_back(std::sqrt(dot(e, e)));
+      }
+    if (lengths.empty()) return 1.0;
+    std::nth_element(lengths.begin(), lengths.begin() + lengths.size() / 2, lengths.end());
+    const double median = lengths[lengths.size() / 2];
+    return median > 0 && std::isfinite(median) ? 2 * median : 1.0;
+  }
+
+  // A grid of `m`'s triangles, their indices as ids.
+  static TriangleGrid of(const SurfaceMesh& m) {
+    TriangleGrid grid(cell_for(m));
+    for (std::size_t f = 0; f < m.triangles.size(); ++f) {
+      const Tri& t = m.triangles[f];
+      grid.insert(static_cast<int>(f), Triangle(point(m.vertices[static_cast<std::size_t>(t[0])]),
+                                                point(m.vertices[static_cast<std::size_t>(t[1])]),
+                                                point(m.vertices[static_cast<std::size_t>(t[2])])));
+    }
+    return grid;
+  }
+
+  bool empty() const { return size_ == 0; }
 
   void insert(int id, const Triangle& t) {
     const std::size_t need = static_cast<std::size_t>(id) + 1;
     if (triangles_.size() < need) {
       triangles_.resize(need);
       boxes_.resize(need);
-      stamp_.resize(need, 0);
+      level_of_.resize(need, -1);
     }
     triangles_[id] = t;
     boxes_[id] = t.bbox();
-    for_cells(
-        t, [&](std::uint64_t key) { cells_[key].push_back(id); },
-        [&] { oversized_.push_back(id); });
+    int level = 2;
+    for (int l = 1; l >= 0; --l)
+      if (levels_[l].fits(boxes_[id])) level = l;
+    level_of_[id] = level;
+    if (level < 2)
+      levels_[level].add(boxes_[id], id);
+    else
+      oversized_.push_back(id);
+    ++size_;
   }
 
   void erase(int id) {
-    const auto drop = [id](std::vector<int>& list) {
-      const auto it = std::find(list.begin(), list.end(), id);
-      *it = list.back();
-      list.pop_back();
-    };
-    for_cells(
-        triangles_[id],
-        [&](std::uint64_t key) {
-          const auto it = cells_.find(key);
-          drop(it->second);
-          if (it->second.empty()) cells_.erase(it);
-        },
-        [&] { drop(oversized_); });
+    if (level_of_[id] < 2)
+      levels_[level_of_[id]].remove(boxes_[id], id);
+    else
+      drop(oversized_, id);
+    level_of_[id] = -1;
+    --size_;
   }
 
   // The same corners in another order: the same cells.
@@ -308,18 +301,17 @@ class TriangleGrid {
 
   // The triangle closest to q and its squared distance, as CGAL's tree finds
   // it: the projection of q onto each candidate. Equally close candidates go
-  // to the smaller in corner order, so the answer does not depend on the order
-  // the triangles came in. {inf, -1} when there is none.
-  std::pair<double, int> closest(const Point& q) {
-    ++query_;
+  // to the smaller in corner order, so the answer depends neither on the order
+  // the triangles came in nor on the cells they are met in. {inf, -1} when
+  // there is none. It only reads: queries may run on several threads.
+  std::pair<double, int> closest(const Point& q) const {
     const std::array<double, 3> x = {q.x(), q.y(), q.z()};
     double best = std::numeric_limits<double>::infinity();
     int best_id = -1;
+    const Kernel::Construct_projected_point_3 project;
     const auto consider = [&](int id) {
-      if (stamp_[id] == query_) return;  // met in another cell
-      stamp_[id] = query_;
-      const Triangle& t = triangles_[id];
-      // Nearer than its box, it cannot be the closest: most candidates stop here.
+      if (id == best_id) return;
+      // Farther than its box, it cannot be the closest: most candidates stop here.
       const CGAL::Bbox_3& b = boxes_[id];
       double outside = 0;
       for (int d = 0; d < 3; ++d) {
@@ -328,81 +320,134 @@ class TriangleGrid {
         if (above > 0) outside += above * above;
       }
       if (outside > best) return;
-      const double d = CGAL::squared_distance(q, project_(t, q));
+      const Triangle& t = triangles_[id];
+      const double d = CGAL::squared_distance(q, project(t, q));
       if (d < best || (d == best && (best_id < 0 || corners_less(t, triangles_[best_id])))) {
         best = d;
         best_id = id;
       }
     };
     for (int id : oversized_) consider(id);
-    if (cells_.empty()) return {best, best_id};
-    std::array<std::int64_t, 3> c;
-    for (int d = 0; d < 3; ++d) c[d] = coordinate(x[d]);
-    for (std::int64_t r = 0;; ++r) {
-      // The shell of cells r steps (Chebyshev) from q's cell.
-      for (std::int64_t i = c[0] - r; i <= c[0] + r; ++i)
-        for (std::int64_t j = c[1] - r; j <= c[1] + r; ++j) {
-          const bool side = i == c[0] - r || i == c[0] + r || j == c[1] - r || j == c[1] + r;
-          const std::int64_t step = side ? 1 : 2 * r;
-          for (std::int64_t k = c[2] - r; k <= c[2] + r; k += step) {
-            const auto it = cells_.find(key(i, j, k));
-            if (it != cells_.end())
-              for (int id : it->second) consider(id);
-          }
-        }
-      // Every triangle not met lies outside the block of cells searched: one
-      // strictly nearer than that (less a hair for the rounding of the cell
-      // coordinates) has all the closest ones met.
-      double margin = std::numeric_limits<double>::infinity();
-      for (int d = 0; d < 3; ++d)
-        margin = std::min({margin, x[d] - static_cast<double>(c[d] - r) * cell_,
-                           static_cast<double>(c[d] + r + 1) * cell_ - x[d]});
-      margin *= 1 - 1e-9;
-      if (margin > 0 && best < margin * margin) break;
-      if (covers(c, r)) break;
-    }
+    for (const Level& level : levels_) level.search(x, best, consider);
     return {best, best_id};
   }
 
  private:
   static constexpr std::int64_t kMaxCells = 64;
+  static constexpr double kCoarse = 16;
 
-  std::int64_t coordinate(double x) const {
-    return static_cast<std::int64_t>(std::floor(x / cell_));
-  }
-  static std::uint64_t key(std::int64_t i, std::int64_t j, std::int64_t k) {
-    return mix_bits(static_cast<std::uint64_t>(i) * 0x9E3779B97F4A7C15ull ^
-                    static_cast<std::uint64_t>(j) * 0xC2B2AE3D27D4EB4Full ^
-                    static_cast<std::uint64_t>(k));
+  static void drop(std::vector<int>& list, int id) {
+    const auto it = std::find(list.begin(), list.end(), id);
+    *it = list.back();
+    list.pop_back();
   }
 
-  // Calls `in_cell(key)` for each cell of t's box, or `too_many()` once.
-  template <class InCell, class TooMany>
-  void for_cells(const Triangle& t, InCell&& in_cell, TooMany&& too_many) {
-    const CGAL::Bbox_3 box = t.bbox();
-    const std::array<std::int64_t, 3> lo = {coordinate(box.xmin()), coordinate(box.ymin()),
-                                            coordinate(box.zmin())};
-    const std::array<std::int64_t, 3> hi = {coordinate(box.xmax()), coordinate(box.ymax()),
-                                            coordinate(box.zmax())};
-    if ((hi[0] - lo[0] + 1) * (hi[1] - lo[1] + 1) * (hi[2] - lo[2] + 1) > kMaxCells) {
-      too_many();
-      return;
+  struct Level {
+    explicit Level(double edge) : cell(edge) {}
+
+    std::int64_t coordinate(double x) const {
+      return static_cast<std::int64_t>(std::floor(x / cell));
     }
-    for (int d = 0; d < 3; ++d) {
-      low_[d] = std::min(low_[d], lo[d]);
-      high_[d] = std::max(high_[d], hi[d]);
+    static std::uint64_t key(std::int64_t i, std::int64_t j, std::int64_t k) {
+      return mix_bits(static_cast<std::uint64_t>(i) * 0x9E3779B97F4A7C15ull ^
+                      static_cast<std::uint64_t>(j) * 0xC2B2AE3D27D4EB4Full ^
+                      static_cast<std::uint64_t>(k));
     }
-    for (std::int64_t i = lo[0]; i <= hi[0]; ++i)
-      for (std::int64_t j = lo[1]; j <= hi[1]; ++j)
-        for (std::int64_t k = lo[2]; k <= hi[2]; ++k) in_cell(key(i, j, k));
-  }
+    std::array<std::int64_t, 3> low_cell(const CGAL::Bbox_3& b) const {
+      return {coordinate(b.xmin()), coordinate(b.ymin()), coordinate(b.zmin())};
+    }
+    std::array<std::int64_t, 3> high_cell(const CGAL::Bbox_3& b) const {
+      return {coordinate(b.xmax()), coordinate(b.ymax()), coordinate(b.zmax())};
+    }
+    bool fits(const CGAL::Bbox_3& b) const {
+      const auto lo = low_cell(b), hi = high_cell(b);
+      return (hi[0] - lo[0] + 1) * (hi[1] - lo[1] + 1) * (hi[2] - lo[2] + 1) <= kMaxCells;
+    }
+    template <class Visit>
+    void for_cells(const CGAL::Bbox_3& b, Visit&& visit) const {
+      const auto lo = low_cell(b), hi = high_cell(b);
+      for (std::int64_t i = lo[0]; i <= hi[0]; ++i)
+        for (std::int64_t j = lo[1]; j <= hi[1]; ++j)
+          for (std::int64_t k = lo[2]; k <= hi[2]; ++k) visit(key(i, j, k));
+    }
+    void add(const CGAL::Bbox_3& b, int id) {
+      const auto lo = low_cell(b), hi = high_cell(b);
+      for (int d = 0; d < 3; ++d) {
+        low[d] = std::min(low[d], lo[d]);
+        high[d] = std::max(high[d], hi[d]);
+      }
+      for_cells(b, [&](std::uint64_t k) { cells[k].push_back(id); });
+    }
+    void remove(const CGAL::Bbox_3& b, int id) {
+      for_cells(b, [&](std::uint64_t k) {
+        const auto it = cells.find(k);
+        drop(it->second, id);
+        if (it->second.empty()) cells.erase(it);
+      });
+    }
 
-  // Whether the block of cells within r of c holds every cell ever used.
-  bool covers(const std::array<std::int64_t, 3>& c, std::int64_t r) const {
-    for (int d = 0; d < 3; ++d)
-      if (c[d] - r > low_[d] || c[d] + r < high_[d]) return false;
-    return true;
-  }
+    // Offers `consider` the triangles of the cells around x, shell by shell
+    // (Chebyshev steps from x's cell, within the cells ever used), until
+    // `best` is strictly nearer than anything outside the block searched, or
+    // the block holds every cell used. Nothing when all of them are farther
+    // than `best`.
+    template <class Consider>
+    void search(const std::array<double, 3>& x, const double& best, Consider&& consider) const {
+      if (cells.empty()) return;
+      double gap = 0;  // squared, from x to the box of the cells used
+      std::array<std::int64_t, 3> c;
+      std::int64_t r = 0;
+      for (int d = 0; d < 3; ++d) {
+        const double below = static_cast<double>(low[d]) * cell - x[d];
+        const double above = x[d] - static_cast<double>(high[d] + 1) * cell;
+        if (below > 0) gap += below * below;
+        if (above > 0) gap += above * above;
+        c[d] = coordinate(x[d]);
+        r = std::max({r, low[d] - c[d], c[d] - high[d]});
+      }
+      if (gap > best) return;
+      for (;; ++r) {
+        const std::int64_t i0 = std::max(c[0] - r, low[0]), i1 = std::min(c[0] + r, high[0]);
+        const std::int64_t j0 = std::max(c[1] - r, low[1]), j1 = std::min(c[1] + r, high[1]);
+        for (std::int64_t i = i0; i <= i1; ++i)
+          for (std::int64_t j = j0; j <= j1; ++j) {
+            const bool side = i == c[0] - r || i == c[0] + r || j == c[1] - r || j == c[1] + r;
+            const auto visit = [&](std::int64_t k) {
+              const auto it = cells.find(key(i, j, k));
+              if (it != cells.end())
+                for (int id : it->second) consider(id);
+            };
+            if (side) {
+              for (std::int64_t k = std::max(c[2] - r, low[2]); k <= std::min(c[2] + r, high[2]);
+                   ++k)
+                visit(k);
+            } else {
+              if (c[2] - r >= low[2]) visit(c[2] - r);
+              if (r > 0 && c[2] + r <= high[2]) visit(c[2] + r);
+            }
+          }
+        // Less a hair for the rounding of the cell coordinates.
+        double margin = std::numeric_limits<double>::infinity();
+        for (int d = 0; d < 3; ++d)
+          margin = std::min({margin, x[d] - static_cast<double>(c[d] - r) * cell,
+                             static_cast<double>(c[d] + r + 1) * cell - x[d]});
+        margin *= 1 - 1e-9;
+        if (margin > 0 && best < margin * margin) return;
+        bool covers = true;
+        for (int d = 0; d < 3; ++d) covers = covers && c[d] - r <= low[d] && c[d] + r >= high[d];
+        if (covers) return;
+      }
+    }
+
+    double cell;
+    std::unordered_map<std::uint64_t, std::vector<int>> cells;
+    std::array<std::int64_t, 3> low = {std::numeric_limits<std::int64_t>::max(),
+                                       std::numeric_limits<std::int64_t>::max(),
+                                       std::numeric_limits<std::int64_t>::max()};
+    std::array<std::int64_t, 3> high = {std::numeric_limits<std::int64_t>::min(),
+                                        std::numeric_limits<std::int64_t>::min(),
+                                        std::numeric_limits<std::int64_t>::min()};
+  };
 
   static bool corners_less(const Triangle& a, const Triangle& b) {
     for (int k = 0; k < 3; ++k) {
@@ -412,21 +457,31 @@ class TriangleGrid {
     return false;
   }
 
-  double cell_;
-  std::unordered_map<std::uint64_t, std::vector<int>> cells_;
+  std::array<Level, 2> levels_;
   std::vector<int> oversized_;
   std::vector<Triangle> triangles_;
   std::vector<CGAL::Bbox_3> boxes_;
-  std::vector<std::uint64_t> stamp_;
-  std::uint64_t query_ = 0;
-  std::array<std::int64_t, 3> low_ = {std::numeric_limits<std::int64_t>::max(),
-                                      std::numeric_limits<std::int64_t>::max(),
-                                      std::numeric_limits<std::int64_t>::max()};
-  std::array<std::int64_t, 3> high_ = {std::numeric_limits<std::int64_t>::min(),
-                                       std::numeric_limits<std::int64_t>::min(),
-                                       std::numeric_limits<std::int64_t>::min()};
-  Kernel::Construct_projected_point_3 project_;
+  std::vector<int> level_of_;  // 0, 1: the grid it is in; 2: oversized; -1: none
+  std::size_t size_ = 0;
 };
+
+// Largest distance from `points` to the triangles of `grid`. Many points are
+// split between two threads; the largest value is the same whichever half
+// finds it.
+double farthest(const std::vector<Vec3>& points, const TriangleGrid& grid) {
+  if (grid.empty()) return 0;
+  const auto worst_of = [&](std::size_t begin, std::size_t end) {
+    double worst = 0;
+    for (std::size_t i = begin; i < end; ++i)
+      worst = std::max(worst, grid.closest(point(points[i])).first);
+    return worst;
+  };
+  const std::size_t n = points.size();
+  if (n < 20000) return std::sqrt(worst_of(0, n));
+  std::future<double> first = std::async(std::launch::async, worst_of, 0, n / 2);
+  const double second = worst_of(n / 2, n);
+  return std::sqrt(std::max(first.get(), second));
+}
 
 std::string number(double x) {
   char buf[32];
@@ -632,8 +687,7 @@ Result<SurfaceMesh> resize(const SurfaceMesh& in, const ResizeOptions& options, 
 struct SurfaceDistance::Impl {
   SurfaceMesh surface;  // for the samples of the other direction
   Keys keys;
-  TriangleList list;  // the tree points into it
-  Tree tree;
+  TriangleGrid grid{1.0};
   double diag = 0;
 };
 
@@ -641,13 +695,7 @@ SurfaceDistance::SurfaceDistance(const SurfaceMesh& surface) : impl_(std::make_u
   impl_->surface = surface;
   impl_->keys = keys(surface);
   impl_->diag = bbox_diagonal(surface);
-  impl_->list = triangles(surface);
-  impl_->tree.insert(impl_->list.begin(), impl_->list.end());
-  if (!impl_->list.empty()) {
-    // Built now, not at the first query: queries then leave the object as it is.
-    impl_->tree.build();
-    impl_->tree.accelerate_distance_queries();
-  }
+  impl_->grid = TriangleGrid::of(surface);
 }
 
 SurfaceDistance::~SurfaceDistance() = default;
@@ -655,8 +703,8 @@ SurfaceDistance::SurfaceDistance(SurfaceDistance&&) noexcept = default;
 SurfaceDistance& SurfaceDistance::operator=(SurfaceDistance&&) noexcept = default;
 
 double SurfaceDistance::operator()(const Vec3& p) const {
-  if (impl_->tree.empty()) return 0;
-  return std::sqrt(impl_->tree.squared_distance(point(p)));
+  if (impl_->grid.empty()) return 0;
+  return std::sqrt(impl_->grid.closest(point(p)).first);
 }
 
 double SurfaceDistance::diagonal() const {
@@ -664,11 +712,11 @@ double SurfaceDistance::diagonal() const {
 }
 
 double SurfaceDistance::max_distance(const SurfaceMesh& other) const {
-  return farthest(samples(other, &impl_->keys), impl_->tree);
+  return farthest(samples(other, &impl_->keys), impl_->grid);
 }
 
 double SurfaceDistance::relative_distance(const SurfaceMesh& other) const {
-  if (impl_->list.empty() || other.triangles.empty() || !(impl_->diag > 0)) return 0;
+  if (impl_->grid.empty() || other.triangles.empty() || !(impl_->diag > 0)) return 0;
   const double there = max_distance(other);
   // The other direction needs a tree over `other` only for the samples of
   // this surface that `other` does not share.
@@ -676,10 +724,7 @@ double SurfaceDistance::relative_distance(const SurfaceMesh& other) const {
   const std::vector<Vec3> back = samples(impl_->surface, &shared);
   double here = 0;
   if (!back.empty()) {
-    const TriangleList list = triangles(other);
-    Tree tree(list.begin(), list.end());
-    tree.accelerate_distance_queries();
-    here = farthest(back, tree);
+    here = farthest(back, TriangleGrid::of(other));
   }
   return std::max(there, here) / impl_->diag;
 }
@@ -739,17 +784,7 @@ struct RoundDistance::Impl {
   // or went are looked at beyond their lookup.
   void update(const SurfaceMesh& other) {
     const SurfaceDistance::Impl& in = *input;
-    if (!grid) {
-      double sum = 0;
-      for (const Tri& t : other.triangles)
-        for (int k = 0; k < 3; ++k) {
-          const Vec3 e = sub(other.vertices[static_cast<std::size_t>(t[k])],
-                             other.vertices[static_cast<std::size_t>(t[(k + 1) % 3])]);
-          sum += std::sqrt(dot(e, e));
-        }
-      const double mean = sum / (3.0 * static_cast<double>(other.triangles.size()));
-      grid.emplace(mean > 0 && std::isfinite(mean) ? 2 * mean : 1.0);
-    }
+    if (!grid) grid.emplace(TriangleGrid::cell_for(other));
     ++surfaces;
     // The edits keep the order of what they keep: each vertex and triangle is
     // first compared with the one after the last match in the previous
@@ -769,7 +804,7 @@ struct RoundDistance::Impl {
         const std::size_t need = static_cast<std::size_t>(slot) + 1;
         if (vertex_seen.size() < need)
           vertex_seen.resize(need), vertex_to_input.resize(need), vertex_place.resize(need, -1);
-        vertex_to_input[slot] = in.keys.vertices.count(p) ? 0 : in.tree.squared_distance(point(p));
+        vertex_to_input[slot] = in.keys.vertices.count(p) ? 0 : in.grid.closest(point(p)).first;
         vertex_place[slot] = -1;
       } else if (vertex_place[slot] >= 0) {
         j = static_cast<std::size_t>(vertex_place[slot]) + 1;
@@ -827,7 +862,7 @@ struct RoundDistance::Impl {
         for (std::size_t d = 0; d < 3; ++d) centroid[d] += p[d] / 3;
       if (fresh || centroid != centroids[slot])
         centroid_to_input[slot] =
-            in.keys.triangles.count(sorted) ? 0 : in.tree.squared_distance(point(centroid));
+            in.keys.triangles.count(sorted) ? 0 : in.grid.closest(point(centroid)).first;
       centroids[slot] = centroid;
       const Triangle triangle(point(c[0]), point(c[1]), point(c[2]));
       if (fresh)
@@ -874,7 +909,7 @@ RoundDistance& RoundDistance::operator=(RoundDistance&&) noexcept = default;
 double RoundDistance::relative_distance(const SurfaceMesh& other) {
   Impl& m = *impl_;
   const SurfaceDistance::Impl& in = *m.input;
-  if (in.list.empty() || other.triangles.empty() || !(in.diag > 0)) return 0;
+  if (in.grid.empty() || other.triangles.empty() || !(in.diag > 0)) return 0;
   m.update(other);
   // From `other` to the input: its vertices and centroids off the input.
   double there = 0;

@@ -11,6 +11,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <numbers>
 #include <string>
@@ -401,6 +402,61 @@ TEST(ResizeDistance, OracleMatchesThePointDistances) {
   const SurfaceDistance moved = std::move(d);
   EXPECT_NEAR(moved({1, 1, 2.5}), 0.5, 1e-12);
   EXPECT_EQ(SurfaceDistance(SurfaceMesh{})({1, 2, 3}), 0.0);
+}
+
+// Closest point of triangle abc to p (Ericson, Real-Time Collision Detection 5.1.5).
+Vec3 closest_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
+  const Vec3 ab = sub(b, a), ac = sub(c, a), ap = sub(p, a);
+  const double d1 = dot(ab, ap), d2 = dot(ac, ap);
+  if (d1 <= 0 && d2 <= 0) return a;
+  const Vec3 bp = sub(p, b);
+  const double d3 = dot(ab, bp), d4 = dot(ac, bp);
+  if (d3 >= 0 && d4 <= d3) return b;
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return add(a, scale(ab, d1 / (d1 - d3)));
+  const Vec3 cp = sub(p, c);
+  const double d5 = dot(ab, cp), d6 = dot(ac, cp);
+  if (d6 >= 0 && d5 <= d6) return c;
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return add(a, scale(ac, d2 / (d2 - d6)));
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0)
+    return add(b, scale(sub(c, b), (d4 - d3) / ((d4 - d3) + (d5 - d6))));
+  const double denom = 1 / (va + vb + vc);
+  return add(a, add(scale(ab, vb * denom), scale(ac, vc * denom)));
+}
+
+// The distance's grid holds small triangles in fine cells, larger ones in
+// coarse cells and the largest on a list of their own: a fine ellipsoid, a
+// box of 20 and one of 400 in one mesh, queried near and far, against every
+// triangle one by one.
+TEST(ResizeDistance, PointDistancesMatchEveryTriangleOnMixedSizes) {
+  SurfaceMesh m = testing::ellipsoid_surface(3, 2.5, 2, 16, 0.25, 5);
+  const auto append = [&](SurfaceMesh part, const Vec3& shift) {
+    const int base = static_cast<int>(m.vertices.size());
+    for (const Vec3& p : part.vertices) m.vertices.push_back(add(p, shift));
+    for (const Tri& t : part.triangles)
+      m.triangles.push_back({t[0] + base, t[1] + base, t[2] + base});
+  };
+  append(coarse_box(20, 20, 20), {10, -10, -10});
+  append(coarse_box(400, 400, 400), {-200, -200, -200});
+  const SurfaceDistance d(m);
+  std::uint64_t state = 7;
+  const auto uniform = [&] {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<double>(state >> 11) / 9007199254740992.0;
+  };
+  for (int i = 0; i < 2000; ++i) {
+    const double reach = i < 1000 ? 8 : 300;  // near the small parts, then anywhere
+    const Vec3 q{reach * (2 * uniform() - 1), reach * (2 * uniform() - 1),
+                 reach * (2 * uniform() - 1)};
+    double best = std::numeric_limits<double>::infinity();
+    for (const Tri& t : m.triangles) {
+      const Vec3 c = closest_on_triangle(q, m.vertices[t[0]], m.vertices[t[1]], m.vertices[t[2]]);
+      best = std::min(best, std::sqrt(dot(sub(q, c), sub(q, c))));
+    }
+    EXPECT_NEAR(d(q), best, 1e-9 * std::max(1.0, best)) << i;
+  }
 }
 
 // Above 20,000 samples a direction is measured on two threads: the same
