@@ -335,6 +335,7 @@ class TriangleGrid {
  private:
   static constexpr std::int64_t kMaxCells = 64;
   static constexpr double kCoarse = 16;
+  static constexpr std::int64_t kMaxLookups = 1024;
 
   static void drop(std::vector<int>& list, int id) {
     const auto it = std::find(list.begin(), list.end(), id);
@@ -345,8 +346,11 @@ class TriangleGrid {
   struct Level {
     explicit Level(double edge) : cell(edge) {}
 
+    // Cell coordinates are clamped to ±kFar: a triangle out there is on the
+    // list of its own, and a query out there searches every cell.
+    static constexpr double kFar = 4503599627370496.0;  // 2^52
     std::int64_t coordinate(double x) const {
-      return static_cast<std::int64_t>(std::floor(x / cell));
+      return static_cast<std::int64_t>(std::clamp(std::floor(x / cell), -kFar, kFar));
     }
     static std::uint64_t key(std::int64_t i, std::int64_t j, std::int64_t k) {
       return mix_bits(static_cast<std::uint64_t>(i) * 0x9E3779B97F4A7C15ull ^
@@ -361,6 +365,10 @@ class TriangleGrid {
     }
     bool fits(const CGAL::Bbox_3& b) const {
       const auto lo = low_cell(b), hi = high_cell(b);
+      for (int d = 0; d < 3; ++d)
+        if (std::abs(static_cast<double>(lo[d])) >= kFar ||
+            std::abs(static_cast<double>(hi[d])) >= kFar)
+          return false;
       return (hi[0] - lo[0] + 1) * (hi[1] - lo[1] + 1) * (hi[2] - lo[2] + 1) <= kMaxCells;
     }
     template <class Visit>
@@ -406,13 +414,23 @@ class TriangleGrid {
         r = std::max({r, low[d] - c[d], c[d] - high[d]});
       }
       if (gap > best) return;
+      // Far from its nearest triangles (parts far apart, a point far off) the
+      // shells would grow as the cube of the steps: past kMaxLookups cells,
+      // every triangle of the level is offered instead, once.
+      std::int64_t lookups = 0;
       for (;; ++r) {
         const std::int64_t i0 = std::max(c[0] - r, low[0]), i1 = std::min(c[0] + r, high[0]);
         const std::int64_t j0 = std::max(c[1] - r, low[1]), j1 = std::min(c[1] + r, high[1]);
         for (std::int64_t i = i0; i <= i1; ++i)
           for (std::int64_t j = j0; j <= j1; ++j) {
+            if (lookups > kMaxLookups) {
+              for (const auto& [cell_key, ids] : cells)
+                for (int id : ids) consider(id);
+              return;
+            }
             const bool side = i == c[0] - r || i == c[0] + r || j == c[1] - r || j == c[1] + r;
             const auto visit = [&](std::int64_t k) {
+              ++lookups;
               const auto it = cells.find(key(i, j, k));
               if (it != cells.end())
                 for (int id : it->second) consider(id);

@@ -459,6 +459,32 @@ TEST(ResizeDistance, PointDistancesMatchEveryTriangleOnMixedSizes) {
   }
 }
 
+// Two small parts 10,000 apart, and points between them or far off (up to
+// 1e150): the grid's shells would have to grow for thousands of steps, so it
+// offers every triangle instead. The distances are those to every triangle,
+// found at once.
+TEST(ResizeDistance, FarApartPartsAndFarPointsAreMeasured) {
+  SurfaceMesh m = testing::torus_surface(3, 1, 0.5);
+  const std::size_t one = m.triangles.size();
+  const int base = static_cast<int>(m.vertices.size());
+  for (const Vec3& p : testing::torus_surface(3, 1, 0.5, 9).vertices)
+    m.vertices.push_back(add(p, Vec3{1e4, 0, 0}));
+  for (std::size_t f = 0; f < one; ++f)
+    m.triangles.push_back(
+        {m.triangles[f][0] + base, m.triangles[f][1] + base, m.triangles[f][2] + base});
+  const SurfaceDistance d(m);
+  const std::vector<Vec3> points = {{5e3, 1, 2},  {2e3, -40, 7},      {1e4 + 2, 0.5, 0},
+                                    {-3e5, 0, 0}, {1, 1e150, -1e150}, {7e3, 3e3, -2e3}};
+  for (const Vec3& q : points) {
+    double best = std::numeric_limits<double>::infinity();
+    for (const Tri& t : m.triangles) {
+      const Vec3 c = closest_on_triangle(q, m.vertices[t[0]], m.vertices[t[1]], m.vertices[t[2]]);
+      best = std::min(best, std::sqrt(dot(sub(q, c), sub(q, c))));
+    }
+    EXPECT_NEAR(d(q), best, 1e-9 * best) << q[0] << " " << q[1] << " " << q[2];
+  }
+}
+
 // Above 20,000 samples a direction is measured on two threads: the same
 // largest distance as the point queries one by one.
 TEST(ResizeDistance, ManySamplesOnTwoThreadsGiveThePointByPointMaximum) {
