@@ -65,91 +65,11 @@ struct ValueHash {
     return ((*this)(c[0]) * 1000003u ^ (*this)(c[1])) * 1000003u ^ (*this)(c[2]);
   }
 };
-// A set of exact positions, open addressing with linear probing: the
-// distances look up every vertex and triangle of a whole surface each time,
-// where std::unordered_set's node per key costs more than the lookups.
-template <class Key>
-class PositionSet {
- public:
-  void reserve(std::size_t n) {
-    std::size_t capacity = 16;
-    while (capacity < 2 * n) capacity *= 2;
-    if (capacity > slots_.size()) rehash(capacity);
-  }
-  void insert(const Key& key) {
-    if (2 * (size_ + 1) > slots_.size()) rehash(std::max<std::size_t>(16, 2 * slots_.size()));
-    std::size_t i = ValueHash{}(key) & (slots_.size() - 1);
-    for (; used_[i]; i = (i + 1) & (slots_.size() - 1))
-      if (slots_[i] == key) return;
-    used_[i] = 1;
-    slots_[i] = key;
-    ++size_;
-  }
-  bool count(const Key& key) const {
-    if (slots_.empty()) return false;
-    for (std::size_t i = ValueHash{}(key) & (slots_.size() - 1); used_[i];
-         i = (i + 1) & (slots_.size() - 1))
-      if (slots_[i] == key) return true;
-    return false;
-  }
-
- private:
-  void rehash(std::size_t capacity) {
-    std::vector<Key> old_slots = std::move(slots_);
-    std::vector<char> old_used = std::move(used_);
-    slots_.assign(capacity, Key{});
-    used_.assign(capacity, 0);
-    size_ = 0;
-    for (std::size_t i = 0; i < old_slots.size(); ++i)
-      if (old_used[i]) insert(old_slots[i]);
-  }
-  std::vector<Key> slots_;
-  std::vector<char> used_;
-  std::size_t size_ = 0;
-};
-
-struct Keys {
-  PositionSet<Vec3> vertices;
-  PositionSet<Corners> triangles;
-};
-
-Corners corners(const SurfaceMesh& m, const Tri& t) {
-  Corners c{m.vertices[static_cast<std::size_t>(t[0])], m.vertices[static_cast<std::size_t>(t[1])],
-            m.vertices[static_cast<std::size_t>(t[2])]};
-  std::sort(c.begin(), c.end());
-  return c;
-}
-
-Keys keys(const SurfaceMesh& m) {
-  Keys k;
-  k.triangles.reserve(m.triangles.size());
-  k.vertices.reserve(m.vertices.size());
-  for (const Tri& t : m.triangles) {
-    k.triangles.insert(corners(m, t));
-    for (int v : t) k.vertices.insert(m.vertices[static_cast<std::size_t>(v)]);
-  }
-  return k;
-}
-
-// The vertices and triangle centroids of `from` that are not on `on` (the
-// keys of the other surface) by construction.
-std::vector<Vec3> samples(const SurfaceMesh& from, const Keys* on) {
-  std::vector<Vec3> out;
-  for (const Vec3& p : from.vertices)
-    if (!on || !on->vertices.count(p)) out.push_back(p);
-  for (const Tri& t : from.triangles) {
-    if (on && on->triangles.count(corners(from, t))) continue;
-    Vec3 c{0, 0, 0};
-    for (int v : t)
-      for (std::size_t d = 0; d < 3; ++d) c[d] += from.vertices[static_cast<std::size_t>(v)][d] / 3;
-    out.push_back(c);
-  }
-  return out;
-}
-
 // Keys (positions, or a triangle's corners) held in numbered slots, found by
-// their hash (open addressing, linear probing). A slot is reused after its
-// key is erased; `generation` tells its tenants apart.
+// their hash (open addressing, linear probing): the distances look up every
+// vertex and triangle of a whole surface, where std::unordered_set's node per
+// key costs more than the lookups. A slot is reused after its key is erased;
+// `generation` tells its tenants apart.
 template <class Key>
 class SlotTable {
  public:
@@ -198,6 +118,20 @@ class SlotTable {
     --size_;
   }
 
+  void reserve(std::size_t n) {
+    std::size_t capacity = 64;
+    while (capacity < 2 * n) capacity *= 2;
+    if (capacity > table_.size()) rehash(capacity);
+  }
+  void insert(const Key& key) { find_or_add(key); }
+  bool count(const Key& key) const {
+    if (table_.empty()) return false;
+    const std::uint64_t h = ValueHash{}(key);
+    for (std::size_t i = h & (table_.size() - 1); table_[i] >= 0; i = (i + 1) & (table_.size() - 1))
+      if (hash_[table_[i]] == h && keys_[table_[i]] == key) return true;
+    return false;
+  }
+
   std::size_t slots() const { return keys_.size(); }
   bool alive(int slot) const { return alive_[slot] != 0; }
   std::uint32_t generation(int slot) const { return generation_[slot]; }
@@ -222,6 +156,45 @@ class SlotTable {
   std::vector<int> free_;
   std::size_t size_ = 0;
 };
+
+struct Keys {
+  SlotTable<Vec3> vertices;
+  SlotTable<Corners> triangles;
+};
+
+Corners corners(const SurfaceMesh& m, const Tri& t) {
+  Corners c{m.vertices[static_cast<std::size_t>(t[0])], m.vertices[static_cast<std::size_t>(t[1])],
+            m.vertices[static_cast<std::size_t>(t[2])]};
+  std::sort(c.begin(), c.end());
+  return c;
+}
+
+Keys keys(const SurfaceMesh& m) {
+  Keys k;
+  k.triangles.reserve(m.triangles.size());
+  k.vertices.reserve(m.vertices.size());
+  for (const Tri& t : m.triangles) {
+    k.triangles.insert(corners(m, t));
+    for (int v : t) k.vertices.insert(m.vertices[static_cast<std::size_t>(v)]);
+  }
+  return k;
+}
+
+// The vertices and triangle centroids of `from` that are not on `on` (the
+// keys of the other surface) by construction.
+std::vector<Vec3> samples(const SurfaceMesh& from, const Keys* on) {
+  std::vector<Vec3> out;
+  for (const Vec3& p : from.vertices)
+    if (!on || !on->vertices.count(p)) out.push_back(p);
+  for (const Tri& t : from.triangles) {
+    if (on && on->triangles.count(corners(from, t))) continue;
+    Vec3 c{0, 0, 0};
+    for (int v : t)
+      for (std::size_t d = 0; d < 3; ++d) c[d] += from.vertices[static_cast<std::size_t>(v)][d] / 3;
+    out.push_back(c);
+  }
+  return out;
+}
 
 // The triangles of a surface in uniform grids of cells, for the closest
 // triangle to a point: each triangle is listed in every cell its box overlaps,
