@@ -77,9 +77,8 @@ class SlotTable {
   std::pair<int, bool> find_or_add(const Key& key) {
     if (2 * (size_ + 1) > table_.size()) rehash(std::max<std::size_t>(64, 2 * table_.size()));
     const std::uint64_t h = ValueHash{}(key);
-    std::size_t i = h & (table_.size() - 1);
-    for (; table_[i] >= 0; i = (i + 1) & (table_.size() - 1))
-      if (hash_[table_[i]] == h && keys_[table_[i]] == key) return {table_[i], false};
+    const std::size_t i = place(key, h);
+    if (table_[i] >= 0) return {table_[i], false};
     int slot;
     if (!free_.empty()) {
       slot = free_.back();
@@ -125,11 +124,7 @@ class SlotTable {
   }
   void insert(const Key& key) { find_or_add(key); }
   bool count(const Key& key) const {
-    if (table_.empty()) return false;
-    const std::uint64_t h = ValueHash{}(key);
-    for (std::size_t i = h & (table_.size() - 1); table_[i] >= 0; i = (i + 1) & (table_.size() - 1))
-      if (hash_[table_[i]] == h && keys_[table_[i]] == key) return true;
-    return false;
+    return !table_.empty() && table_[place(key, ValueHash{}(key))] >= 0;
   }
 
   std::size_t slots() const { return keys_.size(); }
@@ -138,6 +133,14 @@ class SlotTable {
   const Key& key(int slot) const { return keys_[slot]; }
 
  private:
+  // Where `key` (of hash h) is in the table, or the free place it would take.
+  std::size_t place(const Key& key, std::uint64_t h) const {
+    std::size_t i = h & (table_.size() - 1);
+    while (table_[i] >= 0 && !(hash_[table_[i]] == h && keys_[table_[i]] == key))
+      i = (i + 1) & (table_.size() - 1);
+    return i;
+  }
+
   void rehash(std::size_t capacity) {
     table_.assign(capacity, -1);
     for (std::size_t slot = 0; slot < keys_.size(); ++slot) {
