@@ -167,6 +167,16 @@ inline FlatGraph vertex_triangles(const SurfaceMesh& m) {
   });
 }
 
+// Each vertex's successors: for each triangle in order that has it, the
+// vertex after it there (its ring, once per triangle, on a closed surface).
+inline FlatGraph vertex_successors(const SurfaceMesh& m) {
+  FlatGraph g =
+      FlatGraph::lists_of(m.vertices.size(), 3 * m.triangles.size(),
+                          [&](std::size_t h, auto&& add) { add(m.triangles[h / 3][h % 3]); });
+  for (int& h : g.items) h = m.triangles[h / 3][(h % 3 + 1) % 3];
+  return g;
+}
+
 // Triangles (as vertex sets) by their lowest vertex (CSR): whether a face is
 // one of them is a scan of a handful of keys, not a hash lookup.
 struct TriangleIndex {

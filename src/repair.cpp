@@ -143,9 +143,7 @@ SurfaceMesh plan_without_self_intersections(
     std::map<std::string, int>* refusals, std::vector<int>& vertex_map, int* replans) {
   const std::unordered_set<std::uint64_t> features_before = features;
   std::vector<char> frozen(surface.vertices.size(), 0);
-  std::vector<std::vector<int>> ring(surface.vertices.size());
-  for (const Tri& t : surface.triangles)
-    for (int k = 0; k < 3; ++k) ring[t[k]].push_back(t[(k + 1) % 3]);
+  const FlatGraph ring = vertex_successors(surface);
   for (int attempt = 0;; ++attempt) {
     applied.clear();
     features = features_before;
@@ -263,12 +261,11 @@ namespace {
 class GapSearch {
  public:
   explicit GapSearch(const SurfaceMesh& surface)
-      : ring_(surface.vertices.size()),
+      : ring_(vertex_successors(surface)),
         hops_(surface.vertices.size(), -1),
         parent_(surface.vertices.size(), -1) {
-    for (const Tri& t : surface.triangles)
-      for (int k = 0; k < 3; ++k) ring_[t[k]].push_back(t[(k + 1) % 3]);
-    for (auto& r : ring_) std::sort(r.begin(), r.end());
+    for (std::size_t v = 0; v < ring_.size(); ++v)
+      std::sort(ring_.items.begin() + ring_.start[v], ring_.items.begin() + ring_.start[v + 1]);
   }
 
   // `end_prism[v]`: the prism of loose end v, else -1. A path steps onto a
@@ -319,7 +316,7 @@ class GapSearch {
   }
 
  private:
-  std::vector<std::vector<int>> ring_;
+  FlatGraph ring_;  // sorted
   std::vector<int> hops_, parent_;
 };
 

@@ -558,21 +558,46 @@ class Sorter {
   // at vertices where they do not continue one-to-one.
   void graph_rails(int id) {
     PrimaryPrism& prism = out_.primary_prisms[id];
-    std::set<std::uint64_t> edges;
+    std::vector<std::uint64_t> edges;  // sorted, distinct
     for (int t : prism.tets)
       for (int e = 0; e < 6; ++e)
         if (edge_slot(t, e) >= 0)
-          edges.insert(edge_key(mesh_.tets[t][kTetEdges[e][0]], mesh_.tets[t][kTetEdges[e][1]]));
-    std::map<int, std::vector<int>> adjacency;
+          edges.push_back(edge_key(mesh_.tets[t][kTetEdges[e][0]], mesh_.tets[t][kTetEdges[e][1]]));
+    std::sort(edges.begin(), edges.end());
+    edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+    // Each vertex's neighbours, by vertex, each list in the order of the
+    // edges: (vertex, neighbour) pairs sorted stably by vertex.
+    std::vector<std::pair<int, int>> pairs;
+    pairs.reserve(2 * edges.size());
     for (std::uint64_t k : edges) {
-      adjacency[edge_key_first(k)].push_back(edge_key_second(k));
-      adjacency[edge_key_second(k)].push_back(edge_key_first(k));
+      pairs.push_back({edge_key_first(k), edge_key_second(k)});
+      pairs.push_back({edge_key_second(k), edge_key_first(k)});
     }
-    std::set<std::uint64_t> used;
+    std::stable_sort(pairs.begin(), pairs.end(),
+                     [](const auto& x, const auto& y) { return x.first < y.first; });
+    std::vector<int> vertices, start, nb_items;
+    for (std::size_t i = 0; i < pairs.size(); ++i) {
+      if (i == 0 || pairs[i].first != pairs[i - 1].first) {
+        vertices.push_back(pairs[i].first);
+        start.push_back(static_cast<int>(i));
+      }
+      nb_items.push_back(pairs[i].second);
+    }
+    start.push_back(static_cast<int>(pairs.size()));
+    const auto neighbours = [&](std::size_t i) {
+      return std::span<const int>(nb_items.data() + start[i], nb_items.data() + start[i + 1]);
+    };
+    const auto neighbours_of = [&](int v) {
+      return neighbours(std::lower_bound(vertices.begin(), vertices.end(), v) - vertices.begin());
+    };
+    std::vector<char> used(edges.size(), 0);  // per edge
+    const auto edge_used = [&](int a, int b) -> char& {
+      return used[std::lower_bound(edges.begin(), edges.end(), edge_key(a, b)) - edges.begin()];
+    };
     auto trace = [&](int from, int to, bool& closed) {
       std::vector<int> chain{from};
       int prev = from, v = to;
-      used.insert(edge_key(from, to));
+      edge_used(from, to) = 1;
       for (;;) {
         chain.push_back(v);
         if (v == from) {
@@ -580,11 +605,11 @@ class Sorter {
           closed = true;
           break;
         }
-        const auto& nb = adjacency[v];
+        const std::span<const int> nb = neighbours_of(v);
         if (nb.size() != 2) break;
         int next = nb[0] == prev ? nb[1] : nb[0];
-        if (used.count(edge_key(v, next))) break;
-        used.insert(edge_key(v, next));
+        if (edge_used(v, next)) break;
+        edge_used(v, next) = 1;
         prev = v;
         v = next;
       }
@@ -594,19 +619,20 @@ class Sorter {
       prism.rails.push_back(static_cast<int>(out_.rails.size()));
       out_.rails.push_back({id, std::move(chain), closed});
     };
-    for (const auto& [v, nb] : adjacency) {  // chains from their ends and junctions
+    for (std::size_t i = 0; i < vertices.size(); ++i) {  // chains from their ends and junctions
+      const std::span<const int> nb = neighbours(i);
       if (nb.size() == 2) continue;
       for (int u : nb)
-        if (!used.count(edge_key(v, u))) {
+        if (!edge_used(vertices[i], u)) {
           bool closed = false;
-          add_rail(trace(v, u, closed), false);
+          add_rail(trace(vertices[i], u, closed), false);
         }
     }
-    for (const auto& [v, nb] : adjacency) {  // what is left are closed cycles
-      for (int u : nb)
-        if (!used.count(edge_key(v, u))) {
+    for (std::size_t i = 0; i < vertices.size(); ++i) {  // what is left are closed cycles
+      for (int u : neighbours(i))
+        if (!edge_used(vertices[i], u)) {
           bool closed = false;
-          auto chain = trace(v, u, closed);
+          auto chain = trace(vertices[i], u, closed);
           add_rail(std::move(chain), closed);
         }
     }

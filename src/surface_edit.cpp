@@ -62,6 +62,53 @@ double normal_turn_degrees(const Vec3& n0, const Vec3& n1) {
   return std::acos(std::clamp(dot(n0, n1) / d, -1.0, 1.0)) * 180.0 / M_PI;
 }
 
+void FanPool::build(const std::vector<Tri>& triangles, std::size_t num_vertices) {
+  lists_.assign(num_vertices, {});
+  for (const Tri& t : triangles)
+    for (int v : t) ++lists_[v].room;
+  // Two spare places each: most edits then grow a list in place.
+  int start = 0;
+  for (List& l : lists_) {
+    l.start = start;
+    l.room += 2;
+    start += l.room;
+  }
+  pool_.assign(static_cast<std::size_t>(start), -1);
+  for (std::size_t f = 0; f < triangles.size(); ++f)
+    for (int v : triangles[f]) {
+      List& l = lists_[v];
+      pool_[l.start + l.size++] = static_cast<int>(f);
+    }
+}
+
+void FanPool::push_back(int v, int f) {
+  List& l = lists_[v];
+  if (l.size == l.room) {
+    const int start = static_cast<int>(pool_.size()), room = std::max(4, 2 * l.room);
+    pool_.resize(pool_.size() + static_cast<std::size_t>(room), -1);
+    std::copy_n(pool_.begin() + l.start, l.size, pool_.begin() + start);
+    l.start = start;
+    l.room = room;
+  }
+  pool_[l.start + l.size++] = f;
+}
+
+void FanPool::remove(int v, int f) {
+  List& l = lists_[v];
+  const auto begin = pool_.begin() + l.start;
+  l.size = static_cast<int>(std::remove(begin, begin + l.size, f) - begin);
+}
+
+int FanPool::add_vertex() {
+  lists_.push_back({static_cast<int>(pool_.size()), 0, 0});
+  return static_cast<int>(lists_.size()) - 1;
+}
+
+void FanPool::assign(int v, std::initializer_list<int> fs) {
+  clear(v);
+  for (int f : fs) push_back(v, f);
+}
+
 SurfaceEditor::SurfaceEditor(const SurfaceMesh& mesh, std::unordered_set<std::uint64_t> features,
                              const EditOptions& options)
     : mesh_(mesh),
@@ -69,9 +116,7 @@ SurfaceEditor::SurfaceEditor(const SurfaceMesh& mesh, std::unordered_set<std::ui
       options_(options),
       input_vertices_(static_cast<int>(mesh.vertices.size())) {
   const std::size_t nv = mesh_.vertices.size();
-  fans_.resize(nv);
-  for (std::size_t f = 0; f < mesh_.triangles.size(); ++f)
-    for (int v : mesh_.triangles[f]) fans_[v].push_back(static_cast<int>(f));
+  fans_.build(mesh_.triangles, nv);
   alive_.assign(mesh_.triangles.size(), 1);
   removed_.assign(nv, 0);
   locked_.assign(nv, 0);
@@ -117,7 +162,7 @@ int SurfaceEditor::opposite(int a, int b) const {
 
 bool SurfaceEditor::edge_triangles(int a, int b, int& fab, int& fba, int& c, int& d) const {
   fab = fba = c = d = -1;
-  const int n = static_cast<int>(fans_.size());
+  const int n = fans_.size();
   if (a < 0 || b < 0 || a >= n || b >= n) return false;  // not vertices: no edge
   for (int f : fans_[a]) {
     const Tri& t = mesh_.triangles[f];
@@ -154,12 +199,10 @@ bool SurfaceEditor::flip(int a, int b) {
   if (!near_input({centroid(pa, pd, pc), centroid(pd, pb, pc), mid_cd})) return false;
   mesh_.triangles[fab] = {a, d, c};
   mesh_.triangles[fba] = {d, b, c};
-  auto& fa = fans_[a];
-  fa.erase(std::remove(fa.begin(), fa.end(), fba), fa.end());
-  auto& fb = fans_[b];
-  fb.erase(std::remove(fb.begin(), fb.end(), fab), fb.end());
-  fans_[c].push_back(fba);
-  fans_[d].push_back(fab);
+  fans_.remove(a, fba);
+  fans_.remove(b, fab);
+  fans_.push_back(c, fba);
+  fans_.push_back(d, fab);
   for (int v : {a, b, c, d}) locked_[v] = 1;
   ++edits_;
   return true;
@@ -235,15 +278,14 @@ bool SurfaceEditor::collapse(int from, int to) {
   // Apply.
   for (int f : shared) {
     alive_[f] = 0;
-    for (int v : mesh_.triangles[f]) {
-      auto& fan_v = fans_[v];
-      fan_v.erase(std::remove(fan_v.begin(), fan_v.end(), f), fan_v.end());
-    }
+    for (int v : mesh_.triangles[f]) fans_.remove(v, f);
   }
-  for (int f : fans_[from]) {
+  // By index: growing to's list may move the pool under from's.
+  for (std::size_t i = 0; i < fans_[from].size(); ++i) {
+    const int f = fans_[from][i];
     for (int& v : mesh_.triangles[f])
       if (v == from) v = to;
-    fans_[to].push_back(f);
+    fans_.push_back(to, f);
   }
   // Feature edges at `from` move to `to`.
   for (int u : rf) {
@@ -258,7 +300,7 @@ bool SurfaceEditor::collapse(int from, int to) {
       // the collapsed edge itself disappears
     }
   }
-  fans_[from].clear();
+  fans_.clear(from);
   removed_[from] = 1;
   // The fans stay exact; the lock keeps one batch's edits from stacking on
   // each other (each is planned on the surface as it was).
@@ -283,7 +325,7 @@ bool SurfaceEditor::split(int a, int b) {
   }
   const int m = static_cast<int>(mesh_.vertices.size());
   mesh_.vertices.push_back(pm);
-  fans_.emplace_back();
+  fans_.add_vertex();
   removed_.push_back(0);
   locked_.push_back(0);
   feature_count_.push_back(0);
@@ -295,17 +337,13 @@ bool SurfaceEditor::split(int a, int b) {
   mesh_.triangles.push_back({m, a, d});
   alive_.push_back(1);
   alive_.push_back(1);
-  auto drop = [&](int v, int f) {
-    auto& fan_v = fans_[v];
-    fan_v.erase(std::remove(fan_v.begin(), fan_v.end(), f), fan_v.end());
-  };
-  drop(b, fab);
-  drop(a, fba);
-  fans_[m] = {fab, fba, g1, g1 + 1};
-  fans_[b].push_back(g1);
-  fans_[c].push_back(g1);
-  fans_[a].push_back(g1 + 1);
-  fans_[d].push_back(g1 + 1);
+  fans_.remove(b, fab);
+  fans_.remove(a, fba);
+  fans_.assign(m, {fab, fba, g1, g1 + 1});
+  fans_.push_back(b, g1);
+  fans_.push_back(c, g1);
+  fans_.push_back(a, g1 + 1);
+  fans_.push_back(d, g1 + 1);
   if (is_feature(a, b)) {
     features_.erase(edge_key(a, b));
     features_.insert(edge_key(a, m));

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <initializer_list>
 #include <map>
+#include <span>
 #include <string>
 #include <unordered_set>
 #include <vector>
@@ -32,6 +33,34 @@ struct EditOptions {
   // vertex) must also lie within `input_limit` (absolute) of the input.
   const SurfaceDistance* input = nullptr;
   double input_limit = 0.0;
+};
+
+// Each vertex's triangles, all in one pool: a vertex's list grows in place up
+// to its room, then moves to the pool's end with twice the room. An editor is
+// made for every trial edit of the repair, and per-vertex vectors cost one
+// allocation or more per vertex each time (rocker: 6.8 million in one analysis).
+// Lists keep their order as vectors would.
+class FanPool {
+ public:
+  // Triangle f listed, in triangle order, under each of its vertices.
+  void build(const std::vector<Tri>& triangles, std::size_t num_vertices);
+  int size() const { return static_cast<int>(lists_.size()); }
+  // Invalidated by the next push_back or assign.
+  std::span<const int> operator[](int v) const {
+    return {pool_.data() + lists_[v].start, static_cast<std::size_t>(lists_[v].size)};
+  }
+  void push_back(int v, int f);
+  void remove(int v, int f);  // every f in v's list, the others' order kept
+  void clear(int v) { lists_[v].size = 0; }
+  int add_vertex();  // a new vertex with no triangle; returns it
+  void assign(int v, std::initializer_list<int> fs);
+
+ private:
+  struct List {
+    int start = 0, size = 0, room = 0;
+  };
+  std::vector<int> pool_;
+  std::vector<List> lists_;
 };
 
 class SurfaceEditor {
@@ -82,7 +111,7 @@ class SurfaceEditor {
     ++refusals_[reason];
     return false;
   }
-  bool vertex(int v) const { return v >= 0 && v < static_cast<int>(fans_.size()); }
+  bool vertex(int v) const { return v >= 0 && v < fans_.size(); }
   bool is_feature(int a, int b) const;
   // Every point within options_.input_limit of options_.input (true without one).
   bool near_input(std::initializer_list<Vec3> points) const;
@@ -90,13 +119,11 @@ class SurfaceEditor {
   bool edge_triangles(int a, int b, int& fab, int& fba, int& c, int& d) const;
   int feature_degree(int v) const;
   std::vector<int> ring(int v) const;  // neighbouring vertices
-  // Triangles around v (alive only).
-  const std::vector<int>& fan(int v) const { return fans_[v]; }
 
   SurfaceMesh mesh_;
   std::unordered_set<std::uint64_t> features_;
   EditOptions options_;
-  std::vector<std::vector<int>> fans_;
+  FanPool fans_;               // triangles around each vertex (alive only)
   std::vector<char> alive_;    // per triangle
   std::vector<char> removed_;  // per vertex
   std::vector<char> locked_;   // per vertex

@@ -72,10 +72,11 @@ class Flipper {
     std::vector<Flip> out;
     if (t < 0 || !alive_[t]) return out;
     Flip f;
+    // Moved out: a flip that passes sets every field of `f` anew.
     for (int i = 0; i < 4; ++i)
-      if (flip_23(t, i, f)) out.push_back(f);
+      if (flip_23(t, i, f)) out.push_back(std::move(f));
     for (int e = 0; e < 6; ++e)
-      if (flip_32(t, e, f)) out.push_back(f);
+      if (flip_32(t, e, f)) out.push_back(std::move(f));
     return out;
   }
 
@@ -198,13 +199,15 @@ class Flipper {
     return true;
   }
 
-  // The tets around the interior edge (a, b), starting at t, and the vertices
-  // opposite it in the same order; false when the walk meets the surface.
-  bool ring_of_edge(int t, int a, int b, std::vector<int>& ring, std::vector<int>& around) const {
+  // The three tets around the interior edge (a, b), starting at t, and the
+  // vertices opposite it in the same order; false when the walk meets the
+  // surface or the edge has another number of tets (a 3-2 flip needs three).
+  bool three_around_edge(int t, int a, int b, std::array<int, 3>& ring,
+                         std::array<int, 3>& around) const {
     int cur = t;
     int from = -1;
-    for (int step = 0; step < 64; ++step) {
-      ring.push_back(cur);
+    for (int step = 0; step < 3; ++step) {
+      ring[step] = cur;
       const Tet& q = m_.tets[cur];
       int others[2], no = 0;
       for (int v : q)
@@ -218,7 +221,7 @@ class Flipper {
         if (first_shared) std::swap(keep, drop);
       }
       // keep: the vertex on the face we leave through; drop: the one opposite it.
-      around.push_back(drop);
+      around[step] = drop;
       int face = -1;
       for (int i = 0; i < 4; ++i)
         if (q[i] == drop) face = i;
@@ -226,7 +229,7 @@ class Flipper {
       if (next < 0) return false;
       from = cur;
       cur = next;
-      if (cur == t) return true;
+      if (cur == t) return step == 2;
     }
     return false;
   }
@@ -234,7 +237,8 @@ class Flipper {
   // Distinct prisms of fewer than three tets (components of 54/34-tets through
   // cross-section faces, as the sorting builds them) with a tet in `region`.
   int small_prisms_touching(const std::vector<int>& region) {
-    std::vector<int> small, seen, stack;
+    std::vector<int>&small = small_, &seen = seen_, &stack = stack_;
+    small.clear();
     for (int s : region) {
       if (s < 0 || !alive_[s] || !prism_label(s)) continue;
       seen.assign(1, s);
@@ -300,12 +304,12 @@ class Flipper {
     const Tet& tet = m_.tets[t];
     const int a = tet[kTetEdges[edge][0]], b = tet[kTetEdges[edge][1]];
     if (exposed(a, b)) return false;
-    std::vector<int> ring, around;
-    if (!ring_of_edge(t, a, b, ring, around) || ring.size() != 3) return false;
+    std::array<int, 3> ring, around;
+    if (!three_around_edge(t, a, b, ring, around)) return false;
     if (!cospherical({around[0], around[1], around[2], a}, b)) return false;
     // a and b lie on either side of (p, q, r): swapping p and q in the second
     // tet gives both the same sign when the flip is valid.
-    flip.old = ring;
+    flip.old.assign(ring.begin(), ring.end());
     flip.made = {{around[0], around[1], around[2], a}, {around[1], around[0], around[2], b}};
     flip.two_three = false;
     return orient_all(flip.made);
@@ -331,12 +335,10 @@ class Flipper {
     Undo u;
     // The outer faces of the region (at most 4 per old tet), with the tet
     // outside and the old tet inside; linear scans beat hashing at this size.
-    struct Outer {
-      FaceKey key;
-      int outside, inside;
-    };
-    std::vector<Outer> outer;
-    std::vector<int> region = old;
+    std::vector<Outer>& outer = outer_;
+    outer.clear();
+    std::vector<int>& region = region_;
+    region.assign(old.begin(), old.end());
     for (int o : old)
       for (int k = 0; k < 4; ++k) {
         const int nb = m_.neighbours[o][k];
@@ -363,11 +365,8 @@ class Flipper {
     }
     for (std::size_t j = flip.made.size(); j < old.size(); ++j) alive_[old[j]] = 0;
     for (std::size_t j = 0; j < flip.made.size(); ++j) m_.tets[u.ids[j]] = flip.made[j];
-    struct Inner {
-      FaceKey key;
-      int tet, face;
-    };
-    std::vector<Inner> inner;
+    std::vector<Inner>& inner = inner_;
+    inner.clear();
     for (int id : u.ids)
       for (int k = 0; k < 4; ++k) {
         const FaceKey key = face_key(tet_face(m_.tets[id], k));
@@ -395,9 +394,9 @@ class Flipper {
     for (int o : old) count_rails(o, -1);
     for (int id : u.ids) labels_[id] = label(id);
     for (int id : u.ids) count_rails(id, +1);
-    std::vector<int> after_region = u.ids;
-    for (const Outer& f : outer) after_region.push_back(f.outside);
-    u.delta = small_prisms_touching(after_region) - before;
+    region.assign(u.ids.begin(), u.ids.end());  // now the region after the flip
+    for (const Outer& f : outer) region.push_back(f.outside);
+    u.delta = small_prisms_touching(region) - before;
     return u;
   }
 
@@ -462,6 +461,21 @@ class Flipper {
   std::vector<int> touched_;                    // the edges touched since the search began
   std::vector<char> alive_;
   std::vector<int> labels_;
+  // Scratch of apply() and small_prisms_touching(), kept for their capacity
+  // (neither calls itself, and the search calls them 200,000 times on rocker).
+  // apply's outer faces of the region (at most 4 per old tet) with the tet
+  // outside and the old tet inside, and its new tets' faces met once so far.
+  struct Outer {
+    FaceKey key;
+    int outside, inside;
+  };
+  struct Inner {
+    FaceKey key;
+    int tet, face;
+  };
+  std::vector<Outer> outer_;
+  std::vector<Inner> inner_;
+  std::vector<int> region_, small_, seen_, stack_;
 };
 
 }  // namespace

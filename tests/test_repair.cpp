@@ -211,6 +211,94 @@ TEST(RepairEdit, FlipAndSplitKeepSurfaceClosed) {
   EXPECT_NEAR(info.volume, 27.0, 1e-9);
 }
 
+// The editor's pool of vertex fans behaves as one vector per vertex: lists
+// grown past their room (moved to the pool's end), items removed, lists
+// cleared and assigned, vertices added, all in a fixed pseudo-random mix.
+TEST(RepairEdit, FanPoolListsMatchVectorsThroughGrowthAndRemoval) {
+  const SurfaceMesh m = small_box();
+  FanPool pool;
+  pool.build(m.triangles, m.vertices.size());
+  std::vector<std::vector<int>> model(m.vertices.size());
+  for (std::size_t f = 0; f < m.triangles.size(); ++f)
+    for (int v : m.triangles[f]) model[v].push_back(static_cast<int>(f));
+  std::uint64_t state = 12345;
+  const auto next = [&](int n) {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<int>((state >> 33) % static_cast<std::uint64_t>(n));
+  };
+  const auto same = [&] {
+    if (pool.size() != static_cast<int>(model.size())) return false;
+    for (int v = 0; v < pool.size(); ++v) {
+      const std::span<const int> got = pool[v];
+      if (!std::equal(got.begin(), got.end(), model[v].begin(), model[v].end())) return false;
+    }
+    return true;
+  };
+  ASSERT_TRUE(same());
+  for (int step = 0; step < 4000; ++step) {
+    const int v = next(pool.size()), op = next(10);
+    if (op < 5) {  // pushes outnumber removals, so lists outgrow their room
+      const int f = next(1000);
+      pool.push_back(v, f);
+      model[v].push_back(f);
+    } else if (op < 8 && !model[v].empty()) {
+      const int f = model[v][next(static_cast<int>(model[v].size()))];
+      pool.remove(v, f);
+      model[v].erase(std::remove(model[v].begin(), model[v].end(), f), model[v].end());
+    } else if (op == 8) {
+      pool.clear(v);
+      model[v].clear();
+    } else if (next(4) == 0) {
+      EXPECT_EQ(pool.add_vertex(), static_cast<int>(model.size()));
+      model.emplace_back();
+    } else {
+      pool.assign(v, {7, 3, 7});
+      model[v] = {7, 3, 7};
+    }
+    ASSERT_TRUE(same()) << "after step " << step;
+  }
+}
+
+// Refining the top face in one editor grows its vertices' fans far past the
+// pool's spare room; a collapse onto one of them then moves its list while
+// the collapsed vertex's list is read. The surface stays closed and valid.
+TEST(RepairEdit, RefinedFansThenACollapseKeepTheSurface) {
+  const SurfaceMesh m = small_box();
+  SurfaceEditor editor(m, {}, loose());
+  std::vector<int> top;
+  for (std::size_t v = 0; v < m.vertices.size(); ++v)
+    if (m.vertices[v][2] == 3) top.push_back(static_cast<int>(v));
+  const int splits = editor.refine(top, 0.3, 4);
+  EXPECT_GT(splits, 100);
+  // The collapse of an edge (u, w) on the top face, both vertices off its
+  // rim, with the most triangles at w: w's list grows by u's.
+  const SurfaceMesh refined = editor.result();
+  ValidateInfo info;
+  ASSERT_TRUE(validate_surface(refined, {}, &info).ok());
+  EXPECT_NEAR(info.volume, 27.0, 1e-9);
+  std::vector<int> fan(refined.vertices.size(), 0);
+  for (const Tri& t : refined.triangles)
+    for (int v : t) ++fan[v];
+  EXPECT_GT(*std::max_element(fan.begin(), fan.end()), 8);  // past 6 + 2 spare places
+  int collapsed = 0;
+  // The editor still holds the refined surface (result() does not reset it):
+  // collapse there, in the same pool, onto the vertex of the largest fan.
+  const int w = static_cast<int>(std::max_element(fan.begin(), fan.end()) - fan.begin());
+  std::vector<int> around;
+  for (const Tri& t : refined.triangles)
+    for (int k = 0; k < 3; ++k)
+      if (t[k] == w) around.push_back(t[(k + 1) % 3]);
+  // Vertex numbers of `refined` are those of the editor: nothing was removed.
+  ASSERT_EQ(refined.vertices.size(), m.vertices.size() + static_cast<std::size_t>(splits));
+  for (int u : around)
+    if (!collapsed && editor.collapse(u, w)) collapsed = 1;
+  ASSERT_EQ(collapsed, 1);
+  const SurfaceMesh after = editor.result();
+  EXPECT_EQ(after.triangles.size(), refined.triangles.size() - 2);
+  ASSERT_TRUE(validate_surface(after, {}, &info).ok());
+  EXPECT_NEAR(info.volume, 27.0, 1e-9);
+}
+
 // The triangles an edit made, found through the editor's vertex map: a flip
 // makes 2, a split of the flipped edge 4 (its midpoint's fan), and no edit none.
 TEST(RepairEdit, TrianglesMadeAreThoseOfTheEdit) {
