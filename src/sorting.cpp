@@ -78,17 +78,23 @@ std::vector<std::pair<int, int>> rail_edges(const Rail& rail) {
 
 std::map<std::pair<int, int>, std::vector<std::pair<int, int>>> shared_rail_edges(
     const std::vector<Rail>& rails) {
-  std::map<std::pair<int, int>, std::vector<int>> rails_at;  // edge → rails through it
+  // (edge, rail) for every rail edge, by edge, each edge's rails in rail order.
+  std::vector<std::pair<std::pair<int, int>, int>> rails_at;
   for (std::size_t r = 0; r < rails.size(); ++r)
-    for (const auto& e : rail_edges(rails[r])) rails_at[e].push_back(static_cast<int>(r));
+    for (const auto& e : rail_edges(rails[r])) rails_at.push_back({e, static_cast<int>(r)});
+  std::stable_sort(rails_at.begin(), rails_at.end(),
+                   [](const auto& x, const auto& y) { return x.first < y.first; });
   std::map<std::pair<int, int>, std::vector<std::pair<int, int>>> shared;
-  for (const auto& [edge, through] : rails_at)
-    for (std::size_t i = 0; i < through.size(); ++i)
-      for (std::size_t j = i + 1; j < through.size(); ++j) {
-        const int a = through[i], b = through[j];
+  for (std::size_t begin = 0, end; begin < rails_at.size(); begin = end) {
+    const std::pair<int, int> edge = rails_at[begin].first;
+    for (end = begin + 1; end < rails_at.size() && rails_at[end].first == edge;) ++end;
+    for (std::size_t i = begin; i < end; ++i)
+      for (std::size_t j = i + 1; j < end; ++j) {
+        const int a = rails_at[i].second, b = rails_at[j].second;
         if (rails[a].prism == rails[b].prism) continue;
         shared[{std::min(a, b), std::max(a, b)}].push_back(edge);
       }
+  }
   return shared;
 }
 
@@ -558,7 +564,10 @@ class Sorter {
   // at vertices where they do not continue one-to-one.
   void graph_rails(int id) {
     PrimaryPrism& prism = out_.primary_prisms[id];
-    std::vector<std::uint64_t> edges;  // sorted, distinct
+    // Scratch kept between calls (one per prism that is no chain: thousands
+    // in a repair's sortings).
+    std::vector<std::uint64_t>& edges = rails_scratch_.edges;  // sorted, distinct
+    edges.clear();
     for (int t : prism.tets)
       for (int e = 0; e < 6; ++e)
         if (edge_slot(t, e) >= 0)
@@ -567,15 +576,19 @@ class Sorter {
     edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
     // Each vertex's neighbours, by vertex, each list in the order of the
     // edges: (vertex, neighbour) pairs sorted stably by vertex.
-    std::vector<std::pair<int, int>> pairs;
-    pairs.reserve(2 * edges.size());
+    std::vector<std::pair<int, int>>& pairs = rails_scratch_.pairs;
+    pairs.clear();
     for (std::uint64_t k : edges) {
       pairs.push_back({edge_key_first(k), edge_key_second(k)});
       pairs.push_back({edge_key_second(k), edge_key_first(k)});
     }
     std::stable_sort(pairs.begin(), pairs.end(),
                      [](const auto& x, const auto& y) { return x.first < y.first; });
-    std::vector<int> vertices, start, nb_items;
+    std::vector<int>&vertices = rails_scratch_.vertices, &start = rails_scratch_.start,
+    &nb_items = rails_scratch_.neighbours;
+    vertices.clear();
+    start.clear();
+    nb_items.clear();
     for (std::size_t i = 0; i < pairs.size(); ++i) {
       if (i == 0 || pairs[i].first != pairs[i - 1].first) {
         vertices.push_back(pairs[i].first);
@@ -590,7 +603,8 @@ class Sorter {
     const auto neighbours_of = [&](int v) {
       return neighbours(std::lower_bound(vertices.begin(), vertices.end(), v) - vertices.begin());
     };
-    std::vector<char> used(edges.size(), 0);  // per edge
+    std::vector<char>& used = rails_scratch_.used;  // per edge
+    used.assign(edges.size(), 0);
     const auto edge_used = [&](int a, int b) -> char& {
       return used[std::lower_bound(edges.begin(), edges.end(), edge_key(a, b)) - edges.begin()];
     };
@@ -680,13 +694,22 @@ class Sorter {
 
   // Step 4.2.9: patches = triangles connected across edges that are on no rail.
   void partition_patches() {
-    rail_edges_.assign(surface_edges_.slots(), {});
-    on_rail_.assign(surface_edges_.slots(), 0);
-    for (std::size_t r = 0; r < out_.rails.size(); ++r)
-      for (const auto& [a, b] : rail_edges(out_.rails[r])) {
-        const int e = surface_edges_.find(a, b);
-        if (e >= 0) rail_edges_[e].push_back(static_cast<int>(r)), on_rail_[e] = 1;
-      }
+    // The rails through each edge slot, in rail order: counted, then filled.
+    const std::size_t slots = static_cast<std::size_t>(surface_edges_.slots());
+    on_rail_.assign(slots, 0);
+    rail_edges_.start.assign(slots + 1, 0);
+    const auto for_rail_slots = [&](auto&& visit) {
+      for (std::size_t r = 0; r < out_.rails.size(); ++r)
+        for (const auto& [a, b] : rail_edges(out_.rails[r])) {
+          const int e = surface_edges_.find(a, b);
+          if (e >= 0) visit(e, static_cast<int>(r));
+        }
+    };
+    for_rail_slots([&](int e, int) { ++rail_edges_.start[e + 1], on_rail_[e] = 1; });
+    for (std::size_t e = 0; e < slots; ++e) rail_edges_.start[e + 1] += rail_edges_.start[e];
+    rail_edges_.items.resize(rail_edges_.start[slots]);
+    std::vector<int> fill(rail_edges_.start.begin(), rail_edges_.start.end() - 1);
+    for_rail_slots([&](int e, int r) { rail_edges_.items[fill[e]++] = r; });
     const std::size_t nf = surface_.triangles.size();
     UnionFind uf(nf);
     for (std::size_t e = 0; e < edge_faces_.size(); ++e)
@@ -1428,7 +1451,13 @@ class Sorter {
   const FlatGraph& vertex_triangles_;                  // per surface vertex: its triangles
   std::vector<std::uint8_t> exposed_edges_;   // per tet: bit e set when edge_slot(t, e) >= 0
   std::vector<char> walked_;                  // per tet, scratch of walk: all 0 between walks
-  std::vector<std::vector<int>> rail_edges_;  // per surface edge slot: the rails through it
+  FlatGraph rail_edges_;                      // per surface edge slot: the rails through it
+  struct RailsScratch {                       // graph_rails'
+    std::vector<std::uint64_t> edges;
+    std::vector<std::pair<int, int>> pairs;
+    std::vector<int> vertices, start, neighbours;
+    std::vector<char> used;
+  } rails_scratch_;
   std::vector<char> on_rail_;                 // per surface edge slot: rail_edges_ not empty
   std::vector<char> vertex_marks_, triangle_marks_;  // see vertex_marks
   std::vector<int> apex_;  // per surface triangle: the apex of its 33-tet (a surface vertex), or -1

@@ -347,6 +347,9 @@ class Flipper {
         region.push_back(nb);
       }
     const int before = small_prisms_touching(region);
+    u.saved.reserve(old.size());
+    u.saved_outer.reserve(outer.size());
+    u.ids.reserve(flip.made.size());
     for (int o : old) u.saved.push_back({o, m_.tets[o], m_.neighbours[o], labels_[o]});
     for (const Outer& f : outer)
       if (f.outside >= 0) u.saved_outer.push_back({f.outside, m_.neighbours[f.outside]});
