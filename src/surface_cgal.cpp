@@ -6,7 +6,9 @@
 #include <CGAL/box_intersection_d.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <future>
 #include <limits>
 #include <utility>
@@ -207,31 +209,60 @@ bool first_self_intersection(const SurfaceMesh& mesh, const std::vector<int>* am
         around.lo[d] = std::min(around.lo[d], box.lo[d]);
         around.hi[d] = std::max(around.hi[d], box.hi[d]);
       }
-    std::erase_if(boxes, [&](const TriBox& box) {
+    if (some.empty()) return false;
+    // The boxes of `some` in a sparse grid of cubes as large as the largest
+    // of them: a box meets one of `some` only in a cube both cover (closed
+    // boxes, floor being monotone), so each box of the surface is tested
+    // against the few of `some` in its cubes. The pairs tested, and so the
+    // smallest intersecting one, are those a box intersection would report.
+    double cell = 0;
+    for (const TriBox& box : some)
+      for (int d = 0; d < 3; ++d) cell = std::max(cell, box.hi[d] - box.lo[d]);
+    if (!(cell > 0)) cell = 1;
+    constexpr double kMaxCell = (1 << 20) - 1;
+    const auto cell_of = [&](double x, int d) {
+      return static_cast<std::uint64_t>(
+          std::clamp(std::floor((x - around.lo[d]) / cell), 0.0, kMaxCell));
+    };
+    const auto key = [](std::uint64_t i, std::uint64_t j, std::uint64_t k) {
+      return (i << 40) | (j << 20) | k;
+    };
+    const auto for_cells = [&](const TriBox& box, auto&& visit) {
+      std::uint64_t lo[3], hi[3];
+      for (int d = 0; d < 3; ++d) lo[d] = cell_of(box.lo[d], d), hi[d] = cell_of(box.hi[d], d);
+      for (std::uint64_t i = lo[0]; i <= hi[0]; ++i)
+        for (std::uint64_t j = lo[1]; j <= hi[1]; ++j)
+          for (std::uint64_t k = lo[2]; k <= hi[2]; ++k) visit(key(i, j, k));
+    };
+    std::vector<std::pair<std::uint64_t, int>> cells;  // (cube, index in `some`), sorted
+    for (std::size_t i = 0; i < some.size(); ++i)
+      for_cells(some[i], [&](std::uint64_t k) { cells.push_back({k, static_cast<int>(i)}); });
+    std::sort(cells.begin(), cells.end());
+    const auto meet = [](const TriBox& x, const TriBox& y) {
       for (int d = 0; d < 3; ++d)
-        if (box.hi[d] < around.lo[d] || box.lo[d] > around.hi[d]) return true;
-      return false;
-    });
-    if (boxes.size() < kTwoThreadBoxes) {
-      CGAL::box_intersection_d(some.begin(), some.end(), boxes.begin(), boxes.end(), callback,
-                               traits, 10, kClosed);
-    } else {
-      // Each half of the surface against the triangles that reach into it.
-      Halves halves = split_in_halves(boxes);
-      std::vector<TriBox> some_low, some_high;
-      for (const TriBox& box : some) {
-        if (box.lo[0] <= halves.low_end) some_low.push_back(box);
-        if (box.hi[0] >= halves.high_start) some_high.push_back(box);
+        if (x.hi[d] < y.lo[d] || y.hi[d] < x.lo[d]) return false;
+      return true;
+    };
+    std::vector<std::size_t> tested_with(some.size(), std::numeric_limits<std::size_t>::max());
+    for (const TriBox& box : boxes) {
+      if (!meet(box, around)) continue;
+      const auto test = [&](int i) {
+        if (tested_with[i] == box.index) return;  // met already in another cube
+        tested_with[i] = box.index;
+        if (meet(box, some[i])) callback(some[i], box);
+      };
+      double cubes = 1;
+      for (int d = 0; d < 3; ++d)
+        cubes *= static_cast<double>(cell_of(box.hi[d], d) - cell_of(box.lo[d], d) + 1);
+      if (cubes > static_cast<double>(some.size())) {  // a large triangle: test them all
+        for (std::size_t i = 0; i < some.size(); ++i) test(static_cast<int>(i));
+        continue;
       }
-      on_two_threads(
-          [&](auto visit) {
-            CGAL::box_intersection_d(some_low.begin(), some_low.end(), halves.low.begin(),
-                                     halves.low.end(), visit, traits, 10, kClosed);
-          },
-          [&](auto visit) {
-            CGAL::box_intersection_d(some_high.begin(), some_high.end(), halves.high.begin(),
-                                     halves.high.end(), visit, traits, 10, kClosed);
-          });
+      for_cells(box, [&](std::uint64_t k) {
+        auto it =
+            std::lower_bound(cells.begin(), cells.end(), std::pair<std::uint64_t, int>{k, -1});
+        for (; it != cells.end() && it->first == k; ++it) test(it->second);
+      });
     }
   } else if (boxes.size() < kTwoThreadBoxes) {
     CGAL::box_self_intersection_d(boxes.begin(), boxes.end(), callback, traits, 10, kClosed);

@@ -495,6 +495,54 @@ TEST(SurfaceSelfIntersection, TouchingWithoutSharedIndexCounts) {
   EXPECT_FALSE(find_self_intersection(m, nullptr, nullptr));
 }
 
+// The search among some triangles (a grid of cubes around them) finds the
+// smallest intersecting pair with one of them, as testing each of them
+// against every triangle does: small cubes poked through a sphere, a large
+// triangle through all of it (more cubes than the triangles searched among),
+// and subsets spread over the whole surface, near each other or far apart.
+TEST(SurfaceSelfIntersection, SearchAmongSomeMatchesEveryPairWithThem) {
+  SurfaceMesh m = sphere(3);
+  append(m, cube({0.9, -0.05, -0.05}, 0.2));
+  append(m, cube({-0.1, 0.92, 0.0}, 0.15));
+  const int n = static_cast<int>(m.vertices.size());
+  for (const Vec3& p : {Vec3{-2, -2, 0.3}, Vec3{2, -1.5, 0.31}, Vec3{0, 2, 0.29}})
+    m.vertices.push_back(p);
+  m.triangles.push_back({n, n + 1, n + 2});
+  const int nt = static_cast<int>(m.triangles.size());
+  const auto brute_force_among = [&](const std::vector<int>& among) {
+    std::pair<int, int> best{-1, -1};
+    for (int s : among)
+      for (int t = 0; t < nt; ++t) {
+        if (s == t) continue;
+        const std::pair<int, int> pair = std::minmax(s, t);
+        if (best.first >= 0 && pair >= best) continue;
+        SurfaceMesh two{m.vertices, {m.triangles[pair.first], m.triangles[pair.second]}};
+        if (find_self_intersection(two, nullptr, nullptr)) best = pair;
+      }
+    return best;
+  };
+  std::uint64_t state = 99;
+  const auto next = [&](int k) {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<int>((state >> 33) % static_cast<std::uint64_t>(k));
+  };
+  int found = 0, none = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    std::vector<int> among;
+    const int size = 1 + next(trial < 30 ? 4 : 40);
+    for (int i = 0; i < size; ++i) among.push_back(next(nt));
+    if (trial % 10 == 0) among.push_back(nt - 1);  // the large triangle
+    const std::pair<int, int> expected = brute_force_among(among);
+    int a = -1, b = -1;
+    const bool got = find_self_intersection(m, among, &a, &b);
+    EXPECT_EQ(got, expected.first >= 0) << "trial " << trial;
+    if (got) EXPECT_EQ(std::make_pair(a, b), expected) << "trial " << trial;
+    (got ? found : none)++;
+  }
+  EXPECT_GT(found, 5);  // both outcomes were tested
+  EXPECT_GT(none, 5);
+}
+
 // From 20,000 triangles the whole-surface search splits the boxes in two
 // halves by x, one thread each (the pairs across go to the second). Cubes
 // poked through a sphere of 32,768 triangles in either half, across the
