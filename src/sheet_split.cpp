@@ -235,11 +235,16 @@ namespace {
 
 template <class Graph>
 std::vector<char> marked_region_of(const Graph& neighbours, const std::vector<double>& weight,
-                                   const std::vector<char>& anchored, int max_sweeps) {
+                                   const std::vector<char>& anchored, int max_sweeps,
+                                   RegionReach* reach = nullptr) {
   const std::size_t n = neighbours.size();
   const auto anchor = [&](std::size_t i) { return !anchored.empty() && anchored[i]; };
+  std::size_t last_in = 0;  // 1 + the last node ever inside
   std::vector<char> in(n, 0);
-  for (std::size_t i = 0; i < n; ++i) in[i] = weight[i] > 0 && !anchor(i);
+  for (std::size_t i = 0; i < n; ++i) {
+    in[i] = weight[i] > 0 && !anchor(i);
+    if (in[i]) last_in = i + 1;
+  }
   for (int sweep = 0; sweep < max_sweeps; ++sweep) {
     bool changed = false;
     for (std::size_t i = 0; i < n; ++i) {
@@ -247,6 +252,7 @@ std::vector<char> marked_region_of(const Graph& neighbours, const std::vector<do
       for (int j : neighbours[i]) inside += in[j];
       if (!in[i] && inside >= 2 && !anchor(i)) {
         in[i] = 1;
+        last_in = std::max(last_in, i + 1);
         changed = true;
       } else if (in[i] && !(weight[i] > 0) && inside <= 1 && neighbours[i].size() >= 2) {
         in[i] = 0;
@@ -255,6 +261,8 @@ std::vector<char> marked_region_of(const Graph& neighbours, const std::vector<do
     }
     if (!changed) break;
   }
+  const bool any_anchored = std::find(anchored.begin(), anchored.end(), 1) != anchored.end();
+  if (reach) reach->decided = !any_anchored || last_in <= reach->near_edge_from;
   std::vector<int> sizes;
   std::vector<int> component = side_components(neighbours, in, sizes);
   int largest = -1;
@@ -271,6 +279,19 @@ std::vector<char> marked_region_of(const Graph& neighbours, const std::vector<do
     if (in[i]) continue;
     if (rest < 0 || sizes[component[i]] > sizes[rest]) rest = component[i];
     if (anchor(i)) open[component[i]] = 1;
+  }
+  if (reach && reach->decided && any_anchored) {
+    // The pieces reaching the cut (the anchored ones) only grow on a larger
+    // ball; the others stay as they are.
+    std::vector<char> region_piece(sizes.size(), 0);
+    for (std::size_t i = 0; i < n; ++i)
+      if (in[i]) region_piece[component[i]] = 1;
+    bool sure = rest >= 0 && open[rest];
+    for (std::size_t c = 0; sure && c < sizes.size(); ++c) {
+      if (region_piece[c]) continue;
+      sure = open[c] ? 4 * sizes[c] >= region_size : sizes[c] < sizes[rest];
+    }
+    reach->decided = sure;
   }
   if (rest < 0) return std::vector<char>(n, 0);  // it would take in everything
   open[rest] = 1;
@@ -291,6 +312,12 @@ std::vector<char> marked_region(const std::vector<std::vector<int>>& neighbours,
 std::vector<char> marked_region(const FlatGraph& neighbours, const std::vector<double>& weight,
                                 const std::vector<char>& anchored, int max_sweeps) {
   return marked_region_of(neighbours, weight, anchored, max_sweeps);
+}
+
+std::vector<char> marked_region(const FlatGraph& neighbours, const std::vector<double>& weight,
+                                const std::vector<char>& anchored, int max_sweeps,
+                                RegionReach* reach) {
+  return marked_region_of(neighbours, weight, anchored, max_sweeps, reach);
 }
 
 }  // namespace hexsort

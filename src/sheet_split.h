@@ -63,4 +63,22 @@ std::vector<char> marked_region(const std::vector<std::vector<int>>& neighbours,
 std::vector<char> marked_region(const FlatGraph& neighbours, const std::vector<double>& weight,
                                 const std::vector<char>& anchored = {}, int max_sweeps = 20);
 
+// For a graph that is a breadth-first ball around the marked nodes (all at
+// its centre, node order the search's), cut at some depth where `anchored`
+// marks the nodes with neighbours beyond. `decided` tells whether
+// marked_region gives the same region on every larger ball of the same
+// search: no node from `near_edge_from` on (those within a step of the cut)
+// ever joined, so none beyond can; every piece of the rest reaching the cut
+// is at least a quarter of the region, so it is no hole however far it goes;
+// and the largest piece of the rest reaches the cut and is larger than every
+// piece that does not, so those stay what they are. Without an anchored node
+// the ball is the whole graph.
+struct RegionReach {
+  std::size_t near_edge_from = 0;
+  bool decided = false;  // set by marked_region
+};
+std::vector<char> marked_region(const FlatGraph& neighbours, const std::vector<double>& weight,
+                                const std::vector<char>& anchored, int max_sweeps,
+                                RegionReach* reach);
+
 }  // namespace hexsort

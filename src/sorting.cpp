@@ -1123,41 +1123,66 @@ class Sorter {
             for (int g : facing.vertex_triangles[v]) add_weight(u, facing.weight(u, g));
       // The part of X within reach of the shadow (the filter cannot carry it
       // farther); its edge leads on to the rest of X.
-      constexpr int kReach = 32;
+      constexpr int kReach = 32, kMarkedRegionSweeps = 20;
+      // A shadow of a few triangles is tried within kShortReach steps first.
+      constexpr int kShortReach = 8;
+      constexpr std::size_t kShortReachShadow = 64;
       for (int u : weighted)
         if (out_.triangle_patch[u] == X && weight[u] > 0) xs.push_back(u);
       sort_distinct(xs, triangle_marks());
       for (std::size_t i = 0; i < xs.size(); ++i) local[xs[i]] = static_cast<int>(i);
+      const std::size_t shadow = xs.size();  // xs[0, shadow): the marked triangles, hop 0
       // Breadth first from the shadow, each triangle's neighbours listed as it
       // is reached: those within reach are all taken in, and a triangle at the
-      // reach with a neighbour outside leads on (anchored).
-      std::vector<int> hops(xs.size(), 0);
+      // reach with a neighbour outside leads on (anchored). A small shadow
+      // first to a few steps only: the region found there is the one the
+      // whole reach gives unless it comes near the cut or the cut could change
+      // its holes (RegionReach), and then the search is done again to the
+      // whole reach. (On rocker, the small shadows' regions are of at most 25
+      // triangles, and 526 of their 718 searches end at the short reach; the
+      // larger ones, 400 triangles and more, would all have needed the whole.)
+      std::vector<int> hops;
       FlatGraph neighbours;
-      neighbours.start.reserve(xs.size() + 1);
-      neighbours.items.reserve(3 * xs.size());
-      std::vector<char> anchored;
-      for (std::size_t i = 0; i < xs.size(); ++i) {
-        const bool within = hops[i] < kReach;
-        char leads_on = 0;
-        for_patch_neighbours(xs[i], X, [&](int o) {
-          if (local[o] < 0) {
-            if (!within) {
-              leads_on = 1;
-              return;
+      std::vector<char> anchored, region;
+      std::vector<double> marks;
+      for (const int reach : {shadow <= kShortReachShadow ? kShortReach : kReach, kReach}) {
+        for (std::size_t i = shadow; i < xs.size(); ++i) local[xs[i]] = -1;
+        xs.resize(shadow);
+        hops.assign(shadow, 0);
+        neighbours = FlatGraph{};
+        neighbours.start.reserve(xs.size() + 1);
+        neighbours.items.reserve(3 * xs.size());
+        anchored.clear();
+        RegionReach cut;
+        cut.near_edge_from = std::numeric_limits<std::size_t>::max();
+        for (std::size_t i = 0; i < xs.size(); ++i) {
+          if (hops[i] >= reach - 1) cut.near_edge_from = std::min(cut.near_edge_from, i);
+          const bool within = hops[i] < reach;
+          char leads_on = 0;
+          for_patch_neighbours(xs[i], X, [&](int o) {
+            if (local[o] < 0) {
+              if (!within) {
+                leads_on = 1;
+                return;
+              }
+              local[o] = static_cast<int>(xs.size());
+              xs.push_back(o);
+              hops.push_back(hops[i] + 1);
             }
-            local[o] = static_cast<int>(xs.size());
-            xs.push_back(o);
-            hops.push_back(hops[i] + 1);
-          }
-          neighbours.items.push_back(local[o]);
-        });
-        neighbours.end_node();
-        anchored.push_back(leads_on);
+            neighbours.items.push_back(local[o]);
+          });
+          neighbours.end_node();
+          anchored.push_back(leads_on);
+        }
+        if (xs.empty()) break;
+        marks.assign(xs.size(), 0);
+        for (std::size_t i = 0; i < xs.size(); ++i) marks[i] = weight[xs[i]];
+        const bool last = reach == kReach;
+        region =
+            marked_region(neighbours, marks, anchored, kMarkedRegionSweeps, last ? nullptr : &cut);
+        if (last || cut.decided) break;
       }
       if (xs.empty()) continue;
-      std::vector<double> marks(xs.size(), 0);
-      for (std::size_t i = 0; i < xs.size(); ++i) marks[i] = weight[xs[i]];
-      const std::vector<char> region = marked_region(neighbours, marks, anchored);
       const auto in_region = [&](int u) { return local[u] >= 0 && region[local[u]]; };
       std::vector<int> carved;
       for (std::size_t i = 0; i < xs.size(); ++i)

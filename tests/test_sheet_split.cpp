@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <deque>
+#include <limits>
 #include <map>
 
 #include "affine.h"
@@ -203,6 +204,130 @@ TEST(MarkedRegion, APieceLeadingOnBeyondTheGraphIsNoHole) {
     for (int x = 8; x < n; ++x) EXPECT_EQ(r[y * n + x], 0) << x << "," << y;
   EXPECT_EQ(r[5 * n + 5], 1);
   EXPECT_EQ(r[5 * n + 1], 0);
+}
+
+// The ball of `graph` around the marked nodes as the sorting's partner
+// carving builds it: breadth first from them, nodes within `reach` steps
+// taken in, a node at the reach with a neighbour beyond anchored; `nodes`
+// maps its nodes back, and cut.near_edge_from is its first node within a
+// step of the reach.
+struct Ball {
+  FlatGraph graph;
+  std::vector<int> nodes;
+  std::vector<char> anchored;
+  std::vector<double> weight;
+  RegionReach cut;
+};
+Ball ball_around(const std::vector<std::vector<int>>& graph, const std::vector<double>& weight,
+                 int reach) {
+  Ball b;
+  std::vector<int> local(graph.size(), -1), hops;
+  for (std::size_t v = 0; v < graph.size(); ++v)
+    if (weight[v] > 0)
+      local[v] = static_cast<int>(b.nodes.size()), b.nodes.push_back(v), hops.push_back(0);
+  b.cut.near_edge_from = std::numeric_limits<std::size_t>::max();
+  for (std::size_t i = 0; i < b.nodes.size(); ++i) {
+    if (hops[i] >= reach - 1) b.cut.near_edge_from = std::min(b.cut.near_edge_from, i);
+    char leads_on = 0;
+    for (int o : graph[b.nodes[i]]) {
+      if (local[o] < 0) {
+        if (hops[i] >= reach) {
+          leads_on = 1;
+          continue;
+        }
+        local[o] = static_cast<int>(b.nodes.size());
+        b.nodes.push_back(o);
+        hops.push_back(hops[i] + 1);
+      }
+      b.graph.items.push_back(local[o]);
+    }
+    b.graph.end_node();
+    b.anchored.push_back(leads_on);
+  }
+  for (int v : b.nodes) b.weight.push_back(weight[v]);
+  return b;
+}
+
+// The region of a ball, as graph nodes, and whether the ball decided it.
+std::pair<std::vector<int>, bool> region_of_ball(const std::vector<std::vector<int>>& graph,
+                                                 const std::vector<double>& weight, int reach) {
+  Ball b = ball_around(graph, weight, reach);
+  const std::vector<char> r = marked_region(b.graph, b.weight, b.anchored, 20, &b.cut);
+  std::vector<int> out;
+  for (std::size_t i = 0; i < r.size(); ++i)
+    if (r[i]) out.push_back(b.nodes[i]);
+  std::sort(out.begin(), out.end());
+  return {out, b.cut.decided};
+}
+
+// Removes the edge between grid nodes a and b (a wall, as a rail is).
+void wall(std::vector<std::vector<int>>& g, int a, int b) {
+  std::erase(g[a], b);
+  std::erase(g[b], a);
+}
+
+// A region decided on a small ball is the one the whole graph gives. An 8 × 8
+// marked block with a dead-end corridor of 12 nodes walled off on both sides:
+// on the whole grid the corridor is a hole (under a quarter of the block) and
+// is filled; a ball cut 8 steps out cuts it, and so it opens onto the rest
+// there. That ball must not claim its region.
+TEST(MarkedRegion, ARegionDecidedOnASmallBallIsTheWholeGraphsOne) {
+  const int n = 40;
+  auto g = grid(n);
+  std::vector<double> w(n * n, 0);
+  for (int y = 10; y < 18; ++y)
+    for (int x = 10; x < 18; ++x) w[y * n + x] = 1;
+  // The corridor: column 13, rows 18..29, walls to columns 12 and 14 and below.
+  for (int y = 18; y < 30; ++y) {
+    wall(g, y * n + 13, y * n + 12);
+    wall(g, y * n + 13, y * n + 14);
+  }
+  wall(g, 29 * n + 13, 30 * n + 13);
+  const auto [whole, whole_decided] = region_of_ball(g, w, 1000);
+  EXPECT_TRUE(whole_decided);  // nothing anchored: the ball is the whole graph
+  EXPECT_TRUE(std::binary_search(whole.begin(), whole.end(), 25 * n + 13));  // the hole filled
+  EXPECT_EQ(whole.size(), 64u + 12u);
+  const auto [cut, cut_decided] = region_of_ball(g, w, 8);
+  EXPECT_NE(cut, whole);
+  EXPECT_FALSE(cut_decided);
+  const auto [far, far_decided] = region_of_ball(g, w, 16);  // the corridor within the ball
+  EXPECT_TRUE(far_decided);
+  EXPECT_EQ(far, whole);
+  // Blocks and walls at random: whenever a small ball decides, it is right,
+  // and both verdicts occur.
+  std::uint64_t state = 7;
+  const auto next = [&](int k) {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<int>((state >> 33) % static_cast<std::uint64_t>(k));
+  };
+  int decided = 0, undecided = 0;
+  for (int trial = 0; trial < 80; ++trial) {
+    auto h = grid(n);
+    std::vector<double> marks(n * n, 0);
+    const int x0 = 4 + next(24), y0 = 4 + next(24), size = 1 + next(trial % 2 ? 3 : 16);
+    for (int y = y0; y < std::min(n, y0 + size); ++y)
+      for (int x = x0; x < std::min(n, x0 + size); ++x)
+        if (next(5) > 0) marks[y * n + x] = 1;
+    for (int k = 0; k < 300; ++k) {  // walls: short runs of removed edges
+      const int x = next(n - 1), y = next(n - 1);
+      if (next(2))
+        wall(h, y * n + x, y * n + x + 1);
+      else
+        wall(h, y * n + x, (y + 1) * n + x);
+    }
+    const auto truth = region_of_ball(h, marks, 1000).first;
+    for (int reach : {3, 5, 8}) {
+      const auto [r, sure] = region_of_ball(h, marks, reach);
+      if (sure) {
+        EXPECT_EQ(r, truth) << "trial " << trial << " reach " << reach;
+        ++decided;
+      } else {
+        ++undecided;
+      }
+    }
+  }
+  EXPECT_GT(decided, 20);
+  EXPECT_GE(undecided, 3);
 }
 
 // A torus is one sheet facing itself all round its tube, with no rim at all:

@@ -536,7 +536,9 @@ TEST(SurfaceSelfIntersection, SearchAmongSomeMatchesEveryPairWithThem) {
     int a = -1, b = -1;
     const bool got = find_self_intersection(m, among, &a, &b);
     EXPECT_EQ(got, expected.first >= 0) << "trial " << trial;
-    if (got) EXPECT_EQ(std::make_pair(a, b), expected) << "trial " << trial;
+    if (got) {
+      EXPECT_EQ(std::make_pair(a, b), expected) << "trial " << trial;
+    }
     (got ? found : none)++;
   }
   EXPECT_GT(found, 5);  // both outcomes were tested
