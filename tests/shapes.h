@@ -27,6 +27,20 @@ class Jitter {
   std::uint64_t state_;
 };
 
+// Small deterministic integers: below(k) in [0, k), for tests that mix
+// operations or pick subsets at random but the same way every run.
+class Picks {
+ public:
+  explicit Picks(std::uint64_t seed) : state_(seed) {}
+  int below(int k) {
+    state_ = state_ * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<int>((state_ >> 33) % static_cast<std::uint64_t>(k));
+  }
+
+ private:
+  std::uint64_t state_;
+};
+
 // Appends triangle (a, b, c), reversed if its normal disagrees with `outward`.
 inline void add_oriented(SurfaceMesh& m, int a, int b, int c, const Vec3& outward) {
   const Vec3 &p = m.vertices[a], &q = m.vertices[b], &r = m.vertices[c];

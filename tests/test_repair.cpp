@@ -221,11 +221,8 @@ TEST(RepairEdit, FanPoolListsMatchVectorsThroughGrowthAndRemoval) {
   std::vector<std::vector<int>> model(m.vertices.size());
   for (std::size_t f = 0; f < m.triangles.size(); ++f)
     for (int v : m.triangles[f]) model[v].push_back(static_cast<int>(f));
-  std::uint64_t state = 12345;
-  const auto next = [&](int n) {
-    state = state * 6364136223846793005ull + 1442695040888963407ull;
-    return static_cast<int>((state >> 33) % static_cast<std::uint64_t>(n));
-  };
+  testing::Picks picks(12345);
+  const auto next = [&](int k) { return picks.below(k); };
   const auto same = [&] {
     if (pool.size() != static_cast<int>(model.size())) return false;
     for (int v = 0; v < pool.size(); ++v) {

@@ -295,11 +295,8 @@ TEST(MarkedRegion, ARegionDecidedOnASmallBallIsTheWholeGraphsOne) {
   EXPECT_EQ(far, whole);
   // Blocks and walls at random: whenever a small ball decides, it is right,
   // and both verdicts occur.
-  std::uint64_t state = 7;
-  const auto next = [&](int k) {
-    state = state * 6364136223846793005ull + 1442695040888963407ull;
-    return static_cast<int>((state >> 33) % static_cast<std::uint64_t>(k));
-  };
+  testing::Picks picks(7);
+  const auto next = [&](int k) { return picks.below(k); };
   int decided = 0, undecided = 0;
   for (int trial = 0; trial < 80; ++trial) {
     auto h = grid(n);

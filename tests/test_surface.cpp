@@ -12,6 +12,7 @@
 #include <string>
 #include <utility>
 
+#include "shapes.h"
 #include "surface.h"
 
 namespace hexsort {
@@ -521,11 +522,8 @@ TEST(SurfaceSelfIntersection, SearchAmongSomeMatchesEveryPairWithThem) {
       }
     return best;
   };
-  std::uint64_t state = 99;
-  const auto next = [&](int k) {
-    state = state * 6364136223846793005ull + 1442695040888963407ull;
-    return static_cast<int>((state >> 33) % static_cast<std::uint64_t>(k));
-  };
+  testing::Picks picks(99);
+  const auto next = [&](int k) { return picks.below(k); };
   int found = 0, none = 0;
   for (int trial = 0; trial < 60; ++trial) {
     std::vector<int> among;
