@@ -731,13 +731,25 @@ class Sorter {
 
   // Which rails bound which patches (a rail edge with the same patch on both
   // sides runs inside a patch and bounds nothing), and the prisms they belong to.
+  // Also each patch's rail edges and how many of them it shares with another
+  // patch, for bonded_strip.
   void collect_patch_rails() {
     inner_rail_edges_ = 0;
     std::vector<std::set<int>> patch_rails(out_.patches.size());
+    patch_rail_slots_.assign(out_.patches.size(), {});
+    patch_outline_.assign(out_.patches.size(), 0);
     for (std::size_t e = 0; e < edge_faces_.size(); ++e) {
       const auto& faces = edge_faces_[e];
-      if (!on_rail_[e] || faces[1] < 0) continue;
-      int p0 = out_.triangle_patch[faces[0]], p1 = out_.triangle_patch[faces[1]];
+      if (!on_rail_[e] || faces[0] < 0) continue;
+      const int p0 = out_.triangle_patch[faces[0]];
+      const int p1 = faces[1] < 0 ? p0 : out_.triangle_patch[faces[1]];
+      patch_rail_slots_[p0].push_back(static_cast<int>(e));
+      if (p1 != p0) {
+        patch_rail_slots_[p1].push_back(static_cast<int>(e));
+        ++patch_outline_[p0];
+        ++patch_outline_[p1];
+      }
+      if (faces[1] < 0) continue;
       if (p0 == p1) {
         inner_rail_edges_++;
         continue;
@@ -766,24 +778,15 @@ class Sorter {
   // edges are mostly on one of the two only (a patch beside two rails that
   // run together has most of its rail edges on both), and it is a strip,
   // narrow beside its outline (SortingOptions::max_strip_triangles_per_edge).
-  bool bonded_strip(const Patch& patch, const std::map<int, int>& rails_per_prism) const {
+  bool bonded_strip(int p, const std::map<int, int>& rails_per_prism) const {
     if (bonded_prisms_.empty()) return false;
-    std::vector<int> boundary, outline;  // rail edges (their slots) on the patch
-    for (int f : patch.triangles) {
-      for (int k = 0; k < 3; ++k) {
-        const int e = triangle_edge_slot_[3 * f + k];
-        if (!on_rail_[e]) continue;
-        boundary.push_back(e);
-        const auto& faces = edge_faces_[e];
-        if (faces[1] >= 0 && out_.triangle_patch[faces[0]] != out_.triangle_patch[faces[1]])
-          outline.push_back(e);
-      }
-    }
+    const Patch& patch = out_.patches[p];
+    // The rail edges (their slots, each once) on the patch; its outline the
+    // ones it shares with another patch (collect_patch_rails).
+    const std::vector<int>& boundary = patch_rail_slots_[p];
     if (static_cast<double>(patch.triangles.size()) >
-        options_.max_strip_triangles_per_edge * static_cast<double>(outline.size()))
+        options_.max_strip_triangles_per_edge * static_cast<double>(patch_outline_[p]))
       return false;
-    std::sort(boundary.begin(), boundary.end());
-    boundary.erase(std::unique(boundary.begin(), boundary.end()), boundary.end());
     for (auto i = rails_per_prism.begin(); i != rails_per_prism.end(); ++i)
       for (auto j = std::next(i); j != rails_per_prism.end(); ++j) {
         if (!bonded_prisms_.count({i->first, j->first})) continue;
@@ -893,7 +896,7 @@ class Sorter {
         Patch& patch = out_.patches[p];
         std::map<int, int> rails_per_prism;
         for (int r : patch.rails) ++rails_per_prism[out_.rails[r].prism];
-        patch.between_bonded_prisms = bonded_strip(patch, rails_per_prism);
+        patch.between_bonded_prisms = bonded_strip(static_cast<int>(p), rails_per_prism);
         patch.kind = patch.between_bonded_prisms ? PatchKind::kEdge : PatchKind::kCaptive;
       }
   }
@@ -1477,6 +1480,8 @@ class Sorter {
   std::vector<std::uint8_t> exposed_edges_;   // per tet: bit e set when edge_slot(t, e) >= 0
   std::vector<char> walked_;                  // per tet, scratch of walk: all 0 between walks
   FlatGraph rail_edges_;                      // per surface edge slot: the rails through it
+  std::vector<std::vector<int>> patch_rail_slots_;  // per patch: its rail edges' slots, ascending
+  std::vector<int> patch_outline_;            // per patch: its rail edges with another patch beside
   struct RailsScratch {                       // graph_rails'
     std::vector<std::uint64_t> edges;
     std::vector<std::pair<int, int>> pairs;
