@@ -584,8 +584,9 @@ class Sorter {
     }
     std::stable_sort(pairs.begin(), pairs.end(),
                      [](const auto& x, const auto& y) { return x.first < y.first; });
-    std::vector<int>&vertices = rails_scratch_.vertices, &start = rails_scratch_.start,
-    &nb_items = rails_scratch_.neighbours;
+    std::vector<int>& vertices = rails_scratch_.vertices;  // with an edge, ascending
+    std::vector<int>& start = rails_scratch_.start;        // of each one's neighbours
+    std::vector<int>& nb_items = rails_scratch_.neighbours;
     vertices.clear();
     start.clear();
     nb_items.clear();
@@ -1141,9 +1142,10 @@ class Sorter {
       // first to a few steps only: the region found there is the one the
       // whole reach gives unless it comes near the cut or the cut could change
       // its holes (RegionReach), and then the search is done again to the
-      // whole reach. (On rocker, the small shadows' regions are of at most 25
-      // triangles, and 526 of their 718 searches end at the short reach; the
-      // larger ones, 400 triangles and more, would all have needed the whole.)
+      // whole reach. (On rocker, 526 of the 718 searches have a small shadow,
+      // with regions of at most 25 triangles, and all of them end at the short
+      // reach; the other 192, with regions of 400 triangles and more, go to the
+      // whole reach at once, as the short one would not decide them.)
       std::vector<int> hops;
       FlatGraph neighbours;
       std::vector<char> anchored, region;
