@@ -277,6 +277,12 @@ TEST(RepairEdit, RefinedFansThenACollapseKeepTheSurface) {
   for (const Tri& t : refined.triangles)
     for (int v : t) ++fan[v];
   EXPECT_GT(*std::max_element(fan.begin(), fan.end()), 8);  // past 6 + 2 spare places
+  // The editor's fans still know every triangle (no vertex was removed, so
+  // the result's numbering is the editor's): each directed edge's third vertex.
+  int known = 0;
+  for (const Tri& t : refined.triangles)
+    for (int k = 0; k < 3; ++k) known += editor.opposite(t[k], t[(k + 1) % 3]) == t[(k + 2) % 3];
+  EXPECT_EQ(known, static_cast<int>(3 * refined.triangles.size()));
   int collapsed = 0;
   // The editor still holds the refined surface (result() does not reset it):
   // collapse there, in the same pool, onto the vertex of the largest fan.
