@@ -1024,8 +1024,9 @@ TEST_F(Robust, SameInputSameOutputs) {
   EXPECT_EQ(ra, rb);
 }
 
-// Minor page faults of this thread so far.
-long thread_minor_faults() {
+// Minor page faults of this thread so far (unused where the sanitizers'
+// allocator stands in for glibc's, below).
+[[maybe_unused]] long thread_minor_faults() {
   rusage usage{};
   getrusage(RUSAGE_THREAD, &usage);
   return usage.ru_minflt;
