@@ -64,7 +64,8 @@ std::size_t memory_limit(const DelaunayOptions& options) {
 // So the child grows its heap once, by more than TetGen will likely need, asks
 // for transparent huge pages there (madvise: Debian's default mode) and never
 // trims it: a fault then maps 2 MB. Where huge pages are off, nothing changes.
-void back_heap_with_huge_pages(const SurfaceMesh& surface, std::size_t limit) {
+// (Not in the sanitizer build, whose allocator takes no such settings.)
+[[maybe_unused]] void back_heap_with_huge_pages(const SurfaceMesh& surface, std::size_t limit) {
   std::size_t bytes = (64u << 20) + 4096 * surface.triangles.size();
   if (limit > 0) bytes = std::min(bytes, limit / 4);
   mallopt(M_MMAP_THRESHOLD, 1 << 30);  // the block below from the heap, not its own map
