@@ -695,22 +695,18 @@ class Sorter {
 
   // Step 4.2.9: patches = triangles connected across edges that are on no rail.
   void partition_patches() {
-    // The rails through each edge slot, in rail order: counted, then filled.
-    const std::size_t slots = static_cast<std::size_t>(surface_edges_.slots());
-    on_rail_.assign(slots, 0);
-    rail_edges_.start.assign(slots + 1, 0);
-    const auto for_rail_slots = [&](auto&& visit) {
-      for (std::size_t r = 0; r < out_.rails.size(); ++r)
-        for (const auto& [a, b] : rail_edges(out_.rails[r])) {
-          const int e = surface_edges_.find(a, b);
-          if (e >= 0) visit(e, static_cast<int>(r));
-        }
-    };
-    for_rail_slots([&](int e, int) { ++rail_edges_.start[e + 1], on_rail_[e] = 1; });
-    for (std::size_t e = 0; e < slots; ++e) rail_edges_.start[e + 1] += rail_edges_.start[e];
-    rail_edges_.items.resize(rail_edges_.start[slots]);
-    std::vector<int> fill(rail_edges_.start.begin(), rail_edges_.start.end() - 1);
-    for_rail_slots([&](int e, int r) { rail_edges_.items[fill[e]++] = r; });
+    // The rails through each edge slot, in rail order.
+    std::vector<std::pair<int, int>> slot_rails;  // (edge slot, rail) per rail edge on the surface
+    for (std::size_t r = 0; r < out_.rails.size(); ++r)
+      for (const auto& [a, b] : rail_edges(out_.rails[r])) {
+        const int e = surface_edges_.find(a, b);
+        if (e >= 0) slot_rails.push_back({e, static_cast<int>(r)});
+      }
+    on_rail_.assign(surface_edges_.slots(), 0);
+    for (const auto& [e, r] : slot_rails) on_rail_[e] = 1;
+    rail_edges_ = FlatGraph::lists_of(surface_edges_.slots(), slot_rails.size(),
+                                      [&](std::size_t i, auto&& add) { add(slot_rails[i].first); });
+    for (int& i : rail_edges_.items) i = slot_rails[i].second;
     const std::size_t nf = surface_.triangles.size();
     UnionFind uf(nf);
     for (std::size_t e = 0; e < edge_faces_.size(); ++e)
