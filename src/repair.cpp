@@ -714,21 +714,29 @@ const SurfaceTopology& topology_after_peel(std::optional<SurfaceTopology>& topol
 
 int peel_flat_tets(TetMesh& m, SurfaceMesh& surface, SurfaceMesh& mapped, double flat_angle,
                    double tolerance, const SurfaceDistance* input, double input_limit,
-                   const SurfaceEdgeIndex* given_edges) {
+                   const SurfaceTopology* boundary_topology) {
   const std::size_t nt = m.tets.size();
   std::vector<char> removed(nt, 0);
   std::vector<int> tets_at(m.vertices.size(), 0);
   for (const Tet& t : m.tets)
     for (int v : t) ++tets_at[v];
   // Boundary faces on each edge: the boundary's own edges in a flat index,
-  // the few inner edges a peel exposes in a map.
-  std::vector<Tri> boundary;
+  // the few inner edges a peel exposes in a map. With the boundary's topology
+  // given, its edges' faces are counted already.
+  std::size_t boundary_faces = 0;
   for (std::size_t t = 0; t < nt; ++t)
-    for (int i = 0; i < 4; ++i)
-      if (m.neighbours[t][i] < 0) boundary.push_back(tet_face(m.tets[t], i));
+    for (int i = 0; i < 4; ++i) boundary_faces += m.neighbours[t][i] < 0;
+  const bool given = boundary_topology && boundary_topology->triangle_area.size() == boundary_faces;
   std::optional<SurfaceEdgeIndex> own_edges;
-  if (!given_edges) own_edges.emplace(boundary, m.vertices.size());
-  const SurfaceEdgeIndex& boundary_edges = given_edges ? *given_edges : *own_edges;
+  std::vector<Tri> boundary;
+  if (!given) {
+    boundary.reserve(boundary_faces);
+    for (std::size_t t = 0; t < nt; ++t)
+      for (int i = 0; i < 4; ++i)
+        if (m.neighbours[t][i] < 0) boundary.push_back(tet_face(m.tets[t], i));
+    own_edges.emplace(boundary, m.vertices.size());
+  }
+  const SurfaceEdgeIndex& boundary_edges = given ? boundary_topology->edges : *own_edges;
   std::vector<int> edge_uses(boundary_edges.slots(), 0);
   std::unordered_map<std::uint64_t, int> exposed_edge_uses;
   auto uses = [&](int a, int b) -> int& {
@@ -744,7 +752,12 @@ int peel_flat_tets(TetMesh& m, SurfaceMesh& surface, SurfaceMesh& mapped, double
   auto add_face_edges = [&](const Tri& f, int d) {
     for (int k = 0; k < 3; ++k) uses(f[k], f[(k + 1) % 3]) += d;
   };
-  for (const Tri& f : boundary) add_face_edges(f, 1);
+  if (given) {
+    for (std::size_t e = 0; e < edge_uses.size(); ++e)
+      for (int f : boundary_topology->edge_faces[e]) edge_uses[e] += f >= 0;
+  } else {
+    for (const Tri& f : boundary) add_face_edges(f, 1);
+  }
   const double limit = std::cos(flat_angle * M_PI / 180.0);
   auto unit_normal = [&](const Tri& f) {
     Vec3 n =
@@ -878,12 +891,23 @@ int peel_flat_tets(TetMesh& m, SurfaceMesh& surface, SurfaceMesh& mapped, double
   for (std::size_t t = 0; t < out.tets.size(); ++t)
     for (int i = 0; i < 4; ++i)
       if (out.neighbours[t][i] < 0) part.triangles.push_back(tet_face(out.tets[t], i));
-  // Surface triangles in a canonical order (sorted by vertices) for
-  // determinism; each key computed once.
-  std::vector<std::pair<FaceKey, Tri>> keyed;
-  keyed.reserve(part.triangles.size());
-  for (const Tri& t : part.triangles) keyed.push_back({face_key(t), t});
-  std::sort(keyed.begin(), keyed.end());
+  // Surface triangles in a canonical order (by their sorted vertices, then
+  // as they are) for determinism: placed by their lowest vertex, then each
+  // vertex's few sorted, which is std::sort's order at a fraction of its cost.
+  std::vector<int> first(static_cast<std::size_t>(kept_vertices) + 1, 0);
+  for (const Tri& t : part.triangles) ++first[face_key(t)[0] + 1];
+  for (int v = 0; v < kept_vertices; ++v) first[v + 1] += first[v];
+  std::vector<std::pair<FaceKey, Tri>> keyed(part.triangles.size());
+  {
+    std::vector<int> fill(first.begin(), first.end() - 1);
+    for (const Tri& t : part.triangles) {
+      const FaceKey key = face_key(t);
+      keyed[fill[key[0]]++] = {key, t};
+    }
+  }
+  for (int v = 0; v < kept_vertices; ++v)
+    if (first[v + 1] - first[v] > 1)
+      std::sort(keyed.begin() + first[v], keyed.begin() + first[v + 1]);
   for (std::size_t i = 0; i < keyed.size(); ++i) part.triangles[i] = keyed[i].second;
   phi.triangles = part.triangles;
   m = std::move(out);

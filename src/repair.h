@@ -282,14 +282,15 @@ SurfaceMesh plan_without_self_intersections(
 // vertex numbering of all three stays shared. With `input` (part frame), a tet
 // is kept when a centroid or a new edge's midpoint of the faces it would
 // expose lies farther than `input_limit` (absolute) from it: each layer is
-// thinner than `tolerance`, but layers add up. `boundary_edges`, when given,
-// indexes the edges of the tets' boundary faces (those of `mapped` before the
-// peel), built already; an edge it lacks is still found. Returns how many
-// were discarded.
+// thinner than `tolerance`, but layers add up. `boundary_topology`, when
+// given, is that of the tets' boundary faces (`mapped` before the peel, whose
+// triangles they are, as a tetrahedralization without boundary Steiner points
+// makes them), built already: its edges and their faces are read instead of
+// counted again. Returns how many were discarded.
 int peel_flat_tets(TetMesh& tets, SurfaceMesh& surface, SurfaceMesh& mapped,
                    double flat_angle_degrees, double tolerance,
                    const SurfaceDistance* input = nullptr, double input_limit = 0,
-                   const SurfaceEdgeIndex* boundary_edges = nullptr);
+                   const SurfaceTopology* boundary_topology = nullptr);
 
 // The distance of `surface` to the input (RoundDistance), measured on another
 // thread and timed there, while the caller goes on; no thread when `distance`

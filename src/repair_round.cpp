@@ -47,7 +47,7 @@ RoundSorting tetrahedralize_and_sort(SurfaceMesh& surface, SurfaceMesh& mapped,
   if (options.peel)
     out.peeled = peel_flat_tets(out.tets, surface, mapped, options.flat_angle_degrees,
                                 options.peel->tolerance, options.peel->input,
-                                options.peel->input_limit, topology ? &topology->edges : nullptr);
+                                options.peel->input_limit, topology ? &*topology : nullptr);
   const auto t3 = StepClock::now();
   distance.emplace(options.distance, surface);
   const SurfaceTopology& sorted_with = topology_after_peel(topology, out.peeled, mapped, out.tets);

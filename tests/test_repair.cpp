@@ -939,31 +939,31 @@ TEST(RepairPeel, TetsBeyondTheInputLimitStay) {
   ASSERT_TRUE(validate_surface(tight_part).ok());
 }
 
-// The boundary's edges built ahead (those of the surface before the peel, or
-// only some of them) change nothing: an edge the index lacks is still found.
-TEST(RepairPeel, GivenBoundaryEdgesGiveTheSamePeel) {
+// The boundary's topology built ahead (that of the surface before the peel)
+// changes nothing; one of another surface is not read.
+TEST(RepairPeel, GivenBoundaryTopologyGivesTheSamePeel) {
   const FlatTube tube = flat_tube();
   ASSERT_FALSE(tube.tets.tets.empty());
   const SurfaceMesh& mapped0 = tube.mapped;
   const SurfaceTopology unpeeled(mapped0, mapped0.vertices.size());
-  const std::vector<Tri> half(mapped0.triangles.begin(),
-                              mapped0.triangles.begin() + mapped0.triangles.size() / 2);
-  const SurfaceEdgeIndex some_edges(half, mapped0.vertices.size());
+  SurfaceMesh half = mapped0;
+  half.triangles.resize(mapped0.triangles.size() / 2);
+  const SurfaceTopology other(half, mapped0.vertices.size());
   struct Peeled {
     int count;
     TetMesh tets;
     SurfaceMesh part, mapped;
   };
-  auto peel = [&](const SurfaceEdgeIndex* edges) {
+  auto peel = [&](const SurfaceTopology* topology) {
     Peeled out{0, tube.tets, tube.part, mapped0};
     out.count =
-        peel_flat_tets(out.tets, out.part, out.mapped, 30.0, 1e-3 * 85.0, nullptr, 0, edges);
+        peel_flat_tets(out.tets, out.part, out.mapped, 30.0, 1e-3 * 85.0, nullptr, 0, topology);
     return out;
   };
   const Peeled own = peel(nullptr);
   ASSERT_GT(own.count, 0);
-  for (const SurfaceEdgeIndex* edges : {&unpeeled.edges, &some_edges}) {
-    const Peeled given = peel(edges);
+  for (const SurfaceTopology* topology : {&unpeeled, &other}) {
+    const Peeled given = peel(topology);
     EXPECT_EQ(given.count, own.count);
     EXPECT_EQ(given.tets.tets, own.tets.tets);
     EXPECT_EQ(given.tets.neighbours, own.tets.neighbours);
@@ -995,6 +995,49 @@ TEST(RepairPeel, GivenBoundaryEdgesGiveTheSamePeel) {
   const SurfaceTopology threaded = ahead.get();
   EXPECT_EQ(threaded.edges.other, unpeeled.edges.other);
   EXPECT_EQ(threaded.triangle_edge_slot, unpeeled.triangle_edge_slot);
+}
+
+// Three tets fanned around edge (a, b), open below: the middle one is a flat
+// sliver whose surface faces are its top, but its inner faces meet on (a, b),
+// a surface edge already. Peeling it would give (a, b) four faces: it stays,
+// whether the boundary's edges are counted here or read from its topology.
+// With a fourth tet closing the fan, (a, b) is inside, and the sliver goes.
+TEST(RepairPeel, ASliverWhoseInnerEdgeIsOnTheSurfaceStays) {
+  const double h = 0.01;
+  const std::vector<Vec3> points = {{0, 0, 0},     {1, 0, 0},      {0.5, 0.5, -1},
+                                    {0.5, 0.5, h}, {0.5, -0.5, h}, {0.5, -0.5, -1}};  // a b c d e f
+  const auto peeled = [&](const std::vector<Tet>& fan, bool given_topology) {
+    TetMesh m;
+    m.vertices = points;
+    m.input_vertices = static_cast<int>(points.size());
+    for (Tet t : fan) {
+      if (orient3d(points[t[0]], points[t[1]], points[t[2]], points[t[3]]) < 0)
+        std::swap(t[2], t[3]);
+      m.tets.push_back(t);
+    }
+    const int n = static_cast<int>(fan.size());
+    m.neighbours.assign(fan.size(), {-1, -1, -1, -1});
+    for (int t = 0; t < n; ++t)
+      for (int u = 0; u < n; ++u)
+        for (int i = 0; t != u && i < 4; ++i)
+          for (int j = 0; j < 4; ++j)
+            if (same_key(face_key(tet_face(m.tets[t], i)), face_key(tet_face(m.tets[u], j))))
+              m.neighbours[t][i] = u;
+    SurfaceMesh surface;
+    surface.vertices = points;
+    for (int t = 0; t < n; ++t)
+      for (int i = 0; i < 4; ++i)
+        if (m.neighbours[t][i] < 0) surface.triangles.push_back(tet_face(m.tets[t], i));
+    EXPECT_TRUE(validate_surface(surface).ok());
+    const SurfaceTopology topology(surface, points.size());
+    SurfaceMesh mapped = surface;
+    return peel_flat_tets(m, surface, mapped, 30.0, 0.05, nullptr, 0,
+                          given_topology ? &topology : nullptr);
+  };
+  for (bool given : {false, true}) {
+    EXPECT_EQ(peeled({{0, 1, 2, 3}, {0, 1, 3, 4}, {0, 1, 4, 5}}, given), 0);
+    EXPECT_EQ(peeled({{0, 1, 2, 3}, {0, 1, 3, 4}, {0, 1, 4, 5}, {0, 1, 5, 2}}, given), 1);
+  }
 }
 
 TEST(RepairPeel, NothingFlatNothingPeeled) {
