@@ -553,8 +553,7 @@ TetFlipInfo flip_small_prisms(TetMesh& tets, const SurfaceMesh& surface,
         ++kept;
         if (which) which->push_back(t);
       }
-      const std::vector<int> before = flipper.compact();
-      if (kept > 0) out_slots = slots_after(out, before);  // else the run is dropped
+      if (kept > 0) out_slots = slots_after(out, flipper.compact());  // else the run is dropped
       f23 = flipper.flips_23;
       f32 = flipper.flips_32;
       return kept;
