@@ -363,11 +363,19 @@ std::vector<std::vector<int>> captive_patch_rail_gaps(const SurfaceMesh& surface
     if (s.patches[s.triangle_patch[f]].kind == PatchKind::kCaptive)
       face_patch.emplace(face_key(surface.triangles[f]), s.triangle_patch[f]);
   std::map<int, std::map<int, int>> apexes;  // captive patch → facing patch → 33-tets
+  // A vertex inside a patch that is not captive tells that the face on it is
+  // no captive triangle, without a lookup (most 33-tets are such).
+  const auto in_sound_patch = [&](int v) {
+    return v >= 0 && static_cast<std::size_t>(v) < nv && vertex_patch[v] >= 0 &&
+           s.patches[vertex_patch[v]].kind != PatchKind::kCaptive;
+  };
   for (std::size_t t = 0; t < tets.tets.size() && t < s.labels.size(); ++t) {
     if (s.labels[t] != kLabel33) continue;
     for (int i = 0; i < 4; ++i) {
       if (tets.neighbours[t][i] >= 0) continue;
-      auto it = face_patch.find(face_key(tet_face(tets.tets[t], i)));
+      const Tri face = tet_face(tets.tets[t], i);
+      if (in_sound_patch(face[0]) || in_sound_patch(face[1]) || in_sound_patch(face[2])) continue;
+      auto it = face_patch.find(face_key(face));
       const int apex = tets.tets[t][i];
       if (it != face_patch.end() && apex >= 0 && static_cast<std::size_t>(apex) < nv &&
           vertex_patch[apex] >= 0 && vertex_patch[apex] != it->second)
