@@ -81,28 +81,41 @@ struct SurfaceEdgeIndex {
   std::vector<int> start, other;  // edges (a, other[i]) for i in [start[a], start[a + 1])
 
   SurfaceEdgeIndex() = default;
-  SurfaceEdgeIndex(const std::vector<Tri>& triangles, std::size_t num_vertices) {
+  // `side_slots`, when given, receives the slot of every triangle side
+  // (3 f + k: from vertex k to vertex k + 1), as find would give it.
+  SurfaceEdgeIndex(const std::vector<Tri>& triangles, std::size_t num_vertices,
+                   std::vector<int>* side_slots = nullptr) {
     start.assign(num_vertices + 1, 0);
     for (const Tri& t : triangles)
       for (int k = 0; k < 3; ++k) ++start[std::min(t[k], t[(k + 1) % 3]) + 1];
     for (std::size_t v = 0; v < num_vertices; ++v) start[v + 1] += start[v];
     other.assign(start[num_vertices], -1);  // room counted per triangle side: half stays -1
-    for (const Tri& t : triangles)
+    if (side_slots) side_slots->resize(3 * triangles.size());
+    for (std::size_t f = 0; f < triangles.size(); ++f)
       for (int k = 0; k < 3; ++k) {
+        const Tri& t = triangles[f];
         const int a = std::min(t[k], t[(k + 1) % 3]), b = std::max(t[k], t[(k + 1) % 3]);
         int i = start[a];
         while (other[i] != -1 && other[i] != b) ++i;
         other[i] = b;
+        if (side_slots) (*side_slots)[3 * f + k] = i;  // where it is before the squeeze
       }
     // Squeezed out, in order, so that a lookup scans only real edges.
+    std::vector<int> moved_to;  // per place before the squeeze: the slot after it
+    if (side_slots) moved_to.assign(other.size(), -1);
     int kept = 0;
     for (std::size_t v = 0; v < num_vertices; ++v) {
       const int begin = start[v];
       start[v] = kept;
-      for (int i = begin; i < start[v + 1] && other[i] != -1; ++i) other[kept++] = other[i];
+      for (int i = begin; i < start[v + 1] && other[i] != -1; ++i) {
+        if (side_slots) moved_to[i] = kept;
+        other[kept++] = other[i];
+      }
     }
     start[num_vertices] = kept;
     other.resize(kept);
+    if (side_slots)
+      for (int& slot : *side_slots) slot = moved_to[slot];
   }
   // The slot of edge (a, b), or -1 when it is no surface edge.
   int find(int a, int b) const {

@@ -1517,18 +1517,15 @@ PatchAreaShares patch_area_shares(const SurfaceMesh& m, const Sorting& s) {
   return out;
 }
 
-SurfaceTopology::SurfaceTopology(const SurfaceMesh& surface, std::size_t num_vertices)
-    : edges(surface.triangles, num_vertices) {
+SurfaceTopology::SurfaceTopology(const SurfaceMesh& surface, std::size_t num_vertices) {
+  edges = SurfaceEdgeIndex(surface.triangles, num_vertices, &triangle_edge_slot);
   const std::size_t nf = surface.triangles.size();
   edge_faces.assign(edges.slots(), {-1, -1});
-  triangle_edge_slot.resize(3 * nf);
   triangle_area.resize(nf);
   triangle_normal.resize(nf);
   for (std::size_t f = 0; f < nf; ++f) {
-    const Tri& t = surface.triangles[f];
     for (int k = 0; k < 3; ++k) {
-      const int e = edges.find(t[k], t[(k + 1) % 3]);
-      triangle_edge_slot[3 * f + k] = e;
+      const int e = triangle_edge_slot[3 * f + k];
       auto& faces = edge_faces[e];
       faces[faces[0] < 0 ? 0 : 1] = static_cast<int>(f);
     }

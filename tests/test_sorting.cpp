@@ -199,6 +199,34 @@ TEST(SortingDeterminism, SameInputSameSorting) {
   EXPECT_EQ(a.sorting.triangle_patch, b.sorting.triangle_patch);
 }
 
+// The slots the edge index notes per triangle side as it is built are those
+// find gives, and the topology's sides and faces agree with them.
+TEST(SurfaceTopology, SideSlotsAreTheSlotsFindGives) {
+  const SurfaceMesh surface = box_surface(30, 20, 10, 2.0);
+  std::vector<int> sides;
+  const SurfaceEdgeIndex index(surface.triangles, surface.vertices.size(), &sides);
+  ASSERT_EQ(sides.size(), 3 * surface.triangles.size());
+  std::set<int> used;
+  for (std::size_t f = 0; f < surface.triangles.size(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const Tri& t = surface.triangles[f];
+      EXPECT_EQ(sides[3 * f + k], index.find(t[k], t[(k + 1) % 3]));
+      used.insert(sides[3 * f + k]);
+    }
+  EXPECT_EQ(used.size(), index.slots());  // a closed surface: every edge on two sides
+  EXPECT_EQ(2 * index.slots(), sides.size());
+  const SurfaceTopology topology(surface, surface.vertices.size());
+  EXPECT_EQ(topology.triangle_edge_slot, sides);
+  EXPECT_EQ(topology.edges.other, index.other);
+  for (std::size_t e = 0; e < topology.edge_faces.size(); ++e)
+    for (int f : topology.edge_faces[e]) {
+      ASSERT_GE(f, 0);
+      const int* side = &topology.triangle_edge_slot[3 * f];
+      EXPECT_TRUE(side[0] == static_cast<int>(e) || side[1] == static_cast<int>(e) ||
+                  side[2] == static_cast<int>(e));
+    }
+}
+
 // A mesh above the two-thread threshold is labelled on two threads: the
 // sorting is the one-thread sorting, field by field.
 TEST(SortingDeterminism, TwoThreadLabelsGiveTheOneThreadSorting) {
