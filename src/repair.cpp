@@ -927,7 +927,11 @@ int peel_flat_tets(TetMesh& m, SurfaceMesh& surface, SurfaceMesh& mapped, double
 Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input,
                                    const AffineMap& phi, const RepairOptions& options,
                                    const DelaunayOptions& delaunay,
-                                   const SortingOptions& sorting_options) {
+                                   const SortingOptions& handed_on_options) {
+  // The loop's sortings without tet blocks (SortingOptions::tet_blocks): the
+  // one handed on is made again with them at the end.
+  SortingOptions sorting_options = handed_on_options;
+  sorting_options.tet_blocks = false;
   // Keeps the best round seen (lowest degeneracy_score, earliest on ties)
   // among those within the distance budget: a repair that makes things worse,
   // or takes the surface too far from the input, is never the answer. Only
@@ -1168,6 +1172,19 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     }
     const double seconds = seconds_between(s0, StepClock::now());
     info.repair_step_seconds["second_look"] += seconds;
+    info.repair_seconds += seconds;
+  }
+  {
+    // The same tets, surface and options give the same sorting, now with its
+    // tet blocks.
+    const auto s0 = StepClock::now();
+    SortingOptions handed_on =
+        info.second_look_handed_on ? second_look_options(sorting_options) : sorting_options;
+    handed_on.tet_blocks = handed_on_options.tet_blocks;
+    kept.state.sorting =
+        sort_tets(kept.state.tets, apply_forward(phi, kept.state.surface), handed_on);
+    const double seconds = seconds_between(s0, StepClock::now());
+    info.repair_step_seconds["sort"] += seconds;
     info.repair_seconds += seconds;
   }
   Repaired best;

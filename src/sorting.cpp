@@ -227,7 +227,7 @@ class Sorter {
     find_partners_by_facing();
     find_secondary_prisms();
     find_ducts();
-    assign_blocks();
+    if (options_.tet_blocks) assign_blocks();
     count_degeneracies();
     return std::move(out_);
   }
@@ -1382,9 +1382,9 @@ class Sorter {
          {"prisms_under_3_tets", "patches_under_3_faces", "one_face_patches", "captive_patches",
           "non_chain_prisms", "prisms_without_3_rails", "rails_with_loose_ends", "irregular_prisms",
           "twisted_loop_prisms", "folded_rails", "rail_edges_inside_patches", "fused_rail_segments",
-          "flat_12_tets", "flat_01_tets", "unusual_tets", "unassigned_tets",
-          "ducts_with_unequal_stacks"})
+          "flat_12_tets", "flat_01_tets", "unusual_tets", "ducts_with_unequal_stacks"})
       d[name] = 0;
+    if (options_.tet_blocks) d["unassigned_tets"] = 0;
     const std::vector<char> corner_vertices =
         prism_end_vertices(mesh_, out_.labels, mesh_.vertices.size());
     // Per tet, counted in plain integers: a look-up by name per tet was a
@@ -1400,12 +1400,12 @@ class Sorter {
     int unassigned = 0, unusual = 0, flat_12 = 0, flat_01 = 0;
     for (std::size_t t = 0; t < mesh_.tets.size(); ++t) {
       const int l = out_.labels[t];
-      unassigned += out_.tet_block[t] < 0;
+      if (options_.tet_blocks) unassigned += out_.tet_block[t] < 0;
       unusual += l < 0 || l > kLabel144 || !kKnown[l];
       if ((l == kLabel12 || l == kLabel01) && flat_tet(static_cast<int>(t), flat_limit))
         ++(l == kLabel12 ? flat_12 : flat_01);
     }
-    d["unassigned_tets"] = unassigned;
+    if (options_.tet_blocks) d["unassigned_tets"] = unassigned;
     d["unusual_tets"] = unusual;
     d["flat_12_tets"] = flat_12;
     d["flat_01_tets"] = flat_01;

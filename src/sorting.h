@@ -162,6 +162,11 @@ struct SortingOptions {
   // are the largest step, and a sorting runs some seventy times in a
   // repair); 0: always one. The sorting is the same either way.
   std::size_t two_thread_labels_from = 20000;
+  // Each tet's block (Sorting::tet_block, block_kinds) and the count of tets
+  // in none (degeneracies' unassigned_tets). The repair loop's sortings go
+  // without them: nothing there reads them, and the sorting it hands on is
+  // made again with them.
+  bool tet_blocks = true;
 };
 
 // `options` with both freer readings of the facing on. The repair loop sorts

@@ -143,6 +143,13 @@ TEST(LocalRetet, RepairLoopUsesItAndStaysValid) {
   EXPECT_GT(a->info.local_tetrahedralizations, 0);
   expect_valid(a->tets, apply_forward(phi, a->surface));
   EXPECT_EQ(a->tets.tets, b->tets.tets);  // deterministic
+  // The loop sorts without tet blocks; the sorting it hands on has them, and
+  // is the one its tets and surface give afresh.
+  EXPECT_EQ(a->sorting.tet_block.size(), a->tets.tets.size());
+  EXPECT_EQ(a->sorting.degeneracies.count("unassigned_tets"), 1u);
+  Sorting fresh = sort_tets(a->tets, apply_forward(phi, a->surface));
+  count_informative_degeneracies(a->surface, a->tets, fresh, RepairOptions{}.feature_angle_degrees);
+  testing::expect_same_sorting(a->sorting, fresh);
   RepairOptions full;
   full.local_tetrahedralization = false;
   auto c = sort_with_repairs(s, s, phi, full, {}, {});

@@ -6,6 +6,7 @@
 
 #include "geometry.h"
 #include "pipeline.h"
+#include "repair.h"
 #include "shapes.h"
 #include "sorting.h"
 #include "tet_checks.h"
@@ -197,6 +198,27 @@ TEST(SortingDeterminism, SameInputSameSorting) {
   EXPECT_EQ(a.sorting.labels, b.sorting.labels);
   EXPECT_EQ(a.sorting.tet_prism, b.sorting.tet_prism);
   EXPECT_EQ(a.sorting.triangle_patch, b.sorting.triangle_patch);
+}
+
+// Without tet blocks, a sorting is the same but for them and the count of
+// tets in none.
+TEST(SortingDeterminism, WithoutTetBlocksTheRestIsTheSame) {
+  const SurfaceMesh surface = apply_forward(symmetry_breaking_map(box_surface(30, 20, 10, 2.0)),
+                                            box_surface(30, 20, 10, 2.0));
+  Result<TetMesh> tets = constrained_delaunay(surface, {});
+  ASSERT_TRUE(tets.ok()) << tets.status().message();
+  SortingOptions without;
+  without.tet_blocks = false;
+  const Sorting a = sort_tets(*tets, surface);
+  Sorting b = sort_tets(*tets, surface, without);
+  EXPECT_EQ(a.tet_block.size(), tets->tets.size());
+  EXPECT_TRUE(b.tet_block.empty());
+  EXPECT_TRUE(b.block_kinds.empty());
+  EXPECT_EQ(b.degeneracies.count("unassigned_tets"), 0u);
+  b.tet_block = a.tet_block;
+  b.degeneracies["unassigned_tets"] = a.degeneracies.at("unassigned_tets");
+  testing::expect_same_sorting(a, b);
+  EXPECT_EQ(degeneracy_score(a), degeneracy_score(b));
 }
 
 // The slots the edge index notes per triangle side as it is built are those
