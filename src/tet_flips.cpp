@@ -41,6 +41,25 @@ struct PassStart {
   std::vector<int> rail_count;
 };
 
+// a == b, spelled out: std::array's == calls memcmp out of line.
+bool same_tet(const Tet& a, const Tet& b) {
+  return a[0] == b[0] && a[1] == b[1] && a[2] == b[2] && a[3] == b[3];
+}
+
+// `to` becomes a copy of `from` with room for the tets a pass of flips adds,
+// so that the first ones do not move the whole mesh.
+void copy_with_room(const TetMesh& from, TetMesh& to) {
+  const std::size_t room = from.tets.size() + from.tets.size() / 8 + 64;
+  to.vertices = from.vertices;
+  to.input_vertices = from.input_vertices;
+  to.tets.clear();
+  to.tets.reserve(room);
+  to.tets.assign(from.tets.begin(), from.tets.end());
+  to.neighbours.clear();
+  to.neighbours.reserve(room);
+  to.neighbours.assign(from.neighbours.begin(), from.neighbours.end());
+}
+
 // The in-place flips of one pass, with dead slots compacted at the end and
 // each flip undoable until the next one.
 class Flipper {
@@ -53,7 +72,10 @@ class Flipper {
         rail_count_(start.rail_count),
         touched_initial_(edges_.slots(), -1),
         alive_(m_.tets.size(), 1),
-        labels_(start.sorting.labels) {}  // the sorting's labels are those of this mesh
+        labels_(start.sorting.labels) {  // the sorting's labels are those of this mesh
+    alive_.reserve(m_.tets.capacity());
+    labels_.reserve(m_.tets.capacity());
+  }
 
   int flips_23 = 0, flips_32 = 0;
 
@@ -508,7 +530,7 @@ TetFlipInfo flip_small_prisms(TetMesh& tets, const SurfaceMesh& surface,
     for (std::size_t j = 0; have && j < n; ++j) {
       const int o = before[j];
       if (static_cast<std::size_t>(o) >= tets.tets.size() || !start_slots.known[o] ||
-          out.tets[j] != tets.tets[o])
+          !same_tet(out.tets[j], tets.tets[o]))
         continue;
       after.edges[j] = start_slots.edges[o];
       after.faces[j] = start_slots.faces[o];
@@ -530,7 +552,7 @@ TetFlipInfo flip_small_prisms(TetMesh& tets, const SurfaceMesh& surface,
     const PassStart start(tets, topology, sorting, start_slots);
     const auto run = [&](int limit, TetMesh& out, int& f23, int& f32, std::vector<int>* which,
                          TetSurfaceSlots& out_slots) {
-      out = tets;
+      copy_with_room(tets, out);
       Flipper flipper(out, start, options);
       int kept = 0;
       for (int t : seeds) {
