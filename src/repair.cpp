@@ -386,7 +386,7 @@ std::vector<std::vector<int>> captive_patch_rail_gaps(const SurfaceMesh& surface
   std::set<int> taken;  // rail ends already in a gap
   std::vector<int> end_prism(nv, -1);
   std::vector<char> on_facing(nv, 0);
-  GapSearch gap_search(surface);
+  std::optional<GapSearch> gap_search;  // built at the first loose end
   for (const auto& [captive, facing_counts] : apexes) {
     // The facing patch holds most of the apexes.
     int facing = -1, best = 0, total = 0;
@@ -428,7 +428,10 @@ std::vector<std::vector<int>> captive_patch_rail_gaps(const SurfaceMesh& surface
       }
     std::sort(loose.begin(), loose.end());
     loose.erase(std::unique(loose.begin(), loose.end()), loose.end());
-    gap_search.match(loose, end_prism, on_facing, max_hops, taken, gaps);
+    if (!loose.empty()) {
+      if (!gap_search) gap_search.emplace(surface);
+      gap_search->match(loose, end_prism, on_facing, max_hops, taken, gaps);
+    }
     for (int v : loose) end_prism[v] = -1;
   }
   return gaps;
