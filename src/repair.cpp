@@ -878,6 +878,9 @@ int peel_flat_tets(TetMesh& m, SurfaceMesh& surface, SurfaceMesh& mapped, double
   std::vector<int> tet_index(nt, -1);
   TetMesh out;
   out.input_vertices = kept_input;
+  out.vertices.reserve(static_cast<std::size_t>(kept_vertices));
+  out.tets.reserve(nt - static_cast<std::size_t>(peeled));
+  out.neighbours.reserve(nt - static_cast<std::size_t>(peeled));
   for (std::size_t v = 0; v < m.vertices.size(); ++v)
     if (vertex_index[v] >= 0) out.vertices.push_back(m.vertices[v]);
   for (std::size_t t = 0; t < nt; ++t)
@@ -894,6 +897,9 @@ int peel_flat_tets(TetMesh& m, SurfaceMesh& surface, SurfaceMesh& mapped, double
       out.neighbours.push_back(n);
     }
   SurfaceMesh part, phi;
+  part.vertices.reserve(static_cast<std::size_t>(kept_input));
+  phi.vertices.reserve(static_cast<std::size_t>(kept_input));
+  part.triangles.reserve(boundary_faces + 2 * static_cast<std::size_t>(peeled));
   for (std::size_t v = 0; v < m.vertices.size(); ++v)
     if (vertex_index[v] >= 0 && static_cast<int>(v) < m.input_vertices) {
       part.vertices.push_back(surface.vertices[v]);
