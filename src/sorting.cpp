@@ -947,17 +947,17 @@ class Sorter {
     }
   }
 
-  // Moves `triangles` of their patch into a new patch; returns its id.
+  // Moves `triangles` of their patch into a new patch; returns its id. The
+  // patch they leave lists them until settle_patch_list (a large patch may
+  // give up several partners in one sorting: one pass over its list then).
   int new_patch_of(const std::vector<int>& triangles) {
     const int q = static_cast<int>(out_.patches.size());
     const int p = out_.triangle_patch[triangles.front()];
     out_.patches.emplace_back();
     out_.patches[q].triangles = triangles;
     for (int f : triangles) out_.triangle_patch[f] = q;
-    std::vector<int>& keep = out_.patches[p].triangles;
-    keep.erase(std::remove_if(keep.begin(), keep.end(),
-                              [&](int f) { return out_.triangle_patch[f] == q; }),
-               keep.end());
+    if (std::find(unsettled_.begin(), unsettled_.end(), p) == unsettled_.end())
+      unsettled_.push_back(p);
     for (int f : triangles)  // the moved triangles' vertices change patch
       for (int v : surface_.triangles[f]) {
         int patch = -1;
@@ -965,6 +965,17 @@ class Sorter {
         vertex_patch_[v] = patch;
       }
     return q;
+  }
+
+  // Patch p's list without the triangles new_patch_of moved out of it.
+  void settle_patch_list(int p) {
+    const auto it = std::find(unsettled_.begin(), unsettled_.end(), p);
+    if (it == unsettled_.end()) return;
+    unsettled_.erase(it);
+    std::vector<int>& keep = out_.patches[p].triangles;
+    keep.erase(std::remove_if(keep.begin(), keep.end(),
+                              [&](int f) { return out_.triangle_patch[f] != p; }),
+               keep.end());
   }
 
   // Patches the rails failed to cut out, found through the 33-tets instead
@@ -981,6 +992,7 @@ class Sorter {
     out_.sheet_splits = static_cast<int>(forced.size());
     if (options_.carve_partners) carve_partners(facing, forced);
     out_.carved_partners = static_cast<int>(forced.size()) - out_.sheet_splits;
+    while (!unsettled_.empty()) settle_patch_list(unsettled_.back());
     if (forced.empty()) return;
     collect_patch_rails();
     classify_patches(forced);
@@ -1064,6 +1076,7 @@ class Sorter {
       weighted.clear();
       if (taken[c] || out_.patches[c].kind != PatchKind::kCaptive) continue;
       const int C = static_cast<int>(c);
+      settle_patch_list(C);  // an earlier partner may have come out of it
       const std::vector<int>& cs = out_.patches[c].triangles;
       // The patch each of C's 33-tets faces (by C's triangle): that of its
       // apex, or with facing_through_rail_apexes, for an apex on a rail, that
@@ -1494,6 +1507,7 @@ class Sorter {
   std::map<std::pair<int, int>, int>
       shared_rails_;  // (rail, rail) of different prisms → shared edges
   std::set<std::pair<int, int>> bonded_prisms_;  // (prism, prism) sharing a rail
+  std::vector<int> unsettled_;  // patches whose lists still hold triangles moved out (new_patch_of)
   int twisted_loops_ = 0;
   int unbalanced_pairs_ = 0;  // pairings refused by min_pair_area_ratio
   int fused_rail_segments_ = 0;

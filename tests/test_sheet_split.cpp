@@ -528,6 +528,15 @@ TEST(SortingFacing, ApexesOnRailsCountForThePatchTheyFace) {
   EXPECT_GT(paired, 0);
   EXPECT_EQ(s.carved_partners, plain.carved_partners + paired);
   EXPECT_EQ(s.extrusion_pairs.size(), plain.extrusion_pairs.size() + paired);
+  // Every patch lists exactly its triangles, once, after the partners left.
+  std::vector<std::vector<int>> listed(s.patches.size());
+  for (std::size_t f = 0; f < s.triangle_patch.size(); ++f)
+    listed[s.triangle_patch[f]].push_back(static_cast<int>(f));
+  for (std::size_t q = 0; q < s.patches.size(); ++q) {
+    std::vector<int> tris = s.patches[q].triangles;
+    std::sort(tris.begin(), tris.end());
+    EXPECT_EQ(tris, listed[q]) << "patch " << q;
+  }
   EXPECT_GT(patch_area_shares(an.surface, s).paired, patch_area_shares(an.surface, plain).paired);
 }
 
