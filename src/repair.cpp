@@ -718,8 +718,9 @@ const SurfaceTopology& topology_after_peel(std::optional<SurfaceTopology>& topol
                                            const SurfaceMesh& mapped, const TetMesh& tets) {
   // Vertices past the surface's have no edge, so a topology counting only
   // the surface's serves a tet mesh with no Steiner point.
+  // The caller waits for it: on two threads.
   if (!topology || peeled > 0 || tets.vertices.size() != mapped.vertices.size())
-    topology.emplace(mapped, tets.vertices.size());
+    topology.emplace(mapped, tets.vertices.size(), true);
   return *topology;
 }
 

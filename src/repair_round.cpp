@@ -49,8 +49,10 @@ RoundSorting tetrahedralize_and_sort(SurfaceMesh& surface, SurfaceMesh& mapped,
                                 options.peel->tolerance, options.peel->input,
                                 options.peel->input_limit, topology ? &*topology : nullptr);
   const auto t3 = StepClock::now();
-  distance.emplace(options.distance, surface);
+  // The topology first, on both cores when the peel changed the surface; the
+  // distance after it, on the other one while this one sorts and flips.
   const SurfaceTopology& sorted_with = topology_after_peel(topology, out.peeled, mapped, out.tets);
+  distance.emplace(options.distance, surface);
   TetSurfaceSlots slots;  // the flips' sortings reuse those of the tets they keep
   out.sorting = sort_tets(out.tets, mapped, sorted_with, sorting_options, slots);
   const auto t4 = StepClock::now();

@@ -1531,30 +1531,43 @@ PatchAreaShares patch_area_shares(const SurfaceMesh& m, const Sorting& s) {
   return out;
 }
 
-SurfaceTopology::SurfaceTopology(const SurfaceMesh& surface, std::size_t num_vertices) {
-  edges = SurfaceEdgeIndex(surface.triangles, num_vertices, &triangle_edge_slot);
+SurfaceTopology::SurfaceTopology(const SurfaceMesh& surface, std::size_t num_vertices,
+                                 bool two_threads) {
   const std::size_t nf = surface.triangles.size();
+  // The triangles' areas and normals and the vertices' triangles need nothing
+  // of the edges: on a large surface they may be made on another thread
+  // meanwhile.
+  const auto per_triangle_and_vertex = [&] {
+    triangle_area.resize(nf);
+    triangle_normal.resize(nf);
+    for (std::size_t f = 0; f < nf; ++f) {
+      const Vec3 n = doubled_area_vector(surface, f);
+      const double len = std::sqrt(dot(n, n));
+      triangle_area[f] = 0.5 * len;
+      triangle_normal[f] = len > 0 ? scale(n, 1.0 / len) : n;
+    }
+    vertex_triangles = hexsort::vertex_triangles(surface);
+  };
+  constexpr std::size_t kTwoThreadTriangles = 20000;
+  std::future<void> beside;
+  if (two_threads && nf >= kTwoThreadTriangles)
+    beside = std::async(std::launch::async, per_triangle_and_vertex);
+  else
+    per_triangle_and_vertex();
+  edges = SurfaceEdgeIndex(surface.triangles, num_vertices, &triangle_edge_slot);
   edge_faces.assign(edges.slots(), {-1, -1});
-  triangle_area.resize(nf);
-  triangle_normal.resize(nf);
-  for (std::size_t f = 0; f < nf; ++f) {
+  for (std::size_t f = 0; f < nf; ++f)
     for (int k = 0; k < 3; ++k) {
-      const int e = triangle_edge_slot[3 * f + k];
-      auto& faces = edge_faces[e];
+      auto& faces = edge_faces[triangle_edge_slot[3 * f + k]];
       faces[faces[0] < 0 ? 0 : 1] = static_cast<int>(f);
     }
-    const Vec3 n = doubled_area_vector(surface, f);
-    const double len = std::sqrt(dot(n, n));
-    triangle_area[f] = 0.5 * len;
-    triangle_normal[f] = len > 0 ? scale(n, 1.0 / len) : n;
-  }
   triangle_across.resize(3 * nf);
   for (std::size_t f = 0; f < nf; ++f)
     for (int k = 0; k < 3; ++k) {
       const auto& faces = edge_faces[triangle_edge_slot[3 * f + k]];
       triangle_across[3 * f + k] = faces[0] == static_cast<int>(f) ? faces[1] : faces[0];
     }
-  vertex_triangles = hexsort::vertex_triangles(surface);
+  if (beside.valid()) beside.get();
 }
 
 SortingOptions second_look_options(SortingOptions options) {

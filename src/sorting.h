@@ -216,7 +216,9 @@ PatchAreaShares patch_area_shares(const SurfaceMesh& surface, const Sorting& sor
 // many tet meshes (the passes of the tet flips); `num_vertices` is the tet
 // mesh's (vertices past the surface's have no edge).
 struct SurfaceTopology {
-  SurfaceTopology(const SurfaceMesh& surface, std::size_t num_vertices);
+  // `two_threads`: a large surface's per-triangle and per-vertex parts on a
+  // second thread (for a caller that waits for it; the result is the same).
+  SurfaceTopology(const SurfaceMesh& surface, std::size_t num_vertices, bool two_threads = false);
   SurfaceEdgeIndex edges;
   std::vector<int> triangle_edge_slot;         // per triangle side (3 f + k)
   std::vector<int> triangle_across;            // per triangle side: the triangle there, or -1

@@ -249,6 +249,23 @@ TEST(SurfaceTopology, SideSlotsAreTheSlotsFindGives) {
     }
 }
 
+// Built on two threads, a large surface's topology is the one-thread one.
+TEST(SurfaceTopology, TwoThreadsGiveTheOneThreadTopology) {
+  const SurfaceMesh surface = box_surface(30, 20, 10, 0.45);
+  ASSERT_GE(surface.triangles.size(), 20000u);
+  const SurfaceTopology one(surface, surface.vertices.size());
+  const SurfaceTopology two(surface, surface.vertices.size(), true);
+  EXPECT_EQ(one.edges.start, two.edges.start);
+  EXPECT_EQ(one.edges.other, two.edges.other);
+  EXPECT_EQ(one.triangle_edge_slot, two.triangle_edge_slot);
+  EXPECT_EQ(one.triangle_across, two.triangle_across);
+  EXPECT_EQ(one.edge_faces, two.edge_faces);
+  EXPECT_EQ(one.triangle_area, two.triangle_area);
+  EXPECT_EQ(one.triangle_normal, two.triangle_normal);
+  EXPECT_EQ(one.vertex_triangles.start, two.vertex_triangles.start);
+  EXPECT_EQ(one.vertex_triangles.items, two.vertex_triangles.items);
+}
+
 // A mesh above the two-thread threshold is labelled on two threads: the
 // sorting is the one-thread sorting, field by field.
 TEST(SortingDeterminism, TwoThreadLabelsGiveTheOneThreadSorting) {
