@@ -511,13 +511,31 @@ SurfaceMesh plan_and_apply_repairs(const SurfaceMesh& surface, const TetMesh& te
                                    const SurfaceDistance* input,
                                    std::map<std::string, int>* refusals,
                                    std::vector<int>* vertex_map, const std::vector<char>* frozen) {
+  // The detectors read only `surface`, `tets` and `s`, never the editor: they
+  // run on another thread while the editor is made and the flat tets flipped.
+  struct Found {
+    SurfaceEdgeIndex surface_edges;
+    std::vector<std::pair<int, int>> corners, kissing, fused;
+    std::vector<std::vector<int>> gaps;
+  };
+  prefork_tetgen();  // TetGen's spawner forked before the thread starts
+  std::future<Found> finding = std::async(std::launch::async, [&] {
+    Found f;
+    f.surface_edges = SurfaceEdgeIndex(surface.triangles, surface.vertices.size());
+    f.corners = tet64_corners_beside_concave_nodes(surface, tets, s, options.feature_angle_degrees);
+    f.kissing = kissing_rail_edges(surface, tets, s);
+    if (options.close_captive_gaps) f.gaps = captive_patch_rail_gaps(surface, tets, s);
+    f.fused = fused_rail_edges(s);
+    return f;
+  });
   SurfaceEditor editor(surface, features, repair_edit_options(surface, options, input));
   if (frozen)
     for (std::size_t v = 0; v < frozen->size(); ++v)
       if ((*frozen)[v]) editor.lock(static_cast<int>(v));
-  const SurfaceEdgeIndex surface_edges(surface.triangles, surface.vertices.size());
+  std::optional<Found> found;  // joined after the flips
   // The surface edges of a prism's tets.
   auto exposed_edges = [&](const PrimaryPrism& prism) {
+    const SurfaceEdgeIndex& surface_edges = found->surface_edges;
     std::vector<std::pair<int, int>> e;
     for (int t : prism.tets)
       for (const auto& le : kTetEdges) {
@@ -575,11 +593,11 @@ SurfaceMesh plan_and_apply_repairs(const SurfaceMesh& surface, const TetMesh& te
       count("collapse_flat_01_tets", collapse_shortest(editor, surface, e));
     }
   }
+  found.emplace(finding.get());
   // 4.2.8: a 64-tet corner one edge away from a concave feature vertex (and
   // on none itself) moves onto the closest such vertex: block corners belong
   // in the part's valleys, and a corner beside one leaves a sliver of a rail.
-  for (const auto& [v, w] :
-       tet64_corners_beside_concave_nodes(surface, tets, s, options.feature_angle_degrees))
+  for (const auto& [v, w] : found->corners)
     count("collapse_64_corners_to_concave_nodes", editor.collapse(v, w));
   // 4.2.5: folding rails (a rail running a → b → a) collapse the fold.
   for (const Rail& rail : s.rails) {
@@ -626,8 +644,7 @@ SurfaceMesh plan_and_apply_repairs(const SurfaceMesh& surface, const TetMesh& te
   // 4.2.12, touching rails: two prisms' rails that meet at one vertex pinch the
   // patch between them in two, and one half is left captive (the bracket's hole
   // prism on its foot's bottom). The rail edges at that vertex split.
-  for (const auto& [a, b] : kissing_rail_edges(surface, tets, s))
-    count("split_kissing_rails", editor.split(a, b));
+  for (const auto& [a, b] : found->kissing) count("split_kissing_rails", editor.split(a, b));
   // 4.2.11: the far side of a captive patch closes where its prisms' rails
   // end one or a few edges apart: the inner vertices of the gap collapse
   // along it (one per gap and round: the editor locks what it touched), and
@@ -641,9 +658,8 @@ SurfaceMesh plan_and_apply_repairs(const SurfaceMesh& surface, const TetMesh& te
       done = editor.collapse(gap[0], gap[1]) || editor.collapse(gap[n - 1], gap[n - 2]);
     return done;
   };
-  if (options.close_captive_gaps)
-    for (const std::vector<int>& gap : captive_patch_rail_gaps(surface, tets, s))
-      count("collapse_captive_patch_gaps", close_gap(gap));
+  for (const std::vector<int>& gap : found->gaps)
+    count("collapse_captive_patch_gaps", close_gap(gap));
   // 4.2.11 and 4.2.12: a larger captive patch lies between rails of two
   // prisms that the surface is too coarse to hold apart (they interleave, one
   // side of the pair is missing): splitting its edges, longest first, gives
@@ -687,7 +703,7 @@ SurfaceMesh plan_and_apply_repairs(const SurfaceMesh& surface, const TetMesh& te
     }
   }
   // 4.2.12: rails of two prisms fused over a short stretch split it.
-  for (const auto& [a, b] : fused_rail_edges(s)) count("split_fused_rails", editor.split(a, b));
+  for (const auto& [a, b] : found->fused) count("split_fused_rails", editor.split(a, b));
   if (refusals) *refusals = editor.collapse_refusals();
   return editor.result(&features, vertex_map);
 }
