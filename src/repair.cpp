@@ -733,8 +733,8 @@ std::future<SurfaceTopology> topology_ahead(const SurfaceMesh& mapped) {
 const SurfaceTopology& topology_after_peel(std::optional<SurfaceTopology>& topology, int peeled,
                                            const SurfaceMesh& mapped, const TetMesh& tets) {
   // Vertices past the surface's have no edge, so a topology counting only
-  // the surface's serves a tet mesh with no Steiner point.
-  // The caller waits for it: on two threads.
+  // the surface's serves a tet mesh with no Steiner point. A new one is built
+  // on two threads: the caller waits for it.
   if (!topology || peeled > 0 || tets.vertices.size() != mapped.vertices.size())
     topology.emplace(mapped, tets.vertices.size(), true);
   return *topology;
@@ -954,8 +954,9 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
                                    const AffineMap& phi, const RepairOptions& options,
                                    const DelaunayOptions& delaunay,
                                    const SortingOptions& handed_on_options) {
-  // The loop's sortings without tet blocks (SortingOptions::tet_blocks): the
-  // one handed on is made again with them at the end.
+  // The sortings after the first round's go without tet blocks
+  // (SortingOptions::tet_blocks): the one handed on, unless it is the first
+  // round's (a part left clean by it), is made again with them at the end.
   SortingOptions sorting_options = handed_on_options;
   sorting_options.tet_blocks = false;
   // Keeps the best round seen (lowest degeneracy_score, earliest on ties)
@@ -1017,8 +1018,9 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     // the next round forks TetGen's child.
     step.distance = round_measure;
     std::optional<DistanceBeside> distance_to_input;
-    RoundSorting sorted = tetrahedralize_and_sort(surface, mapped, delaunay, sorting_options, step,
-                                                  distance_to_input);
+    RoundSorting sorted = tetrahedralize_and_sort(surface, mapped, delaunay,
+                                                  round == 0 ? handed_on_options : sorting_options,
+                                                  step, distance_to_input);
     auto& steps = info.repair_step_seconds;
     // The wait for the first round's warm-up, booked as the distance's.
     steps["distance"] += sorted.warm_up_wait_seconds;
@@ -1200,13 +1202,14 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     info.repair_step_seconds["second_look"] += seconds;
     info.repair_seconds += seconds;
   }
-  {
+  if (handed_on_options.tet_blocks &&
+      kept.state.sorting.tet_block.size() != kept.state.tets.tets.size()) {
     // The same tets, surface and options give the same sorting, now with its
     // tet blocks.
     const auto s0 = StepClock::now();
     SortingOptions handed_on =
         info.second_look_handed_on ? second_look_options(sorting_options) : sorting_options;
-    handed_on.tet_blocks = handed_on_options.tet_blocks;
+    handed_on.tet_blocks = true;
     kept.state.sorting =
         sort_tets(kept.state.tets, apply_forward(phi, kept.state.surface), handed_on);
     const double seconds = seconds_between(s0, StepClock::now());
