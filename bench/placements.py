@@ -64,36 +64,50 @@ PLACEMENTS = {
     "×10, moved": (10.0 * np.eye(3), 3.0),
 }
 
-args, binary, extra = bench_args.parse(sys.argv[1:])
-parts = args or [f"../shared/models/{p}.stl" for p in ("fandisk", "wrench", "rocker")]
-print(f"| part | placement | {outcome.HEADER} |")
-print("|---|---|---|---|---|---|---|---|---|---|---|---|")
-results = {}  # part → [clean or not, per placement]
-with tempfile.TemporaryDirectory() as tmp:
-    for part in parts:
-        tris = read_stl(part)
-        centre = 0.5 * (tris.reshape(-1, 3).min(0) + tris.reshape(-1, 3).max(0))
-        diag = float(np.linalg.norm(tris.reshape(-1, 3).max(0) - tris.reshape(-1, 3).min(0)))
-        name = os.path.basename(part)[:-4]
-        results[name] = []
-        for placement, (m, shift) in PLACEMENTS.items():
-            spath, rpath = os.path.join(tmp, "part.stl"), os.path.join(tmp, "report.json")
-            if placement == "as given":
-                spath = part  # the file itself, not a copy rounded again
-            else:
-                placed = (tris - centre) @ m.T + centre + shift * diag
-                if np.linalg.det(m) < 0:  # a mirror turns the triangles inside out
-                    placed = placed[:, ::-1, :]
-                write_stl(spath, placed)
-            r = subprocess.run([binary, "analyze", spath, "--report", rpath, "-q"] + extra,
-                               capture_output=True, text=True)
-            if r.returncode != 0:
-                print(f"| {name} | {placement} | failed: {r.stderr.strip()[:120]} |")
-                results[name].append(False)
-                continue
-            d = json.load(open(rpath))
-            results[name].append(d["clean"])  # the corpus table's rule, as the report states it
-            print(f"| {name} | {placement} | {outcome.cells(d)} |")
-every = [c for cleans in results.values() for c in cleans]
-print(f"\n{sum(every)} of {len(every)} clean: " +
-      ", ".join(f"{name} {sum(c)} of {len(c)}" for name, c in results.items()) + ".")
+def placements_of(part, folder):
+    """(placement, path) for each of PLACEMENTS of `part`: the file itself as
+    given, the others written into `folder`."""
+    tris = read_stl(part)
+    centre = 0.5 * (tris.reshape(-1, 3).min(0) + tris.reshape(-1, 3).max(0))
+    diag = float(np.linalg.norm(tris.reshape(-1, 3).max(0) - tris.reshape(-1, 3).min(0)))
+    name = os.path.basename(part)[:-4]
+    for k, (placement, (m, shift)) in enumerate(PLACEMENTS.items()):
+        if placement == "as given":
+            yield placement, part  # the file itself, not a copy rounded again
+            continue
+        placed = (tris - centre) @ m.T + centre + shift * diag
+        if np.linalg.det(m) < 0:  # a mirror turns the triangles inside out
+            placed = placed[:, ::-1, :]
+        path = os.path.join(folder, f"{name}_{k:02d}.stl")
+        write_stl(path, placed)
+        yield placement, path
+
+
+def main():
+    args, binary, extra = bench_args.parse(sys.argv[1:])
+    parts = args or [f"../shared/models/{p}.stl" for p in ("fandisk", "wrench", "rocker")]
+    print(f"| part | placement | {outcome.HEADER} |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    results = {}  # part → [clean or not, per placement]
+    with tempfile.TemporaryDirectory() as tmp:
+        for part in parts:
+            name = os.path.basename(part)[:-4]
+            results[name] = []
+            for placement, spath in placements_of(part, tmp):
+                rpath = os.path.join(tmp, "report.json")
+                r = subprocess.run([binary, "analyze", spath, "--report", rpath, "-q"] + extra,
+                                   capture_output=True, text=True)
+                if r.returncode != 0:
+                    print(f"| {name} | {placement} | failed: {r.stderr.strip()[:120]} |")
+                    results[name].append(False)
+                    continue
+                d = json.load(open(rpath))
+                results[name].append(d["clean"])  # the corpus table's rule, as the report states it
+                print(f"| {name} | {placement} | {outcome.cells(d)} |")
+    every = [c for cleans in results.values() for c in cleans]
+    print(f"\n{sum(every)} of {len(every)} clean: " +
+          ", ".join(f"{name} {sum(c)} of {len(c)}" for name, c in results.items()) + ".")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,68 @@
+#!/usr/bin/python3
+"""Whether two hexsort builds give the same reports: `hexsort analyze` of each
+build on each part (with --placements, on each of bench/placements.py's
+placements of it too), the two JSON reports compared without their `timings`,
+floats exactly. A change meant only to be faster must leave every one the same.
+Two analyses run at a time. Exits 1 when any report differs or a run fails.
+usage: bench/same_reports.py BUILD_A BUILD_B [PART.stl ...] [--placements] [-- extra analyze options]
+(default parts: every .stl of ../shared/models)"""
+import concurrent.futures
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+import bench_args
+import placements
+
+
+def report(binary, part, path, extra):
+    """The report of `binary` on `part` without its timings, or the error's first line."""
+    r = subprocess.run([binary, "analyze", part, "--report", path, "-q"] + extra,
+                       capture_output=True, text=True)
+    if r.returncode != 0:
+        return None, (r.stderr.strip().splitlines() or ["exit code %d" % r.returncode])[0]
+    d = json.load(open(path))
+    d.pop("timings", None)
+    return d, None
+
+
+def main():
+    argv = sys.argv[1:]
+    with_placements = "--placements" in argv
+    if with_placements:
+        argv.remove("--placements")
+    args, _, extra = bench_args.parse(argv)
+    if len(args) < 2:
+        sys.exit(__doc__.strip().splitlines()[-2])
+    a, b, parts = args[0], args[1], args[2:]
+    if not parts:
+        folder = "../shared/models"
+        parts = sorted(os.path.join(folder, f) for f in os.listdir(folder) if f.endswith(".stl"))
+    differ = 0
+    runs = 0
+    with tempfile.TemporaryDirectory() as tmp, concurrent.futures.ThreadPoolExecutor(2) as pool:
+        for part in parts:
+            cases = (placements.placements_of(part, tmp) if with_placements
+                     else [("as given", part)])
+            for placement, path in cases:
+                name = os.path.basename(part)[:-4] + ("" if placement == "as given" else f" ({placement})")
+                ra = pool.submit(report, a, path, os.path.join(tmp, "a.json"), extra)
+                rb = pool.submit(report, b, path, os.path.join(tmp, "b.json"), extra)
+                (da, ea), (db, eb) = ra.result(), rb.result()
+                runs += 1
+                if ea or eb:
+                    differ += 1
+                    print(f"FAILED {name}: {ea or ''} | {eb or ''}", flush=True)
+                    continue
+                same = da == db
+                differ += not same
+                print(f"{'same' if same else 'DIFF'} {name} (clean: {da.get('clean')}, {db.get('clean')})",
+                      flush=True)
+    print(f"{runs - differ} of {runs} the same")
+    sys.exit(1 if differ else 0)
+
+
+if __name__ == "__main__":
+    main()
