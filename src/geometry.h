@@ -52,6 +52,9 @@ inline FaceKey face_key(Tri f) {
 inline bool same_key(const FaceKey& a, const FaceKey& b) {
   return a[0] == b[0] && a[1] == b[1] && a[2] == b[2];
 }
+inline bool same_tet(const Tet& a, const Tet& b) {
+  return a[0] == b[0] && a[1] == b[1] && a[2] == b[2] && a[3] == b[3];
+}
 struct FaceKeyHash {
   std::size_t operator()(const FaceKey& f) const {
     std::uint64_t h = static_cast<std::uint32_t>(f[0]);

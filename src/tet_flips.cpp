@@ -41,11 +41,6 @@ struct PassStart {
   std::vector<int> rail_count;
 };
 
-// a == b, spelled out: std::array's == calls memcmp out of line.
-bool same_tet(const Tet& a, const Tet& b) {
-  return a[0] == b[0] && a[1] == b[1] && a[2] == b[2] && a[3] == b[3];
-}
-
 // `to` becomes a copy of `from` with room for the tets a pass of flips adds,
 // so that the first ones do not move the whole mesh.
 void copy_with_room(const TetMesh& from, TetMesh& to) {
