@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <future>
 #include <limits>
@@ -984,6 +985,44 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
   std::optional<RoundDistance> round_distance;  // each round's, querying what changed
   if (oracle) round_distance.emplace(*oracle);
   RoundDistance* const round_measure = round_distance ? &*round_distance : nullptr;
+  // The single edits from a kept round's state, when it has structural
+  // degeneracies; `seconds` is their wall time, booked by the caller.
+  struct Finished {
+    PolishState state;
+    DegeneracyScore score;
+    double distance = -1;
+    PolishInfo polish;
+    bool ran = false;
+    double seconds = 0;
+  };
+  const auto polish_from = [&](PolishState state, const DegeneracyScore& score, bool within,
+                               double distance, const std::atomic<bool>* cancel) {
+    Finished f{std::move(state), score, distance, {}};
+    if (options.enabled && options.polish.max_trials > 0 && within && score.structural > 0) {
+      const auto p0 = StepClock::now();
+      f.ran = true;
+      f.polish = polish_structural(f.state, phi, options, delaunay, sorting_options, oracle,
+                                   round_measure, cancel);
+      f.score = degeneracy_score(f.state.sorting);
+      if (f.polish.kept_total() > 0) f.distance = f.polish.distance;
+      f.seconds = seconds_between(p0, StepClock::now());
+    }
+    return f;
+  };
+  // Those of the guarded round, started on another thread while the last
+  // rounds run (PolishOptions::early_rounds). Dropped ones are cancelled and
+  // joined when the loop is over: a trial under way is not waited for.
+  struct EarlyPolish {
+    const KeptRound* from = nullptr;
+    std::atomic<bool> cancel{false};
+    std::future<Finished> done;
+    ~EarlyPolish() {
+      cancel = true;
+      if (done.valid()) done.wait();
+    }
+  };
+  std::unique_ptr<EarlyPolish> early;
+  std::vector<std::unique_ptr<EarlyPolish>> dropped_early;
   if (options.enabled) {
     // Before the first tetrahedralization: a locally Delaunay surface leaves
     // Delaunay no flat 12-tets between coplanar triangles to make.
@@ -1129,6 +1168,19 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
       if (lower) count_only = kept;
       if (guarded_lower) guarded = kept;
     }
+    if (guarded_lower && early) {  // its round is no longer the one to polish
+      early->cancel = true;
+      dropped_early.push_back(std::move(early));
+    }
+    if (guarded_lower && !last && options.polish.early_rounds > 0 &&
+        options.max_rounds - round <= options.polish.early_rounds &&
+        options.polish.max_trials > 0 && guarded->within && guarded->score.structural > 0) {
+      early = std::make_unique<EarlyPolish>();
+      early->from = guarded.get();
+      ++info.early_polish_started;
+      early->done = std::async(std::launch::async, polish_from, guarded->state, guarded->score,
+                               guarded->within, guarded->distance, &early->cancel);
+    }
     if (last || applied.empty()) {
       info.stop_reason = !options.enabled              ? "repair disabled"
                          : left == 0                   ? "no degeneracy left"
@@ -1142,27 +1194,34 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     surface = std::move(next);
     previous = std::move(tets);
   }
-  // The single edits, from a kept round, when it has structural degeneracies.
-  struct Finished {
-    PolishState state;
-    DegeneracyScore score;
-    double distance = -1;
-    PolishInfo polish;
-  };
+  if (!dropped_early.empty()) {  // cancelled: each ends at its next trial
+    const auto w0 = StepClock::now();
+    dropped_early.clear();
+    const double waited = seconds_between(w0, StepClock::now());
+    info.repair_step_seconds["polish"] += waited;
+    info.repair_seconds += waited;
+  }
+  // The single edits, from a kept round, when it has structural degeneracies:
+  // those started beside the last rounds when they are of this round, booked
+  // by the wait for them.
   const auto finish = [&](KeptRound& from) {
-    Finished f{std::move(from.state), from.score, from.distance, {}};
-    if (options.enabled && options.polish.max_trials > 0 && from.within &&
-        from.score.structural > 0) {
-      const auto p0 = StepClock::now();
-      f.polish = polish_structural(f.state, phi, options, delaunay, sorting_options, oracle,
-                                   round_measure);
-      f.score = degeneracy_score(f.state.sorting);
-      if (f.polish.kept_total() > 0) f.distance = f.polish.distance;
+    Finished f;
+    double booked = 0;
+    if (early && early->from == &from) {
+      const auto w0 = StepClock::now();
+      f = early->done.get();
+      booked = seconds_between(w0, StepClock::now());
+      info.early_polish_used = true;
+      if (f.ran) info.overlapped_step_seconds["polish/early"] += f.seconds - booked;
+    } else {
+      f = polish_from(std::move(from.state), from.score, from.within, from.distance, nullptr);
+      booked = f.seconds;
+    }
+    if (f.ran) {
       for (const auto& [step, s] : f.polish.overlapped_step_seconds)
         info.overlapped_step_seconds["polish/" + step] += s;
-      const double polish_seconds = seconds_between(p0, StepClock::now());
-      info.repair_step_seconds["polish"] += polish_seconds;
-      info.repair_seconds += polish_seconds;
+      info.repair_step_seconds["polish"] += booked;
+      info.repair_seconds += booked;
     }
     return f;
   };

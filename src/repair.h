@@ -37,6 +37,13 @@ struct PolishOptions {
   // the largest patch's share, by more than this (absolute): fewer
   // degeneracies through merged patches is less structure, not more.
   double max_share_change = 0.01;
+  // When at most this many rounds can follow a new best round (the round
+  // limit is that near), its single edits start on another thread while
+  // those rounds run, and are dropped if one of them does better; else they
+  // start after the loop. The result is the same either way (the single
+  // edits read nothing the rounds change, and RoundDistance's value does not
+  // depend on what it measured before). 0: always after the loop.
+  int early_rounds = 2;
 };
 
 struct PolishInfo {
@@ -148,6 +155,11 @@ struct RepairInfo {
   // (RepairOptions::second_look_facing), and whether its sorting was handed on.
   bool second_look_ran = false;
   bool second_look_handed_on = false;
+  // Single edits started beside the last rounds (PolishOptions::early_rounds),
+  // and whether those of the round handed on were among them. Not reported:
+  // they change only the time.
+  int early_polish_started = 0;
+  bool early_polish_used = false;
 };
 
 // The result of the loop: the surface it ended with and its sorting.

@@ -102,7 +102,8 @@ SiteTier next_site_tier(int num_sites, int kept, const std::function<int(int, in
 
 PolishInfo polish_structural(PolishState& state, const AffineMap& phi, const RepairOptions& repair,
                              const DelaunayOptions& delaunay, const SortingOptions& sorting_options,
-                             const SurfaceDistance* input, RoundDistance* distance) {
+                             const SurfaceDistance* input, RoundDistance* distance,
+                             const std::atomic<bool>* cancel) {
   const PolishOptions& options = repair.polish;
   PolishInfo info;
   if (options.max_trials <= 0) return info;
@@ -120,7 +121,8 @@ PolishInfo polish_structural(PolishState& state, const AffineMap& phi, const Rep
     for (std::uint64_t x : h) key = mix_bits(key ^ x);
     return key;
   };
-  while (score.structural > 0 && info.trials < options.max_trials) {
+  const auto cancelled = [cancel] { return cancel && cancel->load(std::memory_order_relaxed); };
+  while (score.structural > 0 && info.trials < options.max_trials && !cancelled()) {
     const std::vector<std::vector<int>> sites = structural_sites(state, options.max_site_triangles);
     const SiteTier chosen =
         next_site_tier(static_cast<int>(sites.size()), info.kept_total(), [&](int i, int tier) {
@@ -132,7 +134,7 @@ PolishInfo polish_structural(PolishState& state, const AffineMap& phi, const Rep
     bool kept = false;
     const EditOptions edit = repair_edit_options(state.surface, repair, input);
     for (const Candidate& c : candidates(state.surface, site, chosen.tier)) {
-      if (info.trials >= options.max_trials) break;
+      if (info.trials >= options.max_trials || cancelled()) break;
       SurfaceEditor editor(state.surface, state.features, edit);
       const bool done = c.edit == Edit::kCollapse ? editor.collapse(c.a, c.b)
                         : c.edit == Edit::kFlip   ? editor.flip(c.a, c.b)

@@ -8,6 +8,7 @@
 // when the structural count falls without losing structure elsewhere.
 #pragma once
 
+#include <atomic>
 #include <functional>
 #include <map>
 #include <string>
@@ -57,9 +58,11 @@ SiteTier next_site_tier(int num_sites, int kept, const std::function<int(int, in
 // edit kept, until no edit helps or the trials run out. `state` is left at
 // the last edit kept. `distance` measures the two-sided distance to the input
 // (nullptr: no budget). Uses repair.polish; the other options of `repair` as
-// the rounds do.
+// the rounds do. `cancel`, when set, ends it before its next trial (what it
+// hands back is then of no use).
 PolishInfo polish_structural(PolishState& state, const AffineMap& phi, const RepairOptions& repair,
                              const DelaunayOptions& delaunay, const SortingOptions& sorting_options,
-                             const SurfaceDistance* input, RoundDistance* distance);
+                             const SurfaceDistance* input, RoundDistance* distance,
+                             const std::atomic<bool>* cancel = nullptr);
 
 }  // namespace hexsort

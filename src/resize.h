@@ -146,7 +146,8 @@ class SurfaceDistance {
 // went is measured or moved. An input sample keeps the distance to its closest
 // triangle as a bound while that triangle stays, so only samples whose
 // triangle went and those whose bound exceeds the largest exact distance are
-// queried again. `input` must outlive this.
+// queried again. `input` must outlive this. Threads may share it: one
+// measure runs at a time.
 class RoundDistance {
  public:
   explicit RoundDistance(const SurfaceDistance& input);

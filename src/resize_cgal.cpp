@@ -15,6 +15,7 @@
 #include <functional>
 #include <future>
 #include <limits>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <unordered_map>
@@ -762,6 +763,10 @@ struct RoundDistance::Impl {
   std::vector<int> last_vertices, last_triangles;
   std::vector<int> vertex_place, triangle_place;
   std::uint64_t surfaces = 0;
+  // One measure at a time: the last rounds and the single edits started
+  // beside them (RepairOptions::early_polish_rounds) share it, and its value
+  // does not depend on the order.
+  std::mutex busy;
 
   // Each sample of the input at the vertices and on the triangle `c` is on
   // the surface `step` more times.
@@ -902,6 +907,7 @@ RoundDistance& RoundDistance::operator=(RoundDistance&&) noexcept = default;
 
 double RoundDistance::relative_distance(const SurfaceMesh& other) {
   Impl& m = *impl_;
+  const std::lock_guard<std::mutex> lock(m.busy);
   const SurfaceDistance::Impl& in = *m.input;
   if (in.grid.empty() || other.triangles.empty() || !(in.diag > 0)) return 0;
   m.update(other);

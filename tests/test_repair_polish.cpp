@@ -1,9 +1,11 @@
 // The single edits after the repair rounds (src/repair_polish.*).
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <map>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "affine.h"
 #include "data_parts.h"
@@ -58,7 +60,9 @@ TEST(RepairPolish, FinLeftByTheRoundsEndsClean) {
   double inside = 0;
   for (const auto& [step, seconds] : info.polish.step_seconds) inside += seconds;
   EXPECT_GT(inside, 0);
-  EXPECT_LE(inside, info.repair_step_seconds.at("polish"));
+  const auto early = info.overlapped_step_seconds.find("polish/early");  // beside the rounds
+  EXPECT_LE(inside, info.repair_step_seconds.at("polish") +
+                        (early == info.overlapped_step_seconds.end() ? 0.0 : early->second));
   // Every trial's distance ran on the other core; only its wait is a step.
   ASSERT_TRUE(info.polish.step_seconds.count("distance"));
   ASSERT_TRUE(info.overlapped_step_seconds.count("polish/distance"));
@@ -91,6 +95,60 @@ TEST(RepairPolish, FinLeftByTheRoundsEndsClean) {
   EXPECT_EQ(twice->surface.vertices, polished->surface.vertices);
   EXPECT_EQ(twice->surface.triangles, polished->surface.triangles);
   EXPECT_EQ(twice->info.polish.trials, info.polish.trials);
+}
+
+// The single edits of a best round that at most `early_rounds` rounds can
+// follow start beside those rounds (PolishOptions::early_rounds), and are
+// dropped when one of them does better: the same result as starting them
+// after the loop, whichever round the limit stops at. (Started at every new
+// best, most are dropped.)
+TEST(RepairPolish, StartedBesideTheLastRoundsTheSame) {
+  // The fin stalls after its first round; the bracket mends its structural
+  // degeneracy in its second round, which drops what started before it.
+  const SurfaceMesh fin = data_part("fin_small.stl"), bracket = data_part("bracket.stl");
+  std::vector<std::pair<const SurfaceMesh*, int>> cases = {{&bracket, 2}, {&bracket, 4}};
+  for (int max_rounds = 1; max_rounds <= 6; ++max_rounds) cases.push_back({&fin, max_rounds});
+  int used = 0, dropped = 0;
+  for (const auto& [part, max_rounds] : cases) {
+    const AffineMap phi = symmetry_breaking_map(*part);
+    RepairOptions options;
+    options.max_rounds = max_rounds;
+    options.polish.max_trials = 64;
+    options.polish.early_rounds = 0;
+    auto after = sort_with_repairs(*part, *part, phi, options, {}, {});
+    ASSERT_TRUE(after.ok()) << after.status().message();
+    EXPECT_EQ(after->info.early_polish_started, 0);
+    EXPECT_FALSE(after->info.early_polish_used);
+    for (int early_rounds : {2, 100}) {
+      SCOPED_TRACE(std::string(part == &fin ? "fin" : "bracket") + ", max_rounds " +
+                   std::to_string(max_rounds) + ", early_rounds " + std::to_string(early_rounds));
+      options.polish.early_rounds = early_rounds;
+      auto beside = sort_with_repairs(*part, *part, phi, options, {}, {});
+      ASSERT_TRUE(beside.ok()) << beside.status().message();
+      const RepairInfo &a = after->info, &b = beside->info;
+      used += b.early_polish_used;
+      dropped += b.early_polish_started - b.early_polish_used;
+      EXPECT_EQ(beside->surface.vertices, after->surface.vertices);
+      EXPECT_EQ(beside->surface.triangles, after->surface.triangles);
+      EXPECT_EQ(beside->tets.tets, after->tets.tets);
+      EXPECT_EQ(beside->sorting.labels, after->sorting.labels);
+      EXPECT_EQ(beside->sorting.triangle_patch, after->sorting.triangle_patch);
+      EXPECT_EQ(beside->sorting.degeneracies, after->sorting.degeneracies);
+      EXPECT_EQ(b.rounds, a.rounds);
+      EXPECT_EQ(b.degeneracies_per_round, a.degeneracies_per_round);
+      EXPECT_EQ(b.structural_per_round, a.structural_per_round);
+      EXPECT_EQ(b.distance_per_round, a.distance_per_round);
+      EXPECT_EQ(b.repairs, a.repairs);
+      EXPECT_EQ(b.kept_distance, a.kept_distance);
+      EXPECT_EQ(b.polish.trials, a.polish.trials);
+      EXPECT_EQ(b.polish.kept, a.polish.kept);
+      EXPECT_EQ(b.polish.distance, a.polish.distance);
+      EXPECT_EQ(b.stop_reason, a.stop_reason);
+    }
+  }
+  std::printf("used %d dropped %d\n", used, dropped);
+  EXPECT_GT(used, 0);
+  EXPECT_GT(dropped, 0);
 }
 
 // Straight after the first sorting (no round), the small plate's one
