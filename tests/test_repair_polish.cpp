@@ -1,7 +1,6 @@
 // The single edits after the repair rounds (src/repair_polish.*).
 #include <gtest/gtest.h>
 
-#include <cstdio>
 #include <map>
 #include <string>
 #include <utility>
@@ -131,9 +130,7 @@ TEST(RepairPolish, StartedBesideTheLastRoundsTheSame) {
       EXPECT_EQ(beside->surface.vertices, after->surface.vertices);
       EXPECT_EQ(beside->surface.triangles, after->surface.triangles);
       EXPECT_EQ(beside->tets.tets, after->tets.tets);
-      EXPECT_EQ(beside->sorting.labels, after->sorting.labels);
-      EXPECT_EQ(beside->sorting.triangle_patch, after->sorting.triangle_patch);
-      EXPECT_EQ(beside->sorting.degeneracies, after->sorting.degeneracies);
+      testing::expect_same_sorting(beside->sorting, after->sorting);
       EXPECT_EQ(b.rounds, a.rounds);
       EXPECT_EQ(b.degeneracies_per_round, a.degeneracies_per_round);
       EXPECT_EQ(b.structural_per_round, a.structural_per_round);
@@ -146,7 +143,6 @@ TEST(RepairPolish, StartedBesideTheLastRoundsTheSame) {
       EXPECT_EQ(b.stop_reason, a.stop_reason);
     }
   }
-  std::printf("used %d dropped %d\n", used, dropped);
   EXPECT_GT(used, 0);
   EXPECT_GT(dropped, 0);
 }
