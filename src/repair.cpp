@@ -995,10 +995,13 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     bool ran = false;
     double seconds = 0;
   };
+  const auto polishes = [&](const DegeneracyScore& score, bool within) {
+    return options.enabled && options.polish.max_trials > 0 && within && score.structural > 0;
+  };
   const auto polish_from = [&](PolishState state, const DegeneracyScore& score, bool within,
                                double distance, const std::atomic<bool>* cancel) {
     Finished f{std::move(state), score, distance, {}};
-    if (options.enabled && options.polish.max_trials > 0 && within && score.structural > 0) {
+    if (polishes(score, within)) {
       const auto p0 = StepClock::now();
       f.ran = true;
       f.polish = polish_structural(f.state, phi, options, delaunay, sorting_options, oracle,
@@ -1174,7 +1177,7 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     }
     if (guarded_lower && !last && options.polish.early_rounds > 0 &&
         options.max_rounds - round <= options.polish.early_rounds &&
-        options.polish.max_trials > 0 && guarded->within && guarded->score.structural > 0) {
+        polishes(guarded->score, guarded->within)) {
       early = std::make_unique<EarlyPolish>();
       early->from = guarded.get();
       ++info.early_polish_started;

@@ -764,7 +764,7 @@ struct RoundDistance::Impl {
   std::vector<int> vertex_place, triangle_place;
   std::uint64_t surfaces = 0;
   // One measure at a time: the last rounds and the single edits started
-  // beside them (RepairOptions::early_polish_rounds) share it, and its value
+  // beside them (PolishOptions::early_rounds) share it, and its value
   // does not depend on the order.
   std::mutex busy;
 
