@@ -56,11 +56,11 @@ Command add_abstract_command(CLI::App& app) {
       ->check(CLI::Range(0, 10000));
   cmd->add_option("--smooth-alpha", options->smooth.alpha,
                   "HC smoothing: pull towards the original positions (default 0.1)")
-      ->check(CLI::Range(0.0, 1.0));
+      ->check(number_between(0.0, 1.0));
   cmd->add_option("--smooth-beta", options->smooth.beta,
                   "HC smoothing: weight of a vertex's own correction (default 0.5; below 0.5 "
                   "HC amplifies the zig-zag it should remove)")
-      ->check(CLI::Range(0.5, 1.0));
+      ->check(number_between(0.5, 1.0));
   cmd->add_option("--smooth-reach", options->smooth.curve_reach,
                   "HC smoothing: centre-line and boundary vertices average this many curve "
                   "neighbours each way (default 4)")

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <optional>
 #include <system_error>
 
 namespace hexsort::cli {
@@ -17,23 +18,54 @@ int fail(const Status& s) {
 
 namespace {
 
-// Refuses "nan" and "inf", which CLI11's range checks let through.
-const CLI::Validator kFinite(
-    [](std::string& text) -> std::string {
-      char* end = nullptr;
-      const double v = std::strtod(text.c_str(), &end);
-      return std::isfinite(v) ? std::string() : "not a finite number: " + text;
-    },
-    "FINITE");
-
-// A default share as the help gives it ("0.2", not "0.200000").
-std::string share_text(double v) {
+// "0.001", "180", "1e+09": bounds as a user would write them.
+std::string number_text(double v) {
   char text[32];
   std::snprintf(text, sizeof text, "%g", v);
   return text;
 }
 
+// The value of `text` when all of it is one finite number; else an empty
+// result and `why` says what is wrong. CLI11's own checks let "nan" and "inf"
+// through, and read "abc" as 0.
+std::optional<double> finite_number(const std::string& text, std::string& why) {
+  char* end = nullptr;
+  const double v = std::strtod(text.c_str(), &end);
+  if (text.empty() || end == text.c_str() || *end != '\0') {
+    why = "not a number: " + text;
+    return std::nullopt;
+  }
+  if (!std::isfinite(v)) {
+    why = "not a finite number: " + text;
+    return std::nullopt;
+  }
+  return v;
+}
+
 }  // namespace
+
+CLI::Validator number_between(double lo, double hi) {
+  const std::string range = number_text(lo) + " to " + number_text(hi);
+  return CLI::Validator(
+      [lo, hi, range](std::string& text) -> std::string {
+        std::string why;
+        const std::optional<double> v = finite_number(text, why);
+        if (!v) return why;
+        return *v >= lo && *v <= hi ? std::string() : text + " is not within " + range;
+      },
+      "[" + number_text(lo) + ", " + number_text(hi) + "]");
+}
+
+CLI::Validator positive_number() {
+  return CLI::Validator(
+      [](std::string& text) -> std::string {
+        std::string why;
+        const std::optional<double> v = finite_number(text, why);
+        if (!v) return why;
+        return *v > 0 ? std::string() : text + " is not above 0";
+      },
+      "POSITIVE");
+}
 
 void add_common_options(CLI::App* cmd, CommonOptions& o) {
   cmd->add_option("INPUT", o.input, "closed triangle surface: .stl (ASCII or binary), .obj, .off, .ply")
@@ -51,24 +83,22 @@ void add_common_options(CLI::App* cmd, CommonOptions& o) {
                 "tets towards larger dihedral angles, away from the Delaunay mesh the method "
                 "assumes");
   cmd->add_option("--timeout", o.timeout, "seconds the tetrahedralization may take (default 600)")
-      ->check(kFinite)
-      ->check(CLI::Range(1e-3, 86400.0));
+      ->check(number_between(1e-3, 86400.0));
   cmd->add_option("--max-triangles", o.max_triangles,
                   "refuse an input of more triangles than this (default 20000000)")
       ->check(CLI::Range(std::size_t{1}, std::size_t{1} << 31));
-  cmd->add_option("--memory-limit", o.memory_limit_mb,
-                  "megabytes the tetrahedralization may use (default: three quarters of the memory)")
-      ->check(kFinite)
-      ->check(CLI::Range(1.0, 1e9));
+  cmd->add_option(
+         "--memory-limit", o.memory_limit_mb,
+         "megabytes the tetrahedralization may use (default: three quarters of the memory)")
+      ->check(number_between(1.0, 1e9));
   cmd->add_option("--feature-angle", o.feature_angle,
                   "feature edges: normals of their two triangles differ by more than DEG degrees "
                   "(default 30)")
-      ->check(kFinite)
-      ->check(CLI::Range(0.0, 180.0));
+      ->check(number_between(0.0, 180.0));
   CLI::Option* size = cmd->add_option(
       "--size", o.size, "re-mesh the surface at edge length H before the tetrahedralization, "
                         "whether or not the automatic rule asks for it");
-  size->check(kFinite)->check(CLI::PositiveNumber);
+  size->check(positive_number());
   cmd->add_flag("--no-resize", o.no_resize, "never re-mesh the surface")->excludes(size);
   cmd->add_flag("--no-repair", o.no_repair,
                 "no degeneracy repair: sort the first tetrahedralization as it is");
@@ -88,9 +118,9 @@ void add_common_options(CLI::App* cmd, CommonOptions& o) {
   cmd->add_option("--max-round-share-change", o.max_round_share_change,
                   "largest fall of the paired share of the area, or rise of the largest "
                   "patch's share, for a repair round to keep the structure (default " +
-                      share_text(RepairOptions{}.max_round_share_change) +
+                      number_text(RepairOptions{}.max_round_share_change) +
                       "; 1: rounds ranked by their counts alone)")
-      ->check(kFinite & CLI::Range(0.0, 1.0));
+      ->check(number_between(0.0, 1.0));
   cmd->add_flag("--no-second-look", o.no_second_look,
                 "leave the captive patches the repair ends with as they are: no second "
                 "sorting that reads the 33-tets' facing more freely");

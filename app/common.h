@@ -50,6 +50,13 @@ struct CommonOptions {
 // to `cmd`. A --report or --stages path that is the input itself is a usage error.
 void add_common_options(CLI::App* cmd, CommonOptions& options);
 
+// Option checks whose messages name the value and the bounds as written
+// ("200 is not within 0 to 180"): the whole text one finite number, within
+// [lo, hi], or above 0. CLI::Range prints its bounds as "0.000000", and
+// CLI::PositiveNumber its upper one as DBL_MAX in full.
+CLI::Validator number_between(double lo, double hi);
+CLI::Validator positive_number();
+
 // True when paths `a` and `b` name the same file (or would, once created).
 bool names_same_file(const std::string& a, const std::string& b);
 

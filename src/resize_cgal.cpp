@@ -589,15 +589,15 @@ Result<SurfaceMesh> resize(const SurfaceMesh& in, const ResizeOptions& options, 
   if (decision.resize) {
     if (!(decision.target_size > 0) || !std::isfinite(decision.target_size))
       return Status::Usage("re-meshing needs a positive target size, not " +
-                           std::to_string(decision.target_size));
+                           number(decision.target_size));
     // A size that would need far more triangles than the budget is a mistake
     // (a size in the wrong unit), not a wish: refuse it rather than run for hours.
     const double needed = r.stats.area / (0.4330127018922193 * decision.target_size *
                                           decision.target_size);
     if (options.max_triangles > 0 && needed > 25.0 * static_cast<double>(options.max_triangles))
-      return Status::Usage("re-meshing at size " + std::to_string(decision.target_size) +
-                           " would need more than " +
-                           std::to_string(25 * options.max_triangles) + " triangles");
+      return Status::Usage("re-meshing at size " + number(decision.target_size) +
+                           " would need more than " + std::to_string(25 * options.max_triangles) +
+                           " triangles");
     // One pass: re-mesh with `protect` fixed, then validate.
     auto pass = [&](const FeatureEdges& protect) -> Result<SurfaceMesh> {
       Result<SurfaceMesh> remeshed = remesh(in, protect, decision.target_size, options.iterations);

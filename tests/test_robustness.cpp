@@ -848,21 +848,56 @@ TEST_F(Robust, MaxTriangles) {
 
 TEST_F(Robust, OptionValuesOutOfRangeAreUsageErrors) {
   const std::string in = put("box.stl", small_box());
-  for (std::vector<std::string> bad : {std::vector<std::string>{"--max-triangles", "0"},
-                                       {"--max-triangles", "-5"},
-                                       {"--timeout", "0"},
-                                       {"--timeout", "1e300"},
-                                       {"--timeout", "nan"},
-                                       {"--timeout", "inf"},
-                                       {"--memory-limit", "0"},
-                                       {"--memory-limit", "nan"},
-                                       {"--feature-angle", "-1"},
-                                       {"--feature-angle", "nan"},
-                                       {"--size", "nan"}}) {
-    const Outcome r = analyze(in, bad);
-    EXPECT_EQ(r.code, 2) << bad[0] << ' ' << bad[1] << ": " << describe(r);
+  // Each bad value, and what the one-line message must say about it: the
+  // value and the bounds as written, never CLI11's "0.000000" or DBL_MAX.
+  struct Case {
+    std::vector<std::string> args;
+    const char* message;
+  } cases[] = {
+      {{"--max-triangles", "0"}, "--max-triangles"},
+      {{"--max-triangles", "-5"}, "--max-triangles"},
+      {{"--timeout", "0"}, "--timeout: 0 is not within 0.001 to 86400"},
+      {{"--timeout", "1e300"}, "--timeout: 1e300 is not within 0.001 to 86400"},
+      {{"--timeout", "nan"}, "--timeout: not a finite number: nan"},
+      {{"--timeout", "inf"}, "--timeout: not a finite number: inf"},
+      {{"--timeout", "10s"}, "--timeout: not a number: 10s"},
+      {{"--memory-limit", "0"}, "--memory-limit: 0 is not within 1 to 1e+09"},
+      {{"--memory-limit", "nan"}, "--memory-limit: not a finite number: nan"},
+      {{"--feature-angle", "-1"}, "--feature-angle: -1 is not within 0 to 180"},
+      {{"--feature-angle", "nan"}, "--feature-angle: not a finite number: nan"},
+      {{"--feature-angle", "thirty"}, "--feature-angle: not a number: thirty"},
+      {{"--size", "nan"}, "--size: not a finite number: nan"},
+      {{"--size", "-1"}, "--size: -1 is not above 0"},
+      {{"--size", "0"}, "--size: 0 is not above 0"},
+      {{"--size", "abc"}, "--size: not a number: abc"},
+      {{"--max-round-share-change", "1.5"}, "--max-round-share-change: 1.5 is not within 0 to 1"},
+  };
+  for (const Case& c : cases) {
+    const Outcome r = analyze(in, c.args);
+    const std::string what = c.args[0] + ' ' + c.args[1];
+    EXPECT_EQ(r.code, 2) << what << ": " << describe(r);
+    EXPECT_NE(r.out.find(c.message), std::string::npos) << what << ": " << r.out;
+    EXPECT_EQ(r.out.find("000000"), std::string::npos) << what << ": " << r.out;
     EXPECT_FALSE(fs::exists(path("report.json")));
   }
+  // `abstract`'s smoothing options the same way.
+  for (const auto& [args, message] :
+       {std::pair<std::vector<std::string>, const char*>{{"--smooth-alpha", "2"},
+                                                         "--smooth-alpha: 2 is not within 0 to 1"},
+        {{"--smooth-beta", "0.2"}, "--smooth-beta: 0.2 is not within 0.5 to 1"},
+        {{"--smooth-beta", "half"}, "--smooth-beta: not a number: half"}}) {
+    RunSpec spec;
+    spec.args = {"abstract", in, "-q", "-o", path("sheets.vtu"), args[0], args[1]};
+    const Outcome r = run(spec);
+    EXPECT_EQ(r.code, 2) << args[0] << ' ' << args[1] << ": " << describe(r);
+    EXPECT_NE(r.out.find(message), std::string::npos) << r.out;
+    EXPECT_FALSE(fs::exists(path("sheets.vtu")));
+  }
+  // A size in the wrong unit names itself as written.
+  const Outcome tiny = analyze(in, {"--size", "1e-9"});
+  EXPECT_EQ(tiny.code, 2) << describe(tiny);
+  EXPECT_NE(tiny.out.find("re-meshing at size 1e-09 would need more than"), std::string::npos)
+      << tiny.out;
 }
 
 // ===========================================================================
