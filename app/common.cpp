@@ -6,8 +6,9 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
-#include <optional>
+#include <functional>
 #include <system_error>
+#include <utility>
 
 namespace hexsort::cli {
 
@@ -25,46 +26,33 @@ std::string number_text(double v) {
   return text;
 }
 
-// The value of `text` when all of it is one finite number; else an empty
-// result and `why` says what is wrong. CLI11's own checks let "nan" and "inf"
-// through, and read "abc" as 0.
-std::optional<double> finite_number(const std::string& text, std::string& why) {
-  char* end = nullptr;
-  const double v = std::strtod(text.c_str(), &end);
-  if (text.empty() || end == text.c_str() || *end != '\0') {
-    why = "not a number: " + text;
-    return std::nullopt;
-  }
-  if (!std::isfinite(v)) {
-    why = "not a finite number: " + text;
-    return std::nullopt;
-  }
-  return v;
+// One finite number, all of the text, for which `accept` holds; else the
+// message: "not a number: abc", "not a finite number: nan", or the text and
+// `refusal` ("-1 is not above 0"). CLI11's own checks let "nan" and "inf"
+// through and call "abc" out of range.
+CLI::Validator number_check(std::function<bool(double)> accept, std::string refusal,
+                            std::string description) {
+  return CLI::Validator(
+      [accept = std::move(accept), refusal = std::move(refusal)](std::string& text) -> std::string {
+        char* end = nullptr;
+        const double v = std::strtod(text.c_str(), &end);
+        if (text.empty() || end == text.c_str() || *end != '\0') return "not a number: " + text;
+        if (!std::isfinite(v)) return "not a finite number: " + text;
+        return accept(v) ? std::string() : text + refusal;
+      },
+      std::move(description));
 }
 
 }  // namespace
 
 CLI::Validator number_between(double lo, double hi) {
-  const std::string range = number_text(lo) + " to " + number_text(hi);
-  return CLI::Validator(
-      [lo, hi, range](std::string& text) -> std::string {
-        std::string why;
-        const std::optional<double> v = finite_number(text, why);
-        if (!v) return why;
-        return *v >= lo && *v <= hi ? std::string() : text + " is not within " + range;
-      },
-      "[" + number_text(lo) + ", " + number_text(hi) + "]");
+  return number_check([lo, hi](double v) { return v >= lo && v <= hi; },
+                      " is not within " + number_text(lo) + " to " + number_text(hi),
+                      "[" + number_text(lo) + ", " + number_text(hi) + "]");
 }
 
 CLI::Validator positive_number() {
-  return CLI::Validator(
-      [](std::string& text) -> std::string {
-        std::string why;
-        const std::optional<double> v = finite_number(text, why);
-        if (!v) return why;
-        return *v > 0 ? std::string() : text + " is not above 0";
-      },
-      "POSITIVE");
+  return number_check([](double v) { return v > 0; }, " is not above 0", "POSITIVE");
 }
 
 void add_common_options(CLI::App* cmd, CommonOptions& o) {
