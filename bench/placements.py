@@ -5,9 +5,13 @@ clean (the corpus table's rule) and what is left. A part's shape is the same
 in every placement, so what changes is only where the Delaunay mesh's near
 ties fall: this measures how much of a clean result is the repair's and how
 much the placement's.
-usage: bench/placements.py [PART.stl ...] [--hexsort build/hexsort] [-- extra analyze options]
-(default parts: fandisk, wrench and rocker of ../shared/models)"""
-import json, math, os, struct, subprocess, sys, tempfile
+usage: bench/placements.py [PART.stl ...] [--random N [--seed S]] [--hexsort build/hexsort]
+                           [-- extra analyze options]
+(default parts: fandisk, wrench and rocker of ../shared/models). With --random,
+each part is instead turned N times about its centre by angles drawn from a
+seeded generator (seed 2026 unless given): the same N turns on every run.
+"""
+import json, math, os, random, struct, subprocess, sys, tempfile
 
 import numpy as np
 
@@ -64,14 +68,25 @@ PLACEMENTS = {
     "×10, moved": (10.0 * np.eye(3), 3.0),
 }
 
-def placements_of(part, folder):
-    """(placement, path) for each of PLACEMENTS of `part`: the file itself as
-    given, the others written into `folder`."""
+def random_turns(n, seed):
+    """`n` placements like PLACEMENTS': turns about x, y and z by angles drawn
+    uniformly from [-180, 180) degrees, the same ones for the same seed."""
+    rng = random.Random(seed)
+    turns = {}
+    for _ in range(n):
+        angles = [rng.uniform(-180.0, 180.0) for _ in range(3)]
+        turns[", ".join(f"{a:.0f}°" for a in angles)] = (rotation(angles), 0.0)
+    return turns
+
+
+def placements_of(part, folder, placements=None):
+    """(placement, path) for each of `placements` (default PLACEMENTS) of
+    `part`: the file itself as given, the others written into `folder`."""
     tris = read_stl(part)
     centre = 0.5 * (tris.reshape(-1, 3).min(0) + tris.reshape(-1, 3).max(0))
     diag = float(np.linalg.norm(tris.reshape(-1, 3).max(0) - tris.reshape(-1, 3).min(0)))
     name = os.path.basename(part)[:-4]
-    for k, (placement, (m, shift)) in enumerate(PLACEMENTS.items()):
+    for k, (placement, (m, shift)) in enumerate((placements or PLACEMENTS).items()):
         if placement == "as given":
             yield placement, part  # the file itself, not a copy rounded again
             continue
@@ -83,8 +98,28 @@ def placements_of(part, folder):
         yield placement, path
 
 
+def take_option(args, name, default):
+    """The value after `name` in `args` (both then removed), or `default`."""
+    if name not in args:
+        return default
+    i = args.index(name)
+    if i + 1 >= len(args):
+        sys.exit(f"placements.py: {name} needs a value")
+    value = args[i + 1]
+    del args[i:i + 2]
+    try:
+        return int(value)
+    except ValueError:
+        sys.exit(f"placements.py: {name}: not a whole number: {value}")
+
+
 def main():
     args, binary, extra = bench_args.parse(sys.argv[1:])
+    count = take_option(args, "--random", 0)
+    seed = take_option(args, "--seed", 2026)
+    if count < 0:
+        sys.exit(f"placements.py: --random: {count} is below 0")
+    chosen = random_turns(count, seed) if count > 0 else PLACEMENTS
     parts = args or [f"../shared/models/{p}.stl" for p in ("fandisk", "wrench", "rocker")]
     print(f"| part | placement | {outcome.HEADER} |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
@@ -93,7 +128,7 @@ def main():
         for part in parts:
             name = os.path.basename(part)[:-4]
             results[name] = []
-            for placement, spath in placements_of(part, tmp):
+            for placement, spath in placements_of(part, tmp, chosen):
                 rpath = os.path.join(tmp, "report.json")
                 r = subprocess.run([binary, "analyze", spath, "--report", rpath, "-q"] + extra,
                                    capture_output=True, text=True)
