@@ -98,27 +98,12 @@ def placements_of(part, folder, placements=None):
         yield placement, path
 
 
-def take_option(args, name, default):
-    """The value after `name` in `args` (both then removed), or `default`."""
-    if name not in args:
-        return default
-    i = args.index(name)
-    if i + 1 >= len(args):
-        sys.exit(f"placements.py: {name} needs a value")
-    value = args[i + 1]
-    del args[i:i + 2]
-    try:
-        return int(value)
-    except ValueError:
-        sys.exit(f"placements.py: {name}: not a whole number: {value}")
-
-
 def main():
     args, binary, extra = bench_args.parse(sys.argv[1:])
-    count = take_option(args, "--random", 0)
-    seed = take_option(args, "--seed", 2026)
+    count = bench_args.take(args, "--random", 0, int, "a whole number")
+    seed = bench_args.take(args, "--seed", 2026, int, "a whole number")
     if count < 0:
-        sys.exit(f"placements.py: --random: {count} is below 0")
+        sys.exit(f"--random: {count} is below 0")
     chosen = random_turns(count, seed) if count > 0 else PLACEMENTS
     parts = args or [f"../shared/models/{p}.stl" for p in ("fandisk", "wrench", "rocker")]
     print(f"| part | placement | {outcome.HEADER} |")
