@@ -182,6 +182,10 @@ PipelineOptions pipeline_options(const CommonOptions& o) {
       else
         std::fprintf(stderr, "[%8.3f s] %s done in %.3f s\n", t, stage.c_str(), seconds);
     };
+    p.note = [start](const std::string& line) {
+      double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      std::fprintf(stderr, "[%8.3f s]   %s\n", t, line.c_str());
+    };
   }
   return p;
 }

@@ -109,6 +109,7 @@ Status run_stages(Analysis& a, SurfaceMesh surface, const PipelineOptions& optio
   if (options.progress) options.progress("delaunay, sorting and repair", -1.0);
   RepairOptions repair = options.repair;
   repair.feature_angle_degrees = options.resize.feature_angle_degrees;
+  if (options.note) repair.note = options.note;
   // One budget for re-sizing and repair: the repairs measure against the
   // input, so they spend what the re-sizing left of it.
   repair.distance_budget_relative = options.resize.distance_budget_relative;

@@ -31,6 +31,8 @@ struct PipelineOptions {
   std::size_t max_triangles = 20'000'000;
   // Called when a stage starts (seconds = -1) and when it ends (its duration).
   std::function<void(const std::string& stage, double seconds)> progress;
+  // Called with a line of news within the repair stage (RepairOptions::note).
+  std::function<void(const std::string& line)> note;
 };
 
 // Seconds per stage, in pipeline order.

@@ -83,6 +83,12 @@ struct KeptRound {
   std::map<std::string, int> refusals;
 };
 
+// "n degeneracies that stop the method", for the loop's notes.
+std::string stopping_the_method(int n) {
+  return std::to_string(n) +
+         (n == 1 ? " degeneracy that stops the method" : " degeneracies that stop the method");
+}
+
 // Whether a round ranks above `kept` by its counts alone: within the budget a
 // lower score, else (while none is within) a smaller distance.
 bool ranks_above(const KeptRound* kept, const DegeneracyScore& score, bool within,
@@ -1097,6 +1103,11 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     const int left = score.repairable;
     info.degeneracies_per_round.push_back(left);
     info.structural_per_round.push_back(score.structural);
+    if (options.note)
+      options.note("round " + std::to_string(round) +
+                   (round == 0 ? " (the first sorting): " : ": ") +
+                   stopping_the_method(score.structural) + ", " + std::to_string(left) +
+                   " repairable in all");
     info.shares_per_round.push_back(patch_area_shares(surface, sorting));
     // The next round's edits are planned while the distance is still being
     // measured: the plan does not read it. Only a stall, which needs the
@@ -1210,6 +1221,10 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
   const auto finish = [&](KeptRound& from) {
     Finished f;
     double booked = 0;
+    const std::string on = "single edits on round " + std::to_string(from.round);
+    if (options.note && polishes(from.score, from.within))
+      options.note(on + ": " + stopping_the_method(from.score.structural) + ", at most " +
+                   std::to_string(options.polish.max_trials) + " trials");
     if (early && early->from == &from) {
       const auto w0 = StepClock::now();
       f = early->done.get();
@@ -1220,6 +1235,10 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
       f = polish_from(std::move(from.state), from.score, from.within, from.distance, nullptr);
       booked = f.seconds;
     }
+    if (f.ran && options.note)
+      options.note(on + ": " + std::to_string(f.polish.kept_total()) + " of " +
+                   std::to_string(f.polish.trials) + " kept, " +
+                   std::to_string(f.score.structural) + " left");
     if (f.ran) {
       for (const auto& [step, s] : f.polish.overlapped_step_seconds)
         info.overlapped_step_seconds["polish/" + step] += s;

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <functional>
 #include <future>
 #include <map>
 #include <optional>
@@ -109,6 +110,10 @@ struct RepairOptions {
   // sorted once more with second_look_options, and that sorting is handed on
   // when it scores lower (degeneracy_score).
   bool second_look_facing = true;
+  // A line of news for whoever waits (the command line's progress): each
+  // round's counts, and the single edits as they start and end. Called on the
+  // loop's own thread. Unset: none.
+  std::function<void(const std::string&)> note;
 };
 
 struct RepairInfo {

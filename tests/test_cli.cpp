@@ -325,6 +325,49 @@ TEST_F(Cli, BadInputsExitOneWithTheirOwnMessage) {
   }
 }
 
+// The repair's notes on stderr: each round's counts, in order and as the
+// report has them, and the single edits as they start and end; none with -q.
+TEST_F(Cli, RepairNotesFollowTheRounds) {
+  const std::string in = std::string(HEXSORT_DATA_DIR) + "/fin_small.stl";
+  const std::string report = path("fin.json");
+  const RunResult r = run("analyze " + in + " --report " + report);
+  ASSERT_EQ(r.code, 0) << r.out;
+  std::ifstream f(report);
+  const nlohmann::json j = nlohmann::json::parse(f);
+  const nlohmann::json& structural = j["repair_structural_per_round"];
+  const nlohmann::json& all = j["repair_degeneracies_per_round"];
+  ASSERT_GE(structural.size(), 2u);
+  std::size_t at = 0;
+  for (std::size_t k = 0; k < structural.size(); ++k) {
+    const int n = structural[k].get<int>();
+    const std::string line =
+        "round " + std::to_string(k) + (k == 0 ? " (the first sorting): " : ": ") +
+        std::to_string(n) + (n == 1 ? " degeneracy that stops" : " degeneracies that stop") +
+        " the method, " + std::to_string(all[k].get<int>()) + " repairable in all\n";
+    const std::size_t found = r.out.find(line, at);
+    ASSERT_NE(found, std::string::npos) << line << r.out;
+    at = found + line.size();
+  }
+  // The fin's rounds leave a captive patch that a single edit mends.
+  const int trials = j["repair_polish"]["trials"].get<int>();
+  int kept = 0;
+  for (const auto& [kind, count] : j["repair_polish"]["kept"].items()) kept += count.get<int>();
+  ASSERT_GE(trials, 1);
+  const std::string on = "single edits on round " + std::to_string(j["repair_rounds"].get<int>());
+  EXPECT_NE(r.out.find(on + ": 1 degeneracy that stops the method, at most 256 trials\n", at),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find(on + ": " + std::to_string(kept) + " of " + std::to_string(trials) +
+                           " kept, 0 left\n",
+                       at),
+            std::string::npos)
+      << r.out;
+  const RunResult quiet = run("analyze " + in + " -q");
+  ASSERT_EQ(quiet.code, 0);
+  EXPECT_EQ(quiet.out.find("round 0"), std::string::npos) << quiet.out;
+  EXPECT_EQ(quiet.out.find("single edits on"), std::string::npos) << quiet.out;
+}
+
 TEST_F(Cli, ProgressOnStderrUnlessQuiet) {
   std::string in = write("box.stl", testing::box_surface(10, 10, 10, 2.5));
   EXPECT_NE(run("analyze " + in).out.find("delaunay done"), std::string::npos);
