@@ -1004,14 +1004,31 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
   const auto polishes = [&](const DegeneracyScore& score, bool within) {
     return options.enabled && options.polish.max_trials > 0 && within && score.structural > 0;
   };
+  // What the notes call the single edits from round `from`.
+  const auto polish_name = [&](const KeptRound& from) {
+    return "single edits on round " + std::to_string(from.round) +
+           (&from == count_only.get() && count_only != guarded ? " (the best by counts alone)"
+                                                               : "");
+  };
+  // Its notes go out only while `heard` is set (nullptr: always): an early
+  // one's once the loop waits for it, never a dropped one's.
   const auto polish_from = [&](PolishState state, const DegeneracyScore& score, bool within,
-                               double distance, const std::atomic<bool>* cancel) {
+                               double distance, const std::string& on,
+                               const std::atomic<bool>* cancel, const std::atomic<bool>* heard) {
     Finished f{std::move(state), score, distance, {}};
     if (polishes(score, within)) {
       const auto p0 = StepClock::now();
       f.ran = true;
+      PolishProgress progress;
+      if (options.note)
+        progress = [&options, on, heard](const PolishInfo& so_far, int left) {
+          if (heard && !heard->load()) return;
+          options.note(on + ": " + std::to_string(so_far.kept_total()) + " of " +
+                       std::to_string(so_far.trials) + " kept so far, " + std::to_string(left) +
+                       " left");
+        };
       f.polish = polish_structural(f.state, phi, options, delaunay, sorting_options, oracle,
-                                   round_measure, cancel);
+                                   round_measure, cancel, progress);
       f.score = degeneracy_score(f.state.sorting);
       if (f.polish.kept_total() > 0) f.distance = f.polish.distance;
       f.seconds = seconds_between(p0, StepClock::now());
@@ -1024,6 +1041,7 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
   struct EarlyPolish {
     const KeptRound* from = nullptr;
     std::atomic<bool> cancel{false};
+    std::atomic<bool> heard{false};  // the loop waits for it: its notes go out
     std::future<Finished> done;
     ~EarlyPolish() {
       cancel = true;
@@ -1193,7 +1211,8 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
       early->from = guarded.get();
       ++info.early_polish_started;
       early->done = std::async(std::launch::async, polish_from, guarded->state, guarded->score,
-                               guarded->within, guarded->distance, &early->cancel);
+                               guarded->within, guarded->distance, polish_name(*guarded),
+                               &early->cancel, &early->heard);
     }
     if (last || applied.empty()) {
       info.stop_reason = !options.enabled              ? "repair disabled"
@@ -1221,18 +1240,20 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
   const auto finish = [&](KeptRound& from) {
     Finished f;
     double booked = 0;
-    const std::string on = "single edits on round " + std::to_string(from.round);
+    const std::string on = polish_name(from);
     if (options.note && polishes(from.score, from.within))
       options.note(on + ": " + stopping_the_method(from.score.structural) + ", at most " +
                    std::to_string(options.polish.max_trials) + " trials");
     if (early && early->from == &from) {
       const auto w0 = StepClock::now();
+      early->heard = true;
       f = early->done.get();
       booked = seconds_between(w0, StepClock::now());
       info.early_polish_used = true;
       if (f.ran) info.overlapped_step_seconds["polish/early"] += f.seconds - booked;
     } else {
-      f = polish_from(std::move(from.state), from.score, from.within, from.distance, nullptr);
+      f = polish_from(std::move(from.state), from.score, from.within, from.distance, on, nullptr,
+                      nullptr);
       booked = f.seconds;
     }
     if (f.ran && options.note)

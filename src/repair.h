@@ -45,6 +45,8 @@ struct PolishOptions {
   // edits read nothing the rounds change, and RoundDistance's value does not
   // depend on what it measured before). 0: always after the loop.
   int early_rounds = 2;
+  // RepairOptions::note hears how they go every this many trials.
+  int progress_every = 32;
 };
 
 struct PolishInfo {

@@ -103,7 +103,7 @@ SiteTier next_site_tier(int num_sites, int kept, const std::function<int(int, in
 PolishInfo polish_structural(PolishState& state, const AffineMap& phi, const RepairOptions& repair,
                              const DelaunayOptions& delaunay, const SortingOptions& sorting_options,
                              const SurfaceDistance* input, RoundDistance* distance,
-                             const std::atomic<bool>* cancel) {
+                             const std::atomic<bool>* cancel, const PolishProgress& progress) {
   const PolishOptions& options = repair.polish;
   PolishInfo info;
   if (options.max_trials <= 0) return info;
@@ -148,6 +148,9 @@ PolishInfo polish_structural(PolishState& state, const AffineMap& phi, const Rep
       if (find_self_intersection(next.surface,
                                  triangles_made(state.surface, next.surface, vertex_map), &fa, &fb))
         continue;
+      if (progress && options.progress_every > 0 && info.trials > 0 &&
+          info.trials % options.progress_every == 0)
+        progress(info, score.structural);
       ++info.trials;
       SurfaceMesh mapped = apply_forward(phi, next.surface);
       // As in a round: the tets redone only around the edit, the topology on

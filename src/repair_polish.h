@@ -59,10 +59,14 @@ SiteTier next_site_tier(int num_sites, int kept, const std::function<int(int, in
 // the last edit kept. `distance` measures the two-sided distance to the input
 // (nullptr: no budget). Uses repair.polish; the other options of `repair` as
 // the rounds do. `cancel`, when set, ends it before its next trial (what it
-// hands back is then of no use).
+// hands back is then of no use). `progress`, when set, is told every
+// repair.polish.progress_every trials what they did so far and the
+// structural count left.
+using PolishProgress = std::function<void(const PolishInfo& so_far, int left)>;
 PolishInfo polish_structural(PolishState& state, const AffineMap& phi, const RepairOptions& repair,
                              const DelaunayOptions& delaunay, const SortingOptions& sorting_options,
                              const SurfaceDistance* input, RoundDistance* distance,
-                             const std::atomic<bool>* cancel = nullptr);
+                             const std::atomic<bool>* cancel = nullptr,
+                             const PolishProgress& progress = {});
 
 }  // namespace hexsort

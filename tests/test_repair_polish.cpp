@@ -179,6 +179,40 @@ TEST(RepairPolish, SharesGuardRefusesEveryEdit) {
   EXPECT_EQ(degeneracy_score(r->sorting), degeneracy_score(rounds_only->sorting));
 }
 
+// The loop's notes (RepairOptions::note): a line per round, then the single
+// edits as they start, every progress_every trials, and as they end.
+TEST(RepairPolish, NotesFollowTheRoundsAndTrials) {
+  const SurfaceMesh fin = data_part("fin_small.stl");
+  RepairOptions options;
+  options.polish.max_trials = 64;
+  options.polish.max_share_change = -1;  // every edit refused: many trials
+  options.polish.progress_every = 4;
+  std::vector<std::string> notes;
+  options.note = [&notes](const std::string& line) { notes.push_back(line); };
+  auto r = sort_with_repairs(fin, fin, symmetry_breaking_map(fin), options, {}, {});
+  ASSERT_TRUE(r.ok());
+  const RepairInfo& info = r->info;
+  const int trials = info.polish.trials;
+  ASSERT_GT(trials, 4);
+  const std::size_t rounds_run = info.structural_per_round.size();
+  ASSERT_EQ(notes.size(), rounds_run + 2 + static_cast<std::size_t>((trials - 1) / 4)) << notes[0];
+  for (std::size_t k = 0; k < rounds_run; ++k)
+    EXPECT_EQ(notes[k].rfind("round " + std::to_string(k), 0), 0u) << notes[k];
+  const std::string on = "single edits on round " + std::to_string(info.rounds) + ": ";
+  const std::string left = std::to_string(info.structural_per_round[info.rounds]) + " left";
+  EXPECT_EQ(notes[rounds_run].rfind(on, 0), 0u) << notes[rounds_run];
+  for (int n = 4, i = static_cast<int>(rounds_run) + 1; n < trials; n += 4, ++i)
+    EXPECT_EQ(notes[i], on + "0 of " + std::to_string(n) + " kept so far, " + left);
+  EXPECT_EQ(notes.back(), on + "0 of " + std::to_string(trials) + " kept, " + left);
+  // They change nothing.
+  RepairOptions silent = options;
+  silent.note = nullptr;
+  auto s = sort_with_repairs(fin, fin, symmetry_breaking_map(fin), silent, {}, {});
+  ASSERT_TRUE(s.ok());
+  EXPECT_EQ(s->surface.triangles, r->surface.triangles);
+  EXPECT_EQ(s->info.polish.trials, trials);
+}
+
 // The rounds keep two candidates (RepairOptions::max_round_share_change). With
 // a guard every later round fails, the guarded one is the first round and the
 // count-only one the rounds' best; the second is handed on only when the
