@@ -89,6 +89,12 @@ std::string stopping_the_method(int n) {
          (n == 1 ? " degeneracy that stops the method" : " degeneracies that stop the method");
 }
 
+// The note on single edits `on`: what they kept of how many, and what is left.
+std::string polish_tally(const std::string& on, const PolishInfo& so_far, int left, bool done) {
+  return on + ": " + std::to_string(so_far.kept_total()) + " of " + std::to_string(so_far.trials) +
+         (done ? " kept, " : " kept so far, ") + std::to_string(left) + " left";
+}
+
 // Whether a round ranks above `kept` by its counts alone: within the budget a
 // lower score, else (while none is within) a smaller distance.
 bool ranks_above(const KeptRound* kept, const DegeneracyScore& score, bool within,
@@ -1022,10 +1028,7 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
       PolishProgress progress;
       if (options.note)
         progress = [&options, on, heard](const PolishInfo& so_far, int left) {
-          if (heard && !heard->load()) return;
-          options.note(on + ": " + std::to_string(so_far.kept_total()) + " of " +
-                       std::to_string(so_far.trials) + " kept so far, " + std::to_string(left) +
-                       " left");
+          if (!heard || heard->load()) options.note(polish_tally(on, so_far, left, false));
         };
       f.polish = polish_structural(f.state, phi, options, delaunay, sorting_options, oracle,
                                    round_measure, cancel, progress);
@@ -1256,10 +1259,7 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
                       nullptr);
       booked = f.seconds;
     }
-    if (f.ran && options.note)
-      options.note(on + ": " + std::to_string(f.polish.kept_total()) + " of " +
-                   std::to_string(f.polish.trials) + " kept, " +
-                   std::to_string(f.score.structural) + " left");
+    if (f.ran && options.note) options.note(polish_tally(on, f.polish, f.score.structural, true));
     if (f.ran) {
       for (const auto& [step, s] : f.polish.overlapped_step_seconds)
         info.overlapped_step_seconds["polish/" + step] += s;

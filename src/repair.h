@@ -113,8 +113,9 @@ struct RepairOptions {
   // when it scores lower (degeneracy_score).
   bool second_look_facing = true;
   // A line of news for whoever waits (the command line's progress): each
-  // round's counts, and the single edits as they start and end. Called on the
-  // loop's own thread. Unset: none.
+  // round's counts, and the single edits as they start, go and end. Called
+  // on one thread at a time: the loop's, or while it waits for single edits
+  // started beside the last rounds, theirs. Unset: none.
   std::function<void(const std::string&)> note;
 };
 
