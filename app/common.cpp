@@ -174,17 +174,18 @@ PipelineOptions pipeline_options(const CommonOptions& o) {
   p.resize.target_size = o.size;
   p.resize.force = o.size > 0;
   if (!o.quiet) {
-    auto start = std::chrono::steady_clock::now();
-    p.progress = [start](const std::string& stage, double seconds) {
-      double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      if (seconds < 0)
-        std::fprintf(stderr, "[%8.3f s] %s ...\n", t, stage.c_str());
-      else
-        std::fprintf(stderr, "[%8.3f s] %s done in %.3f s\n", t, stage.c_str(), seconds);
+    // Seconds since the options were made: every progress line's stamp.
+    const auto elapsed = [start = std::chrono::steady_clock::now()] {
+      return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     };
-    p.note = [start](const std::string& line) {
-      double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      std::fprintf(stderr, "[%8.3f s]   %s\n", t, line.c_str());
+    p.progress = [elapsed](const std::string& stage, double seconds) {
+      if (seconds < 0)
+        std::fprintf(stderr, "[%8.3f s] %s ...\n", elapsed(), stage.c_str());
+      else
+        std::fprintf(stderr, "[%8.3f s] %s done in %.3f s\n", elapsed(), stage.c_str(), seconds);
+    };
+    p.note = [elapsed](const std::string& line) {
+      std::fprintf(stderr, "[%8.3f s]   %s\n", elapsed(), line.c_str());
     };
   }
   return p;
