@@ -109,6 +109,12 @@ void add_common_options(CLI::App* cmd, CommonOptions& o) {
                       number_text(RepairOptions{}.max_round_share_change) +
                       "; 1: rounds ranked by their counts alone)")
       ->check(number_between(0.0, 1.0));
+  cmd->add_option("--min-structure-gain", o.min_structure_gain,
+                  "how much more of the area in extrusion pairs the most structured repair "
+                  "round must have than the result, for its single edits to be tried as well "
+                  "(default " +
+                      number_text(RepairOptions{}.min_structure_gain) + "; -1: never)")
+      ->check(number_between(-1.0, 1.0));
   cmd->add_flag("--no-second-look", o.no_second_look,
                 "leave the captive patches the repair ends with as they are: no second "
                 "sorting that reads the 33-tets' facing more freely");
@@ -168,6 +174,7 @@ PipelineOptions pipeline_options(const CommonOptions& o) {
   p.repair.max_rounds = o.max_repair_rounds;
   p.repair.polish.max_trials = o.max_polish_trials;
   p.repair.max_round_share_change = o.max_round_share_change;
+  p.repair.min_structure_gain = o.min_structure_gain;
   p.repair.second_look_facing = !o.no_second_look;
   p.sorting.split_sheets = p.sorting.carve_partners = !o.no_facing_pairs;
   p.resize.feature_angle_degrees = o.feature_angle;

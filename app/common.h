@@ -39,6 +39,8 @@ struct CommonOptions {
   int max_polish_trials = PolishOptions{}.max_trials;
   // --max-round-share-change X: the repair rounds' guard on structure
   double max_round_share_change = RepairOptions{}.max_round_share_change;
+  // --min-structure-gain X: when the most structured round is tried as well
+  double min_structure_gain = RepairOptions{}.min_structure_gain;
   // --no-second-look: no freer facing for the captive patches the repair leaves
   bool no_second_look = false;
 };
@@ -46,7 +48,7 @@ struct CommonOptions {
 // Adds INPUT, --report, --stages, --no-affine, --no-self-intersection-check,
 // --timeout, --max-triangles, --memory-limit, --feature-angle, --size, --no-resize,
 // --no-repair, --no-facing-pairs, --max-repair-rounds, --max-polish-trials,
-// --max-round-share-change, --no-second-look and --quiet
+// --max-round-share-change, --min-structure-gain, --no-second-look and --quiet
 // to `cmd`. A --report or --stages path that is the input itself is a usage error.
 void add_common_options(CLI::App* cmd, CommonOptions& options);
 

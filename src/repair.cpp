@@ -982,6 +982,10 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
   // the patches that had them are gone (rocker turned by 90° about x, then
   // y: the largest patch from 71% of the area to 96%). Often the same one.
   std::shared_ptr<KeptRound> count_only, guarded;
+  // And a third, looked at only in the end: the within-budget round with the
+  // largest paired share (RepairOptions::min_structure_gain). It never counts
+  // as progress: it does not keep the loop going.
+  std::shared_ptr<KeptRound> structured;
   int stalled = 0;              // rounds since either was last replaced
   TetMesh previous;             // the last round's tets (Φ frame), flips included
   std::vector<int> vertex_map;  // its vertices in the edited surface (-1: removed)
@@ -1012,9 +1016,11 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
   };
   // What the notes call the single edits from round `from`.
   const auto polish_name = [&](const KeptRound& from) {
+    const bool other = &from != guarded.get();
     return "single edits on round " + std::to_string(from.round) +
-           (&from == count_only.get() && count_only != guarded ? " (the best by counts alone)"
-                                                               : "");
+           (other && &from == count_only.get()   ? " (the best by counts alone)"
+            : other && &from == structured.get() ? " (the most structured)"
+                                                 : "");
   };
   // Its notes go out only while `heard` is set (nullptr: always): an early
   // one's once the loop waits for it, never a dropped one's.
@@ -1163,6 +1169,8 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
         (!guarded || !within || !guarded->within ||
          keeps_structure(shares, guarded->shares, options.max_round_share_change));
     const bool improved = lower || guarded_lower;
+    const bool more_structured =
+        within && (!structured || shares.paired > structured->shares.paired);
     stalled = improved ? 0 : stalled + 1;
     // Fused rail segments alone do not stop the method (the acceptance allows
     // them): one round without progress on them is enough.
@@ -1178,7 +1186,7 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
       info.self_intersection_replans += replans;
     }
     std::unordered_set<std::uint64_t> kept_features;  // those of `surface`
-    if (improved) kept_features = last ? features : std::move(features_before);
+    if (improved || more_structured) kept_features = last ? features : std::move(features_before);
     if (last && improved && options.enabled && left > 0) {
       // The loop ends here on this round: plan once more, on a copy, only to
       // say which checks held back the repairs of what is left.
@@ -1189,7 +1197,7 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     const auto t7 = StepClock::now();
     steps["plan_and_edit"] += seconds_between(t4, t5) + seconds_between(t6, t7);
     info.repair_seconds += seconds_between(t4, t7);
-    if (improved) {
+    if (improved || more_structured) {
       auto kept = std::make_shared<KeptRound>();
       kept->round = round;
       kept->score = score;
@@ -1202,6 +1210,7 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
       kept->refusals = std::move(refused);
       if (lower) count_only = kept;
       if (guarded_lower) guarded = kept;
+      if (more_structured) structured = kept;
     }
     if (guarded_lower && early) {  // its round is no longer the one to polish
       early->cancel = true;
@@ -1268,23 +1277,57 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     }
     return f;
   };
+  // Each candidate finished once, however many of the roles it plays.
+  std::map<const KeptRound*, Finished> finished;
+  const auto result_of = [&](KeptRound& from) -> Finished& {
+    auto it = finished.find(&from);
+    if (it == finished.end()) it = finished.emplace(&from, finish(from)).first;
+    return it->second;
+  };
   // The guarded round is handed on, unless its single edits leave more than
   // the count-only round's do.
   KeptRound* handed = guarded.get();
-  Finished kept = finish(*guarded);
+  Finished* chosen = &result_of(*guarded);
   info.count_only_round = count_only->round;
-  if (count_only != guarded && kept.score.structural > 0 && count_only->within) {
-    Finished other = finish(*count_only);
-    Finished* dropped = &other;
-    if (other.score < kept.score) {
-      std::swap(kept, other);
+  if (count_only != guarded && chosen->score.structural > 0 && count_only->within) {
+    Finished& other = result_of(*count_only);
+    if (other.score < chosen->score) {
+      chosen = &other;
       handed = count_only.get();
     }
-    // The steps of both in the report's split of "polish".
-    info.discarded_polish_trials = dropped->polish.trials;
-    for (const auto& [step, s] : dropped->polish.step_seconds) kept.polish.step_seconds[step] += s;
+  }
+  // Then the most structured round, when what would be handed on has much
+  // less of the surface in pairs: it goes on when its single edits leave no
+  // more structural degeneracies, and keep the gain.
+  const auto paired_share = [](const Finished& f) {
+    return patch_area_shares(f.state.surface, f.state.sorting).paired;
+  };
+  if (structured) info.structured_round = structured->round;
+  const double gain = options.min_structure_gain;
+  const double chosen_paired =
+      structured && structured.get() != handed ? paired_share(*chosen) : 1.0;
+  if (structured && structured.get() != handed && options.enabled && gain >= 0 &&
+      structured->shares.paired > chosen_paired + gain &&
+      static_cast<long>(structured->score.structural) * options.structured_trials_per_degeneracy <=
+          options.polish.max_trials) {
+    info.structured_tried = true;
+    Finished& other = result_of(*structured);
+    if (other.score.structural <= chosen->score.structural &&
+        paired_share(other) > chosen_paired + gain) {
+      chosen = &other;
+      handed = structured.get();
+      info.structured_handed_on = true;
+    }
+  }
+  // The steps of all those finished in the report's split of "polish".
+  for (auto& [from, f] : finished) {
+    if (&f == chosen) continue;
+    info.discarded_polish_trials += f.polish.trials;
+    for (const auto& [step, sec] : f.polish.step_seconds) chosen->polish.step_seconds[step] += sec;
   }
   info.count_only_handed_on = handed == count_only.get();
+  Finished kept = std::move(*chosen);
+  finished.clear();
   // A second look at captive patches left after all that: a facing read more
   // freely, only for the sorting handed on, kept when it scores lower.
   const auto captive = kept.state.sorting.degeneracies.find("captive_patches");

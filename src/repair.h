@@ -76,6 +76,20 @@ struct RepairOptions {
   // it loses structure: it is kept only as the count-only candidate, handed on
   // when the other's single edits leave more (RepairInfo::count_only_round).
   double max_round_share_change = 0.2;
+  // When the result of the two candidates above has a paired share of the
+  // area more than this (absolute) below that of the within-budget round with
+  // the largest paired share, that round's single edits are tried too, and
+  // it is handed on when they leave no more structural degeneracies
+  // (RepairInfo::structured_round): a round may count fewer degeneracies
+  // than every later one only because its rails no longer partition the
+  // surface (wrench turned by (-159°, 3°, -167°): paired 0.02% against 99.99%
+  // two rounds later). Negative: never.
+  double min_structure_gain = 0.2;
+  // ... and only when the single edits' trial limit (PolishOptions::max_trials)
+  // gives each of that round's structural degeneracies this many trials at
+  // least: rocker turned by (17°, 83°, 97°) has 57 in its most structured
+  // round, 256 trials end short of the 9 of the result, and double its time.
+  int structured_trials_per_degeneracy = 16;
   // An edit may move the surface by at most this share of the bounding-box diagonal.
   double tolerance_relative = 5e-4;
   // The surface kept may be at most this share of the input's bounding-box
@@ -159,6 +173,13 @@ struct RepairInfo {
   int count_only_round = -1;
   bool count_only_handed_on = false;
   int discarded_polish_trials = 0;
+  // The within-budget round with the largest paired share of the area (-1:
+  // none, earliest on ties), whether its single edits were tried because the
+  // result handed on otherwise had less structure
+  // (RepairOptions::min_structure_gain), and whether it was handed on.
+  int structured_round = -1;
+  bool structured_tried = false;
+  bool structured_handed_on = false;
   // Whether the second look at the captive patches left ran
   // (RepairOptions::second_look_facing), and whether its sorting was handed on.
   bool second_look_ran = false;

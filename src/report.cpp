@@ -98,10 +98,12 @@ nlohmann::json make_report(const Analysis& a) {
   r["repair_polish"] = {{"trials", polish.trials},
                         {"kept", polish.kept},
                         {"refused_over_budget", polish.over_budget}};
-  r["repair_structure_guard"] = {
-      {"count_only_round", a.repair_info.count_only_round},
-      {"count_only_handed_on", a.repair_info.count_only_handed_on},
-      {"discarded_polish_trials", a.repair_info.discarded_polish_trials}};
+  r["repair_structure_guard"] = {{"count_only_round", a.repair_info.count_only_round},
+                                 {"count_only_handed_on", a.repair_info.count_only_handed_on},
+                                 {"discarded_polish_trials", a.repair_info.discarded_polish_trials},
+                                 {"structured_round", a.repair_info.structured_round},
+                                 {"structured_tried", a.repair_info.structured_tried},
+                                 {"structured_handed_on", a.repair_info.structured_handed_on}};
   r["repair_second_look"] = {{"ran", a.repair_info.second_look_ran},
                              {"handed_on", a.repair_info.second_look_handed_on}};
   json timings = json::object();

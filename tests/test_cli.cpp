@@ -205,6 +205,20 @@ TEST_F(Cli, PolishTrialsOption) {
   // With no guard the two candidates are the same round.
   EXPECT_EQ(j["repair_structure_guard"]["count_only_round"], j["repair_rounds"]);
   EXPECT_EQ(j["repair_structure_guard"]["count_only_handed_on"], true);
+  // The most structured round is looked at only when asked: -1 turns it off,
+  // and anything outside -1 to 1 is a usage error.
+  for (const char* bad : {"1.5", "-2", "nan"}) {
+    const RunResult r = run("analyze " + in + " --min-structure-gain " + bad);
+    EXPECT_EQ(r.code, 2) << bad;
+    EXPECT_NE(r.out.find("--min-structure-gain"), std::string::npos) << r.out;
+  }
+  const std::string off = path("structure_off.json");
+  ASSERT_EQ(run("analyze " + in + " --min-structure-gain -1 -q --report " + off).code, 0);
+  std::ifstream g(off);
+  const nlohmann::json k = nlohmann::json::parse(g);
+  EXPECT_EQ(k["repair_structure_guard"]["structured_tried"], false);
+  EXPECT_EQ(k["repair_structure_guard"]["structured_handed_on"], false);
+  EXPECT_GE(k["repair_structure_guard"]["structured_round"].get<int>(), 0);
 }
 
 // The bracket after its first round keeps a captive patch that only the

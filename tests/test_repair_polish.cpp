@@ -264,6 +264,78 @@ TEST(RepairGuard, LaterRoundHandedOnWhenTheFirstStaysDegenerate) {
   EXPECT_EQ(degeneracy_score(strict->sorting), degeneracy_score(loose->sorting));
 }
 
+// A mirror turns the triangles inside out: each is turned back.
+SurfaceMesh mirrored_in_x(SurfaceMesh s) {
+  for (auto& v : s.vertices) v[0] = -v[0];
+  for (auto& t : s.triangles) std::swap(t[1], t[2]);
+  return s;
+}
+
+SurfaceMesh turned_90_about_z(SurfaceMesh s) {
+  for (auto& v : s.vertices) v = {-v[1], v[0], v[2]};
+  return s;
+}
+
+Result<Repaired> repair_structured(const SurfaceMesh& s, double min_structure_gain) {
+  RepairOptions options;
+  options.min_structure_gain = min_structure_gain;
+  return sort_with_repairs(s, s, symmetry_breaking_map(s), options, {}, {});
+}
+
+// The within-budget round with the largest paired share, earliest on ties.
+int most_paired_round(const RepairInfo& info, double budget) {
+  int best = -1;
+  for (std::size_t r = 0; r < info.shares_per_round.size(); ++r)
+    if (info.distance_per_round.at(r) <= budget &&
+        (best < 0 || info.shares_per_round[r].paired > info.shares_per_round[best].paired))
+      best = static_cast<int>(r);
+  return best;
+}
+
+// RepairOptions::min_structure_gain, at 0 so that any gain counts. The fin
+// turned by 90° about z: the rounds are the same either way, but with it the
+// most structured round (4 of 6) goes on, clean, with more of the area in
+// pairs than the round the counts rank best.
+TEST(RepairStructure, MostStructuredRoundHandedOnWhenItEndsAsClean) {
+  const SurfaceMesh fin = turned_90_about_z(data_part("fin_small.stl"));
+  auto off = repair_structured(fin, -1);
+  auto on = repair_structured(fin, 0);
+  ASSERT_TRUE(off.ok()) << off.status().message();
+  ASSERT_TRUE(on.ok()) << on.status().message();
+  EXPECT_EQ(on->info.degeneracies_per_round, off->info.degeneracies_per_round);
+  const int structured = most_paired_round(on->info, RepairOptions{}.distance_budget_relative);
+  EXPECT_EQ(on->info.structured_round, structured);
+  EXPECT_EQ(off->info.structured_round, structured);
+  EXPECT_FALSE(off->info.structured_tried);
+  ASSERT_NE(off->info.rounds, structured);
+  ASSERT_TRUE(on->info.structured_tried);
+  ASSERT_TRUE(on->info.structured_handed_on);
+  EXPECT_EQ(on->info.rounds, structured);
+  EXPECT_FALSE(on->info.count_only_handed_on);
+  EXPECT_LE(degeneracy_score(on->sorting).structural, degeneracy_score(off->sorting).structural);
+  EXPECT_GT(patch_area_shares(on->surface, on->sorting).paired,
+            patch_area_shares(off->surface, off->sorting).paired);
+  testing::expect_valid(on->tets, apply_forward(symmetry_breaking_map(fin), on->surface));
+}
+
+TEST(RepairStructure, MostStructuredRoundDroppedWhenItsEditsLoseTheGain) {
+  // The fin mirrored in x: its first round has the most in pairs, but its
+  // single edits end with less than the round handed on has, which stays.
+  const SurfaceMesh fin = mirrored_in_x(data_part("fin_small.stl"));
+  auto off = repair_structured(fin, -1);
+  auto on = repair_structured(fin, 0);
+  ASSERT_TRUE(off.ok()) << off.status().message();
+  ASSERT_TRUE(on.ok()) << on.status().message();
+  ASSERT_NE(on->info.structured_round, on->info.rounds);
+  EXPECT_TRUE(on->info.structured_tried);
+  EXPECT_FALSE(on->info.structured_handed_on);
+  EXPECT_GT(on->info.discarded_polish_trials, off->info.discarded_polish_trials);
+  EXPECT_EQ(on->info.rounds, off->info.rounds);
+  EXPECT_EQ(on->surface.triangles, off->surface.triangles);
+  EXPECT_EQ(on->surface.vertices, off->surface.vertices);
+  EXPECT_EQ(degeneracy_score(on->sorting), degeneracy_score(off->sorting));
+}
+
 // A clean part has no site: the phase tries nothing.
 TEST(RepairPolish, CleanPartTriesNothing) {
   const SurfaceMesh plate = data_part("plate_holes_small.stl");
