@@ -115,6 +115,11 @@ void add_common_options(CLI::App* cmd, CommonOptions& o) {
                   "(default " +
                       number_text(RepairOptions{}.min_structure_gain) + "; -1: never)")
       ->check(number_between(-1.0, 1.0));
+  cmd->add_option("--structure-retries", o.structure_retries,
+                  "times the repair may start a round again from the one before, with the "
+                  "rails of its pairs held, when a round loses its structure (default " +
+                      std::to_string(RepairOptions{}.structure_retries) + "; 0: never)")
+      ->check(CLI::Range(0, 100));
   cmd->add_flag("--no-second-look", o.no_second_look,
                 "leave the captive patches the repair ends with as they are: no second "
                 "sorting that reads the 33-tets' facing more freely");
@@ -175,6 +180,7 @@ PipelineOptions pipeline_options(const CommonOptions& o) {
   p.repair.polish.max_trials = o.max_polish_trials;
   p.repair.max_round_share_change = o.max_round_share_change;
   p.repair.min_structure_gain = o.min_structure_gain;
+  p.repair.structure_retries = o.structure_retries;
   p.repair.second_look_facing = !o.no_second_look;
   p.sorting.split_sheets = p.sorting.carve_partners = !o.no_facing_pairs;
   p.resize.feature_angle_degrees = o.feature_angle;

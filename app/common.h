@@ -41,6 +41,8 @@ struct CommonOptions {
   double max_round_share_change = RepairOptions{}.max_round_share_change;
   // --min-structure-gain X: when the most structured round is tried as well
   double min_structure_gain = RepairOptions{}.min_structure_gain;
+  // --structure-retries N: rounds started again after one lost the structure
+  int structure_retries = RepairOptions{}.structure_retries;
   // --no-second-look: no freer facing for the captive patches the repair leaves
   bool no_second_look = false;
 };
@@ -48,7 +50,7 @@ struct CommonOptions {
 // Adds INPUT, --report, --stages, --no-affine, --no-self-intersection-check,
 // --timeout, --max-triangles, --memory-limit, --feature-angle, --size, --no-resize,
 // --no-repair, --no-facing-pairs, --max-repair-rounds, --max-polish-trials,
-// --max-round-share-change, --min-structure-gain, --no-second-look and --quiet
+// --max-round-share-change, --min-structure-gain, --structure-retries, --no-second-look and --quiet
 // to `cmd`. A --report or --stages path that is the input itself is a usage error.
 void add_common_options(CLI::App* cmd, CommonOptions& options);
 

@@ -4,6 +4,7 @@
 #include <array>
 #include <atomic>
 #include <cmath>
+#include <cstdio>
 #include <future>
 #include <limits>
 #include <map>
@@ -109,6 +110,13 @@ bool keeps_structure(const PatchAreaShares& now, const PatchAreaShares& before, 
   return now.paired >= before.paired - max_change && now.largest <= before.largest + max_change;
 }
 
+// "12.3%"
+std::string percent_text(double share) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.1f%%", 100 * share);
+  return text;
+}
+
 // Tries to split the edges in order of decreasing length.
 bool split_longest(SurfaceEditor& editor, const SurfaceMesh& m,
                    std::vector<std::pair<int, int>> edges) {
@@ -128,6 +136,15 @@ EditOptions repair_edit_options(const SurfaceMesh& surface, const RepairOptions&
     edit.input_limit = input_limit(options, *input);
   }
   return edit;
+}
+
+std::vector<char> paired_rail_vertices(const SurfaceMesh& surface, const Sorting& s) {
+  std::vector<char> held(surface.vertices.size(), 0);
+  for (const Patch& patch : s.patches)
+    if (patch.pair >= 0)
+      for (int r : patch.rails)
+        for (int v : s.rails[r].vertices) held[v] = 1;
+  return held;
 }
 
 std::vector<int> triangles_made(const SurfaceMesh& before, const SurfaceMesh& after,
@@ -153,9 +170,10 @@ SurfaceMesh plan_without_self_intersections(
     const SurfaceMesh& surface, const TetMesh& tets, const Sorting& sorting,
     std::unordered_set<std::uint64_t>& features, const RepairOptions& options,
     std::map<std::string, int>& applied, const SurfaceDistance* input,
-    std::map<std::string, int>* refusals, std::vector<int>& vertex_map, int* replans) {
+    std::map<std::string, int>* refusals, std::vector<int>& vertex_map, int* replans,
+    const std::vector<char>* held) {
   const std::unordered_set<std::uint64_t> features_before = features;
-  std::vector<char> frozen(surface.vertices.size(), 0);
+  std::vector<char> frozen = held ? *held : std::vector<char>(surface.vertices.size(), 0);
   const FlatGraph ring = vertex_successors(surface);
   for (int attempt = 0;; ++attempt) {
     applied.clear();
@@ -1058,6 +1076,8 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     }
   };
   std::unique_ptr<EarlyPolish> early;
+  // The last round a structure retry would start again from.
+  std::shared_ptr<KeptRound> retry_from;
   std::vector<std::unique_ptr<EarlyPolish>> dropped_early;
   if (options.enabled) {
     // Before the first tetrahedralization: a locally Delaunay surface leaves
@@ -1185,8 +1205,16 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     } else if (!last) {
       info.self_intersection_replans += replans;
     }
+    // A round that loses the structure of the one before it hands its plan
+    // on no further: the next round starts again from the round before, with
+    // the rails of its pairs held (RepairOptions::structure_retries).
+    const bool retry = !last && retry_from && within && retry_from->within &&
+                       info.structure_retries < options.structure_retries &&
+                       !keeps_structure(shares, retry_from->shares, options.max_round_share_change);
     std::unordered_set<std::uint64_t> kept_features;  // those of `surface`
-    if (improved || more_structured) kept_features = last ? features : std::move(features_before);
+    const bool keep_state =
+        improved || more_structured || (!last && !retry && options.structure_retries > 0);
+    if (keep_state) kept_features = last ? features : std::move(features_before);
     if (last && improved && options.enabled && left > 0) {
       // The loop ends here on this round: plan once more, on a copy, only to
       // say which checks held back the repairs of what is left.
@@ -1197,8 +1225,10 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     const auto t7 = StepClock::now();
     steps["plan_and_edit"] += seconds_between(t4, t5) + seconds_between(t6, t7);
     info.repair_seconds += seconds_between(t4, t7);
-    if (improved || more_structured) {
+    std::shared_ptr<KeptRound> this_round;
+    if (keep_state) {
       auto kept = std::make_shared<KeptRound>();
+      this_round = kept;
       kept->round = round;
       kept->score = score;
       kept->within = within;
@@ -1226,6 +1256,32 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
                                guarded->within, guarded->distance, polish_name(*guarded),
                                &early->cancel, &early->heard);
     }
+    std::vector<int> retry_map;
+    if (retry) {
+      ++info.structure_retries;
+      const auto r0 = StepClock::now();
+      const PolishState& from = retry_from->state;
+      const std::vector<char> held = paired_rail_vertices(from.surface, from.sorting);
+      features = from.features;
+      applied.clear();
+      int replans = 0;
+      next =
+          plan_without_self_intersections(from.surface, from.tets, from.sorting, features, options,
+                                          applied, oracle, nullptr, retry_map, &replans, &held);
+      info.self_intersection_replans += replans;
+      const double seconds = seconds_between(r0, StepClock::now());
+      steps["plan_and_edit"] += seconds;
+      info.repair_seconds += seconds;
+      if (options.note)
+        options.note("round " + std::to_string(round) + " lost the structure of round " +
+                     std::to_string(retry_from->round) + " (paired " +
+                     percent_text(retry_from->shares.paired) + " -> " +
+                     percent_text(shares.paired) + "): round " + std::to_string(round + 1) +
+                     " starts again from round " + std::to_string(retry_from->round) +
+                     " with the rails of its pairs held");
+    } else if (this_round && !last) {
+      retry_from = this_round;
+    }
     if (last || applied.empty()) {
       info.stop_reason = !options.enabled              ? "repair disabled"
                          : left == 0                   ? "no degeneracy left"
@@ -1237,7 +1293,12 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     }
     for (const auto& [name, n] : applied) info.repairs[name] += n;
     surface = std::move(next);
-    previous = std::move(tets);
+    if (retry) {
+      previous = retry_from->state.tets;
+      vertex_map = std::move(retry_map);
+    } else {
+      previous = std::move(tets);
+    }
   }
   if (!dropped_early.empty()) {  // cancelled: each ends at its next trial
     const auto w0 = StepClock::now();

@@ -85,6 +85,12 @@ struct RepairOptions {
   // surface (wrench turned by (-159°, 3°, -167°): paired 0.02% against 99.99%
   // two rounds later). Negative: never.
   double min_structure_gain = 0.2;
+  // A round whose paired share falls, or whose largest patch's share grows, by
+  // more than max_round_share_change against the round before it does not
+  // hand its plan on: the next round starts again from the round before,
+  // planned with the vertices on the rails of its pairs held, at most this
+  // many times in a loop (RepairInfo::structure_retries). 0: never.
+  int structure_retries = 2;
   // ... and only when the single edits' trial limit (PolishOptions::max_trials)
   // gives each of that round's structural degeneracies this many trials at
   // least: rocker turned by (17°, 83°, 97°) has 57 in its most structured
@@ -141,6 +147,7 @@ struct RepairInfo {
   std::vector<PatchAreaShares> shares_per_round;  // each round's patch_area_shares
   int local_tetrahedralizations = 0;              // rounds tetrahedralized only where edited
   int self_intersection_replans = 0;              // plans redone: see max_replans
+  int structure_retries = 0;  // rounds started again (RepairOptions::structure_retries)
   std::string stop_reason;                        // why the loop ended (for the report)
   // Collapses refused when repairing what the kept round left, by the check
   // that refused them (SurfaceEditor::collapse_refusals).
@@ -300,6 +307,10 @@ SurfaceMesh plan_and_apply_repairs(
 EditOptions repair_edit_options(const SurfaceMesh& surface, const RepairOptions& options,
                                 const SurfaceDistance* input);
 
+// For each vertex of `surface`, whether it lies on a rail of a patch in an
+// extrusion pair of `sorting` (what a structure retry holds).
+std::vector<char> paired_rail_vertices(const SurfaceMesh& surface, const Sorting& sorting);
+
 // The triangles of `after` that are not triangles of `before`, which the edits
 // mapped by `vertex_map` (SurfaceEditor::result) turned into `after`.
 std::vector<int> triangles_made(const SurfaceMesh& before, const SurfaceMesh& after,
@@ -309,12 +320,14 @@ std::vector<int> triangles_made(const SurfaceMesh& before, const SurfaceMesh& af
 // while the edits make two triangles intersect (at most options.max_replans
 // times): the editor's checks are local and miss a fold into a nearby part of
 // the surface, which TetGen cannot mesh. `vertex_map` as there; `replans`,
-// when given, counts the plans redone.
+// when given, counts the plans redone; `held`, when given, the vertices
+// frozen from the start.
 SurfaceMesh plan_without_self_intersections(
     const SurfaceMesh& surface, const TetMesh& tets, const Sorting& sorting,
     std::unordered_set<std::uint64_t>& features, const RepairOptions& options,
     std::map<std::string, int>& applied, const SurfaceDistance* input,
-    std::map<std::string, int>* refusals, std::vector<int>& vertex_map, int* replans = nullptr);
+    std::map<std::string, int>* refusals, std::vector<int>& vertex_map, int* replans = nullptr,
+    const std::vector<char>* held = nullptr);
 
 // Paper 4.2.1: discards the flat 12- and 01-tets (two or three surface faces
 // whose normals turn by less than `flat_angle_degrees`, no higher than

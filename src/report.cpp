@@ -93,6 +93,7 @@ nlohmann::json make_report(const Analysis& a) {
   r["repair_largest_patch_share_per_round"] = largest;
   r["repair_paired_share_per_round"] = paired;
   r["repair_self_intersection_replans"] = a.repair_info.self_intersection_replans;
+  r["repair_structure_retries"] = a.repair_info.structure_retries;
   r["repair_distance_per_round"] = a.repair_info.distance_per_round;
   const PolishInfo& polish = a.repair_info.polish;
   r["repair_polish"] = {{"trials", polish.trials},

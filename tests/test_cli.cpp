@@ -95,6 +95,7 @@ TEST_F(Cli, AnalyzeBoxWritesReportAndStages) {
   EXPECT_EQ(j["repair_structure_guard"]["count_only_round"], 0);  // the same round
   EXPECT_EQ(j["repair_structure_guard"]["count_only_handed_on"], true);
   EXPECT_EQ(j["repair_structure_guard"]["discarded_polish_trials"], 0);
+  EXPECT_EQ(j["repair_structure_retries"], 0);
   EXPECT_EQ(j["surface"]["distance_to_input_relative"], 0.0);
   for (const auto& n : j["repair_structural_per_round"]) EXPECT_EQ(n, 0);
   // Every round after the first was tetrahedralized where its edits reached.
@@ -207,6 +208,11 @@ TEST_F(Cli, PolishTrialsOption) {
   EXPECT_EQ(j["repair_structure_guard"]["count_only_handed_on"], true);
   // The most structured round is looked at only when asked: -1 turns it off,
   // and anything outside -1 to 1 is a usage error.
+  for (const char* bad : {"-1", "101", "two"}) {
+    const RunResult r = run("analyze " + in + " --structure-retries " + bad);
+    EXPECT_EQ(r.code, 2) << bad;
+    EXPECT_NE(r.out.find("--structure-retries"), std::string::npos) << r.out;
+  }
   for (const char* bad : {"1.5", "-2", "nan"}) {
     const RunResult r = run("analyze " + in + " --min-structure-gain " + bad);
     EXPECT_EQ(r.code, 2) << bad;

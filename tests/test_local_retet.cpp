@@ -7,6 +7,7 @@
 #include <set>
 
 #include "affine.h"
+#include "data_parts.h"
 #include "delaunay.h"
 #include "geometry.h"
 #include "local_retet.h"
@@ -262,6 +263,55 @@ TEST(RepairPlan, FrozenVerticesAreNotEdited) {
   EXPECT_EQ(replans, 0);
   EXPECT_EQ(same.triangles, edited.triangles);
   EXPECT_EQ(careful, applied);
+}
+
+// What a structure retry holds (RepairOptions::structure_retries): the
+// vertices on the rails of paired patches, which the plan then leaves where
+// they are, while it still edits elsewhere.
+TEST(RepairPlan, PairedRailVerticesHeldStayPut) {
+  const SurfaceMesh s = testing::data_part("fin_small.stl");
+  SurfaceMesh mapped = apply_forward(symmetry_breaking_map(s), s);
+  auto tets = constrained_delaunay(mapped, {});
+  ASSERT_TRUE(tets.ok());
+  const Sorting sorting = sort_tets(*tets, mapped);
+  const std::vector<char> held = paired_rail_vertices(s, sorting);
+  ASSERT_EQ(held.size(), s.vertices.size());
+  // Exactly the vertices of the rails of paired patches.
+  std::vector<char> expected(s.vertices.size(), 0);
+  int paired = 0;
+  for (const Patch& p : sorting.patches) {
+    if (p.pair < 0) continue;
+    ++paired;
+    for (int r : p.rails)
+      for (int v : sorting.rails[r].vertices) expected[v] = 1;
+  }
+  ASSERT_GT(paired, 0);
+  EXPECT_EQ(held, expected);
+  const int n_held = static_cast<int>(std::count(held.begin(), held.end(), 1));
+  EXPECT_GT(n_held, 0);
+  EXPECT_LT(n_held, static_cast<int>(s.vertices.size()));
+
+  RepairOptions options;
+  const auto features = dihedral_feature_edges(s, options.feature_angle_degrees);
+  auto copy = features;
+  std::map<std::string, int> plain, holding;
+  std::vector<int> plain_map, map;
+  SurfaceMesh edited = plan_without_self_intersections(s, *tets, sorting, copy, options, plain,
+                                                       nullptr, nullptr, plain_map);
+  // Unheld, the plan moves or removes some of them.
+  bool touched = false;
+  for (std::size_t v = 0; v < held.size(); ++v)
+    if (held[v]) touched |= plain_map[v] < 0 || edited.vertices[plain_map[v]] != s.vertices[v];
+  EXPECT_TRUE(touched);
+  copy = features;
+  SurfaceMesh kept = plan_without_self_intersections(s, *tets, sorting, copy, options, holding,
+                                                     nullptr, nullptr, map, nullptr, &held);
+  EXPECT_FALSE(holding.empty());  // edits elsewhere still
+  for (std::size_t v = 0; v < held.size(); ++v) {
+    if (!held[v]) continue;
+    ASSERT_GE(map[v], 0) << v;
+    EXPECT_EQ(kept.vertices[map[v]], s.vertices[v]) << v;
+  }
 }
 
 TEST(RepairScore, StructuralDegeneraciesComeFirst) {

@@ -220,6 +220,7 @@ TEST(RepairPolish, NotesFollowTheRoundsAndTrials) {
 Result<Repaired> repair_guarded(const SurfaceMesh& s, double max_round_share_change) {
   RepairOptions options;
   options.max_round_share_change = max_round_share_change;
+  options.structure_retries = 0;  // the guard alone (retries: RepairStructure below)
   return sort_with_repairs(s, s, symmetry_breaking_map(s), options, {}, {});
 }
 
@@ -334,6 +335,48 @@ TEST(RepairStructure, MostStructuredRoundDroppedWhenItsEditsLoseTheGain) {
   EXPECT_EQ(on->surface.triangles, off->surface.triangles);
   EXPECT_EQ(on->surface.vertices, off->surface.vertices);
   EXPECT_EQ(degeneracy_score(on->sorting), degeneracy_score(off->sorting));
+}
+
+// RepairOptions::structure_retries. With a guard no round can pass, the
+// round after the first loses its structure, and the one after it starts
+// again from the first, with its pairs' rails held; once, when asked once.
+TEST(RepairStructure, RoundThatLosesStructureStartsAgainFromTheOneBefore) {
+  const SurfaceMesh bracket = data_part("bracket.stl");
+  RepairOptions options;
+  options.max_round_share_change = -1;
+  options.structure_retries = 0;
+  auto never = sort_with_repairs(bracket, bracket, symmetry_breaking_map(bracket), options, {}, {});
+  options.structure_retries = 1;
+  auto once = sort_with_repairs(bracket, bracket, symmetry_breaking_map(bracket), options, {}, {});
+  ASSERT_TRUE(never.ok()) << never.status().message();
+  ASSERT_TRUE(once.ok()) << once.status().message();
+  EXPECT_EQ(never->info.structure_retries, 0);
+  EXPECT_EQ(once->info.structure_retries, 1);
+  // The first two rounds are the same; the third starts from another surface.
+  ASSERT_GE(once->info.degeneracies_per_round.size(), 3u);
+  ASSERT_GE(never->info.degeneracies_per_round.size(), 3u);
+  for (int r = 0; r < 2; ++r) {
+    EXPECT_EQ(once->info.degeneracies_per_round[r], never->info.degeneracies_per_round[r]);
+    EXPECT_EQ(once->info.shares_per_round[r].paired, never->info.shares_per_round[r].paired);
+  }
+  EXPECT_NE(once->info.distance_per_round, never->info.distance_per_round);
+  testing::expect_valid(once->tets, apply_forward(symmetry_breaking_map(bracket), once->surface));
+}
+
+// At the default guard the small parts never lose structure between rounds:
+// the retries change nothing there.
+TEST(RepairStructure, NoRetryWhereNoRoundLosesStructure) {
+  for (const char* name : {"bracket.stl", "fin_small.stl", "plate_holes_small.stl"}) {
+    const SurfaceMesh s = data_part(name);
+    RepairOptions options;
+    auto with = sort_with_repairs(s, s, symmetry_breaking_map(s), options, {}, {});
+    options.structure_retries = 0;
+    auto without = sort_with_repairs(s, s, symmetry_breaking_map(s), options, {}, {});
+    ASSERT_TRUE(with.ok() && without.ok()) << name;
+    EXPECT_EQ(with->info.structure_retries, 0) << name;
+    EXPECT_EQ(with->surface.triangles, without->surface.triangles) << name;
+    EXPECT_EQ(with->info.degeneracies_per_round, without->info.degeneracies_per_round) << name;
+  }
 }
 
 // A clean part has no site: the phase tries nothing.
