@@ -1168,8 +1168,14 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     const auto t4 = StepClock::now();
     if (!last_anyway) {
       features_before = features;
+      // Once a round has lost structure, every later plan holds its own
+      // pairs' rails too (RepairOptions::hold_pairs_after_retry).
+      std::vector<char> held;
+      if (options.hold_pairs_after_retry && info.structure_retries > 0)
+        held = paired_rail_vertices(surface, sorting);
       next = plan_without_self_intersections(surface, tets, sorting, features, options, applied,
-                                             oracle, &refused, vertex_map, &replans);
+                                             oracle, &refused, vertex_map, &replans,
+                                             held.empty() ? nullptr : &held);
     }
     const auto t5 = StepClock::now();
     // Two-sided, as the report measures it: the edits check only what they

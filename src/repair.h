@@ -91,6 +91,10 @@ struct RepairOptions {
   // planned with the vertices on the rails of its pairs held, at most this
   // many times in a loop (RepairInfo::structure_retries). 0: never.
   int structure_retries = 2;
+  // After the first such retry, every later round's plan holds the vertices on
+  // the rails of its own pairs too: the loop has shown that its edits break
+  // them (rocker turned by 45° about y: 76 single edits instead of 173).
+  bool hold_pairs_after_retry = true;
   // ... and only when the single edits' trial limit (PolishOptions::max_trials)
   // gives each of that round's structural degeneracies this many trials at
   // least: rocker turned by (17°, 83°, 97°) has 57 in its most structured

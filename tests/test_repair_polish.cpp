@@ -363,6 +363,32 @@ TEST(RepairStructure, RoundThatLosesStructureStartsAgainFromTheOneBefore) {
   testing::expect_valid(once->tets, apply_forward(symmetry_breaking_map(bracket), once->surface));
 }
 
+// RepairOptions::hold_pairs_after_retry: after the retry, the later rounds'
+// plans hold their own pairs' rails, so they differ from plans that do not;
+// the rounds up to the retried one are the same either way.
+TEST(RepairStructure, LaterPlansHoldTheirPairsRailsAfterARetry) {
+  const SurfaceMesh bracket = data_part("bracket.stl");
+  RepairOptions options;
+  options.max_round_share_change = -1;
+  options.structure_retries = 1;
+  options.hold_pairs_after_retry = false;
+  auto loose = sort_with_repairs(bracket, bracket, symmetry_breaking_map(bracket), options, {}, {});
+  options.hold_pairs_after_retry = true;
+  auto held = sort_with_repairs(bracket, bracket, symmetry_breaking_map(bracket), options, {}, {});
+  ASSERT_TRUE(loose.ok()) << loose.status().message();
+  ASSERT_TRUE(held.ok()) << held.status().message();
+  ASSERT_EQ(held->info.structure_retries, 1);
+  ASSERT_EQ(loose->info.structure_retries, 1);
+  const auto& a = loose->info.distance_per_round;
+  const auto& b = held->info.distance_per_round;
+  ASSERT_GE(a.size(), 4u);
+  ASSERT_GE(b.size(), 4u);
+  for (int r = 0; r < 3; ++r) EXPECT_EQ(a[r], b[r]) << r;
+  EXPECT_NE(std::vector<double>(a.begin() + 3, a.end()),
+            std::vector<double>(b.begin() + 3, b.end()));
+  testing::expect_valid(held->tets, apply_forward(symmetry_breaking_map(bracket), held->surface));
+}
+
 // At the default guard the small parts never lose structure between rounds:
 // the retries change nothing there.
 TEST(RepairStructure, NoRetryWhereNoRoundLosesStructure) {
