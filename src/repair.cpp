@@ -1214,12 +1214,11 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     // A round that loses the structure of the one before it hands its plan
     // on no further: the next round starts again from the round before, with
     // the rails of its pairs held (RepairOptions::structure_retries).
-    const bool retry = !last && retry_from && within && retry_from->within &&
-                       info.structure_retries < options.structure_retries &&
-                       !keeps_structure(shares, retry_from->shares, options.max_round_share_change);
+    const bool lost = !last && retry_from && within && retry_from->within &&
+                      info.structure_retries < options.structure_retries &&
+                      !keeps_structure(shares, retry_from->shares, options.max_round_share_change);
     std::unordered_set<std::uint64_t> kept_features;  // those of `surface`
-    const bool keep_state =
-        improved || more_structured || (!last && !retry && options.structure_retries > 0);
+    const bool keep_state = improved || more_structured || (!last && options.structure_retries > 0);
     if (keep_state) kept_features = last ? features : std::move(features_before);
     if (last && improved && options.enabled && left > 0) {
       // The loop ends here on this round: plan once more, on a copy, only to
@@ -1262,32 +1261,41 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
                                guarded->within, guarded->distance, polish_name(*guarded),
                                &early->cancel, &early->heard);
     }
+    // The plan from the round before, with its pairs' rails held; when no edit
+    // passes the checks so, the loop goes on from this round after all.
+    bool retry = false;
     std::vector<int> retry_map;
-    if (retry) {
-      ++info.structure_retries;
+    if (lost) {
       const auto r0 = StepClock::now();
       const PolishState& from = retry_from->state;
       const std::vector<char> held = paired_rail_vertices(from.surface, from.sorting);
-      features = from.features;
-      applied.clear();
+      std::unordered_set<std::uint64_t> retry_features = from.features;
+      std::map<std::string, int> retry_applied;
       int replans = 0;
-      next =
-          plan_without_self_intersections(from.surface, from.tets, from.sorting, features, options,
-                                          applied, oracle, nullptr, retry_map, &replans, &held);
-      info.self_intersection_replans += replans;
+      SurfaceMesh retry_next = plan_without_self_intersections(
+          from.surface, from.tets, from.sorting, retry_features, options, retry_applied, oracle,
+          nullptr, retry_map, &replans, &held);
+      retry = !retry_applied.empty();
+      if (retry) {
+        ++info.structure_retries;
+        info.self_intersection_replans += replans;
+        next = std::move(retry_next);
+        applied = std::move(retry_applied);
+        features = std::move(retry_features);
+      }
       const double seconds = seconds_between(r0, StepClock::now());
       steps["plan_and_edit"] += seconds;
       info.repair_seconds += seconds;
       if (options.note)
-        options.note("round " + std::to_string(round) + " lost the structure of round " +
-                     std::to_string(retry_from->round) + " (paired " +
-                     percent_text(retry_from->shares.paired) + " -> " +
-                     percent_text(shares.paired) + "): round " + std::to_string(round + 1) +
-                     " starts again from round " + std::to_string(retry_from->round) +
-                     " with the rails of its pairs held");
-    } else if (this_round && !last) {
-      retry_from = this_round;
+        options.note(
+            "round " + std::to_string(round) + " lost the structure of round " +
+            std::to_string(retry_from->round) + " (paired " +
+            percent_text(retry_from->shares.paired) + " -> " + percent_text(shares.paired) + "): " +
+            (retry ? "round " + std::to_string(round + 1) + " starts again from round " +
+                         std::to_string(retry_from->round) + " with the rails of its pairs held"
+                   : "no edit passes the checks with the rails of its pairs held"));
     }
+    if (!retry && this_round && !last) retry_from = this_round;
     if (last || applied.empty()) {
       info.stop_reason = !options.enabled              ? "repair disabled"
                          : left == 0                   ? "no degeneracy left"
