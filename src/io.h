@@ -34,6 +34,8 @@ Status write_cells(const std::string& path, const CellMesh& mesh);
 
 // Runs `write` on a temporary file in the folder of `path` and renames it onto
 // `path` when `write` succeeded and the stream is good; otherwise removes it.
+// A `path` that is a device or a pipe (/dev/null, /dev/stdout) is written to
+// directly and never replaced; a pipe no process reads from is an error.
 Status write_atomically(const std::string& path, const std::function<Status(std::ostream&)>& write);
 
 // Installs handlers for SIGINT, SIGTERM and SIGHUP that remove the temporaries

@@ -691,6 +691,57 @@ void remove_temporaries_on_signals() {
   }
 }
 
+namespace {
+
+// Runs `write` into descriptor `fd` and flushes it: its status, or the first
+// failed write's.
+Status write_to_descriptor(int fd, const std::string& path,
+                           const std::function<Status(std::ostream&)>& write) {
+  FdBuf buffer(fd);
+  std::ostream os(&buffer);
+  Status status;
+  try {
+    status = write(os);
+  } catch (const std::bad_alloc&) {
+    status = Status::Internal(path + ": out of memory while writing");
+  } catch (const std::exception& e) {
+    status = Status::Internal(path + ": internal error while writing: " + e.what());
+  } catch (...) {
+    status = Status::Internal(path + ": internal error while writing");
+  }
+  if (status.ok()) {
+    os.flush();
+    if (buffer.error() != 0) {
+      status = Status::BadInput(path + ": write failed: " + std::strerror(buffer.error()));
+    } else if (!os.good()) {
+      status = Status::BadInput(path + ": write failed (stream error)");
+    }
+  }
+  return status;
+}
+
+// A device or a pipe (/dev/null, /dev/stdout) is written to, never replaced:
+// a rename onto it would put a plain file where the device was. A pipe no
+// process reads from is refused at once instead of waiting for a reader.
+Status write_in_place(const std::string& path, const fs::path& target,
+                      const std::function<Status(std::ostream&)>& write) {
+  const int fd = ::open(target.c_str(), O_WRONLY | O_CLOEXEC | O_NONBLOCK);
+  if (fd < 0) {
+    const int err = errno;
+    return Status::BadInput(
+        path + ": cannot write: " +
+        (err == ENXIO ? std::string("no process reads from it") : std::string(std::strerror(err))));
+  }
+  const int flags = ::fcntl(fd, F_GETFL);
+  if (flags >= 0) ::fcntl(fd, F_SETFL, flags & ~O_NONBLOCK);
+  Status status = write_to_descriptor(fd, path, write);
+  if (::close(fd) != 0 && status.ok())
+    status = Status::BadInput(path + ": close failed: " + std::strerror(errno));
+  return status;
+}
+
+}  // namespace
+
 Status write_atomically(const std::string& path, const std::function<Status(std::ostream&)>& write) {
   std::string tmp;
   int fd = -1;
@@ -713,8 +764,12 @@ Status write_atomically(const std::string& path, const std::function<Status(std:
     if (!fs::is_directory(dir_status)) {
       return Status::BadInput(path + ": cannot write: '" + dir.string() + "' is not a folder");
     }
-    if (fs::is_directory(fs::status(target, ec))) {
+    const fs::file_status target_status = fs::status(target, ec);
+    if (fs::is_directory(target_status)) {
       return Status::BadInput(path + ": cannot write: it is a folder");
+    }
+    if (fs::exists(target_status) && !fs::is_regular_file(target_status)) {
+      return write_in_place(path, target, write);
     }
     static std::atomic<unsigned> counter{0};
     tmp = (dir / ("." + target.filename().string() + ".tmp." + std::to_string(::getpid()) + "." +
@@ -731,28 +786,7 @@ Status write_atomically(const std::string& path, const std::function<Status(std:
     struct stat old {};
     if (::stat(target.c_str(), &old) == 0 && S_ISREG(old.st_mode)) ::fchmod(fd, old.st_mode & 07777);
 
-    Status status;
-    {
-      FdBuf buffer(fd);
-      std::ostream os(&buffer);
-      try {
-        status = write(os);
-      } catch (const std::bad_alloc&) {
-        status = Status::Internal(path + ": out of memory while writing");
-      } catch (const std::exception& e) {
-        status = Status::Internal(path + ": internal error while writing: " + e.what());
-      } catch (...) {
-        status = Status::Internal(path + ": internal error while writing");
-      }
-      if (status.ok()) {
-        os.flush();
-        if (buffer.error() != 0) {
-          status = Status::BadInput(path + ": write failed: " + std::strerror(buffer.error()));
-        } else if (!os.good()) {
-          status = Status::BadInput(path + ": write failed (stream error)");
-        }
-      }
-    }
+    Status status = write_to_descriptor(fd, path, write);
     if (status.ok() && ::fsync(fd) != 0) status = Status::BadInput(path + ": fsync failed: " + std::strerror(errno));
     if (::close(fd) != 0 && status.ok()) status = Status::BadInput(path + ": close failed: " + std::strerror(errno));
     fd = -1;

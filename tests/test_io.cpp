@@ -1,5 +1,6 @@
 // Stage 1 tests: every surface reader/writer pair, the error messages of the
 // readers, atomic writing, and the cell writers checked through meshio.
+#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
@@ -912,6 +913,47 @@ TEST(IoWrite, MissingFolderFailsCleanly) {
   const Status c = write_cells(dir.file("nope/out.vtu"), CellMesh{});
   EXPECT_EQ(c.code(), ErrorCode::kBadInput);
   EXPECT_TRUE(dir.listing().empty());
+}
+
+// A pipe (as /dev/stdout often is) or a device (/dev/null) is written to, not
+// replaced by a plain file; a pipe nobody reads from fails at once instead of
+// waiting for a reader.
+TEST(IoWrite, PipesAreWrittenToNotReplaced) {
+  Scratch dir;
+  const std::string fifo = dir.file("out.fifo");
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0) << std::strerror(errno);
+  const auto is_fifo = [&] {
+    struct stat st {};
+    return ::lstat(fifo.c_str(), &st) == 0 && S_ISFIFO(st.st_mode);
+  };
+  const auto hello = [](std::ostream& os) {
+    os << "hello\n";
+    return Status::Ok();
+  };
+  Status s = write_atomically(fifo, hello);
+  EXPECT_EQ(s.code(), ErrorCode::kBadInput);
+  EXPECT_EQ(s.message(), fifo + ": cannot write: no process reads from it");
+  EXPECT_TRUE(is_fifo());
+  EXPECT_EQ(dir.listing(), std::set<std::string>{"out.fifo"});
+
+  const int reader = ::open(fifo.c_str(), O_RDONLY | O_NONBLOCK);
+  ASSERT_GE(reader, 0) << std::strerror(errno);
+  s = write_atomically(fifo, hello);
+  EXPECT_TRUE(s.ok()) << s.message();
+  char got[16] = {};
+  EXPECT_EQ(::read(reader, got, sizeof got), 6);
+  EXPECT_STREQ(got, "hello\n");
+  ::close(reader);
+  EXPECT_TRUE(is_fifo());
+  EXPECT_EQ(dir.listing(), std::set<std::string>{"out.fifo"});
+
+  // Through a symlink too: the link stays, and so does the pipe.
+  const std::string link = dir.file("out.link");
+  ASSERT_EQ(::symlink(fifo.c_str(), link.c_str()), 0);
+  s = write_atomically(link, hello);
+  EXPECT_EQ(s.code(), ErrorCode::kBadInput);
+  EXPECT_TRUE(is_fifo());
+  EXPECT_TRUE(fs::is_symlink(fs::symlink_status(link)));
 }
 
 TEST(IoWrite, FailedWriteKeepsThePreviousFile) {
