@@ -277,9 +277,11 @@ SurfaceMesh turned_90_about_z(SurfaceMesh s) {
   return s;
 }
 
-Result<Repaired> repair_structured(const SurfaceMesh& s, double min_structure_gain) {
+Result<Repaired> repair_structured(const SurfaceMesh& s, double min_structure_gain,
+                                   int trials_per_degeneracy = 16) {
   RepairOptions options;
   options.min_structure_gain = min_structure_gain;
+  options.structured_trials_per_degeneracy = trials_per_degeneracy;
   return sort_with_repairs(s, s, symmetry_breaking_map(s), options, {}, {});
 }
 
@@ -317,6 +319,20 @@ TEST(RepairStructure, MostStructuredRoundHandedOnWhenItEndsAsClean) {
   EXPECT_GT(patch_area_shares(on->surface, on->sorting).paired,
             patch_area_shares(off->surface, off->sorting).paired);
   testing::expect_valid(on->tets, apply_forward(symmetry_breaking_map(fin), on->surface));
+}
+
+TEST(RepairStructure, MostStructuredRoundNotTriedWithTooFewTrialsPerDegeneracy) {
+  // The mirrored fin's most structured round has structural degeneracies
+  // (RepairStructure below tries it); asking for more trials each than the
+  // single edits' limit gives leaves it untried, and the result as without.
+  const SurfaceMesh fin = mirrored_in_x(data_part("fin_small.stl"));
+  auto off = repair_structured(fin, -1);
+  auto capped = repair_structured(fin, 0, PolishOptions{}.max_trials + 1);
+  ASSERT_TRUE(off.ok() && capped.ok());
+  ASSERT_GT(capped->info.structural_per_round.at(capped->info.structured_round), 0);
+  EXPECT_FALSE(capped->info.structured_tried);
+  EXPECT_EQ(capped->info.discarded_polish_trials, off->info.discarded_polish_trials);
+  EXPECT_EQ(capped->surface.triangles, off->surface.triangles);
 }
 
 TEST(RepairStructure, MostStructuredRoundDroppedWhenItsEditsLoseTheGain) {
