@@ -1379,19 +1379,19 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
   };
   if (structured) info.structured_round = structured->round;
   const double gain = options.min_structure_gain;
-  const double chosen_paired =
-      structured && structured.get() != handed ? paired_share(*chosen) : 1.0;
   if (structured && structured.get() != handed && options.enabled && gain >= 0 &&
-      structured->shares.paired > chosen_paired + gain &&
       static_cast<long>(structured->score.structural) * options.structured_trials_per_degeneracy <=
           options.polish.max_trials) {
-    info.structured_tried = true;
-    Finished& other = result_of(*structured);
-    if (other.score.structural <= chosen->score.structural &&
-        paired_share(other) > chosen_paired + gain) {
-      chosen = &other;
-      handed = structured.get();
-      info.structured_handed_on = true;
+    const double chosen_paired = paired_share(*chosen);
+    if (structured->shares.paired > chosen_paired + gain) {
+      info.structured_tried = true;
+      Finished& other = result_of(*structured);
+      if (other.score.structural <= chosen->score.structural &&
+          paired_share(other) > chosen_paired + gain) {
+        chosen = &other;
+        handed = structured.get();
+        info.structured_handed_on = true;
+      }
     }
   }
   // The steps of all those finished in the report's split of "polish".
