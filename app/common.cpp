@@ -64,6 +64,13 @@ void add_common_options(CLI::App* cmd, CommonOptions& o) {
   cmd->add_flag("--no-affine", o.no_affine,
                 "skip the symmetry-breaking stretch diag(1.1, 1.2, 1.3) applied before the "
                 "tetrahedralization");
+  cmd->add_option("--affine-retries", o.affine_retries,
+                  "when the repair ends not clean, tetrahedralize, sort and repair again with the "
+                  "stretch shifted along the axes, diag(1.3, 1.1, 1.2) then diag(1.2, 1.3, 1.1), "
+                  "at most this many times, and keep the first clean result, else the best "
+                  "(default " +
+                      std::to_string(PipelineOptions{}.affine_retries) + "; 0: never)")
+      ->check(CLI::Range(0, 8));
   cmd->add_flag("--no-self-intersection-check", o.no_self_intersection_check,
                 "trust the input not to self-intersect (saves the test on huge inputs)");
   cmd->add_flag("--no-tetgen-optimization", o.no_tetgen_optimization,
@@ -169,6 +176,7 @@ void print_sorting_verdict(const nlohmann::json& r) {
 PipelineOptions pipeline_options(const CommonOptions& o) {
   PipelineOptions p;
   p.affine = !o.no_affine;
+  p.affine_retries = o.affine_retries;
   p.validate.check_self_intersections = !o.no_self_intersection_check;
   p.delaunay.time_limit_seconds = o.timeout;
   p.delaunay.tetgen_optimization = !o.no_tetgen_optimization;

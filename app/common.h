@@ -22,6 +22,7 @@ struct CommonOptions {
   std::string report;
   std::string stages;
   bool no_affine = false;
+  int affine_retries = PipelineOptions{}.affine_retries;
   bool quiet = false;
   bool no_self_intersection_check = false;
   bool no_tetgen_optimization = false;  // --no-tetgen-optimization: TetGen -O0

@@ -17,7 +17,7 @@ Vec3 AffineMap::inverse(const Vec3& p) const {
   return q;
 }
 
-AffineMap symmetry_breaking_map(const SurfaceMesh& surface, bool enabled) {
+AffineMap symmetry_breaking_map(const SurfaceMesh& surface, bool enabled, int attempt) {
   AffineMap map;
   if (!enabled || surface.vertices.empty()) return map;
   Vec3 lo, hi;
@@ -30,7 +30,9 @@ AffineMap symmetry_breaking_map(const SurfaceMesh& surface, bool enabled) {
     }
   }
   for (int k = 0; k < 3; ++k) map.centre[k] = 0.5 * (lo[k] + hi[k]);
-  map.scale = {1.1, 1.2, 1.3};
+  static constexpr double kScale[3] = {1.1, 1.2, 1.3};
+  const int shift = ((attempt % 3) + 3) % 3;
+  for (int k = 0; k < 3; ++k) map.scale[k] = kScale[(k + 3 - shift) % 3];
   return map;
 }
 

@@ -17,8 +17,12 @@ struct AffineMap {
 };
 
 // The paper's Φ = diag(1.1, 1.2, 1.3) about the centre of the bounding box of
-// `surface`; the identity when `enabled` is false.
-AffineMap symmetry_breaking_map(const SurfaceMesh& surface, bool enabled = true);
+// `surface`; the identity when `enabled` is false. `attempt` k > 0 gives the
+// stretch shifted k places along the axes (k = 1: diag(1.3, 1.1, 1.2), k = 2:
+// diag(1.2, 1.3, 1.1), then round again): the same amount of stretch, with
+// the near ties of the Delaunay mesh falling elsewhere (PipelineOptions::
+// affine_retries).
+AffineMap symmetry_breaking_map(const SurfaceMesh& surface, bool enabled = true, int attempt = 0);
 
 // `surface` with every vertex mapped through Φ.
 SurfaceMesh apply_forward(const AffineMap& map, SurfaceMesh surface);

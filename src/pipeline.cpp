@@ -4,6 +4,8 @@
 #include <time.h>
 
 #include <chrono>
+#include <cstdio>
+#include <optional>
 
 #include "delaunay.h"
 #include "io.h"
@@ -115,41 +117,100 @@ Status run_stages(Analysis& a, SurfaceMesh surface, const PipelineOptions& optio
   repair.distance_budget_relative = options.resize.distance_budget_relative;
   a.distance_budget = options.resize.distance_budget_relative;
   const CpuSeconds cpu_start = cpu_seconds_now();
-  Result<Repaired> r = sort_with_repairs(a.surface, a.input_surface, a.phi, repair,
-                                         options.delaunay, options.sorting);
-  if (!r.ok()) return r.status();
+  const int attempts =
+      1 + (options.affine && options.repair.enabled ? std::max(0, options.affine_retries) : 0);
+  // How far preparation and repair moved the surface, both ways: as the loop
+  // measured it, else (no budget) measured here.
+  const auto distance_of = [&](const Repaired& r) {
+    if (r.info.rounds == 0 && r.info.repairs.empty()) return a.resize_info.hausdorff;
+    return r.info.kept_distance >= 0 ? r.info.kept_distance
+                                     : relative_surface_distance(a.input_surface, r.surface);
+  };
+  std::optional<Repaired> kept;
+  AffineMap kept_phi;
+  double first_delaunay = 0, first_sorting = 0, first_repair = 0, retry_seconds = 0;
+  for (int attempt = 0; attempt < attempts; ++attempt) {
+    const AffineMap phi =
+        attempt == 0 ? a.phi : symmetry_breaking_map(a.surface, options.affine, attempt);
+    const auto t0 = std::chrono::steady_clock::now();
+    Result<Repaired> r = sort_with_repairs(a.surface, a.input_surface, phi, repair,
+                                           options.delaunay, options.sorting);
+    if (!r.ok()) {
+      if (!kept) return r.status();
+      break;  // a retry that fails leaves the attempts before it
+    }
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (attempt == 0) {
+      first_delaunay = r->info.delaunay_seconds;
+      first_sorting = r->info.sorting_seconds;
+      first_repair = r->info.repair_seconds;
+    } else {
+      retry_seconds += seconds;
+    }
+    AffineAttempt tried;
+    tried.scale = phi.scale;
+    tried.structural = degeneracy_score(r->sorting).structural;
+    tried.distance = distance_of(*r);
+    const bool within = a.distance_budget <= 0 || tried.distance <= a.distance_budget;
+    tried.clean = tried.structural == 0 && within;
+    tried.seconds = seconds;
+    a.affine_attempts.push_back(tried);
+    const auto rank = [&](const AffineAttempt& t, const Repaired& x) {
+      const bool in = a.distance_budget <= 0 || t.distance <= a.distance_budget;
+      return std::make_pair(!in, degeneracy_score(x.sorting));
+    };
+    if (!kept || rank(tried, *r) < rank(a.affine_attempts[a.kept_affine_attempt], *kept)) {
+      kept = std::move(r.value());
+      kept_phi = phi;
+      a.kept_affine_attempt = attempt;
+    }
+    if (tried.clean || attempt + 1 == attempts) break;
+    if (options.note) {
+      const auto diag = [](const Vec3& v) {
+        char text[64];
+        std::snprintf(text, sizeof text, "diag(%g, %g, %g)", v[0], v[1], v[2]);
+        return std::string(text);
+      };
+      const AffineMap next = symmetry_breaking_map(a.surface, options.affine, attempt + 1);
+      options.note("not clean with " + diag(phi.scale) + " (" +
+                   (tried.structural > 0 ? stopping_the_method(tried.structural)
+                                         : std::string("beyond the distance budget")) +
+                   "): delaunay, sorting and repair again with " + diag(next.scale));
+    }
+  }
   add_cpu(a.timings, "delaunay_sorting_repair", cpu_start);
-  a.repair_info = std::move(r->info);
-  a.timings.stages.emplace_back("delaunay", a.repair_info.delaunay_seconds);
-  a.timings.stages.emplace_back("sorting", a.repair_info.sorting_seconds);
-  a.timings.stages.emplace_back("repair", a.repair_info.repair_seconds);
-  a.timings.total += a.repair_info.delaunay_seconds + a.repair_info.sorting_seconds +
-                     a.repair_info.repair_seconds;
+  // The first attempt's tetrahedralization and sorting; the retries are
+  // repair work.
+  a.repair_info = std::move(kept->info);
+  a.phi = kept_phi;
+  a.timings.stages.emplace_back("delaunay", first_delaunay);
+  a.timings.stages.emplace_back("sorting", first_sorting);
+  a.timings.stages.emplace_back("repair", first_repair + retry_seconds);
+  a.timings.total += first_delaunay + first_sorting + first_repair + retry_seconds;
+  a.timings.affine_retries = retry_seconds;
   if (options.progress) {
-    options.progress("delaunay", a.repair_info.delaunay_seconds);
-    options.progress("sorting", a.repair_info.sorting_seconds);
+    options.progress("delaunay", first_delaunay);
+    options.progress("sorting", first_sorting);
     const RepairInfo& info = a.repair_info;
     std::string what = "repair (round " + std::to_string(info.rounds) + " of " +
                        std::to_string(info.degeneracies_per_round.size() - 1) + " kept";
     if (info.polish.trials > 0)
       what += "; " + std::to_string(info.polish.kept_total()) + " of " +
               std::to_string(info.polish.trials) + " single edits kept";
-    options.progress(what + ")", info.repair_seconds);
+    if (a.affine_attempts.size() > 1)
+      what += "; attempt " + std::to_string(a.kept_affine_attempt + 1) + " of " +
+              std::to_string(a.affine_attempts.size()) + " kept";
+    options.progress(what + ")", first_repair + retry_seconds);
   }
+  a.repair_info.distance_to_input = a.affine_attempts[a.kept_affine_attempt].distance;
   if (a.repair_info.rounds > 0 || !a.repair_info.repairs.empty()) {
-    a.surface = std::move(r->surface);
+    a.surface = std::move(kept->surface);
     a.features = find_feature_edges(a.surface, options.resize.feature_angle_degrees);
-    // How far preparation and repair moved the surface, both ways: as the
-    // loop measured it, else (no budget) measured here.
-    a.repair_info.distance_to_input = a.repair_info.kept_distance >= 0
-                                          ? a.repair_info.kept_distance
-                                          : relative_surface_distance(a.input_surface, a.surface);
-  } else {
-    a.repair_info.distance_to_input = a.resize_info.hausdorff;
   }
-  a.tets = std::move(r->tets);
+  a.tets = std::move(kept->tets);
   a.tetgen_switches = tetgen_switches(options.delaunay);
-  a.sorting = std::move(r->sorting);
+  a.sorting = std::move(kept->sorting);
   return Status::Ok();
 }
 

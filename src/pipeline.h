@@ -21,6 +21,14 @@ namespace hexsort {
 
 struct PipelineOptions {
   bool affine = true;  // apply Φ before the tetrahedralization (paper §6.1)
+  // When the sorting the repair hands on is not clean (a degeneracy that
+  // stops the method is left, or the surface is beyond the distance budget),
+  // Delaunay, sorting and repair run again with Φ's stretch shifted along the
+  // axes (symmetry_breaking_map's `attempt`), at most this many times. The
+  // first clean result is kept, else the best: within the budget first, then
+  // by degeneracy_score, the earlier on a tie. Only with `affine` and the
+  // repair on: Φ is what changes between the attempts.
+  int affine_retries = 2;
   ValidateOptions validate;
   bool resize_enabled = true;  // stage "prepare": re-size when the rule fires or when forced
   ResizeOptions resize;        // also holds the feature angle and the distance budget
@@ -54,6 +62,19 @@ struct Timings {
   // Per stage as above, and "delaunay_sorting_repair" for the three stages
   // the repair loop runs as one.
   std::vector<std::pair<std::string, CpuSeconds>> cpu;
+  // Wall seconds of the attempts after the first (PipelineOptions::
+  // affine_retries), inside the "repair" stage.
+  double affine_retries = 0.0;
+};
+
+// One run of Delaunay, sorting and repair with one Φ (PipelineOptions::
+// affine_retries): how it ended and its wall time.
+struct AffineAttempt {
+  Vec3 scale{1, 1, 1};
+  bool clean = false;
+  int structural = 0;   // degeneracies that stop the method, left
+  double distance = 0;  // of its surface to the input, over the diagonal
+  double seconds = 0;
 };
 
 struct Analysis {
@@ -67,7 +88,9 @@ struct Analysis {
   ResizeInfo resize_info;   // what prepare decided and did
   FeatureEdges features;    // of `surface`, at options.resize.feature_angle_degrees
   RepairInfo repair_info;   // what the repair loop did; `surface` is the repaired surface
-  AffineMap phi;
+  AffineMap phi;            // the kept attempt's
+  std::vector<AffineAttempt> affine_attempts;  // in order; one unless retried
+  int kept_affine_attempt = 0;                 // the index of the one kept
   TetMesh tets;         // in Φ coordinates
   std::string tetgen_switches;  // those every tetrahedralization ran with
   Sorting sorting;

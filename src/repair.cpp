@@ -84,12 +84,6 @@ struct KeptRound {
   std::map<std::string, int> refusals;
 };
 
-// "n degeneracies that stop the method", for the loop's notes.
-std::string stopping_the_method(int n) {
-  return std::to_string(n) +
-         (n == 1 ? " degeneracy that stops the method" : " degeneracies that stop the method");
-}
-
 // The note on single edits `on`: what they kept of how many, and what is left.
 std::string polish_tally(const std::string& on, const PolishInfo& so_far, int left, bool done) {
   return on + ": " + std::to_string(so_far.kept_total()) + " of " + std::to_string(so_far.trials) +
@@ -126,6 +120,11 @@ bool split_longest(SurfaceEditor& editor, const SurfaceMesh& m,
 }
 
 }  // namespace
+
+std::string stopping_the_method(int n) {
+  return std::to_string(n) +
+         (n == 1 ? " degeneracy that stops the method" : " degeneracies that stop the method");
+}
 
 EditOptions repair_edit_options(const SurfaceMesh& surface, const RepairOptions& options,
                                 const SurfaceDistance* input) {

@@ -231,6 +231,9 @@ struct DegeneracyScore {
 };
 DegeneracyScore degeneracy_score(const Sorting& sorting);
 
+// "n degeneracies that stop the method" (n structural ones), for notes.
+std::string stopping_the_method(int n);
+
 // The rail edges (a < b, sorted) that two rails of different prisms share over
 // less than half of the shorter rail: fused segments, which 4.2.12 peels apart
 // by splitting them (a longer shared stretch makes the prisms a duct).

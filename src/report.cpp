@@ -30,6 +30,14 @@ nlohmann::json make_report(const Analysis& a) {
                   {"target_size", z.target_size},
                   {"hausdorff_relative", z.hausdorff}};
   r["affine"] = {{"applied", !a.phi.identity()}, {"scale", a.phi.scale}, {"centre", a.phi.centre}};
+  json attempts = json::array();
+  for (const AffineAttempt& t : a.affine_attempts)
+    attempts.push_back({{"scale", t.scale},
+                        {"clean", t.clean},
+                        {"structural_degeneracies", t.structural},
+                        {"distance_to_input_relative", t.distance}});
+  r["affine"]["attempts"] = attempts;
+  r["affine"]["kept_attempt"] = a.kept_affine_attempt;
   r["delaunay"] = {{"tets", a.tets.tets.size()},
                    {"vertices", a.tets.vertices.size()},
                    {"steiner_points", a.tets.steiner_points()},
@@ -110,6 +118,10 @@ nlohmann::json make_report(const Analysis& a) {
   json timings = json::object();
   for (const auto& [stage, seconds] : a.timings.stages) timings[stage] = seconds;
   timings["total"] = a.timings.total;
+  timings["affine_retries"] = a.timings.affine_retries;  // inside "repair"
+  json attempt_seconds = json::array();
+  for (const AffineAttempt& t : a.affine_attempts) attempt_seconds.push_back(t.seconds);
+  timings["affine_attempts"] = attempt_seconds;
   json cpu = json::object();
   for (const auto& [stage, c] : a.timings.cpu)
     cpu[stage] = {{"main_thread", c.main_thread}, {"all_threads", c.all_threads}};

@@ -157,7 +157,7 @@ TEST_F(Cli, PolishTrialsOption) {
   for (int trials : {64, 0}) {
     const std::string report = path("fin" + std::to_string(trials) + ".json");
     RunResult r = run("analyze " + in + " --max-polish-trials " + std::to_string(trials) +
-                      " --report " + report + " -q");
+                      " --affine-retries 0 --report " + report + " -q");
     ASSERT_EQ(r.code, 0) << r.out;
     std::ifstream f(report);
     nlohmann::json j = nlohmann::json::parse(f);
@@ -208,6 +208,11 @@ TEST_F(Cli, PolishTrialsOption) {
   EXPECT_EQ(j["repair_structure_guard"]["count_only_handed_on"], true);
   // The most structured round is looked at only when asked: -1 turns it off,
   // and anything outside -1 to 1 is a usage error.
+  for (const char* bad : {"-1", "9", "two"}) {
+    const RunResult r = run("analyze " + in + " --affine-retries " + bad);
+    EXPECT_EQ(r.code, 2) << bad;
+    EXPECT_NE(r.out.find("--affine-retries"), std::string::npos) << r.out;
+  }
   for (const char* bad : {"-1", "101", "two"}) {
     const RunResult r = run("analyze " + in + " --structure-retries " + bad);
     EXPECT_EQ(r.code, 2) << bad;
@@ -233,8 +238,9 @@ TEST_F(Cli, SecondLookOption) {
   const std::string in = std::string(HEXSORT_DATA_DIR) + "/bracket.stl";
   for (bool look : {true, false}) {
     const std::string report = path(look ? "look.json" : "nolook.json");
-    RunResult r = run("analyze " + in + " --max-repair-rounds 0 --max-polish-trials 0 -q" +
-                      (look ? "" : " --no-second-look") + " --report " + report);
+    RunResult r =
+        run("analyze " + in + " --max-repair-rounds 0 --max-polish-trials 0 --affine-retries 0 -q" +
+            (look ? "" : " --no-second-look") + " --report " + report);
     ASSERT_EQ(r.code, 0) << r.out;
     std::ifstream f(report);
     const nlohmann::json j = nlohmann::json::parse(f);
@@ -386,6 +392,45 @@ TEST_F(Cli, RepairNotesFollowTheRounds) {
   ASSERT_EQ(quiet.code, 0);
   EXPECT_EQ(quiet.out.find("round 0"), std::string::npos) << quiet.out;
   EXPECT_EQ(quiet.out.find("single edits on"), std::string::npos) << quiet.out;
+}
+
+// A result that is not clean is tried again with the stretch shifted: the
+// notes say so, the summary and the report are the kept attempt's, and the
+// report lists every attempt; --affine-retries 0 keeps the first.
+TEST_F(Cli, AffineRetriesOption) {
+  const std::string in = std::string(HEXSORT_DATA_DIR) + "/fin_small.stl";
+  for (int retries : {2, 0}) {
+    const std::string report = path("fin_retries" + std::to_string(retries) + ".json");
+    const RunResult r = run("analyze " + in + " --max-polish-trials 0 --affine-retries " +
+                            std::to_string(retries) + " --report " + report);
+    ASSERT_EQ(r.code, 0) << r.out;
+    std::ifstream f(report);
+    const nlohmann::json j = nlohmann::json::parse(f);
+    const nlohmann::json& attempts = j["affine"]["attempts"];
+    const std::string note =
+        "not clean with diag(1.1, 1.2, 1.3) (1 degeneracy that stops the method): delaunay, "
+        "sorting and repair again with diag(1.3, 1.1, 1.2)\n";
+    if (retries) {
+      ASSERT_EQ(attempts.size(), 2u);
+      EXPECT_EQ(attempts[0]["clean"], false);
+      EXPECT_EQ(attempts[0]["structural_degeneracies"], 1);
+      EXPECT_EQ(attempts[1]["clean"], true);
+      EXPECT_EQ(j["affine"]["kept_attempt"], 1);
+      EXPECT_EQ(j["affine"]["scale"], attempts[1]["scale"]);
+      EXPECT_EQ(j["clean"], true);
+      EXPECT_NE(r.out.find(note), std::string::npos) << r.out;
+      EXPECT_NE(r.out.find("; attempt 2 of 2 kept)"), std::string::npos) << r.out;
+      EXPECT_GT(j["timings"]["affine_retries"].get<double>(), 0.0);
+      EXPECT_GE(j["timings"]["repair"].get<double>(), j["timings"]["affine_retries"].get<double>());
+      EXPECT_EQ(j["timings"]["affine_attempts"].size(), 2u);
+    } else {
+      ASSERT_EQ(attempts.size(), 1u);
+      EXPECT_EQ(j["affine"]["kept_attempt"], 0);
+      EXPECT_EQ(j["clean"], false);
+      EXPECT_EQ(r.out.find("not clean with"), std::string::npos) << r.out;
+      EXPECT_EQ(j["timings"]["affine_retries"].get<double>(), 0.0);
+    }
+  }
 }
 
 TEST_F(Cli, ProgressOnStderrUnlessQuiet) {

@@ -52,6 +52,19 @@ TEST(Affine, ForwardInverseAboutBoxCentre) {
   EXPECT_EQ(apply_forward(symmetry_breaking_map(s, false), s).vertices, s.vertices);
 }
 
+// The retries' stretches: the paper's shifted along the axes, round again
+// after three; none when Φ is off.
+TEST(Affine, RetriesShiftTheStretchAlongTheAxes) {
+  const SurfaceMesh s = testing::box_surface(10, 20, 30, 5);
+  EXPECT_EQ(symmetry_breaking_map(s, true, 0).scale, (Vec3{1.1, 1.2, 1.3}));
+  EXPECT_EQ(symmetry_breaking_map(s, true, 1).scale, (Vec3{1.3, 1.1, 1.2}));
+  EXPECT_EQ(symmetry_breaking_map(s, true, 2).scale, (Vec3{1.2, 1.3, 1.1}));
+  EXPECT_EQ(symmetry_breaking_map(s, true, 3).scale, (Vec3{1.1, 1.2, 1.3}));
+  EXPECT_EQ(symmetry_breaking_map(s, true, 2).centre, (Vec3{5, 10, 15}));
+  for (int attempt = 0; attempt < 3; ++attempt)
+    EXPECT_TRUE(symmetry_breaking_map(s, false, attempt).identity()) << attempt;
+}
+
 TEST(Delaunay, BoxTetsFillTheVolume) {
   SurfaceMesh s = testing::box_surface(10, 8, 6, 2.0);
   auto r = constrained_delaunay(s);

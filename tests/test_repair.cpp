@@ -11,6 +11,8 @@
 #include "delaunay.h"
 #include "feature_edges.h"
 #include "geometry.h"
+#include "io.h"
+#include "pipeline.h"
 #include "repair.h"
 #include "resize.h"
 #include "shapes.h"
@@ -1127,6 +1129,91 @@ TEST(RepairTinyPrisms, SplitWhenNoCollapsePasses) {
   features = dihedral_feature_edges(s, options.feature_angle_degrees);
   plan_and_apply_repairs(s, *tets, sorting, features, options, without);
   EXPECT_EQ(without.count("split_tiny_prisms"), 0u);
+}
+
+// The heatsink's fin keeps a captive patch when no single edit may mend it
+// (the rounds alone, Φ = diag(1.1, 1.2, 1.3)); with the stretch shifted the
+// same repair ends clean, and that attempt is the one kept: its Φ, tets and
+// sorting together.
+TEST(AffineRetries, AnUncleanResultIsTriedWithTheNextStretch) {
+  const Result<SurfaceMesh> fin = read_surface(std::string(HEXSORT_DATA_DIR) + "/fin_small.stl");
+  ASSERT_TRUE(fin.ok()) << fin.status().message();
+  PipelineOptions options;
+  options.repair.polish.max_trials = 0;
+  options.affine_retries = 0;
+  const Result<Analysis> once = analyze_surface(*fin, options);
+  ASSERT_TRUE(once.ok()) << once.status().message();
+  ASSERT_EQ(once->affine_attempts.size(), 1u);
+  EXPECT_FALSE(once->affine_attempts[0].clean);
+  EXPECT_GT(degeneracy_score(once->sorting).structural, 0);
+
+  options.affine_retries = 2;
+  const Result<Analysis> retried = analyze_surface(*fin, options);
+  ASSERT_TRUE(retried.ok()) << retried.status().message();
+  const Analysis& a = *retried;
+  ASSERT_EQ(a.affine_attempts.size(), 2u);  // the second is clean: no third
+  EXPECT_EQ(a.affine_attempts[0].scale, (Vec3{1.1, 1.2, 1.3}));
+  EXPECT_EQ(a.affine_attempts[0].structural, degeneracy_score(once->sorting).structural);
+  EXPECT_FALSE(a.affine_attempts[0].clean);
+  EXPECT_TRUE(a.affine_attempts[1].clean);
+  EXPECT_EQ(a.kept_affine_attempt, 1);
+  EXPECT_EQ(a.phi.scale, (Vec3{1.3, 1.1, 1.2}));
+  EXPECT_EQ(degeneracy_score(a.sorting).structural, 0);
+  EXPECT_GT(a.timings.affine_retries, 0.0);
+  // The tets are those of the kept Φ: sorted again in its frame, the same.
+  const Sorting again = sort_tets(a.tets, apply_forward(a.phi, a.surface));
+  EXPECT_EQ(again.histogram, a.sorting.histogram);
+  EXPECT_EQ(again.primary_prisms.size(), a.sorting.primary_prisms.size());
+  EXPECT_EQ(again.patches.size(), a.sorting.patches.size());
+  EXPECT_EQ(again.extrusion_pairs.size(), a.sorting.extrusion_pairs.size());
+  EXPECT_EQ(degeneracy(again, "captive_patches"), 0);
+  EXPECT_EQ(degeneracy(again, "prisms_under_3_tets"), 0);
+  // The same input and options, the same attempts and result.
+  const Result<Analysis> twice = analyze_surface(*fin, options);
+  ASSERT_TRUE(twice.ok());
+  EXPECT_EQ(twice->kept_affine_attempt, a.kept_affine_attempt);
+  EXPECT_EQ(twice->tets.tets, a.tets.tets);
+  EXPECT_EQ(twice->surface.vertices, a.surface.vertices);
+
+  // No retry without Φ, or without the repair: Φ is what the retry changes.
+  options.affine = false;
+  const Result<Analysis> plain = analyze_surface(*fin, options);
+  ASSERT_TRUE(plain.ok());
+  EXPECT_EQ(plain->affine_attempts.size(), 1u);
+  EXPECT_TRUE(plain->phi.identity());
+  options.affine = true;
+  options.repair.enabled = false;
+  const Result<Analysis> unrepaired = analyze_surface(*fin, options);
+  ASSERT_TRUE(unrepaired.ok());
+  EXPECT_EQ(unrepaired->affine_attempts.size(), 1u);
+}
+
+// When no attempt is clean, the best is kept: the fewest degeneracies that
+// stop the method among those within the distance budget (here the first
+// sorting alone, neither rounds nor single edits, in every stretch).
+TEST(AffineRetries, WithNoCleanAttemptTheBestIsKept) {
+  const Result<SurfaceMesh> fin = read_surface(std::string(HEXSORT_DATA_DIR) + "/fin_small.stl");
+  ASSERT_TRUE(fin.ok()) << fin.status().message();
+  PipelineOptions options;
+  options.repair.polish.max_trials = 0;
+  options.repair.max_rounds = 0;
+  options.affine_retries = 2;
+  const Result<Analysis> r = analyze_surface(*fin, options);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  const Analysis& a = *r;
+  ASSERT_GE(a.affine_attempts.size(), 1u);
+  const AffineAttempt& kept = a.affine_attempts[a.kept_affine_attempt];
+  EXPECT_EQ(kept.scale, a.phi.scale);
+  EXPECT_EQ(kept.structural, degeneracy_score(a.sorting).structural);
+  if (kept.clean) {
+    // Then it is the first clean one and the last tried.
+    EXPECT_EQ(a.kept_affine_attempt + 1, static_cast<int>(a.affine_attempts.size()));
+  } else {
+    EXPECT_EQ(a.affine_attempts.size(), 3u);
+    for (const AffineAttempt& t : a.affine_attempts) EXPECT_GE(t.structural, kept.structural);
+  }
+  for (std::size_t i = 0; i + 1 < a.affine_attempts.size(); ++i)
+    EXPECT_FALSE(a.affine_attempts[i].clean) << i;  // a clean one ends the retries
 }
 
 }  // namespace

@@ -341,9 +341,12 @@ TEST(SortingSheets, TorusEndsCleanAsOnePairOfSides) {
   EXPECT_EQ(s.patches.size(), 2u);
   const PatchAreaShares shares = patch_area_shares(a->surface, s);
   EXPECT_GT(shares.paired, 0.99);
-  // Without the split the torus is one captive patch, which nothing repairs.
+  // Without the split the torus is one captive patch, which nothing repairs
+  // (with the paper's stretch: the other stretches are tried in
+  // Pipeline.AffineRetries*).
   PipelineOptions no_split;
   no_split.sorting.split_sheets = false;
+  no_split.affine_retries = 0;
   Result<Analysis> b = analyze_surface(torus, no_split);
   ASSERT_TRUE(b.ok()) << b.status().message();
   EXPECT_GT(b->sorting.degeneracies.at("captive_patches"), 0);
