@@ -189,6 +189,12 @@ Status run_stages(Analysis& a, SurfaceMesh surface, const PipelineOptions& optio
   a.timings.stages.emplace_back("repair", first_repair + retry_seconds);
   a.timings.total += first_delaunay + first_sorting + first_repair + retry_seconds;
   a.timings.affine_retries = retry_seconds;
+  // The steps are the kept attempt's loop; the rest of the stage (the other
+  // attempts, and a retry's own tetrahedralization and sorting) apart, so
+  // that they still add up to it.
+  if (a.affine_attempts.size() > 1)
+    a.repair_info.repair_step_seconds["other_attempts"] =
+        std::max(0.0, first_repair + retry_seconds - a.repair_info.repair_seconds);
   if (options.progress) {
     options.progress("delaunay", first_delaunay);
     options.progress("sorting", first_sorting);

@@ -423,12 +423,21 @@ TEST_F(Cli, AffineRetriesOption) {
       EXPECT_GT(j["timings"]["affine_retries"].get<double>(), 0.0);
       EXPECT_GE(j["timings"]["repair"].get<double>(), j["timings"]["affine_retries"].get<double>());
       EXPECT_EQ(j["timings"]["affine_attempts"].size(), 2u);
+      // The steps of the kept attempt's loop and the other attempts add up
+      // to the repair stage.
+      double steps = 0;
+      for (const auto& [step, seconds] : j["timings"]["repair_steps"].items())
+        steps += seconds.get<double>();
+      EXPECT_TRUE(j["timings"]["repair_steps"].contains("other_attempts"));
+      EXPECT_NEAR(steps, j["timings"]["repair"].get<double>(),
+                  1e-3 + 1e-3 * j["timings"]["repair"].get<double>());
     } else {
       ASSERT_EQ(attempts.size(), 1u);
       EXPECT_EQ(j["affine"]["kept_attempt"], 0);
       EXPECT_EQ(j["clean"], false);
       EXPECT_EQ(r.out.find("not clean with"), std::string::npos) << r.out;
       EXPECT_EQ(j["timings"]["affine_retries"].get<double>(), 0.0);
+      EXPECT_FALSE(j["timings"]["repair_steps"].contains("other_attempts"));
     }
   }
 }
