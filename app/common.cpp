@@ -66,11 +66,11 @@ void add_common_options(CLI::App* cmd, CommonOptions& o) {
                 "tetrahedralization");
   cmd->add_option("--affine-retries", o.affine_retries,
                   "when the repair ends not clean, tetrahedralize, sort and repair again with the "
-                  "stretch shifted along the axes, diag(1.3, 1.1, 1.2) then diag(1.2, 1.3, 1.1), "
-                  "at most this many times, and keep the first clean result, else the best "
-                  "(default " +
-                      std::to_string(PipelineOptions{}.affine_retries) + "; 0: never)")
-      ->check(CLI::Range(0, 8));
+                  "stretch's factors in another order (diag(1.3, 1.1, 1.2), diag(1.2, 1.3, 1.1), "
+                  "diag(1.3, 1.2, 1.1), diag(1.1, 1.3, 1.2), diag(1.2, 1.1, 1.3)), at most this "
+                  "many times, and keep the first clean result, else the best (default " +
+                      std::to_string(PipelineOptions{}.affine_retries) + ", every order; 0: never)")
+      ->check(CLI::Range(0, 5));
   cmd->add_flag("--no-self-intersection-check", o.no_self_intersection_check,
                 "trust the input not to self-intersect (saves the test on huge inputs)");
   cmd->add_flag("--no-tetgen-optimization", o.no_tetgen_optimization,

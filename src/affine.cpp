@@ -30,9 +30,12 @@ AffineMap symmetry_breaking_map(const SurfaceMesh& surface, bool enabled, int at
     }
   }
   for (int k = 0; k < 3; ++k) map.centre[k] = 0.5 * (lo[k] + hi[k]);
-  static constexpr double kScale[3] = {1.1, 1.2, 1.3};
-  const int shift = ((attempt % 3) + 3) % 3;
-  for (int k = 0; k < 3; ++k) map.scale[k] = kScale[(k + 3 - shift) % 3];
+  // The six orders of the paper's three factors: its own, shifted along the
+  // axes twice, then the same reversed.
+  static constexpr double kScale[6][3] = {{1.1, 1.2, 1.3}, {1.3, 1.1, 1.2}, {1.2, 1.3, 1.1},
+                                          {1.3, 1.2, 1.1}, {1.1, 1.3, 1.2}, {1.2, 1.1, 1.3}};
+  const int order = ((attempt % 6) + 6) % 6;
+  for (int k = 0; k < 3; ++k) map.scale[k] = kScale[order][k];
   return map;
 }
 

@@ -17,11 +17,12 @@ struct AffineMap {
 };
 
 // The paper's Φ = diag(1.1, 1.2, 1.3) about the centre of the bounding box of
-// `surface`; the identity when `enabled` is false. `attempt` k > 0 gives the
-// stretch shifted k places along the axes (k = 1: diag(1.3, 1.1, 1.2), k = 2:
-// diag(1.2, 1.3, 1.1), then round again): the same amount of stretch, with
-// the near ties of the Delaunay mesh falling elsewhere (PipelineOptions::
-// affine_retries).
+// `surface`; the identity when `enabled` is false. `attempt` k > 0 gives
+// another order of the same three factors, so the same amount of stretch
+// with the near ties of the Delaunay mesh falling elsewhere (PipelineOptions::
+// affine_retries): shifted along the axes (k = 1: diag(1.3, 1.1, 1.2), k = 2:
+// diag(1.2, 1.3, 1.1)), then reversed (k = 3: diag(1.3, 1.2, 1.1), k = 4:
+// diag(1.1, 1.3, 1.2), k = 5: diag(1.2, 1.1, 1.3)), then round again.
 AffineMap symmetry_breaking_map(const SurfaceMesh& surface, bool enabled = true, int attempt = 0);
 
 // `surface` with every vertex mapped through Φ.

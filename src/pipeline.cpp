@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cstdio>
 #include <optional>
+#include <tuple>
 
 #include "delaunay.h"
 #include "io.h"
@@ -150,17 +151,19 @@ Status run_stages(Analysis& a, SurfaceMesh surface, const PipelineOptions& optio
     }
     AffineAttempt tried;
     tried.scale = phi.scale;
-    tried.structural = degeneracy_score(r->sorting).structural;
+    const DegeneracyScore score = degeneracy_score(r->sorting);
+    tried.structural = score.structural;
+    tried.repairable = score.repairable;
     tried.distance = distance_of(*r);
     const bool within = a.distance_budget <= 0 || tried.distance <= a.distance_budget;
     tried.clean = tried.structural == 0 && within;
     tried.seconds = seconds;
     a.affine_attempts.push_back(tried);
-    const auto rank = [&](const AffineAttempt& t, const Repaired& x) {
+    const auto rank = [&](const AffineAttempt& t) {
       const bool in = a.distance_budget <= 0 || t.distance <= a.distance_budget;
-      return std::make_pair(!in, degeneracy_score(x.sorting));
+      return std::make_tuple(!in, t.structural, t.repairable);
     };
-    if (!kept || rank(tried, *r) < rank(a.affine_attempts[a.kept_affine_attempt], *kept)) {
+    if (!kept || rank(tried) < rank(a.affine_attempts[a.kept_affine_attempt])) {
       kept = std::move(r.value());
       kept_phi = phi;
       a.kept_affine_attempt = attempt;

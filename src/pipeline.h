@@ -23,12 +23,12 @@ struct PipelineOptions {
   bool affine = true;  // apply Φ before the tetrahedralization (paper §6.1)
   // When the sorting the repair hands on is not clean (a degeneracy that
   // stops the method is left, or the surface is beyond the distance budget),
-  // Delaunay, sorting and repair run again with Φ's stretch shifted along the
-  // axes (symmetry_breaking_map's `attempt`), at most this many times. The
-  // first clean result is kept, else the best: within the budget first, then
-  // by degeneracy_score, the earlier on a tie. Only with `affine` and the
-  // repair on: Φ is what changes between the attempts.
-  int affine_retries = 2;
+  // Delaunay, sorting and repair run again with Φ's factors in another order
+  // (symmetry_breaking_map's `attempt`), at most this many times: 5 tries
+  // every order. The first clean result is kept, else the best: within the
+  // budget first, then by degeneracy_score, the earlier on a tie. Only with
+  // `affine` and the repair on: Φ is what changes between the attempts.
+  int affine_retries = 5;
   ValidateOptions validate;
   bool resize_enabled = true;  // stage "prepare": re-size when the rule fires or when forced
   ResizeOptions resize;        // also holds the feature angle and the distance budget
@@ -73,6 +73,7 @@ struct AffineAttempt {
   Vec3 scale{1, 1, 1};
   bool clean = false;
   int structural = 0;   // degeneracies that stop the method, left
+  int repairable = 0;   // and all the repairable ones (degeneracy_score)
   double distance = 0;  // of its surface to the input, over the diagonal
   double seconds = 0;
 };

@@ -35,6 +35,7 @@ nlohmann::json make_report(const Analysis& a) {
     attempts.push_back({{"scale", t.scale},
                         {"clean", t.clean},
                         {"structural_degeneracies", t.structural},
+                        {"repairable_degeneracies", t.repairable},
                         {"distance_to_input_relative", t.distance}});
   r["affine"]["attempts"] = attempts;
   r["affine"]["kept_attempt"] = a.kept_affine_attempt;

@@ -208,7 +208,7 @@ TEST_F(Cli, PolishTrialsOption) {
   EXPECT_EQ(j["repair_structure_guard"]["count_only_handed_on"], true);
   // The most structured round is looked at only when asked: -1 turns it off,
   // and anything outside -1 to 1 is a usage error.
-  for (const char* bad : {"-1", "9", "two"}) {
+  for (const char* bad : {"-1", "6", "two"}) {
     const RunResult r = run("analyze " + in + " --affine-retries " + bad);
     EXPECT_EQ(r.code, 2) << bad;
     EXPECT_NE(r.out.find("--affine-retries"), std::string::npos) << r.out;

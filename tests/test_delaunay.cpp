@@ -52,16 +52,27 @@ TEST(Affine, ForwardInverseAboutBoxCentre) {
   EXPECT_EQ(apply_forward(symmetry_breaking_map(s, false), s).vertices, s.vertices);
 }
 
-// The retries' stretches: the paper's shifted along the axes, round again
-// after three; none when Φ is off.
-TEST(Affine, RetriesShiftTheStretchAlongTheAxes) {
+// The retries' stretches: the paper's factors in every order, each once in
+// six attempts (shifted along the axes first, then reversed), round again
+// after; none when Φ is off.
+TEST(Affine, RetriesTryEveryOrderOfTheFactors) {
   const SurfaceMesh s = testing::box_surface(10, 20, 30, 5);
   EXPECT_EQ(symmetry_breaking_map(s, true, 0).scale, (Vec3{1.1, 1.2, 1.3}));
   EXPECT_EQ(symmetry_breaking_map(s, true, 1).scale, (Vec3{1.3, 1.1, 1.2}));
   EXPECT_EQ(symmetry_breaking_map(s, true, 2).scale, (Vec3{1.2, 1.3, 1.1}));
-  EXPECT_EQ(symmetry_breaking_map(s, true, 3).scale, (Vec3{1.1, 1.2, 1.3}));
+  EXPECT_EQ(symmetry_breaking_map(s, true, 3).scale, (Vec3{1.3, 1.2, 1.1}));
+  std::set<std::vector<double>> orders;
+  for (int attempt = 0; attempt < 6; ++attempt) {
+    const Vec3 scale = symmetry_breaking_map(s, true, attempt).scale;
+    std::vector<double> sorted(scale.begin(), scale.end());
+    std::sort(sorted.begin(), sorted.end());
+    EXPECT_EQ(sorted, (std::vector<double>{1.1, 1.2, 1.3})) << attempt;
+    orders.insert(std::vector<double>(scale.begin(), scale.end()));
+  }
+  EXPECT_EQ(orders.size(), 6u);
+  EXPECT_EQ(symmetry_breaking_map(s, true, 6).scale, (Vec3{1.1, 1.2, 1.3}));
   EXPECT_EQ(symmetry_breaking_map(s, true, 2).centre, (Vec3{5, 10, 15}));
-  for (int attempt = 0; attempt < 3; ++attempt)
+  for (int attempt = 0; attempt < 6; ++attempt)
     EXPECT_TRUE(symmetry_breaking_map(s, false, attempt).identity()) << attempt;
 }
 

@@ -1147,7 +1147,7 @@ TEST(AffineRetries, AnUncleanResultIsTriedWithTheNextStretch) {
   EXPECT_FALSE(once->affine_attempts[0].clean);
   EXPECT_GT(degeneracy_score(once->sorting).structural, 0);
 
-  options.affine_retries = 2;
+  options.affine_retries = 5;
   const Result<Analysis> retried = analyze_surface(*fin, options);
   ASSERT_TRUE(retried.ok()) << retried.status().message();
   const Analysis& a = *retried;
@@ -1188,32 +1188,49 @@ TEST(AffineRetries, AnUncleanResultIsTriedWithTheNextStretch) {
   EXPECT_EQ(unrepaired->affine_attempts.size(), 1u);
 }
 
-// When no attempt is clean, the best is kept: the fewest degeneracies that
-// stop the method among those within the distance budget (here the first
-// sorting alone, neither rounds nor single edits, in every stretch).
-TEST(AffineRetries, WithNoCleanAttemptTheBestIsKept) {
+// The fin's first sorting alone, neither rounds nor single edits: not clean
+// with the paper's stretch, clean with the next, which ends the retries.
+TEST(AffineRetries, TheFirstCleanAttemptEndsThem) {
   const Result<SurfaceMesh> fin = read_surface(std::string(HEXSORT_DATA_DIR) + "/fin_small.stl");
   ASSERT_TRUE(fin.ok()) << fin.status().message();
   PipelineOptions options;
   options.repair.polish.max_trials = 0;
   options.repair.max_rounds = 0;
-  options.affine_retries = 2;
   const Result<Analysis> r = analyze_surface(*fin, options);
   ASSERT_TRUE(r.ok()) << r.status().message();
+  ASSERT_EQ(r->affine_attempts.size(), 2u);
+  EXPECT_FALSE(r->affine_attempts[0].clean);
+  EXPECT_TRUE(r->affine_attempts[1].clean);
+  EXPECT_EQ(r->kept_affine_attempt, 1);
+}
+
+// When no attempt is clean, the best is kept: here a thin lens with neither
+// feature edges nor a rim prism, read without the facing, is one captive
+// patch in every stretch, which nothing repairs. Every order is tried, and
+// on a tie the earliest is kept.
+TEST(AffineRetries, WithNoCleanAttemptTheBestIsKept) {
+  PipelineOptions options;
+  options.resize_enabled = false;
+  options.sorting.split_sheets = options.sorting.carve_partners = false;
+  options.repair.polish.max_trials = 0;
+  options.repair.max_rounds = 2;
+  const Result<Analysis> r = analyze_surface(testing::ellipsoid_surface(6, 5, 1, 10, 1.0), options);
+  ASSERT_TRUE(r.ok()) << r.status().message();
   const Analysis& a = *r;
-  ASSERT_GE(a.affine_attempts.size(), 1u);
+  ASSERT_EQ(a.affine_attempts.size(), 6u);
   const AffineAttempt& kept = a.affine_attempts[a.kept_affine_attempt];
   EXPECT_EQ(kept.scale, a.phi.scale);
   EXPECT_EQ(kept.structural, degeneracy_score(a.sorting).structural);
-  if (kept.clean) {
-    // Then it is the first clean one and the last tried.
-    EXPECT_EQ(a.kept_affine_attempt + 1, static_cast<int>(a.affine_attempts.size()));
-  } else {
-    EXPECT_EQ(a.affine_attempts.size(), 3u);
-    for (const AffineAttempt& t : a.affine_attempts) EXPECT_GE(t.structural, kept.structural);
+  EXPECT_GT(kept.structural, 0);
+  for (std::size_t i = 0; i < a.affine_attempts.size(); ++i) {
+    const AffineAttempt& t = a.affine_attempts[i];
+    EXPECT_FALSE(t.clean) << i;
+    const auto score = [](const AffineAttempt& x) {
+      return std::make_pair(x.structural, x.repairable);
+    };
+    EXPECT_GE(score(t), score(kept)) << i;
+    if (static_cast<int>(i) < a.kept_affine_attempt) EXPECT_GT(score(t), score(kept)) << i;
   }
-  for (std::size_t i = 0; i + 1 < a.affine_attempts.size(); ++i)
-    EXPECT_FALSE(a.affine_attempts[i].clean) << i;  // a clean one ends the retries
 }
 
 }  // namespace
