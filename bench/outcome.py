@@ -2,7 +2,7 @@
 whether it ended clean and what is left, in the same columns."""
 
 HEADER = ("clean | captive | <3 tets | loose rail ends | distance % | largest patch % | "
-          "paired % | rounds kept/run | single edits kept/tried | s")
+          "paired % | rounds kept/run | single edits kept/tried | stretch kept/tried | s")
 
 
 def cells(d):
@@ -16,4 +16,11 @@ def cells(d):
             f"{100 * Q.get('largest_area_share', 0):.0f} | {100 * Q.get('paired_area_share', 0):.0f} | "
             f"{d.get('repair_rounds', 0)}/{rounds_run} | "
             f"{sum(polish.get('kept', {}).values())}/{polish.get('trials', 0)} | "
+            f"{stretch(d.get('affine', {}))} | "
             f"{d['timings']['total']:.1f}")
+
+
+def stretch(affine):
+    """The attempt kept of those tried (`--affine-retries`), counted from 1."""
+    tried = len(affine.get("attempts", [])) or 1
+    return f"{affine.get('kept_attempt', 0) + 1}/{tried}"

@@ -107,7 +107,7 @@ def main():
     chosen = random_turns(count, seed) if count > 0 else PLACEMENTS
     parts = args or [f"../shared/models/{p}.stl" for p in ("fandisk", "wrench", "rocker")]
     print(f"| part | placement | {outcome.HEADER} |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|" + "---|" * (3 + outcome.HEADER.count("|")))
     results = {}  # part → [clean or not, per placement]
     with tempfile.TemporaryDirectory() as tmp:
         for part in parts:

@@ -72,7 +72,7 @@ args, binary, extra = bench_args.parse(sys.argv[1:])
 gmsh.initialize()
 gmsh.option.setNumber("General.Terminal", 0)
 print(f"| shape | triangles | {outcome.HEADER} |")
-print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+print("|" + "---|" * (3 + outcome.HEADER.count("|")))
 cleans = []
 with tempfile.TemporaryDirectory() as tmp:
     for name, (build, size) in SHAPES.items():
