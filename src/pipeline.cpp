@@ -54,6 +54,13 @@ class StageClock {
   CpuSeconds cpu_start_;
 };
 
+// "1.1, 1.2, 1.3": Φ's factors, for the notes.
+std::string scale_text(const Vec3& v) {
+  char text[64];
+  std::snprintf(text, sizeof text, "%g, %g, %g", v[0], v[1], v[2]);
+  return text;
+}
+
 // Stage "prepare": re-size (automatic rule or forced), then the feature edges
 // of the surface the tets will be built on. An automatic re-sizing whose
 // output fails validation keeps the input (and says so); a forced one is an error.
@@ -138,7 +145,13 @@ Status run_stages(Analysis& a, SurfaceMesh surface, const PipelineOptions& optio
                                            options.delaunay, options.sorting);
     if (!r.ok()) {
       if (!kept) return r.status();
-      break;  // a retry that fails leaves the attempts before it
+      // A retry that fails (TetGen past its limits, say) leaves the attempts
+      // before it; its time is the repair's all the same.
+      retry_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      if (options.note)
+        options.note("the retry with diag(" + scale_text(phi.scale) +
+                     ") failed: " + r.status().message() + "; the attempts before it stand");
+      break;
     }
     const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -170,11 +183,7 @@ Status run_stages(Analysis& a, SurfaceMesh surface, const PipelineOptions& optio
     }
     if (tried.clean || attempt + 1 == attempts) break;
     if (options.note) {
-      const auto diag = [](const Vec3& v) {
-        char text[64];
-        std::snprintf(text, sizeof text, "diag(%g, %g, %g)", v[0], v[1], v[2]);
-        return std::string(text);
-      };
+      const auto diag = [](const Vec3& v) { return "diag(" + scale_text(v) + ")"; };
       const AffineMap next = symmetry_breaking_map(a.surface, options.affine, attempt + 1);
       options.note("not clean with " + diag(phi.scale) + " (" +
                    (tried.structural > 0 ? stopping_the_method(tried.structural)

@@ -1229,7 +1229,9 @@ TEST(AffineRetries, WithNoCleanAttemptTheBestIsKept) {
       return std::make_pair(x.structural, x.repairable);
     };
     EXPECT_GE(score(t), score(kept)) << i;
-    if (static_cast<int>(i) < a.kept_affine_attempt) EXPECT_GT(score(t), score(kept)) << i;
+    if (static_cast<int>(i) < a.kept_affine_attempt) {
+      EXPECT_GT(score(t), score(kept)) << i;
+    }
   }
 }
 
