@@ -95,7 +95,8 @@ int main(int argc, char** argv) {
       }
       last = {{"triangles", a.input_triangles},
               {"tets", a.tets.tets.size()},
-              {"repair_rounds_run", a.repair_info.degeneracies_per_round.size() - 1}};
+              {"repair_rounds_run", a.repair_info.degeneracies_per_round.size() - 1},
+              {"affine_attempts", a.affine_attempts.size()}};
     }
     // Issue 3's denominator alone: the first tetrahedralization of runs
     // without repair, where nothing else runs beside TetGen (with repair, the
