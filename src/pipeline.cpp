@@ -54,10 +54,10 @@ class StageClock {
   CpuSeconds cpu_start_;
 };
 
-// "1.1, 1.2, 1.3": Φ's factors, for the notes.
-std::string scale_text(const Vec3& v) {
+// "diag(1.1, 1.2, 1.3)": Φ's factors, for the notes.
+std::string diag_text(const Vec3& v) {
   char text[64];
-  std::snprintf(text, sizeof text, "%g, %g, %g", v[0], v[1], v[2]);
+  std::snprintf(text, sizeof text, "diag(%g, %g, %g)", v[0], v[1], v[2]);
   return text;
 }
 
@@ -134,6 +134,9 @@ Status run_stages(Analysis& a, SurfaceMesh surface, const PipelineOptions& optio
     return r.info.kept_distance >= 0 ? r.info.kept_distance
                                      : relative_surface_distance(a.input_surface, r.surface);
   };
+  const auto within_budget = [&](double distance) {
+    return a.distance_budget <= 0 || distance <= a.distance_budget;
+  };
   std::optional<Repaired> kept;
   AffineMap kept_phi;
   double first_delaunay = 0, first_sorting = 0, first_repair = 0, retry_seconds = 0;
@@ -149,8 +152,8 @@ Status run_stages(Analysis& a, SurfaceMesh surface, const PipelineOptions& optio
       // before it; its time is the repair's all the same.
       retry_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       if (options.note)
-        options.note("the retry with diag(" + scale_text(phi.scale) +
-                     ") failed: " + r.status().message() + "; the attempts before it stand");
+        options.note("the retry with " + diag_text(phi.scale) + " failed: " + r.status().message() +
+                     "; the attempts before it stand");
       break;
     }
     const double seconds =
@@ -168,13 +171,11 @@ Status run_stages(Analysis& a, SurfaceMesh surface, const PipelineOptions& optio
     tried.structural = score.structural;
     tried.repairable = score.repairable;
     tried.distance = distance_of(*r);
-    const bool within = a.distance_budget <= 0 || tried.distance <= a.distance_budget;
-    tried.clean = tried.structural == 0 && within;
+    tried.clean = tried.structural == 0 && within_budget(tried.distance);
     tried.seconds = seconds;
     a.affine_attempts.push_back(tried);
     const auto rank = [&](const AffineAttempt& t) {
-      const bool in = a.distance_budget <= 0 || t.distance <= a.distance_budget;
-      return std::make_tuple(!in, t.structural, t.repairable);
+      return std::make_tuple(!within_budget(t.distance), t.structural, t.repairable);
     };
     if (!kept || rank(tried) < rank(a.affine_attempts[a.kept_affine_attempt])) {
       kept = std::move(r.value());
@@ -183,12 +184,11 @@ Status run_stages(Analysis& a, SurfaceMesh surface, const PipelineOptions& optio
     }
     if (tried.clean || attempt + 1 == attempts) break;
     if (options.note) {
-      const auto diag = [](const Vec3& v) { return "diag(" + scale_text(v) + ")"; };
       const AffineMap next = symmetry_breaking_map(a.surface, options.affine, attempt + 1);
-      options.note("not clean with " + diag(phi.scale) + " (" +
+      options.note("not clean with " + diag_text(phi.scale) + " (" +
                    (tried.structural > 0 ? stopping_the_method(tried.structural)
                                          : std::string("beyond the distance budget")) +
-                   "): delaunay, sorting and repair again with " + diag(next.scale));
+                   "): delaunay, sorting and repair again with " + diag_text(next.scale));
     }
   }
   add_cpu(a.timings, "delaunay_sorting_repair", cpu_start);
