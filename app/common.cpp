@@ -71,6 +71,14 @@ void add_common_options(CLI::App* cmd, CommonOptions& o) {
                   "many times, and keep the first clean result, else the best (default " +
                       std::to_string(PipelineOptions{}.affine_retries) + ", every order; 0: never)")
       ->check(CLI::Range(0, 5));
+  cmd->add_option("--affine-structure-retries", o.affine_structure_retries,
+                  "when the repair ends clean but one patch holds more than 90% of the area (next "
+                  "to no sheets found), try the stretch's next orders too, at most this many "
+                  "times within --affine-retries, and keep the clean result with the most area "
+                  "in extrusion pairs (default " +
+                      std::to_string(PipelineOptions{}.affine_structure_retries) +
+                      "; 0: a clean result ends the retries)")
+      ->check(CLI::Range(0, 5));
   cmd->add_flag("--no-self-intersection-check", o.no_self_intersection_check,
                 "trust the input not to self-intersect (saves the test on huge inputs)");
   cmd->add_flag("--no-tetgen-optimization", o.no_tetgen_optimization,
@@ -177,6 +185,7 @@ PipelineOptions pipeline_options(const CommonOptions& o) {
   PipelineOptions p;
   p.affine = !o.no_affine;
   p.affine_retries = o.affine_retries;
+  p.affine_structure_retries = o.affine_structure_retries;
   p.validate.check_self_intersections = !o.no_self_intersection_check;
   p.delaunay.time_limit_seconds = o.timeout;
   p.delaunay.tetgen_optimization = !o.no_tetgen_optimization;

@@ -23,6 +23,7 @@ struct CommonOptions {
   std::string stages;
   bool no_affine = false;
   int affine_retries = PipelineOptions{}.affine_retries;
+  int affine_structure_retries = PipelineOptions{}.affine_structure_retries;
   bool quiet = false;
   bool no_self_intersection_check = false;
   bool no_tetgen_optimization = false;  // --no-tetgen-optimization: TetGen -O0

@@ -4,6 +4,7 @@
 #include <time.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <optional>
 #include <tuple>
@@ -59,6 +60,11 @@ std::string diag_text(const Vec3& v) {
   char text[64];
   std::snprintf(text, sizeof text, "diag(%g, %g, %g)", v[0], v[1], v[2]);
   return text;
+}
+
+// "96%": a share of the area, for the notes.
+std::string percent_text(double share) {
+  return std::to_string(static_cast<int>(std::lround(100 * share))) + "%";
 }
 
 // Stage "prepare": re-size (automatic rule or forced), then the feature edges
@@ -137,8 +143,16 @@ Status run_stages(Analysis& a, SurfaceMesh surface, const PipelineOptions& optio
   const auto within_budget = [&](double distance) {
     return a.distance_budget <= 0 || distance <= a.distance_budget;
   };
+  // Clean before not clean; of the clean, the most area in pairs; of the
+  // rest, within the budget first, then by degeneracy_score.
+  const auto rank = [&](const AffineAttempt& t) {
+    return std::make_tuple(!within_budget(t.distance), t.structural,
+                           t.clean ? -t.shares.paired : 0.0, t.repairable);
+  };
   std::optional<Repaired> kept;
   AffineMap kept_phi;
+  bool have_clean = false;  // a clean attempt is among those made
+  int structure_retries_made = 0;
   double first_delaunay = 0, first_sorting = 0, first_repair = 0, retry_seconds = 0;
   for (int attempt = 0; attempt < attempts; ++attempt) {
     const AffineMap phi =
@@ -172,23 +186,31 @@ Status run_stages(Analysis& a, SurfaceMesh surface, const PipelineOptions& optio
     tried.repairable = score.repairable;
     tried.distance = distance_of(*r);
     tried.clean = tried.structural == 0 && within_budget(tried.distance);
+    tried.shares = patch_area_shares(r->surface, r->sorting);
     tried.seconds = seconds;
     a.affine_attempts.push_back(tried);
-    const auto rank = [&](const AffineAttempt& t) {
-      return std::make_tuple(!within_budget(t.distance), t.structural, t.repairable);
-    };
     if (!kept || rank(tried) < rank(a.affine_attempts[a.kept_affine_attempt])) {
       kept = std::move(r.value());
       kept_phi = phi;
       a.kept_affine_attempt = attempt;
     }
-    if (tried.clean || attempt + 1 == attempts) break;
+    const bool poor = tried.clean && tried.shares.largest > options.poor_structure_share;
+    if ((tried.clean && !poor) || attempt + 1 == attempts) break;
+    // Once a clean attempt is kept, the attempts after it are for structure.
+    have_clean = have_clean || tried.clean;
+    if (have_clean && structure_retries_made++ == options.affine_structure_retries) break;
     if (options.note) {
-      const AffineMap next = symmetry_breaking_map(a.surface, options.affine, attempt + 1);
-      options.note("not clean with " + diag_text(phi.scale) + " (" +
-                   (tried.structural > 0 ? stopping_the_method(tried.structural)
-                                         : std::string("beyond the distance budget")) +
-                   "): delaunay, sorting and repair again with " + diag_text(next.scale));
+      const std::string again =
+          ": delaunay, sorting and repair again with " +
+          diag_text(symmetry_breaking_map(a.surface, options.affine, attempt + 1).scale);
+      if (poor)
+        options.note("clean with " + diag_text(phi.scale) + ", but one patch holds " +
+                     percent_text(tried.shares.largest) + " of the area" + again);
+      else
+        options.note("not clean with " + diag_text(phi.scale) + " (" +
+                     (tried.structural > 0 ? stopping_the_method(tried.structural)
+                                           : std::string("beyond the distance budget")) +
+                     ")" + again);
     }
   }
   add_cpu(a.timings, "delaunay_sorting_repair", cpu_start);

@@ -29,6 +29,16 @@ struct PipelineOptions {
   // budget first, then by degeneracy_score, the earlier on a tie. Only with
   // `affine` and the repair on: Φ is what changes between the attempts.
   int affine_retries = 5;
+  // A clean result in which one patch holds more than `poor_structure_share`
+  // of the area has found next to no sheets: the rails no longer partition
+  // the surface (rocker turned by (23°, −41°, 67°): 96%, 4% of the area in
+  // pairs, where as given it has 66% and 34%). Such an attempt is tried again
+  // with the next order of Φ's factors too, at most this many times
+  // (within the attempts affine_retries allows), and of the clean attempts
+  // the one with the most area in extrusion pairs is kept (the earlier on a
+  // tie). 0: a clean attempt always ends the retries.
+  int affine_structure_retries = 2;
+  double poor_structure_share = 0.9;
   ValidateOptions validate;
   bool resize_enabled = true;  // stage "prepare": re-size when the rule fires or when forced
   ResizeOptions resize;        // also holds the feature angle and the distance budget
@@ -75,6 +85,7 @@ struct AffineAttempt {
   int structural = 0;   // degeneracies that stop the method, left
   int repairable = 0;   // and all the repairable ones (degeneracy_score)
   double distance = 0;  // of its surface to the input, over the diagonal
+  PatchAreaShares shares;  // of its sorting
   double seconds = 0;
 };
 

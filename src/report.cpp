@@ -6,6 +6,14 @@
 #include "io.h"
 
 namespace hexsort {
+namespace {
+
+// Shares of the area to six digits: more would only report rounding noise.
+double six_digits(double x) {
+  return std::round(x * 1e6) / 1e6;
+}
+
+}  // namespace
 
 nlohmann::json make_report(const Analysis& a) {
   using nlohmann::json;
@@ -36,7 +44,9 @@ nlohmann::json make_report(const Analysis& a) {
                         {"clean", t.clean},
                         {"structural_degeneracies", t.structural},
                         {"repairable_degeneracies", t.repairable},
-                        {"distance_to_input_relative", t.distance}});
+                        {"distance_to_input_relative", t.distance},
+                        {"largest_area_share", six_digits(t.shares.largest)},
+                        {"paired_area_share", six_digits(t.shares.paired)}});
   r["affine"]["attempts"] = attempts;
   r["affine"]["kept_attempt"] = a.kept_affine_attempt;
   r["delaunay"] = {{"tets", a.tets.tets.size()},
@@ -70,10 +80,9 @@ nlohmann::json make_report(const Analysis& a) {
   patches["sheet_splits"] = s.sheet_splits;
   patches["carved_partners"] = s.carved_partners;
   // To 6 decimals: the same part at another scale gives the same figures.
-  const auto six = [](double x) { return std::round(x * 1e6) / 1e6; };
   const PatchAreaShares shares = patch_area_shares(a.surface, s);
-  patches["largest_area_share"] = six(shares.largest);
-  patches["paired_area_share"] = six(shares.paired);
+  patches["largest_area_share"] = six_digits(shares.largest);
+  patches["paired_area_share"] = six_digits(shares.paired);
   r["patches"] = patches;
   r["extrusion_pairs"] = s.extrusion_pairs.size();
   r["secondary_prisms"] = s.secondary_prisms.size();
@@ -96,8 +105,8 @@ nlohmann::json make_report(const Analysis& a) {
   r["repair_local_tetrahedralizations"] = a.repair_info.local_tetrahedralizations;
   json largest = json::array(), paired = json::array();
   for (const PatchAreaShares& round : a.repair_info.shares_per_round) {
-    largest.push_back(six(round.largest));
-    paired.push_back(six(round.paired));
+    largest.push_back(six_digits(round.largest));
+    paired.push_back(six_digits(round.paired));
   }
   r["repair_largest_patch_share_per_round"] = largest;
   r["repair_paired_share_per_round"] = paired;

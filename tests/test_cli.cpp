@@ -206,18 +206,19 @@ TEST_F(Cli, PolishTrialsOption) {
   // With no guard the two candidates are the same round.
   EXPECT_EQ(j["repair_structure_guard"]["count_only_round"], j["repair_rounds"]);
   EXPECT_EQ(j["repair_structure_guard"]["count_only_handed_on"], true);
-  // The most structured round is looked at only when asked: -1 turns it off,
-  // and anything outside -1 to 1 is a usage error.
-  for (const char* bad : {"-1", "6", "two"}) {
-    const RunResult r = run("analyze " + in + " --affine-retries " + bad);
-    EXPECT_EQ(r.code, 2) << bad;
-    EXPECT_NE(r.out.find("--affine-retries"), std::string::npos) << r.out;
-  }
+  for (const char* option : {"--affine-retries", "--affine-structure-retries"})
+    for (const char* bad : {"-1", "6", "two"}) {
+      const RunResult r = run("analyze " + in + " " + option + " " + bad);
+      EXPECT_EQ(r.code, 2) << option << " " << bad;
+      EXPECT_NE(r.out.find(option), std::string::npos) << r.out;
+    }
   for (const char* bad : {"-1", "101", "two"}) {
     const RunResult r = run("analyze " + in + " --structure-retries " + bad);
     EXPECT_EQ(r.code, 2) << bad;
     EXPECT_NE(r.out.find("--structure-retries"), std::string::npos) << r.out;
   }
+  // The most structured round is looked at only when asked: -1 turns it off,
+  // and anything outside -1 to 1 is a usage error.
   for (const char* bad : {"1.5", "-2", "nan"}) {
     const RunResult r = run("analyze " + in + " --min-structure-gain " + bad);
     EXPECT_EQ(r.code, 2) << bad;
@@ -418,6 +419,8 @@ TEST_F(Cli, AffineRetriesOption) {
       EXPECT_EQ(j["affine"]["kept_attempt"], 1);
       EXPECT_EQ(j["affine"]["scale"], attempts[1]["scale"]);
       EXPECT_EQ(j["clean"], true);
+      EXPECT_EQ(attempts[1]["paired_area_share"], j["patches"]["paired_area_share"]);
+      EXPECT_EQ(attempts[1]["largest_area_share"], j["patches"]["largest_area_share"]);
       EXPECT_NE(r.out.find(note), std::string::npos) << r.out;
       EXPECT_NE(r.out.find("; attempt 2 of 2 kept)"), std::string::npos) << r.out;
       EXPECT_GT(j["timings"]["affine_retries"].get<double>(), 0.0);

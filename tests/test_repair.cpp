@@ -1235,5 +1235,55 @@ TEST(AffineRetries, WithNoCleanAttemptTheBestIsKept) {
   }
 }
 
+// A clean attempt in which one patch holds more than
+// PipelineOptions::poor_structure_share of the area is tried again, at most
+// affine_structure_retries times; of the clean attempts, the one with the
+// most area in pairs is kept, the earliest on a tie. A share of 0 makes
+// every clean attempt poor, so the fin (clean at once) takes every retry.
+TEST(AffineRetries, ACleanResultWithOneDominantPatchIsTriedAgain) {
+  const Result<SurfaceMesh> fin = read_surface(std::string(HEXSORT_DATA_DIR) + "/fin_small.stl");
+  ASSERT_TRUE(fin.ok()) << fin.status().message();
+  PipelineOptions options;
+  const Result<Analysis> as_is = analyze_surface(*fin, options);
+  ASSERT_TRUE(as_is.ok()) << as_is.status().message();
+  ASSERT_EQ(as_is->affine_attempts.size(), 1u);  // 14% in its largest patch: no retry
+  ASSERT_TRUE(as_is->affine_attempts[0].clean);
+  EXPECT_LT(as_is->affine_attempts[0].shares.largest, options.poor_structure_share);
+
+  std::vector<std::string> notes;
+  options.note = [&notes](const std::string& line) { notes.push_back(line); };
+  options.poor_structure_share = 0.0;
+  const Result<Analysis> r = analyze_surface(*fin, options);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  const Analysis& a = *r;
+  ASSERT_EQ(a.affine_attempts.size(), 1u + options.affine_structure_retries);
+  const AffineAttempt& kept = a.affine_attempts[a.kept_affine_attempt];
+  EXPECT_TRUE(kept.clean);
+  EXPECT_EQ(kept.scale, a.phi.scale);
+  const PatchAreaShares shares = patch_area_shares(a.surface, a.sorting);
+  EXPECT_EQ(kept.shares.paired, shares.paired);
+  EXPECT_EQ(kept.shares.largest, shares.largest);
+  EXPECT_EQ(a.affine_attempts[0].shares.paired, as_is->affine_attempts[0].shares.paired);
+  for (std::size_t i = 0; i < a.affine_attempts.size(); ++i) {
+    const AffineAttempt& t = a.affine_attempts[i];
+    if (!t.clean) continue;
+    EXPECT_LE(t.shares.paired, kept.shares.paired) << i;
+    if (static_cast<int>(i) < a.kept_affine_attempt) {
+      EXPECT_LT(t.shares.paired, kept.shares.paired) << i;
+    }
+  }
+  const std::string first = "clean with diag(1.1, 1.2, 1.3), but one patch holds ";
+  ASSERT_FALSE(notes.empty());
+  EXPECT_EQ(std::count_if(notes.begin(), notes.end(),
+                          [&](const std::string& n) { return n.rfind(first, 0) == 0; }),
+            1);
+  // No retry for structure when none is allowed.
+  options.affine_structure_retries = 0;
+  const Result<Analysis> none = analyze_surface(*fin, options);
+  ASSERT_TRUE(none.ok());
+  EXPECT_EQ(none->affine_attempts.size(), 1u);
+  EXPECT_EQ(none->surface.vertices, as_is->surface.vertices);
+}
+
 }  // namespace
 }  // namespace hexsort
