@@ -25,13 +25,14 @@ struct PipelineOptions {
   // stops the method is left, or the surface is beyond the distance budget),
   // Delaunay, sorting and repair run again with Φ's factors in another order
   // (symmetry_breaking_map's `attempt`), at most this many times: 5 tries
-  // every order. The first clean result is kept, else the best: within the
-  // budget first, then by degeneracy_score, the earlier on a tie. Only with
+  // every order. The first clean result is kept (unless it has next to no
+  // sheets, below), else the best: within the budget first, then by
+  // degeneracy_score, the earlier on a tie. Only with
   // `affine` and the repair on: Φ is what changes between the attempts.
   int affine_retries = 5;
   // A clean result in which one patch holds more than `poor_structure_share`
   // of the area has found next to no sheets: the rails no longer partition
-  // the surface (rocker turned by (23°, −41°, 67°): 96%, 4% of the area in
+  // the surface (rocker turned by (23°, −41°, 67°): 92%, 4% of the area in
   // pairs, where as given it has 66% and 34%). Such an attempt is tried again
   // with the next order of Φ's factors too, at most this many times
   // (within the attempts affine_retries allows), and of the clean attempts
