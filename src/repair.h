@@ -83,9 +83,10 @@ struct RepairOptions {
   // (RepairInfo::structured_round): a round may count fewer degeneracies
   // than every later one only because its rails no longer partition the
   // surface (wrench turned by (-159°, 3°, -167°): paired 0.02% against 99.99%
-  // two rounds later). 0.1, not 0.2: fandisk in 10 of 31 placements lost 0.16–0.19
-  // of its 0.3 in pairs, and 9 of those 10 get it back. Negative: never.
-  double min_structure_gain = 0.1;
+  // two rounds later). 0.05, not 0.2: fandisk holds about 0.3 of its area in
+  // pairs, and lost 0.05–0.19 of it in 14 of 31 placements; 13 of those 14 get
+  // it back. Negative: never.
+  double min_structure_gain = 0.05;
   // A round whose paired share falls, or whose largest patch's share grows, by
   // more than max_round_share_change against the round before it does not
   // hand its plan on: the next round starts again from the round before,
