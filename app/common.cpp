@@ -72,10 +72,12 @@ void add_common_options(CLI::App* cmd, CommonOptions& o) {
                       std::to_string(PipelineOptions{}.affine_retries) + ", every order; 0: never)")
       ->check(CLI::Range(0, 5));
   cmd->add_option("--affine-structure-retries", o.affine_structure_retries,
-                  "when the repair ends clean but one patch holds more than 90% of the area (next "
-                  "to no sheets found), try the stretch's next orders too, at most this many "
-                  "times within --affine-retries, and keep the clean result with the most area "
-                  "in extrusion pairs (default " +
+                  "when the repair ends clean but one patch holds more than " +
+                      std::to_string(static_cast<int>(
+                          std::lround(100 * PipelineOptions{}.poor_structure_share))) +
+                      "% of the area (next to no sheets found), try the stretch's next orders "
+                      "too, at most this many times within --affine-retries, and keep the clean "
+                      "result with the most area in extrusion pairs (default " +
                       std::to_string(PipelineOptions{}.affine_structure_retries) +
                       "; 0: a clean result ends the retries)")
       ->check(CLI::Range(0, 5));

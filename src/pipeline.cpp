@@ -160,18 +160,18 @@ Status run_stages(Analysis& a, SurfaceMesh surface, const PipelineOptions& optio
     const auto t0 = std::chrono::steady_clock::now();
     Result<Repaired> r = sort_with_repairs(a.surface, a.input_surface, phi, repair,
                                            options.delaunay, options.sorting);
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (!r.ok()) {
       if (!kept) return r.status();
       // A retry that fails (TetGen past its limits, say) leaves the attempts
       // before it; its time is the repair's all the same.
-      retry_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      retry_seconds += seconds;
       if (options.note)
         options.note("the retry with " + diag_text(phi.scale) + " failed: " + r.status().message() +
                      "; the attempts before it stand");
       break;
     }
-    const double seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (attempt == 0) {
       first_delaunay = r->info.delaunay_seconds;
       first_sorting = r->info.sorting_seconds;

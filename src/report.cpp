@@ -8,7 +8,8 @@
 namespace hexsort {
 namespace {
 
-// Shares of the area to six digits: more would only report rounding noise.
+// Shares of the area to six decimals: the same part at another scale gives
+// the same figures.
 double six_digits(double x) {
   return std::round(x * 1e6) / 1e6;
 }
@@ -79,7 +80,6 @@ nlohmann::json make_report(const Analysis& a) {
       s.patches.begin(), s.patches.end(), [](const Patch& p) { return p.between_bonded_prisms; });
   patches["sheet_splits"] = s.sheet_splits;
   patches["carved_partners"] = s.carved_partners;
-  // To 6 decimals: the same part at another scale gives the same figures.
   const PatchAreaShares shares = patch_area_shares(a.surface, s);
   patches["largest_area_share"] = six_digits(shares.largest);
   patches["paired_area_share"] = six_digits(shares.paired);
