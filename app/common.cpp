@@ -179,8 +179,12 @@ void print_sorting_verdict(const nlohmann::json& r) {
     std::printf("degeneracies that stop the method:%s%s%s\n", stopping.c_str(),
                 counted.empty() ? "" : "; also counted:", counted.c_str());
   const double distance = r["surface"]["distance_to_input_relative"].get<double>();
+  // Not clean with nothing that stops the method: the distance is why.
+  const bool beyond = !r["clean"].get<bool>() && r["structural_degeneracies"].get<int>() == 0;
   std::printf("distance to the input: %.3f%% of the diagonal; %s\n", 100 * distance,
-              r["clean"].get<bool>() ? "clean" : "not clean");
+              r["clean"].get<bool>() ? "clean"
+              : beyond               ? "not clean: beyond the distance budget"
+                                     : "not clean");
 }
 
 PipelineOptions pipeline_options(const CommonOptions& o) {

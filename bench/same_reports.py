@@ -4,7 +4,8 @@ build on each part (with --placements, on each of bench/placements.py's
 placements of it too), the two JSON reports compared without their `timings`,
 floats exactly. A change meant only to be faster must leave every one the same.
 Two analyses run at a time. Exits 1 when any report differs or a run fails.
-usage: bench/same_reports.py BUILD_A BUILD_B [PART.stl ...] [--placements] [-- extra analyze options]
+`--ignore KEY,...` leaves those top-level keys out too (a key the newer build adds).
+usage: bench/same_reports.py BUILD_A BUILD_B [PART.stl ...] [--placements] [--ignore KEYS] [-- extra analyze options]
 (default parts: every .stl of ../shared/models)"""
 import concurrent.futures
 import json
@@ -17,14 +18,16 @@ import bench_args
 import placements
 
 
-def report(binary, part, path, extra):
-    """The report of `binary` on `part` without its timings, or the error's first line."""
+def report(binary, part, path, extra, ignored=()):
+    """The report of `binary` on `part` without its timings (nor the keys
+    `ignored`), or the error's first line."""
     r = subprocess.run([binary, "analyze", part, "--report", path, "-q"] + extra,
                        capture_output=True, text=True)
     if r.returncode != 0:
         return None, (r.stderr.strip().splitlines() or ["exit code %d" % r.returncode])[0]
     d = json.load(open(path))
-    d.pop("timings", None)
+    for key in ("timings",) + tuple(ignored):
+        d.pop(key, None)
     return d, None
 
 
@@ -33,6 +36,7 @@ def main():
     with_placements = "--placements" in argv
     if with_placements:
         argv.remove("--placements")
+    ignored = tuple(k for k in bench_args.take(argv, "--ignore", "", what="keys").split(",") if k)
     args, _, extra = bench_args.parse(argv)
     if len(args) < 2:
         sys.exit(__doc__.strip().splitlines()[-2])
@@ -48,8 +52,8 @@ def main():
                      else [("as given", part)])
             for placement, path in cases:
                 name = os.path.basename(part)[:-4] + ("" if placement == "as given" else f" ({placement})")
-                ra = pool.submit(report, a, path, os.path.join(tmp, "a.json"), extra)
-                rb = pool.submit(report, b, path, os.path.join(tmp, "b.json"), extra)
+                ra = pool.submit(report, a, path, os.path.join(tmp, "a.json"), extra, ignored)
+                rb = pool.submit(report, b, path, os.path.join(tmp, "b.json"), extra, ignored)
                 (da, ea), (db, eb) = ra.result(), rb.result()
                 runs += 1
                 if ea or eb:

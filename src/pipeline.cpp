@@ -143,15 +143,16 @@ Status run_stages(Analysis& a, SurfaceMesh surface, const PipelineOptions& optio
   const auto within_budget = [&](double distance) {
     return a.distance_budget <= 0 || distance <= a.distance_budget;
   };
-  // Clean before not clean; of the clean, the most area in pairs; of the
-  // rest, within the budget first, then by degeneracy_score.
+  // Settled before not settled (clean, when the surface started within the
+  // budget); of those, the most area in pairs; of the rest, within their
+  // limit first, then by degeneracy_score.
   const auto rank = [&](const AffineAttempt& t) {
-    return std::make_tuple(!within_budget(t.distance), t.structural,
-                           t.clean ? -t.shares.paired : 0.0, t.repairable);
+    const bool within = t.distance_limit < 0 || t.distance <= t.distance_limit;
+    return std::make_tuple(!within, t.structural, t.settled ? -t.shares.paired : 0.0, t.repairable);
   };
   std::optional<Repaired> kept;
   AffineMap kept_phi;
-  bool have_clean = false;  // a clean attempt is among those made
+  bool have_settled = false;  // a settled attempt is among those made
   int structure_retries_made = 0;
   double first_delaunay = 0, first_sorting = 0, first_repair = 0, retry_seconds = 0;
   for (int attempt = 0; attempt < attempts; ++attempt) {
@@ -186,6 +187,9 @@ Status run_stages(Analysis& a, SurfaceMesh surface, const PipelineOptions& optio
     tried.repairable = score.repairable;
     tried.distance = distance_of(*r);
     tried.clean = tried.structural == 0 && within_budget(tried.distance);
+    tried.distance_limit = r->info.distance_limit;
+    tried.settled = tried.structural == 0 &&
+                    (tried.distance_limit < 0 || tried.distance <= tried.distance_limit);
     tried.shares = patch_area_shares(r->surface, r->sorting);
     tried.seconds = seconds;
     a.affine_attempts.push_back(tried);
@@ -194,17 +198,18 @@ Status run_stages(Analysis& a, SurfaceMesh surface, const PipelineOptions& optio
       kept_phi = phi;
       a.kept_affine_attempt = attempt;
     }
-    const bool poor = tried.clean && tried.shares.largest > options.poor_structure_share;
-    if ((tried.clean && !poor) || attempt + 1 == attempts) break;
-    // Once a clean attempt is kept, the attempts after it are for structure.
-    have_clean = have_clean || tried.clean;
-    if (have_clean && structure_retries_made++ == options.affine_structure_retries) break;
+    const bool poor = tried.settled && tried.shares.largest > options.poor_structure_share;
+    if ((tried.settled && !poor) || attempt + 1 == attempts) break;
+    // Once a settled attempt is kept, the attempts after it are for structure.
+    have_settled = have_settled || tried.settled;
+    if (have_settled && structure_retries_made++ == options.affine_structure_retries) break;
     if (options.note) {
       const std::string again =
           ": delaunay, sorting and repair again with " +
           diag_text(symmetry_breaking_map(a.surface, options.affine, attempt + 1).scale);
       if (poor)
-        options.note("clean with " + diag_text(phi.scale) + ", but one patch holds " +
+        options.note(std::string(tried.clean ? "clean" : "no degeneracy that stops the method") +
+                     " with " + diag_text(phi.scale) + ", but one patch holds " +
                      percent_text(tried.shares.largest) + " of the area" + again);
       else
         options.note("not clean with " + diag_text(phi.scale) + " (" +

@@ -86,6 +86,12 @@ struct AffineAttempt {
   int structural = 0;   // degeneracies that stop the method, left
   int repairable = 0;   // and all the repairable ones (degeneracy_score)
   double distance = 0;  // of its surface to the input, over the diagonal
+  // What its repair held that distance to (RepairInfo::distance_limit): the
+  // budget, or more when the surface started beyond it. `settled`: no
+  // structural degeneracy and within that limit, so that no other stretch can
+  // do better (clean, unless the limit is above the budget).
+  double distance_limit = -1;
+  bool settled = false;
   PatchAreaShares shares;  // of its sorting
   double seconds = 0;
 };

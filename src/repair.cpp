@@ -111,6 +111,13 @@ std::string percent_text(double share) {
   return text;
 }
 
+// "0.129%": a distance over the diagonal, as the command line prints it.
+std::string distance_text(double share) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.3f%%", 100 * share);
+  return text;
+}
+
 // Tries to split the edges in order of decreasing length.
 bool split_longest(SurfaceEditor& editor, const SurfaceMesh& m,
                    std::vector<std::pair<int, int>> edges) {
@@ -1011,7 +1018,7 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
   std::unordered_set<std::uint64_t> features =
       dihedral_feature_edges(surface, options.feature_angle_degrees);
   const auto start = StepClock::now();
-  const double budget = options.distance_budget_relative;
+  double budget = options.distance_budget_relative;  // raised to round 0's distance beyond it
   std::optional<SurfaceDistance> to_input;  // built once: every edit and round asks it
   if (options.enabled && budget > 0) to_input.emplace(input);
   const SurfaceDistance* oracle = to_input ? &*to_input : nullptr;
@@ -1054,7 +1061,7 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
           if (!heard || heard->load()) options.note(polish_tally(on, so_far, left, false));
         };
       f.polish = polish_structural(f.state, phi, options, delaunay, sorting_options, oracle,
-                                   round_measure, cancel, progress);
+                                   round_measure, budget, cancel, progress);
       f.score = degeneracy_score(f.state.sorting);
       if (f.polish.kept_total() > 0) f.distance = f.polish.distance;
       f.seconds = seconds_between(p0, StepClock::now());
@@ -1182,6 +1189,21 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     const DistanceBeside::Measured measured = distance_to_input->get();
     const double distance = measured.value;
     if (oracle) info.distance_per_round.push_back(distance);
+    // A surface that starts beyond the budget (a forced re-sizing; the
+    // automatic one keeps the input then) is held where it starts instead:
+    // with every round beyond the budget, none would rank above another by
+    // its counts, and the loop would stall with them unmended. The edits keep
+    // their own limit (input_limit). The same worst point measured again after
+    // the edits elsewhere may differ in its last bits: hence the margin.
+    if (round == 0 && oracle && distance > budget) {
+      budget = distance * (1 + 1e-9);
+      if (options.note)
+        options.note("the surface starts " + distance_text(distance) +
+                     " of the diagonal from the input, beyond the " +
+                     distance_text(options.distance_budget_relative) +
+                     " budget: the repair holds it there instead");
+    }
+    if (round == 0 && oracle) info.distance_limit = budget;
     const auto t6 = StepClock::now();
     // The wait for it here; its own time, on the other core, apart.
     steps["distance"] += seconds_between(t5, t6);

@@ -178,6 +178,10 @@ struct RepairInfo {
   // That distance as the loop measured it (RoundDistance gives exactly what
   // relative_surface_distance gives), or -1 when it measured none.
   double kept_distance = -1;
+  // The distance the rounds and single edits were held to (over the
+  // diagonal): the budget, or where the first round's surface already was
+  // when that is beyond it (a forced re-sizing). -1: no budget.
+  double distance_limit = -1;
   PolishInfo polish;  // the single edits after the rounds
   // The round ranked best by its counts alone (-1: none), which is `rounds`
   // unless a round that lost structure ranked best

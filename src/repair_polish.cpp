@@ -103,7 +103,8 @@ SiteTier next_site_tier(int num_sites, int kept, const std::function<int(int, in
 PolishInfo polish_structural(PolishState& state, const AffineMap& phi, const RepairOptions& repair,
                              const DelaunayOptions& delaunay, const SortingOptions& sorting_options,
                              const SurfaceDistance* input, RoundDistance* distance,
-                             const std::atomic<bool>* cancel, const PolishProgress& progress) {
+                             double distance_limit, const std::atomic<bool>* cancel,
+                             const PolishProgress& progress) {
   const PolishOptions& options = repair.polish;
   PolishInfo info;
   if (options.max_trials <= 0) return info;
@@ -194,7 +195,7 @@ PolishInfo polish_structural(PolishState& state, const AffineMap& phi, const Rep
       if (sh.paired < shares.paired - options.max_share_change ||
           sh.largest > shares.largest + options.max_share_change)
         continue;
-      if (distance && d > repair.distance_budget_relative) {
+      if (distance && d > distance_limit) {
         ++info.over_budget;
         continue;
       }

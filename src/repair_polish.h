@@ -54,7 +54,8 @@ SiteTier next_site_tier(int num_sites, int kept, const std::function<int(int, in
 // keeps an edit when the sorting after it (local tetrahedralization, peel,
 // sort, tet flips, as in a round) has a lower structural count
 // (degeneracy_score), the area shares within `max_share_change`, and the
-// surface within the distance budget. Sites are visited again after every
+// surface within `distance_limit` of the input (over the diagonal; the
+// rounds' limit, RepairInfo::distance_limit). Sites are visited again after every
 // edit kept, until no edit helps or the trials run out. `state` is left at
 // the last edit kept. `distance` measures the two-sided distance to the input
 // (nullptr: no budget). Uses repair.polish; the other options of `repair` as
@@ -66,7 +67,7 @@ using PolishProgress = std::function<void(const PolishInfo& so_far, int left)>;
 PolishInfo polish_structural(PolishState& state, const AffineMap& phi, const RepairOptions& repair,
                              const DelaunayOptions& delaunay, const SortingOptions& sorting_options,
                              const SurfaceDistance* input, RoundDistance* distance,
-                             const std::atomic<bool>* cancel = nullptr,
+                             double distance_limit, const std::atomic<bool>* cancel = nullptr,
                              const PolishProgress& progress = {});
 
 }  // namespace hexsort

@@ -98,6 +98,8 @@ nlohmann::json make_report(const Analysis& a) {
   r["repairs"] = a.repair_info.repairs;
   r["repair_rounds"] = a.repair_info.rounds;
   r["repair_stop"] = a.repair_info.stop_reason;
+  // The budget, or where a forced re-sizing left the surface beyond it.
+  r["repair_distance_limit"] = a.repair_info.distance_limit;
   r["repair_refusals"] = a.repair_info.collapse_refusals;
   r["surface"]["distance_to_input_relative"] = a.repair_info.distance_to_input;
   r["repair_degeneracies_per_round"] = a.repair_info.degeneracies_per_round;

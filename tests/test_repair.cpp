@@ -867,6 +867,43 @@ TEST(Repair, NoRoundAboveTheBudgetIsKept) {
   EXPECT_EQ(free->info.kept_distance, -1);
 }
 
+// A surface that starts beyond the budget (as a forced re-sizing may leave
+// it): with every round beyond, none would rank above round 0 by its counts,
+// and the loop would stall there. It is held where it starts instead, and
+// repairs as it would within the budget.
+TEST(Repair, ASurfaceThatStartsBeyondTheBudgetIsHeldWhereItStarts) {
+  SurfaceMesh s = testing::tube_surface(15, 25, 60, 1.5, 1, 0.2);
+  // The input the surface is measured against: one vertex of it moved out
+  // by 0.2% of the diagonal, far from most of the edits.
+  SurfaceMesh input = s;
+  const double diagonal = SurfaceDistance(s).diagonal();
+  Vec3& moved = input.vertices[0];
+  const double r = std::hypot(moved[0], moved[1]);
+  moved[0] += 2e-3 * diagonal * moved[0] / r;
+  moved[1] += 2e-3 * diagonal * moved[1] / r;
+  const double start = relative_surface_distance(input, s);
+  RepairOptions o;
+  ASSERT_GT(start, 1.5 * o.distance_budget_relative);
+  const AffineMap phi = symmetry_breaking_map(s);
+  auto r0 = sort_with_repairs(s, s, phi, o, {}, {});
+  auto held = sort_with_repairs(s, input, phi, o, {}, {});
+  ASSERT_TRUE(r0.ok() && held.ok()) << held.status().message();
+  const std::vector<double>& distance = held->info.distance_per_round;
+  ASSERT_FALSE(distance.empty());
+  EXPECT_DOUBLE_EQ(distance[0], start);
+  // Held at round 0's distance (and the last bits of its measure), not at the budget.
+  EXPECT_GE(held->info.distance_limit, distance[0]);
+  EXPECT_NEAR(held->info.distance_limit, distance[0], 1e-8 * distance[0]);
+  EXPECT_EQ(r0->info.distance_limit, o.distance_budget_relative);
+  // Rounds past the first are kept, and the repair ends as it does within the budget.
+  const std::vector<int>& left = held->info.structural_per_round;
+  ASSERT_GT(left.size(), 1u);
+  EXPECT_GT(held->info.rounds, 0);
+  EXPECT_EQ(repairable_degeneracies(held->sorting), repairable_degeneracies(r0->sorting));
+  EXPECT_EQ(repairable_degeneracies(held->sorting), 0);
+  EXPECT_LE(held->info.kept_distance, held->info.distance_limit);
+}
+
 }  // namespace
 }  // namespace hexsort
 
@@ -1202,6 +1239,29 @@ TEST(AffineRetries, TheFirstCleanAttemptEndsThem) {
   EXPECT_FALSE(r->affine_attempts[0].clean);
   EXPECT_TRUE(r->affine_attempts[1].clean);
   EXPECT_EQ(r->kept_affine_attempt, 1);
+}
+
+// A size asked for that takes the surface beyond the budget: kept, and the
+// repair held where it starts. With no degeneracy that stops the method, the
+// result is as good as any stretch can make it (settled, not clean): no other
+// stretch is tried.
+TEST(AffineRetries, ASurfaceForcedBeyondTheBudgetEndsThemWhenSettled) {
+  PipelineOptions options;
+  options.resize.force = true;
+  options.resize.target_size = 3;  // about 0.16% of the diagonal off the input
+  const Result<Analysis> r = analyze_surface(testing::tube_surface(15, 25, 60, 1.5), options);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  const Analysis& a = *r;
+  ASSERT_TRUE(a.resize_info.resized) << a.resize_info.reason;
+  EXPECT_GT(a.resize_info.hausdorff, a.distance_budget);
+  ASSERT_EQ(a.affine_attempts.size(), 1u);
+  const AffineAttempt& t = a.affine_attempts[0];
+  EXPECT_EQ(t.structural, 0);
+  EXPECT_TRUE(t.settled);
+  EXPECT_FALSE(t.clean);
+  EXPECT_GT(t.distance_limit, a.distance_budget);
+  EXPECT_LE(t.distance, t.distance_limit);
+  EXPECT_EQ(a.repair_info.distance_limit, t.distance_limit);
 }
 
 // When no attempt is clean, the best is kept: here a thin lens with neither
