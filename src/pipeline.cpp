@@ -293,6 +293,7 @@ Result<Analysis> analyze_file(const std::string& path, const PipelineOptions& op
     if (s.message().rfind(path, 0) == 0) return s;
     if (s.code() == ErrorCode::kBadInput) return Status::BadInput(path + ": " + s.message());
     if (s.code() == ErrorCode::kInternal) return Status::Internal(path + ": " + s.message());
+    if (s.code() == ErrorCode::kUsage) return Status::Usage(path + ": " + s.message());
     return s;
   }
   return a;

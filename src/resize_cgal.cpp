@@ -491,6 +491,59 @@ std::string percent(double share) {
   return buf;
 }
 
+// "(12.5, -3, 40.25)": a point of the part, for messages.
+std::string point_text(const Vec3& p) {
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "(%.6g, %.6g, %.6g)", p[0], p[1], p[2]);
+  return buf;
+}
+
+// CGAL's re-meshing can leave a triangle on three collinear vertices of a
+// straight protected edge: the strip of a wall lower than the target size
+// between its two rims (a 40 x 20 x 6 box at size 7). Its longest edge then
+// joins the two outer ones and is no rim edge: flipping it splits the
+// triangle across it at the middle vertex, so the surface keeps its shape
+// and its features; `zero_area` (validation's own criterion) decides, so that
+// only a surface validation would refuse changes. Faces in index order.
+// Returns the flips made.
+int flip_collinear_triangles(Mesh& mesh, const Mesh::Property_map<EdgeIndex, bool>& constrained) {
+  const auto flat = [&mesh](VertexIndex a, VertexIndex b, VertexIndex c) {
+    const auto v = [&mesh](VertexIndex x) {
+      const Point& p = mesh.point(x);
+      return Vec3{p.x(), p.y(), p.z()};
+    };
+    return zero_area(v(a), v(b), v(c));
+  };
+  int flips = 0;
+  for (int pass = 0; pass < 8; ++pass) {
+    int made = 0;
+    for (Mesh::Face_index f : mesh.faces()) {
+      const Mesh::Halfedge_index h0 = mesh.halfedge(f);
+      const Mesh::Halfedge_index hs[3] = {h0, mesh.next(h0), mesh.next(mesh.next(h0))};
+      if (!flat(mesh.target(hs[0]), mesh.target(hs[1]), mesh.target(hs[2]))) continue;
+      // The longest side (its ends are the outer two of the three).
+      Mesh::Halfedge_index e = hs[0];
+      double longest = -1;
+      for (Mesh::Halfedge_index h : hs) {
+        const double l =
+            CGAL::squared_distance(mesh.point(mesh.source(h)), mesh.point(mesh.target(h)));
+        if (l > longest) longest = l, e = h;
+      }
+      const Mesh::Halfedge_index across = mesh.opposite(e);
+      if (constrained[mesh.edge(e)] || mesh.is_border(across)) continue;
+      const VertexIndex middle = mesh.target(mesh.next(e));
+      const VertexIndex apex = mesh.target(mesh.next(across));
+      if (mesh.halfedge(middle, apex) != Mesh::null_halfedge()) continue;  // an edge already
+      if (flat(mesh.source(e), mesh.target(e), apex)) continue;  // flat too: it goes first
+      CGAL::Euler::flip_edge(e, mesh);
+      ++made;
+    }
+    flips += made;
+    if (made == 0) break;
+  }
+  return flips;
+}
+
 // The re-meshing proper, on a validated surface. Exceptions are left to the caller.
 Result<SurfaceMesh> remesh(const SurfaceMesh& in, const FeatureEdges& features, double target,
                            int iterations) {
@@ -545,6 +598,7 @@ Result<SurfaceMesh> remesh(const SurfaceMesh& in, const FeatureEdges& features, 
                                .edge_is_constrained_map(edge_constrained)
                                .vertex_is_constrained_map(vertex_constrained)
                                .protect_constraints(true));
+  flip_collinear_triangles(mesh, edge_constrained);
 
   // Back to indexed triangles, vertices and faces in the mesh's (deterministic) order.
   SurfaceMesh out;
@@ -598,19 +652,33 @@ Result<SurfaceMesh> resize(const SurfaceMesh& in, const ResizeOptions& options, 
       return Status::Usage("re-meshing at size " + number(decision.target_size) +
                            " would need more than " + std::to_string(25 * options.max_triangles) +
                            " triangles");
-    // One pass: re-mesh with `protect` fixed, then validate.
+    // One pass: re-mesh with `protect` fixed, then validate. A surface that
+    // intersects itself notes where (`crossing`, the first pair's centroid).
+    std::optional<Vec3> crossing;
     auto pass = [&](const FeatureEdges& protect) -> Result<SurfaceMesh> {
       Result<SurfaceMesh> remeshed = remesh(in, protect, decision.target_size, options.iterations);
       if (!remeshed.ok()) return remeshed.status();
       ValidateOptions vo;
-      vo.check_self_intersections = options.check_self_intersections;
+      vo.check_self_intersections = false;  // below, to know where
       ValidateInfo vi;
       Result<SurfaceMesh> valid = validate_surface(std::move(remeshed.value()), vo, &vi);
       if (!valid.ok())
-        return Status::Internal("re-meshing at size " + std::to_string(decision.target_size) +
+        return Status::Internal("re-meshing at size " + number(decision.target_size) +
                                 " produced an invalid surface: " + valid.status().message());
       if (vi.reoriented)
         return Status::Internal("re-meshing reversed the orientation of the surface");
+      int a = -1, b = -1;
+      if (options.check_self_intersections && find_self_intersection(*valid, &a, &b)) {
+        const SurfaceMesh& m = *valid;
+        Vec3 c{0, 0, 0};
+        for (int t : {a, b})
+          for (int v : m.triangles[static_cast<std::size_t>(t)])
+            c = add(c, scale(m.vertices[static_cast<std::size_t>(v)], 1.0 / 6.0));
+        crossing = c;
+        return Status::Internal("re-meshing at size " + number(decision.target_size) +
+                                " made the surface intersect itself near " + point_text(c));
+      }
+      crossing.reset();
       return valid;
     };
     // The distance to the input is built on the other core while the
@@ -619,20 +687,48 @@ Result<SurfaceMesh> resize(const SurfaceMesh& in, const ResizeOptions& options, 
         std::async(std::launch::async, [&in] { return SurfaceDistance(in); });
     Result<SurfaceMesh> first = pass(kept);
     const SurfaceDistance to_input = building.get();
-    if (!first.ok()) return first.status();
+    const double protect_angle = options.protect_angle_degrees > 0 ? options.protect_angle_degrees
+                                                                   : options.feature_angle_degrees;
+    const double retry_angle = 2.0 / 3.0 * options.feature_angle_degrees;
+    const bool can_pin_more = retry_angle < protect_angle;
+    std::optional<FeatureEdges> more;  // the creases above retry_angle, when asked for
+    const auto pinned_more = [&]() -> const FeatureEdges& {
+      if (!more) more = find_feature_edges(in, retry_angle);
+      return *more;
+    };
+    // A size too coarse for a thin place folds the surface through itself
+    // there; the creases pinned too may hold it apart (fandisk at 1.75 times
+    // its automatic size). Else the size is the caller's to change.
+    if (!first.ok() && crossing && can_pin_more) {
+      const Vec3 where = *crossing;
+      Result<SurfaceMesh> pinned = pass(pinned_more());
+      if (pinned.ok()) {
+        r.reason += "; re-meshed again with the creases above " + number(retry_angle) +
+                    " deg protected (the first pass made the surface intersect itself near " +
+                    point_text(where) + ")";
+        first = std::move(pinned);
+        r.protected_edges = static_cast<int>(more->edges.size());
+      }
+    } else if (first.ok()) {
+      r.protected_edges = static_cast<int>(kept.edges.size());
+    }
+    if (!first.ok()) {
+      if (!crossing || !options.force) return first.status();
+      ResizeOptions automatic = options;
+      automatic.target_size = 0;
+      return Status::Usage(first.status().message() +
+                           ": the size is too coarse for the part there; try a smaller one (the "
+                           "automatic rule would take " +
+                           number(decide_resize(r.stats, automatic).target_size) + ")");
+    }
     out = std::move(first.value());
-    r.protected_edges = static_cast<int>(kept.edges.size());
     r.hausdorff = to_input.relative_distance(out);
     // Most of the move is soft creases cut off (docs/resize.md): above half the
     // budget, a second pass pins those above 2/3 of the feature angle too,
     // unless they already were; the closer pass wins.
     const double budget = options.distance_budget_relative;
-    const double protect_angle = options.protect_angle_degrees > 0 ? options.protect_angle_degrees
-                                                                   : options.feature_angle_degrees;
-    const double retry_angle = 2.0 / 3.0 * options.feature_angle_degrees;
-    if (budget > 0 && r.hausdorff > 0.5 * budget && retry_angle < protect_angle) {
-      const FeatureEdges more = find_feature_edges(in, retry_angle);
-      Result<SurfaceMesh> second = pass(more);
+    if (budget > 0 && r.hausdorff > 0.5 * budget && can_pin_more && !more) {
+      Result<SurfaceMesh> second = pass(pinned_more());
       // A second pass that fails validation is no worse than none: the first stands.
       const double h = second.ok() ? to_input.relative_distance(*second) : r.hausdorff;
       if (second.ok() && h < r.hausdorff) {
@@ -641,7 +737,7 @@ Result<SurfaceMesh> resize(const SurfaceMesh& in, const ResizeOptions& options, 
                     " of the diagonal)";
         out = std::move(second.value());
         r.hausdorff = h;
-        r.protected_edges = static_cast<int>(more.edges.size());
+        r.protected_edges = static_cast<int>(more->edges.size());
       }
     }
     bool kept_input = false;

@@ -87,23 +87,6 @@ class DisjointSets {
   std::vector<int> parent_;
 };
 
-// A triangle is degenerate when its height over the longest edge is below 1e-14
-// of that edge: scale-free, far above the rounding noise of the cross product
-// (a few ulps of the squared edge), so exactly collinear corners are always caught
-// and the exact predicates downstream never see a flat triangle.
-bool zero_area(const Vec3& a, const Vec3& b, const Vec3& c) {
-  const Vec3 e0 = sub(b, a);
-  const Vec3 e1 = sub(c, b);
-  const Vec3 e2 = sub(a, c);
-  const double l2 = std::max({dot(e0, e0), dot(e1, e1), dot(e2, e2)});
-  if (!(l2 > 0.0)) return true;  // all three corners coincide
-  // Normalise first so that neither 1e-9 nor 1e9 parts under- or overflow.
-  const double inv = 1.0 / std::sqrt(l2);
-  const Vec3 n = cross(scale(e0, inv), scale(e2, inv));
-  constexpr double kRelativeHeight = 1e-14;
-  return dot(n, n) < kRelativeHeight * kRelativeHeight;
-}
-
 struct TriKeyHash {
   std::size_t operator()(const Tri& t) const {
     std::uint64_t h = 0x9e3779b97f4a7c15ULL;
@@ -443,6 +426,23 @@ Result<SurfaceMesh> validate(SurfaceMesh mesh, const ValidateOptions& options,
 }
 
 }  // namespace
+
+// A triangle is degenerate (zero_area, surface.h) when its height over the longest edge is below
+// 1e-14 of that edge: scale-free, far above the rounding noise of the cross product (a few ulps of
+// the squared edge), so exactly collinear corners are always caught and the exact predicates
+// downstream never see a flat triangle.
+bool zero_area(const Vec3& a, const Vec3& b, const Vec3& c) {
+  const Vec3 e0 = sub(b, a);
+  const Vec3 e1 = sub(c, b);
+  const Vec3 e2 = sub(a, c);
+  const double l2 = std::max({dot(e0, e0), dot(e1, e1), dot(e2, e2)});
+  if (!(l2 > 0.0)) return true;  // all three corners coincide
+  // Normalise first so that neither 1e-9 nor 1e9 parts under- or overflow.
+  const double inv = 1.0 / std::sqrt(l2);
+  const Vec3 n = cross(scale(e0, inv), scale(e2, inv));
+  constexpr double kRelativeHeight = 1e-14;
+  return dot(n, n) < kRelativeHeight * kRelativeHeight;
+}
 
 Result<SurfaceMesh> validate_surface(SurfaceMesh mesh, const ValidateOptions& options,
                                      ValidateInfo* info) {

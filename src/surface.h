@@ -41,6 +41,10 @@ Result<SurfaceMesh> validate_surface(SurfaceMesh mesh, const ValidateOptions& op
 // `removed` receives how many were dropped.
 SurfaceMesh remove_unused_vertices(SurfaceMesh mesh, int* removed = nullptr);
 
+// Whether triangle (a, b, c) is degenerate as validate_surface judges it: its
+// height over the longest side below 1e-14 of that side.
+bool zero_area(const Vec3& a, const Vec3& b, const Vec3& c);
+
 // True when some pair of non-adjacent triangles intersects; the first such pair
 // (lowest indices) is returned through `a`, `b`. Lives in its own translation unit
 // because CGAL's headers compile slowly.

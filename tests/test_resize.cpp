@@ -248,6 +248,75 @@ TEST(ResizeRule, AbsurdSizeIsRefused) {
   EXPECT_EQ(r.status().code(), ErrorCode::kUsage);
 }
 
+// A thin slab bent along x = lx/2 by `degrees` (both faces, the crease on
+// grid edges): a soft crease, under the feature angle.
+SurfaceMesh bent_slab(double lx, double ly, double lz, double h, double degrees) {
+  SurfaceMesh m = testing::box_surface(lx, ly, lz, h);
+  const double step = lx / std::lround(lx / h);
+  const double k = std::tan(degrees / 2 * std::numbers::pi / 180);
+  for (Vec3& p : m.vertices) {
+    if (std::fabs(p[0] - lx / 2) < 0.4 * step) p[0] = lx / 2;
+    p[2] += k * std::fabs(p[0] - lx / 2);
+  }
+  return m;
+}
+
+// A wall lower than the size asked for: CGAL leaves triangles on three
+// collinear rim vertices (here of a slab whose walls have a vertex column
+// at x = 20, unbent), which validation refuses; they are flipped away, and
+// the slab keeps its shape.
+TEST(ResizeRule, AWallLowerThanTheSizeKeepsNoFlatTriangle) {
+  const SurfaceMesh box = bent_slab(40, 20, 6, 1.0, 0);
+  ResizeInfo info;
+  Result<SurfaceMesh> r = resize_surface(box, forced(7), &info);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  for (const Tri& t : r->triangles)
+    EXPECT_FALSE(zero_area(r->vertices[t[0]], r->vertices[t[1]], r->vertices[t[2]]));
+  EXPECT_LT(info.hausdorff, 1e-9);  // flat faces and straight edges: nowhere to move
+  EXPECT_LT(r->triangles.size(), box.triangles.size() / 4);
+}
+
+// A thin slab bent by 26°, a soft crease under the feature angle: at size 4
+// the first pass cuts the crease through the slab's other side, and the pass
+// with the creases above 20° pinned keeps it whole.
+TEST(ResizeRule, ASurfaceFoldedThroughItselfIsReMeshedWithItsCreasesPinned) {
+  const SurfaceMesh slab = bent_slab(40, 20, 6, 1.0, 26);
+  ResizeInfo info;
+  Result<SurfaceMesh> r = resize_surface(slab, forced(4), &info);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_NE(info.reason.find("re-meshed again with the creases above 20 deg protected (the first "
+                             "pass made the surface intersect itself near ("),
+            std::string::npos)
+      << info.reason;
+  EXPECT_GT(info.protected_edges, static_cast<int>(find_feature_edges(slab, 30).edges.size()));
+  int a = -1, b = -1;
+  EXPECT_FALSE(find_self_intersection(*r, &a, &b)) << a << ' ' << b;
+}
+
+// A size too coarse for the tube's wall folds the re-meshed surface through
+// itself, and pinning the creases too cannot help on a round tube: the size
+// asked for is refused as a usage error that says where and what to do.
+TEST(ResizeRule, ASizeThatFoldsTheSurfaceThroughItselfSaysWhere) {
+  const SurfaceMesh tube = testing::tube_surface(15, 25, 60, 1.5);
+  Result<SurfaceMesh> r = resize_surface(tube, forced(4));
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().code(), ErrorCode::kUsage);
+  const std::string& m = r.status().message();
+  EXPECT_NE(m.find("re-meshing at size 4 made the surface intersect itself near ("),
+            std::string::npos)
+      << m;
+  EXPECT_NE(m.find("too coarse for the part there"), std::string::npos) << m;
+  EXPECT_NE(m.find("the automatic rule would take 1.5"), std::string::npos) << m;
+  // The place named is on the part (within its bounding box).
+  double x = 0, y = 0, z = 0;
+  ASSERT_EQ(std::sscanf(m.c_str() + m.find("near (") + 6, "%lf, %lf, %lf", &x, &y, &z), 3) << m;
+  EXPECT_LE(std::hypot(x, y), 25.0);
+  EXPECT_GE(z, -1e-9);
+  EXPECT_LE(z, 60.0 + 1e-9);
+  // A size that does not fold it is taken.
+  EXPECT_TRUE(resize_surface(tube, forced(3)).ok());
+}
+
 TEST(ResizeDeterminism, TwiceTheSameBytes) {
   const SurfaceMesh in = testing::box_surface(30, 20, 10, 2.0);
   Result<SurfaceMesh> a = resize_surface(in, forced(1.3));
