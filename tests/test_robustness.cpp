@@ -898,6 +898,17 @@ TEST_F(Robust, OptionValuesOutOfRangeAreUsageErrors) {
   EXPECT_EQ(tiny.code, 2) << describe(tiny);
   EXPECT_NE(tiny.out.find("re-meshing at size 1e-09 would need more than"), std::string::npos)
       << tiny.out;
+  EXPECT_NE(tiny.out.find(in + ": "), std::string::npos) << tiny.out;  // the file named
+  // A size too coarse for the part's wall: where the surface folds, and what to do.
+  const std::string tube = put("tube.stl", testing::tube_surface(15, 25, 60, 1.5));
+  const Outcome coarse = analyze(tube, {"--size", "4"});
+  EXPECT_EQ(coarse.code, 2) << describe(coarse);
+  EXPECT_NE(coarse.out.find("hexsort: error: " + tube +
+                            ": re-meshing at size 4 made the surface intersect itself near ("),
+            std::string::npos)
+      << coarse.out;
+  EXPECT_NE(coarse.out.find("try a smaller one"), std::string::npos) << coarse.out;
+  EXPECT_FALSE(fs::exists(path("report.json")));
 }
 
 // ===========================================================================
