@@ -500,11 +500,10 @@ std::string point_text(const Vec3& p) {
 
 // CGAL's re-meshing can leave a triangle on three collinear vertices of a
 // straight protected edge: the strip of a wall lower than the target size
-// between its two rims (a 40 x 20 x 6 box at size 7). Its longest edge then
-// joins the two outer ones and is no rim edge: flipping it splits the
-// triangle across it at the middle vertex, so the surface keeps its shape
-// and its features; `zero_area` (validation's own criterion) decides, so that
-// only a surface validation would refuse changes. Faces in index order.
+// between its two rims (a 40 x 20 x 6 slab at size 7, its rims' vertices in line). Its longest edge
+// then joins the two outer ones and is no rim edge: flipping it splits the triangle across it at
+// the middle vertex, so the surface keeps its shape and its features; `zero_area` (validation's own
+// criterion) decides, so that only a surface validation would refuse changes. Faces in index order.
 // Returns the flips made.
 int flip_collinear_triangles(Mesh& mesh, const Mesh::Property_map<EdgeIndex, bool>& constrained) {
   const auto flat = [&mesh](VertexIndex a, VertexIndex b, VertexIndex c) {

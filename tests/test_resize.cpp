@@ -266,14 +266,14 @@ SurfaceMesh bent_slab(double lx, double ly, double lz, double h, double degrees)
 // at x = 20, unbent), which validation refuses; they are flipped away, and
 // the slab keeps its shape.
 TEST(ResizeRule, AWallLowerThanTheSizeKeepsNoFlatTriangle) {
-  const SurfaceMesh box = bent_slab(40, 20, 6, 1.0, 0);
+  const SurfaceMesh slab = bent_slab(40, 20, 6, 1.0, 0);
   ResizeInfo info;
-  Result<SurfaceMesh> r = resize_surface(box, forced(7), &info);
+  Result<SurfaceMesh> r = resize_surface(slab, forced(7), &info);
   ASSERT_TRUE(r.ok()) << r.status().message();
   for (const Tri& t : r->triangles)
     EXPECT_FALSE(zero_area(r->vertices[t[0]], r->vertices[t[1]], r->vertices[t[2]]));
   EXPECT_LT(info.hausdorff, 1e-9);  // flat faces and straight edges: nowhere to move
-  EXPECT_LT(r->triangles.size(), box.triangles.size() / 4);
+  EXPECT_LT(r->triangles.size(), slab.triangles.size() / 4);
 }
 
 // A thin slab bent by 26°, a soft crease under the feature angle: at size 4
