@@ -43,6 +43,8 @@ nlohmann::json make_report(const Analysis& a) {
   for (const AffineAttempt& t : a.affine_attempts)
     attempts.push_back({{"scale", t.scale},
                         {"clean", t.clean},
+                        {"settled", t.settled},
+                        {"distance_limit_relative", t.distance_limit},
                         {"structural_degeneracies", t.structural},
                         {"repairable_degeneracies", t.repairable},
                         {"distance_to_input_relative", t.distance},

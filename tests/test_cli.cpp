@@ -416,6 +416,11 @@ TEST_F(Cli, AffineRetriesOption) {
       EXPECT_EQ(attempts[0]["clean"], false);
       EXPECT_EQ(attempts[0]["structural_degeneracies"], 1);
       EXPECT_EQ(attempts[1]["clean"], true);
+      // Started within the budget: settled is clean, and the limit the budget.
+      EXPECT_EQ(attempts[0]["settled"], false);
+      EXPECT_EQ(attempts[1]["settled"], true);
+      EXPECT_EQ(attempts[1]["distance_limit_relative"], 1e-3);
+      EXPECT_EQ(j["repair_distance_limit"], 1e-3);
       EXPECT_EQ(j["affine"]["kept_attempt"], 1);
       EXPECT_EQ(j["affine"]["scale"], attempts[1]["scale"]);
       EXPECT_EQ(j["clean"], true);
