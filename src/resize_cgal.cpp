@@ -695,6 +695,7 @@ Result<SurfaceMesh> resize(const SurfaceMesh& in, const ResizeOptions& options, 
       if (!more) more = find_feature_edges(in, retry_angle);
       return *more;
     };
+    r.protected_edges = static_cast<int>(kept.edges.size());
     // A size too coarse for a thin place folds the surface through itself
     // there; the creases pinned too may hold it apart (fandisk at 1.75 times
     // its automatic size). Else the size is the caller's to change.
@@ -708,8 +709,6 @@ Result<SurfaceMesh> resize(const SurfaceMesh& in, const ResizeOptions& options, 
         first = std::move(pinned);
         r.protected_edges = static_cast<int>(more->edges.size());
       }
-    } else if (first.ok()) {
-      r.protected_edges = static_cast<int>(kept.edges.size());
     }
     if (!first.ok()) {
       if (!crossing || !options.force) return first.status();
