@@ -104,7 +104,16 @@ void add_common_options(CLI::App* cmd, CommonOptions& o) {
       "--size", o.size, "re-mesh the surface at edge length H before the tetrahedralization, "
                         "whether or not the automatic rule asks for it");
   size->check(positive_number());
-  cmd->add_flag("--no-resize", o.no_resize, "never re-mesh the surface")->excludes(size);
+  CLI::Option* no_resize =
+      cmd->add_flag("--no-resize", o.no_resize, "never re-mesh the surface")->excludes(size);
+  cmd->add_option("--fine-triangles", o.fine_triangles,
+                  "re-mesh a surface of more triangles than this coarser, towards half as many "
+                  "(feature lines divided anew): the repair's time grows faster than the "
+                  "surface (default " +
+                      std::to_string(ResizeOptions{}.fine_triangles) + "; 0: never)")
+      ->check(CLI::Range(std::size_t{0}, std::size_t{1} << 31))
+      ->excludes(size)
+      ->excludes(no_resize);
   cmd->add_flag("--no-repair", o.no_repair,
                 "no degeneracy repair: sort the first tetrahedralization as it is");
   cmd->add_flag("--no-facing-pairs", o.no_facing_pairs,
@@ -208,6 +217,7 @@ PipelineOptions pipeline_options(const CommonOptions& o) {
   p.sorting.split_sheets = p.sorting.carve_partners = !o.no_facing_pairs;
   p.resize.feature_angle_degrees = o.feature_angle;
   p.resize.target_size = o.size;
+  p.resize.fine_triangles = o.fine_triangles;
   p.resize.force = o.size > 0;
   if (!o.quiet) {
     // Seconds since the options were made: every progress line's stamp.

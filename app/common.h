@@ -33,6 +33,7 @@ struct CommonOptions {
   double feature_angle = 30;  // --feature-angle DEG
   double size = 0;            // --size H: re-size at H whatever the rule says (0: automatic)
   bool no_resize = false;     // --no-resize: never re-size
+  std::size_t fine_triangles = ResizeOptions{}.fine_triangles;  // --fine-triangles N (0: never)
   bool no_repair = false;     // --no-repair: sort the first tetrahedralization as it is
   // --no-facing-pairs: pair patches by rails only (docs/facing.md)
   bool no_facing_pairs = false;
@@ -51,6 +52,7 @@ struct CommonOptions {
 
 // Adds INPUT, --report, --stages, --no-affine, --no-self-intersection-check,
 // --timeout, --max-triangles, --memory-limit, --feature-angle, --size, --no-resize,
+// --fine-triangles,
 // --no-repair, --no-facing-pairs, --max-repair-rounds, --max-polish-trials,
 // --max-round-share-change, --min-structure-gain, --structure-retries, --no-second-look and --quiet
 // to `cmd`. A --report or --stages path that is the input itself is a usage error.

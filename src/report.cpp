@@ -36,6 +36,7 @@ nlohmann::json make_report(const Analysis& a) {
                   {"feature_angle", a.features.angle_degrees},
                   {"resized", z.resized},
                   {"resize_reason", z.reason},
+                  {"too_fine", z.too_fine},
                   {"target_size", z.target_size},
                   {"hausdorff_relative", z.hausdorff}};
   r["affine"] = {{"applied", !a.phi.identity()}, {"scale", a.phi.scale}, {"centre", a.phi.centre}};

@@ -36,6 +36,12 @@ double angle_degrees(const Vec3& u, const Vec3& v) {
   return std::atan2(std::sqrt(dot(c, c)), dot(u, v)) * (180.0 / std::numbers::pi);
 }
 
+// The size of a too fine surface (ResizeOptions::fine_triangles), 0 when it is not.
+double fine_size(const SizingStats& s, const ResizeOptions& o) {
+  if (o.fine_triangles == 0 || s.triangles <= o.fine_triangles || !(s.area > 0)) return 0;
+  return std::sqrt(2.0 * s.area / (kUnitTriangle * static_cast<double>(o.fine_triangles)));
+}
+
 }  // namespace
 
 SizingStats measure_sizing(const SurfaceMesh& mesh, double feature_angle_degrees) {
@@ -133,10 +139,17 @@ ResizeDecision decide_resize(const SizingStats& s, const ResizeOptions& o) {
   }
   d.target_size = s.edge_p50;
   if (s.feature_p50 > 0) d.target_size = std::min(d.target_size, s.feature_p50);
+
   // Never aim above the triangle budget.
   if (o.max_triangles > 0 && s.area > 0) {
     const double smallest = std::sqrt(s.area / (kUnitTriangle * static_cast<double>(o.max_triangles)));
     d.target_size = std::max(d.target_size, smallest);
+  }
+  if (const double h = o.force ? 0 : fine_size(s, o); h > d.target_size) {
+    d.too_fine = true;
+    d.target_size = h;
+    d.reason += "; too fine (" + std::to_string(s.triangles) + " triangles, above " +
+                std::to_string(o.fine_triangles) + ")";
   }
   return d;
 }

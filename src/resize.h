@@ -26,6 +26,16 @@ struct ResizeOptions {
   // on wrench it costs patches (docs/resize.md).
   double protect_angle_degrees = 0;
   std::size_t max_triangles = 400000;  // automatic sizes never aim above this many triangles
+  // A surface the rule re-meshes that has more triangles than this is too
+  // fine: each single edit of the repair sorts the whole mesh again, so its
+  // time grows faster than the surface, and the corpus' CAD exports refined
+  // end slower and with fewer sheets (docs/resize.md, "Too fine"). It is
+  // re-meshed at the size that covers its area with half as many equilateral
+  // triangles, its feature lines divided anew; when that size and 1/sqrt(2)
+  // of it fail (a fold, beyond the budget, not below this), at the rule's own
+  // size. A surface the rule keeps is kept, however fine: re-meshing one that
+  // sorts well costs it edge patches. 0: never.
+  std::size_t fine_triangles = 100000;
   bool check_self_intersections = true;  // part of the validation of the output
   // How far the output may be from the input (two-sided, share of the input's
   // bounding-box diagonal), shared with the repair loop, which spends the rest.
@@ -53,6 +63,7 @@ struct SizingStats {
 struct ResizeDecision {
   bool resize = false;
   double target_size = 0;
+  bool too_fine = false;  // coarser than the surface: its feature lines are divided anew too
   std::string reason;
 };
 
@@ -67,6 +78,7 @@ struct ResizeInfo {
   int protected_edges = 0;       // of the input, kept fixed while re-meshing
   int output_feature_edges = 0;  // of the output, at the same angle
   int corners = 0;               // of the input, kept in place
+  bool too_fine = false;  // re-meshed coarser, feature lines divided anew (see fine_triangles)
   double hausdorff = 0;  // two-sided distance input <-> output over the input's bbox diagonal
   double seconds = 0;
   SizingStats stats;  // of the input
@@ -90,8 +102,11 @@ SizingStats measure_sizing(const SurfaceMesh& mesh, double feature_angle_degrees
 // refine curved feature edges to their chord tolerance, so those lengths say
 // how finely the curvature must be resolved (a cylinder of long slivers with
 // finely divided rims) — and never so small that more than
-// options.max_triangles triangles of that size would be needed to cover the area. options.force
-// resizes whatever the rule says. Measured on the benchmark parts: see docs/resize.md.
+// options.max_triangles triangles of that size would be needed to cover the area;
+// but when the surface has more than options.fine_triangles triangles, the size of
+// half as many equilateral triangles over its area if that is longer (too_fine).
+// options.force resizes whatever the rule says, at its own size. Measured on the benchmark parts:
+// see docs/resize.md.
 ResizeDecision decide_resize(const SizingStats& stats, const ResizeOptions& options);
 
 // Re-meshes `in` (a validated surface) when decide_resize says so or when

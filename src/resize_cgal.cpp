@@ -16,6 +16,7 @@
 #include <future>
 #include <limits>
 #include <mutex>
+#include <numbers>
 #include <optional>
 #include <string>
 #include <unordered_map>
@@ -544,8 +545,12 @@ int flip_collinear_triangles(Mesh& mesh, const Mesh::Property_map<EdgeIndex, boo
 }
 
 // The re-meshing proper, on a validated surface. Exceptions are left to the caller.
+// With `redivide`, the feature lines are constrained but not protected: CGAL
+// splits and collapses their edges at the target too (their vertices still do
+// not move, so what is left of them lies on the input's lines), and only the
+// corners are fixed.
 Result<SurfaceMesh> remesh(const SurfaceMesh& in, const FeatureEdges& features, double target,
-                           int iterations) {
+                           int iterations, bool redivide) {
   Mesh mesh;
   mesh.reserve(static_cast<Mesh::size_type>(in.vertices.size()),
                static_cast<Mesh::size_type>(in.triangles.size() * 3 / 2),
@@ -575,28 +580,34 @@ Result<SurfaceMesh> remesh(const SurfaceMesh& in, const FeatureEdges& features, 
     edge_constrained[mesh.edge(h)] = true;
   }
 
-  // Protected constraints must not exceed 4/3 of the target: split them at
-  // their midpoints first (the pieces inherit the constraint; the geometry
-  // does not change, a midpoint of a feature edge lies on it).
-  const double high = 4.0 / 3.0 * target;
-  PMP::split_long_edges(feature_edges, high, mesh,
-                        CGAL::parameters::edge_is_constrained_map(edge_constrained));
-  // Every vertex on a feature edge, corners included, stays where it is.
-  for (EdgeIndex e : mesh.edges()) {
-    if (!edge_constrained[e]) continue;
-    vertex_constrained[mesh.vertex(e, 0)] = true;
-    vertex_constrained[mesh.vertex(e, 1)] = true;
+  if (redivide) {
+    for (std::size_t v = 0; v < features.corner.size(); ++v)
+      if (features.corner[v])
+        vertex_constrained[VertexIndex(static_cast<Mesh::size_type>(v))] = true;
+  } else {
+    // Protected constraints must not exceed 4/3 of the target: split them at
+    // their midpoints first (the pieces inherit the constraint; the geometry
+    // does not change, a midpoint of a feature edge lies on it).
+    const double high = 4.0 / 3.0 * target;
+    PMP::split_long_edges(feature_edges, high, mesh,
+                          CGAL::parameters::edge_is_constrained_map(edge_constrained));
+    // Every vertex on a feature edge, corners included, stays where it is.
+    for (EdgeIndex e : mesh.edges()) {
+      if (!edge_constrained[e]) continue;
+      vertex_constrained[mesh.vertex(e, 0)] = true;
+      vertex_constrained[mesh.vertex(e, 1)] = true;
+    }
   }
 
   // The default face patches are the components bounded by the constrained
   // edges; every moved or new vertex is projected onto its own patch of the
   // input, copied by the remesher before the first pass.
-  PMP::isotropic_remeshing(faces(mesh), target, mesh,
-                           CGAL::parameters::number_of_iterations(
-                               static_cast<unsigned int>(std::max(1, iterations)))
-                               .edge_is_constrained_map(edge_constrained)
-                               .vertex_is_constrained_map(vertex_constrained)
-                               .protect_constraints(true));
+  PMP::isotropic_remeshing(
+      faces(mesh), target, mesh,
+      CGAL::parameters::number_of_iterations(static_cast<unsigned int>(std::max(1, iterations)))
+          .edge_is_constrained_map(edge_constrained)
+          .vertex_is_constrained_map(vertex_constrained)
+          .protect_constraints(!redivide));
   flip_collinear_triangles(mesh, edge_constrained);
 
   // Back to indexed triangles, vertices and faces in the mesh's (deterministic) order.
@@ -622,14 +633,23 @@ Result<SurfaceMesh> remesh(const SurfaceMesh& in, const FeatureEdges& features, 
   return out;
 }
 
-Result<SurfaceMesh> resize(const SurfaceMesh& in, const ResizeOptions& options, ResizeInfo* info) {
+// One re-sizing at decision.target_size (the stage's contract: resize_surface).
+Result<SurfaceMesh> resize_at(const SurfaceMesh& in, const ResizeOptions& options,
+                              const SizingStats& stats, const ResizeDecision& decision,
+                              ResizeInfo* info) {
   const auto start = std::chrono::steady_clock::now();
   ResizeInfo r;
   r.input_vertices = in.vertices.size();
   r.input_triangles = in.triangles.size();
-  r.stats = measure_sizing(in, options.feature_angle_degrees);
-  const ResizeDecision decision = decide_resize(r.stats, options);
+  r.stats = stats;
   r.reason = decision.reason;
+  // Coarser than the surface, each pass can only halve its edges' count:
+  // two more passes for each doubling of the edge length.
+  const int iterations =
+      decision.too_fine
+          ? options.iterations +
+                2 * static_cast<int>(std::ceil(std::log2(decision.target_size / stats.edge_p50)))
+          : options.iterations;
   const FeatureEdges features = find_feature_edges(in, options.feature_angle_degrees);
   r.feature_edges = static_cast<int>(features.edges.size());
   r.corners = features.num_corners();
@@ -655,7 +675,8 @@ Result<SurfaceMesh> resize(const SurfaceMesh& in, const ResizeOptions& options, 
     // intersects itself notes where (`crossing`, the first pair's centroid).
     std::optional<Vec3> crossing;
     auto pass = [&](const FeatureEdges& protect) -> Result<SurfaceMesh> {
-      Result<SurfaceMesh> remeshed = remesh(in, protect, decision.target_size, options.iterations);
+      Result<SurfaceMesh> remeshed =
+          remesh(in, protect, decision.target_size, iterations, decision.too_fine);
       if (!remeshed.ok()) return remeshed.status();
       ValidateOptions vo;
       vo.check_self_intersections = false;  // below, to know where
@@ -756,6 +777,7 @@ Result<SurfaceMesh> resize(const SurfaceMesh& in, const ResizeOptions& options, 
     }
     if (!kept_input) {
       r.resized = true;
+      r.too_fine = decision.too_fine;
       r.target_size = decision.target_size;
       r.output_feature_edges =
           static_cast<int>(find_feature_edges(out, options.feature_angle_degrees).edges.size());
@@ -766,6 +788,46 @@ Result<SurfaceMesh> resize(const SurfaceMesh& in, const ResizeOptions& options, 
   }
   r.output_vertices = out.vertices.size();
   r.output_triangles = out.triangles.size();
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (info) *info = std::move(r);
+  return out;
+}
+
+// The rule, then the re-sizing. A too fine surface is re-meshed coarser, at
+// its size or 1/sqrt(2) of it, when that keeps it within the budget and gets
+// it below the limit (CGAL cannot coarsen by much less than a factor of 2);
+// else the rule decides as if the limit were not there.
+Result<SurfaceMesh> resize(const SurfaceMesh& in, const ResizeOptions& options, ResizeInfo* info) {
+  const auto start = std::chrono::steady_clock::now();
+  const SizingStats stats = measure_sizing(in, options.feature_angle_degrees);
+  ResizeDecision decision = decide_resize(stats, options);
+  if (!decision.too_fine) return resize_at(in, options, stats, decision, info);
+  std::string failed;  // the coarser sizes tried, and why they were not kept
+  for (int step = 0; step < 2; ++step, decision.target_size /= std::numbers::sqrt2) {
+    ResizeInfo r;
+    Result<SurfaceMesh> out = resize_at(in, options, stats, decision, &r);
+    std::string why;
+    if (!out.ok())
+      why = out.status().message();
+    else if (!r.resized)  // beyond the budget
+      why = r.reason.substr(0, r.reason.rfind(": kept the input"));
+    else if (out->triangles.size() > options.fine_triangles)
+      why = "still " + std::to_string(out->triangles.size()) + " triangles";
+    if (why.empty()) {
+      r.reason += failed;
+      r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      if (info) *info = std::move(r);
+      return out;
+    }
+    failed += "; not at size " + number(decision.target_size) + ": " + why;
+  }
+  ResizeOptions as_if = options;
+  as_if.fine_triangles = 0;
+  ResizeInfo r;
+  Result<SurfaceMesh> out = resize_at(in, options, stats, decide_resize(stats, as_if), &r);
+  const std::string fine = decision.reason.substr(decision.reason.rfind("; too fine"));
+  if (!out.ok()) return Status::Internal(out.status().message() + fine + failed);
+  r.reason += fine + ": re-meshed at the rule's own size instead" + failed;
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (info) *info = std::move(r);
   return out;

@@ -2,13 +2,14 @@
 // has no cocircular ties, deterministic so that every run sees the same mesh.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <map>
+#include <numbers>
 #include <set>
-#include <vector>
-#include <algorithm>
 #include <tuple>
+#include <vector>
 
 #include "types.h"
 
@@ -192,6 +193,19 @@ inline SurfaceMesh box_surface(double lx, double ly, double lz, double h, std::u
     }
   }
   flip_to_delaunay(m, group, corners_);
+  return m;
+}
+
+// A thin slab bent along x = lx/2 by `degrees` (both faces, the crease on
+// grid edges): a soft crease, under the feature angle.
+inline SurfaceMesh bent_slab(double lx, double ly, double lz, double h, double degrees) {
+  SurfaceMesh m = box_surface(lx, ly, lz, h);
+  const double step = lx / std::lround(lx / h);
+  const double k = std::tan(degrees / 2 * std::numbers::pi / 180);
+  for (Vec3& p : m.vertices) {
+    if (std::fabs(p[0] - lx / 2) < 0.4 * step) p[0] = lx / 2;
+    p[2] += k * std::fabs(p[0] - lx / 2);
+  }
   return m;
 }
 

@@ -135,6 +135,39 @@ TEST_F(Cli, NoTetGenOptimizationOption) {
   EXPECT_EQ(j["patches"]["total"], 14);
   EXPECT_EQ(j["extrusion_pairs"], 1);
 }
+// A slab with a soft crease (so re-meshed) of more triangles than
+// --fine-triangles is re-meshed coarser, and sorts clean into its sheet; 0
+// re-meshes it at its own size; a size asked for or --no-resize excludes it.
+TEST_F(Cli, FineTrianglesOption) {
+  const SurfaceMesh slab = testing::bent_slab(40, 20, 6, 0.5, 25);
+  ASSERT_GT(slab.triangles.size(), 16000u);
+  std::string in = write("slab.stl", slab);
+  for (const char* limit : {"8000", "0"}) {
+    RunResult r =
+        run("analyze " + in + " --fine-triangles " + limit + " --report " + path("r.json") + " -q");
+    ASSERT_EQ(r.code, 0) << r.out;
+    std::ifstream f(path("r.json"));
+    nlohmann::json j = nlohmann::json::parse(f);
+    const bool limited = std::string(limit) != "0";
+    EXPECT_TRUE(j["surface"]["resized"].get<bool>()) << limit;
+    EXPECT_EQ(j["surface"]["too_fine"], limited) << limit;
+    const std::string reason = j["surface"]["resize_reason"];
+    EXPECT_EQ(reason.find("; too fine (" + std::to_string(slab.triangles.size()) +
+                          " triangles, above 8000)") != std::string::npos,
+              limited)
+        << reason;
+    if (limited)
+      EXPECT_LT(j["surface"]["triangles"].get<int>(), 8000);
+    else
+      EXPECT_GT(j["surface"]["triangles"].get<int>(), 12000);
+    EXPECT_TRUE(j["clean"].get<bool>()) << limit;
+    EXPECT_GE(j["extrusion_pairs"].get<int>(), 1) << limit;
+  }
+  EXPECT_EQ(run("analyze " + in + " --fine-triangles 8000 --size 3").code, 2);
+  EXPECT_EQ(run("analyze " + in + " --fine-triangles 8000 --no-resize").code, 2);
+  EXPECT_EQ(run("analyze " + in + " --fine-triangles -1").code, 2);
+}
+
 TEST_F(Cli, NoFacingPairsLeavesTheLensOneCaptivePatch) {
   std::string in = write("lens.stl", testing::ellipsoid_surface(6, 5, 1, 10, 1.0));
   for (bool facing : {true, false}) {

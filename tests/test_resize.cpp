@@ -248,25 +248,12 @@ TEST(ResizeRule, AbsurdSizeIsRefused) {
   EXPECT_EQ(r.status().code(), ErrorCode::kUsage);
 }
 
-// A thin slab bent along x = lx/2 by `degrees` (both faces, the crease on
-// grid edges): a soft crease, under the feature angle.
-SurfaceMesh bent_slab(double lx, double ly, double lz, double h, double degrees) {
-  SurfaceMesh m = testing::box_surface(lx, ly, lz, h);
-  const double step = lx / std::lround(lx / h);
-  const double k = std::tan(degrees / 2 * std::numbers::pi / 180);
-  for (Vec3& p : m.vertices) {
-    if (std::fabs(p[0] - lx / 2) < 0.4 * step) p[0] = lx / 2;
-    p[2] += k * std::fabs(p[0] - lx / 2);
-  }
-  return m;
-}
-
 // A wall lower than the size asked for: CGAL leaves triangles on three
 // collinear rim vertices (here of a slab whose walls have a vertex column
 // at x = 20, unbent), which validation refuses; they are flipped away, and
 // the slab keeps its shape.
 TEST(ResizeRule, AWallLowerThanTheSizeKeepsNoFlatTriangle) {
-  const SurfaceMesh slab = bent_slab(40, 20, 6, 1.0, 0);
+  const SurfaceMesh slab = testing::bent_slab(40, 20, 6, 1.0, 0);
   ResizeInfo info;
   Result<SurfaceMesh> r = resize_surface(slab, forced(7), &info);
   ASSERT_TRUE(r.ok()) << r.status().message();
@@ -280,7 +267,7 @@ TEST(ResizeRule, AWallLowerThanTheSizeKeepsNoFlatTriangle) {
 // the first pass cuts the crease through the slab's other side, and the pass
 // with the creases above 20° pinned keeps it whole.
 TEST(ResizeRule, ASurfaceFoldedThroughItselfIsReMeshedWithItsCreasesPinned) {
-  const SurfaceMesh slab = bent_slab(40, 20, 6, 1.0, 26);
+  const SurfaceMesh slab = testing::bent_slab(40, 20, 6, 1.0, 26);
   ResizeInfo info;
   Result<SurfaceMesh> r = resize_surface(slab, forced(4), &info);
   ASSERT_TRUE(r.ok()) << r.status().message();
@@ -315,6 +302,128 @@ TEST(ResizeRule, ASizeThatFoldsTheSurfaceThroughItselfSaysWhere) {
   EXPECT_LE(z, 60.0 + 1e-9);
   // A size that does not fold it is taken.
   EXPECT_TRUE(resize_surface(tube, forced(3)).ok());
+}
+
+// A surface the rule re-meshes with more triangles than
+// ResizeOptions::fine_triangles is too fine: re-meshed at the size of half as
+// many equilateral triangles. One the rule keeps is kept, however fine.
+TEST(ResizeRule, ASurfaceOfMoreTrianglesThanTheLimitIsTooFine) {
+  SizingStats s;
+  s.triangles = 300000;
+  s.area = 1000;
+  s.edge_p10 = s.edge_p50 = s.edge_p90 = 0.1;  // even, nothing ambiguous
+  ResizeOptions o;
+  o.fine_triangles = 200000;
+  EXPECT_FALSE(decide_resize(s, o).resize);
+  s.ambiguous_share = 0.01;
+  o.fine_triangles = 300000;  // not more than the limit
+  ResizeDecision d = decide_resize(s, o);
+  EXPECT_TRUE(d.resize);
+  EXPECT_FALSE(d.too_fine);
+  EXPECT_DOUBLE_EQ(d.target_size, 0.1);
+  o.fine_triangles = 200000;
+  d = decide_resize(s, o);
+  EXPECT_TRUE(d.resize);
+  EXPECT_TRUE(d.too_fine);
+  EXPECT_NEAR(d.target_size, std::sqrt(1000 / (0.4330127018922193 * 100000)), 1e-12);
+  EXPECT_NE(d.reason.find("ambiguous dihedral angles"), std::string::npos) << d.reason;
+  EXPECT_NE(d.reason.find("; too fine (300000 triangles, above 200000)"), std::string::npos)
+      << d.reason;
+  // Never finer than the rule's own size (long edges, many triangles).
+  s.edge_p10 = s.edge_p50 = s.edge_p90 = 1;
+  d = decide_resize(s, o);
+  EXPECT_FALSE(d.too_fine);
+  EXPECT_DOUBLE_EQ(d.target_size, 1.0);
+  s.edge_p10 = s.edge_p50 = s.edge_p90 = 0.1;
+  o.fine_triangles = 0;  // never
+  EXPECT_FALSE(decide_resize(s, o).too_fine);
+  // A size asked for is taken as it is.
+  o.fine_triangles = 200000;
+  o.force = true;
+  o.target_size = 0.05;
+  d = decide_resize(s, o);
+  EXPECT_FALSE(d.too_fine);
+  EXPECT_EQ(d.target_size, 0.05);
+}
+
+// A finely meshed slab with a soft 25° crease (ambiguous, so re-meshed) over
+// the limit is re-meshed at the coarser size with its feature lines divided
+// anew: fewer feature edges than the input's, all on the input's feature
+// lines, its corners where they were.
+TEST(ResizeRule, ATooFineSurfaceIsReMeshedCoarserWithItsFeatureLinesDividedAnew) {
+  const SurfaceMesh fine = testing::bent_slab(40, 20, 6, 0.5, 25);
+  ResizeOptions o;
+  o.fine_triangles = 3000;
+  ASSERT_GT(fine.triangles.size(), 4 * o.fine_triangles);
+  ResizeInfo info;
+  Result<SurfaceMesh> r = resize_surface(fine, o, &info);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_TRUE(info.resized);
+  EXPECT_TRUE(info.too_fine);
+  EXPECT_NEAR(info.target_size, decide_resize(measure_sizing(fine), o).target_size, 1e-12);
+  EXPECT_LT(r->triangles.size(), o.fine_triangles);
+  EXPECT_GT(r->triangles.size(), o.fine_triangles / 4);
+  EXPECT_LT(info.hausdorff, 1e-9);  // flat pieces, straight lines
+  const FeatureEdges in_features = find_feature_edges(fine, 30);
+  const FeatureEdges out_features = find_feature_edges(*r, 30);
+  EXPECT_LT(out_features.edges.size(), in_features.edges.size() / 2);
+  // Each output feature vertex lies on an input feature edge.
+  const auto off_the_lines = [&](const Vec3& p) {
+    double best = std::numeric_limits<double>::infinity();
+    for (const auto& [a, b] : in_features.edges) {
+      const Vec3& u = fine.vertices[static_cast<std::size_t>(a)];
+      const Vec3 d = sub(fine.vertices[static_cast<std::size_t>(b)], u);
+      const double t = std::clamp(dot(sub(p, u), d) / dot(d, d), 0.0, 1.0);
+      const Vec3 e = sub(p, add(u, scale(d, t)));
+      best = std::min(best, std::sqrt(dot(e, e)));
+    }
+    return best;
+  };
+  for (const auto& [a, b] : out_features.edges)
+    for (int v : {a, b}) EXPECT_LT(off_the_lines(r->vertices[static_cast<std::size_t>(v)]), 1e-9);
+  EXPECT_EQ(out_features.num_corners(), in_features.num_corners());
+  for (std::size_t v = 0; v < fine.vertices.size(); ++v)
+    if (in_features.corner[v]) {
+      EXPECT_NE(std::find(r->vertices.begin(), r->vertices.end(), fine.vertices[v]),
+                r->vertices.end());
+    }
+  // Without the limit it is re-meshed at its own median edge.
+  o.fine_triangles = 0;
+  ResizeInfo plain;
+  Result<SurfaceMesh> own = resize_surface(fine, o, &plain);
+  ASSERT_TRUE(own.ok());
+  EXPECT_FALSE(plain.too_fine);
+  EXPECT_GT(own->triangles.size(), fine.triangles.size() / 2);
+}
+
+// A cylinder of slivers (re-meshed by the rule) whose coarser sizes cut
+// across its 64 facets beyond the budget: both are refused, and it is
+// re-meshed at the rule's own size, as without the limit.
+TEST(ResizeRule, ATooFineSurfaceThatCannotBeCoarserWithinTheBudgetTakesTheRulesOwnSize) {
+  const SurfaceMesh in = sliver_cylinder(1.0, 10.0, 64);
+  ResizeOptions o;
+  o.fine_triangles = 100;
+  ResizeOptions without = o;
+  without.fine_triangles = 0;
+  const SizingStats s = measure_sizing(in);
+  ASSERT_TRUE(decide_resize(s, o).too_fine);
+  ResizeInfo info, plain;
+  Result<SurfaceMesh> r = resize_surface(in, o, &info);
+  Result<SurfaceMesh> same = resize_surface(in, without, &plain);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  ASSERT_TRUE(same.ok()) << same.status().message();
+  EXPECT_TRUE(info.resized);
+  EXPECT_FALSE(info.too_fine);
+  EXPECT_EQ(info.target_size, decide_resize(s, without).target_size);
+  EXPECT_EQ(r->triangles, same->triangles);
+  EXPECT_EQ(r->vertices, same->vertices);
+  const std::string& m = info.reason;
+  EXPECT_EQ(m.find(plain.reason + "; too fine (256 triangles, above 100): re-meshed at the rule's "
+                                  "own size instead; not at size 1.7"),
+            0u)
+      << m;
+  EXPECT_NE(m.find("; not at size 1.2"), std::string::npos) << m;
+  EXPECT_EQ(m.find("kept the input"), std::string::npos) << m;
 }
 
 TEST(ResizeDeterminism, TwiceTheSameBytes) {
