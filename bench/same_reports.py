@@ -4,7 +4,8 @@ build on each part (with --placements, on each of bench/placements.py's
 placements of it too), the two JSON reports compared without their `timings`,
 floats exactly. A change meant only to be faster must leave every one the same.
 Two analyses run at a time. Exits 1 when any report differs or a run fails.
-`--ignore KEY,...` leaves those top-level keys out too (a key the newer build adds).
+`--ignore KEY,...` leaves those keys out too (a key the newer build adds; `a.b` for key b
+of object a).
 usage: bench/same_reports.py BUILD_A BUILD_B [PART.stl ...] [--placements] [--ignore KEYS] [-- extra analyze options]
 (default parts: every .stl of ../shared/models)"""
 import concurrent.futures
@@ -27,7 +28,12 @@ def report(binary, part, path, extra, ignored=()):
         return None, (r.stderr.strip().splitlines() or ["exit code %d" % r.returncode])[0]
     d = json.load(open(path))
     for key in ("timings",) + tuple(ignored):
-        d.pop(key, None)
+        *outer, last = key.split(".")  # a dotted key names a nested one
+        inner = d
+        for k in outer:
+            inner = inner.get(k, {}) if isinstance(inner, dict) else {}
+        if isinstance(inner, dict):
+            inner.pop(last, None)
     return d, None
 
 

@@ -645,10 +645,10 @@ Result<SurfaceMesh> resize_at(const SurfaceMesh& in, const ResizeOptions& option
   r.reason = decision.reason;
   // Coarser than the surface, each pass can only halve its edges' count:
   // two more passes for each doubling of the edge length.
+  const double coarser = stats.edge_p50 > 0 ? decision.target_size / stats.edge_p50 : 1;
   const int iterations =
-      decision.too_fine
-          ? options.iterations +
-                2 * static_cast<int>(std::ceil(std::log2(decision.target_size / stats.edge_p50)))
+      decision.too_fine && coarser > 1
+          ? options.iterations + 2 * static_cast<int>(std::ceil(std::log2(std::min(coarser, 64.0))))
           : options.iterations;
   const FeatureEdges features = find_feature_edges(in, options.feature_angle_degrees);
   r.feature_edges = static_cast<int>(features.edges.size());
@@ -802,8 +802,12 @@ Result<SurfaceMesh> resize(const SurfaceMesh& in, const ResizeOptions& options, 
   const SizingStats stats = measure_sizing(in, options.feature_angle_degrees);
   ResizeDecision decision = decide_resize(stats, options);
   if (!decision.too_fine) return resize_at(in, options, stats, decision, info);
+  ResizeOptions as_if = options;
+  as_if.fine_triangles = 0;
+  const ResizeDecision own = decide_resize(stats, as_if);
   std::string failed;  // the coarser sizes tried, and why they were not kept
-  for (int step = 0; step < 2; ++step, decision.target_size /= std::numbers::sqrt2) {
+  for (int step = 0; step < 2 && decision.target_size > own.target_size;
+       ++step, decision.target_size /= std::numbers::sqrt2) {
     ResizeInfo r;
     Result<SurfaceMesh> out = resize_at(in, options, stats, decision, &r);
     std::string why;
@@ -821,10 +825,8 @@ Result<SurfaceMesh> resize(const SurfaceMesh& in, const ResizeOptions& options, 
     }
     failed += "; not at size " + number(decision.target_size) + ": " + why;
   }
-  ResizeOptions as_if = options;
-  as_if.fine_triangles = 0;
   ResizeInfo r;
-  Result<SurfaceMesh> out = resize_at(in, options, stats, decide_resize(stats, as_if), &r);
+  Result<SurfaceMesh> out = resize_at(in, options, stats, own, &r);
   const std::string fine = decision.reason.substr(decision.reason.rfind("; too fine"));
   if (!out.ok()) return Status::Internal(out.status().message() + fine + failed);
   r.reason += fine + ": re-meshed at the rule's own size instead" + failed;
