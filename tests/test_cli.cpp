@@ -149,6 +149,9 @@ TEST_F(Cli, FineTrianglesOption) {
     std::ifstream f(path("r.json"));
     nlohmann::json j = nlohmann::json::parse(f);
     const bool limited = std::string(limit) != "0";
+    // The summary says how the surface was re-meshed.
+    EXPECT_NE(r.out.find("surface: re-meshed at size "), std::string::npos) << r.out;
+    EXPECT_EQ(r.out.find("; too fine (") != std::string::npos, limited) << r.out;
     EXPECT_TRUE(j["surface"]["resized"].get<bool>()) << limit;
     EXPECT_EQ(j["surface"]["too_fine"], limited) << limit;
     const std::string reason = j["surface"]["resize_reason"];
