@@ -779,7 +779,8 @@ const SurfaceTopology& topology_after_peel(std::optional<SurfaceTopology>& topol
 
 int peel_flat_tets(TetMesh& m, SurfaceMesh& surface, SurfaceMesh& mapped, double flat_angle,
                    double tolerance, const SurfaceDistance* input, double input_limit,
-                   const SurfaceTopology* boundary_topology) {
+                   const SurfaceTopology* boundary_topology, std::vector<int>* surface_vertex_map) {
+  if (surface_vertex_map) surface_vertex_map->clear();
   const std::size_t nt = m.tets.size();
   std::vector<char> removed(nt, 0);
   std::vector<int> tets_at(m.vertices.size(), 0);
@@ -929,6 +930,10 @@ int peel_flat_tets(TetMesh& m, SurfaceMesh& surface, SurfaceMesh& mapped, double
       vertex_index[v] = kept_vertices++;
       if (static_cast<int>(v) < m.input_vertices) ++kept_input;
     }
+  // The surface's vertices are the tet mesh's first: their new numbers are
+  // their ranks among those kept.
+  if (surface_vertex_map && kept_input < m.input_vertices)
+    surface_vertex_map->assign(vertex_index.begin(), vertex_index.begin() + m.input_vertices);
   std::vector<int> tet_index(nt, -1);
   TetMesh out;
   out.input_vertices = kept_input;
@@ -1135,6 +1140,7 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
       break;
     }
     if (sorted.local) ++info.local_tetrahedralizations;
+    if (!sorted.peeled_vertex_map.empty()) renumber_edge_keys(features, sorted.peeled_vertex_map);
     if (sorted.peeled > 0) info.repairs["discard_flat_tets"] += sorted.peeled;
     if (sorted.flipped.flips_23 > 0) info.repairs["flip_tets_2_3"] += sorted.flipped.flips_23;
     if (sorted.flipped.flips_32 > 0) info.repairs["flip_tets_3_2"] += sorted.flipped.flips_32;

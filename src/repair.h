@@ -353,11 +353,15 @@ SurfaceMesh plan_without_self_intersections(
 // given, is that of the tets' boundary faces (`mapped` before the peel, whose
 // triangles they are, as a tetrahedralization without boundary Steiner points
 // makes them), built already: its edges and their faces are read instead of
-// counted again. Returns how many were discarded.
+// counted again. A tet of three surface faces takes their apex with it, and
+// the vertices after it are renumbered: `surface_vertex_map`, when given,
+// receives each surface vertex's new number (-1: gone), or nothing when no
+// vertex went. Returns how many were discarded.
 int peel_flat_tets(TetMesh& tets, SurfaceMesh& surface, SurfaceMesh& mapped,
                    double flat_angle_degrees, double tolerance,
                    const SurfaceDistance* input = nullptr, double input_limit = 0,
-                   const SurfaceTopology* boundary_topology = nullptr);
+                   const SurfaceTopology* boundary_topology = nullptr,
+                   std::vector<int>* surface_vertex_map = nullptr);
 
 // The distance of `surface` to the input (RoundDistance), measured on another
 // thread and timed there, while the caller goes on; no thread when `distance`

@@ -45,9 +45,10 @@ RoundSorting tetrahedralize_and_sort(SurfaceMesh& surface, SurfaceMesh& mapped,
   }
   out.tets = std::move(tets.value());
   if (options.peel)
-    out.peeled = peel_flat_tets(out.tets, surface, mapped, options.flat_angle_degrees,
-                                options.peel->tolerance, options.peel->input,
-                                options.peel->input_limit, topology ? &*topology : nullptr);
+    out.peeled =
+        peel_flat_tets(out.tets, surface, mapped, options.flat_angle_degrees,
+                       options.peel->tolerance, options.peel->input, options.peel->input_limit,
+                       topology ? &*topology : nullptr, &out.peeled_vertex_map);
   const auto t3 = StepClock::now();
   // The topology first, on both cores when the peel changed the surface; the
   // distance after it, on the other one while this one sorts and flips.

@@ -53,6 +53,10 @@ struct RoundSorting {
   Sorting sorting;
   bool local = false;  // tetrahedralized only around the edits
   int peeled = 0;
+  // The surface vertices' numbers after the peel (-1: gone with a tet of three
+  // surface faces), empty when none went: the caller renumbers its feature
+  // edges by it.
+  std::vector<int> peeled_vertex_map;
   TetFlipInfo flipped;
   DistanceBeside::Measured warm_up;  // {0, 0} when none
   double tetrahedralize_seconds = 0;

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 #include "geometry.h"
 #include "resize.h"
@@ -122,9 +124,23 @@ SurfaceEditor::SurfaceEditor(const SurfaceMesh& mesh, std::unordered_set<std::ui
   locked_.assign(nv, 0);
   feature_count_.assign(nv, 0);
   for (std::uint64_t k : features_) {
-    ++feature_count_[edge_key_first(k)];
-    ++feature_count_[edge_key_second(k)];
+    const int a = edge_key_first(k), b = edge_key_second(k);
+    if (a < 0 || b < 0 || static_cast<std::size_t>(std::max(a, b)) >= nv)
+      throw std::logic_error("feature edge (" + std::to_string(a) + ", " + std::to_string(b) +
+                             ") names no vertex of a surface of " + std::to_string(nv));
+    ++feature_count_[a];
+    ++feature_count_[b];
   }
+}
+
+void renumber_edge_keys(std::unordered_set<std::uint64_t>& keys, const std::vector<int>& map) {
+  std::unordered_set<std::uint64_t> renumbered;
+  renumbered.reserve(keys.size());
+  for (std::uint64_t k : keys) {
+    const int a = map[edge_key_first(k)], b = map[edge_key_second(k)];
+    if (a >= 0 && b >= 0) renumbered.insert(edge_key(a, b));
+  }
+  keys = std::move(renumbered);
 }
 
 bool SurfaceEditor::is_feature(int a, int b) const {
@@ -402,11 +418,8 @@ SurfaceMesh SurfaceEditor::result(std::unordered_set<std::uint64_t>* features,
     out.triangles.push_back({index[t[0]], index[t[1]], index[t[2]]});
   }
   if (features) {
-    features->clear();
-    for (std::uint64_t k : features_) {
-      int a = index[edge_key_first(k)], b = index[edge_key_second(k)];
-      if (a >= 0 && b >= 0) features->insert(edge_key(a, b));
-    }
+    *features = features_;
+    renumber_edge_keys(*features, index);
   }
   if (vertex_map) vertex_map->assign(index.begin(), index.begin() + input_vertices_);
   return out;

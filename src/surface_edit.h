@@ -63,10 +63,15 @@ class FanPool {
   std::vector<List> lists_;
 };
 
+// The edge keys (geometry.h edge_key) `keys` renumbered by `map` (old vertex
+// → new, -1: gone); a key with a gone vertex is dropped.
+void renumber_edge_keys(std::unordered_set<std::uint64_t>& keys, const std::vector<int>& map);
+
 class SurfaceEditor {
  public:
   // `features`: edge keys (geometry.h edge_key) of the feature edges; they are
   // never flipped, only collapsed along themselves, and their corners stay.
+  // A key naming no vertex of `mesh` is a caller's bug: std::logic_error.
   SurfaceEditor(const SurfaceMesh& mesh, std::unordered_set<std::uint64_t> features,
                 const EditOptions& options);
 

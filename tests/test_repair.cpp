@@ -1079,6 +1079,53 @@ TEST(RepairPeel, ASliverWhoseInnerEdgeIsOnTheSurfaceStays) {
   }
 }
 
+// A flat tet of three surface faces takes their apex with it, and the
+// vertices after it move down: the peel says how, and the feature edges
+// renumbered so still name the same edges (they named vertices beyond the
+// surface before, and the next editor wrote past its arrays: wrench refined
+// 16 times crashed in its third stretch).
+TEST(RepairPeel, AnApexPeeledOffRenumbersTheVerticesAfterIt) {
+  const double h = 0.01;
+  //                                   p               a          b          c          d
+  const std::vector<Vec3> points = {{0.3, 0.3, h}, {0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0.3, 0.3, -1}};
+  TetMesh m;
+  m.vertices = points;
+  m.input_vertices = 5;
+  for (Tet t : std::vector<Tet>{{1, 2, 3, 0}, {1, 2, 3, 4}}) {
+    if (orient3d(points[t[0]], points[t[1]], points[t[2]], points[t[3]]) < 0) std::swap(t[2], t[3]);
+    m.tets.push_back(t);
+  }
+  m.neighbours.assign(2, {-1, -1, -1, -1});
+  for (int t = 0; t < 2; ++t)  // abc is shared
+    for (int i = 0; i < 4; ++i)
+      for (int j = 0; j < 4; ++j)
+        if (same_key(face_key(tet_face(m.tets[t], i)), face_key(tet_face(m.tets[1 - t], j))))
+          m.neighbours[t][i] = 1 - t;
+  SurfaceMesh surface;
+  surface.vertices = points;
+  for (int t = 0; t < 2; ++t)
+    for (int i = 0; i < 4; ++i)
+      if (m.neighbours[t][i] < 0) surface.triangles.push_back(tet_face(m.tets[t], i));
+  ASSERT_TRUE(validate_surface(surface).ok());
+  SurfaceMesh mapped = surface;
+  std::vector<int> map = {7};  // cleared when nothing went, filled here
+  ASSERT_EQ(peel_flat_tets(m, surface, mapped, 30.0, 0.05, nullptr, 0, nullptr, &map), 1);
+  EXPECT_EQ(map, (std::vector<int>{-1, 0, 1, 2, 3}));
+  ASSERT_EQ(surface.vertices.size(), 4u);
+  EXPECT_EQ(surface.vertices[3], points[4]);
+  ASSERT_TRUE(validate_surface(surface).ok());
+  std::unordered_set<std::uint64_t> features = {edge_key(1, 4), edge_key(0, 2)};
+  renumber_edge_keys(features, map);
+  EXPECT_EQ(features, (std::unordered_set<std::uint64_t>{edge_key(0, 3)}));  // a-d; p-b went
+  EXPECT_NO_THROW(SurfaceEditor(surface, features, {}));
+  // Unrenumbered, a-d names vertex 4 of 4: refused with a clear error.
+  EXPECT_THROW(SurfaceEditor(surface, {edge_key(1, 4)}, {}), std::logic_error);
+  // Peeled again, nothing goes: the map is left empty.
+  SurfaceMesh again = surface, again_mapped = surface;
+  EXPECT_EQ(peel_flat_tets(m, again, again_mapped, 30.0, 0.05, nullptr, 0, nullptr, &map), 0);
+  EXPECT_TRUE(map.empty());
+}
+
 TEST(RepairPeel, NothingFlatNothingPeeled) {
   SurfaceMesh s = testing::box_surface(20, 10, 10, 2.0);
   SurfaceMesh mapped = s;
