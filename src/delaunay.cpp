@@ -87,6 +87,15 @@ std::size_t memory_limit(const DelaunayOptions& options) {
   // default handlers (no sanitizer report for the uninstrumented library, none
   // of the parent's clean-up handlers) and no core file.
   for (int sig : {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGINT, SIGTERM, SIGHUP}) signal(sig, SIG_DFL);
+  // TetGen prints its errors and its failed asserts itself, on the output the
+  // user reads the summary from (a local tetrahedralization that fails is
+  // redone whole and the run goes on): its own words go nowhere; the parent
+  // reports the failure from the exit status and the thrown code.
+  if (const int null = ::open("/dev/null", O_WRONLY); null >= 0) {
+    ::dup2(null, STDOUT_FILENO);
+    ::dup2(null, STDERR_FILENO);
+    ::close(null);
+  }
   rlimit no_core{0, 0};
   setrlimit(RLIMIT_CORE, &no_core);
 #ifndef HEXSORT_SANITIZE

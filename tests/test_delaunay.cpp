@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <set>
 
 #include "affine.h"
@@ -254,6 +255,39 @@ TEST(Delaunay, ForkedProcessUsesItsOwnSpawner) {
   auto r = constrained_delaunay(box);
   ASSERT_TRUE(r.ok()) << r.status().message();
   EXPECT_EQ(tetgen_spawner_pid(), spawner);
+}
+
+// TetGen prints its errors and failed asserts itself; in its child they go
+// nowhere, not onto the output the user reads the summary from. Here without
+// its quiet switch, in a forked copy (with a spawner of its own) whose
+// outputs are a pipe, unbuffered.
+TEST(Delaunay, TetGenSaysNothingOnTheOutputs) {
+  const SurfaceMesh box = testing::box_surface(4, 4, 4, 2.0);
+  int out[2];
+  ASSERT_EQ(::pipe(out), 0);
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    ::dup2(out[1], STDOUT_FILENO);
+    ::dup2(out[1], STDERR_FILENO);
+    ::close(out[0]);
+    ::close(out[1]);
+    std::setvbuf(stdout, nullptr, _IONBF, 0);  // as on a terminal, at once
+    DelaunayOptions loud;
+    loud.switches = "pYn";
+    auto r = constrained_delaunay(box, loud);
+    _exit(r.ok() ? 0 : 1);
+  }
+  ::close(out[1]);
+  std::string said;
+  char buffer[4096];
+  for (ssize_t n; (n = ::read(out[0], buffer, sizeof buffer)) > 0;) said.append(buffer, n);
+  ::close(out[0]);
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  EXPECT_EQ(said, "");
 }
 
 TEST(Delaunay, SelfIntersectingInputFailsCleanly) {

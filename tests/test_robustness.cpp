@@ -798,6 +798,8 @@ TEST_F(Robust, TetGenFailureOnSelfIntersection) {
   EXPECT_TRUE(r.code == 1 || r.code == 3) << describe(r);
   EXPECT_NE(r.out.find("hexsort: error: "), std::string::npos) << describe(r);
   EXPECT_NE(r.out.find("TetGen"), std::string::npos) << describe(r);
+  // TetGen's own words stay in its process: the one line is the user's.
+  EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << describe(r);
   EXPECT_FALSE(fs::exists(path("report.json")));
   for (const auto& e : fs::directory_iterator(dir_))
     EXPECT_EQ(e.path().filename().string().find("core"), std::string::npos) << e.path();
@@ -817,6 +819,7 @@ TEST_F(Robust, TetGenCrashBecomesAnError) {
   EXPECT_NE(r.out.find("TetGen crashed (signal 11, Segmentation fault); the surface is probably not a valid solid"),
             std::string::npos)
       << describe(r);
+  EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << describe(r);
   for (const auto& e : fs::directory_iterator(dir_))
     EXPECT_EQ(e.path().filename().string().find("core"), std::string::npos) << e.path();
 }
