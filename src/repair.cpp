@@ -1140,7 +1140,8 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
       break;
     }
     if (sorted.local) ++info.local_tetrahedralizations;
-    if (!sorted.peeled_vertex_map.empty()) renumber_edge_keys(features, sorted.peeled_vertex_map);
+    if (!sorted.peeled_vertex_map.empty())
+      features = renumbered_edge_keys(features, sorted.peeled_vertex_map);
     if (sorted.peeled > 0) info.repairs["discard_flat_tets"] += sorted.peeled;
     if (sorted.flipped.flips_23 > 0) info.repairs["flip_tets_2_3"] += sorted.flipped.flips_23;
     if (sorted.flipped.flips_32 > 0) info.repairs["flip_tets_3_2"] += sorted.flipped.flips_32;

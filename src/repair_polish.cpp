@@ -176,7 +176,7 @@ PolishInfo polish_structural(PolishState& state, const AffineMap& phi, const Rep
       info.step_seconds["tetrahedralize"] += sorted.tetrahedralize_seconds;
       if (!sorted.status.ok()) continue;
       if (!sorted.peeled_vertex_map.empty())
-        renumber_edge_keys(next.features, sorted.peeled_vertex_map);
+        next.features = renumbered_edge_keys(next.features, sorted.peeled_vertex_map);
       next.tets = std::move(sorted.tets);
       next.sorting = std::move(sorted.sorting);
       info.step_seconds["peel"] += sorted.peel_seconds;

@@ -133,14 +133,15 @@ SurfaceEditor::SurfaceEditor(const SurfaceMesh& mesh, std::unordered_set<std::ui
   }
 }
 
-void renumber_edge_keys(std::unordered_set<std::uint64_t>& keys, const std::vector<int>& map) {
+std::unordered_set<std::uint64_t> renumbered_edge_keys(
+    const std::unordered_set<std::uint64_t>& keys, const std::vector<int>& map) {
   std::unordered_set<std::uint64_t> renumbered;
   renumbered.reserve(keys.size());
   for (std::uint64_t k : keys) {
     const int a = map[edge_key_first(k)], b = map[edge_key_second(k)];
     if (a >= 0 && b >= 0) renumbered.insert(edge_key(a, b));
   }
-  keys = std::move(renumbered);
+  return renumbered;
 }
 
 bool SurfaceEditor::is_feature(int a, int b) const {
@@ -417,10 +418,7 @@ SurfaceMesh SurfaceEditor::result(std::unordered_set<std::uint64_t>* features,
     const Tri& t = mesh_.triangles[f];
     out.triangles.push_back({index[t[0]], index[t[1]], index[t[2]]});
   }
-  if (features) {
-    *features = features_;
-    renumber_edge_keys(*features, index);
-  }
+  if (features) *features = renumbered_edge_keys(features_, index);
   if (vertex_map) vertex_map->assign(index.begin(), index.begin() + input_vertices_);
   return out;
 }

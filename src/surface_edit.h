@@ -65,7 +65,8 @@ class FanPool {
 
 // The edge keys (geometry.h edge_key) `keys` renumbered by `map` (old vertex
 // → new, -1: gone); a key with a gone vertex is dropped.
-void renumber_edge_keys(std::unordered_set<std::uint64_t>& keys, const std::vector<int>& map);
+std::unordered_set<std::uint64_t> renumbered_edge_keys(
+    const std::unordered_set<std::uint64_t>& keys, const std::vector<int>& map);
 
 class SurfaceEditor {
  public:

@@ -1114,8 +1114,8 @@ TEST(RepairPeel, AnApexPeeledOffRenumbersTheVerticesAfterIt) {
   ASSERT_EQ(surface.vertices.size(), 4u);
   EXPECT_EQ(surface.vertices[3], points[4]);
   ASSERT_TRUE(validate_surface(surface).ok());
-  std::unordered_set<std::uint64_t> features = {edge_key(1, 4), edge_key(0, 2)};
-  renumber_edge_keys(features, map);
+  const std::unordered_set<std::uint64_t> features =
+      renumbered_edge_keys({edge_key(1, 4), edge_key(0, 2)}, map);
   EXPECT_EQ(features, (std::unordered_set<std::uint64_t>{edge_key(0, 3)}));  // a-d; p-b went
   EXPECT_NO_THROW(SurfaceEditor(surface, features, {}));
   // Unrenumbered, a-d names vertex 4 of 4: refused with a clear error.
