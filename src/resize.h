@@ -32,9 +32,9 @@ struct ResizeOptions {
   // end slower and with fewer sheets (docs/resize.md, "Too fine"). It is
   // re-meshed at the size that covers its area with half as many equilateral
   // triangles, its feature lines divided anew; when that size and 1/sqrt(2)
-  // of it fail (a fold, beyond the budget, not half the triangles), at the
-  // rule's own size. A surface the rule keeps is kept, however fine: re-meshing one that
-  // sorts well costs it edge patches. 0: never.
+  // of it fail (a fold, beyond the budget, neither below this nor half the
+  // triangles), at the rule's own size. A surface the rule keeps is kept, however fine: re-meshing
+  // one that sorts well costs it edge patches. 0: never.
   std::size_t fine_triangles = 100000;
   bool check_self_intersections = true;  // part of the validation of the output
   // How far the output may be from the input (two-sided, share of the input's

@@ -794,9 +794,9 @@ Result<SurfaceMesh> resize_at(const SurfaceMesh& in, const ResizeOptions& option
 }
 
 // The rule, then the re-sizing. A too fine surface is re-meshed coarser, at
-// its size or 1/sqrt(2) of it, when that keeps it within the budget and at
-// least halves it (CGAL cannot coarsen by much less than a factor of 2);
-// else the rule decides as if the limit were not there.
+// its size or 1/sqrt(2) of it, when that keeps it within the budget and takes
+// it below the limit or at least halves it (CGAL cannot coarsen by much less
+// than a factor of 2); else the rule decides as if the limit were not there.
 Result<SurfaceMesh> resize(const SurfaceMesh& in, const ResizeOptions& options, ResizeInfo* info) {
   const auto start = std::chrono::steady_clock::now();
   const SizingStats stats = measure_sizing(in, options.feature_angle_degrees);
@@ -815,7 +815,8 @@ Result<SurfaceMesh> resize(const SurfaceMesh& in, const ResizeOptions& options, 
       why = out.status().message();
     else if (!r.resized)  // beyond the budget
       why = r.reason.substr(0, r.reason.rfind(": kept the input"));
-    else if (2 * out->triangles.size() > in.triangles.size())  // coarser for little
+    else if (out->triangles.size() > options.fine_triangles &&
+             2 * out->triangles.size() > in.triangles.size())  // coarser for little
       why = "still " + std::to_string(out->triangles.size()) + " triangles";
     if (why.empty()) {
       r.reason += failed;

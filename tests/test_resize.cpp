@@ -387,6 +387,14 @@ TEST(ResizeRule, ATooFineSurfaceIsReMeshedCoarserWithItsFeatureLinesDividedAnew)
       EXPECT_NE(std::find(r->vertices.begin(), r->vertices.end(), fine.vertices[v]),
                 r->vertices.end());
     }
+  // Just above the limit: re-meshed below it, though not to half the input.
+  o.fine_triangles = fine.triangles.size() - 100;
+  ResizeInfo near;
+  Result<SurfaceMesh> below = resize_surface(fine, o, &near);
+  ASSERT_TRUE(below.ok()) << below.status().message();
+  EXPECT_TRUE(near.too_fine) << near.reason;
+  EXPECT_LT(below->triangles.size(), o.fine_triangles);
+  EXPECT_GT(2 * below->triangles.size(), fine.triangles.size());
   // Without the limit it is re-meshed at its own median edge.
   o.fine_triangles = 0;
   ResizeInfo plain;
