@@ -13,10 +13,7 @@ void print_summary(const nlohmann::json& r) {
   auto l = [&](const char* k) { return r["labels"].contains(k) ? r["labels"][k].get<int>() : 0; };
   std::printf("input: %d vertices, %d triangles\n", r["input"]["vertices"].get<int>(),
               r["input"]["triangles"].get<int>());
-  if (const auto& s = r["surface"]; s["resized"].get<bool>())
-    std::printf("surface: re-meshed at size %g (%s); %d triangles sorted\n",
-                s["target_size"].get<double>(), s["resize_reason"].get<std::string>().c_str(),
-                s["triangles"].get<int>());
+  print_resizing(r);
   std::printf("delaunay: %d tets, %d Steiner points\n", r["delaunay"]["tets"].get<int>(),
               r["delaunay"]["steiner_points"].get<int>());
   std::printf("labels: 64:%d 54:%d 34:%d 44:%d 144:%d 33:%d\n", l("64"), l("54"), l("34"), l("44"),

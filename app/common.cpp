@@ -170,6 +170,13 @@ bool names_same_file(const std::string& a, const std::string& b) {
   return ca == cb;
 }
 
+void print_resizing(const nlohmann::json& r) {
+  if (const auto& s = r["surface"]; s["resized"].get<bool>())
+    std::printf("surface: re-meshed at size %g (%s); %d triangles sorted\n",
+                s["target_size"].get<double>(), s["resize_reason"].get<std::string>().c_str(),
+                s["triangles"].get<int>());
+}
+
 void print_sorting_verdict(const nlohmann::json& r) {
   // Those that stop the method apart from those only counted, which a clean
   // sorting may keep (flat 12-tets on a curved face, fused rail segments…).

@@ -68,6 +68,10 @@ CLI::Validator positive_number();
 // True when paths `a` and `b` name the same file (or would, once created).
 bool names_same_file(const std::string& a, const std::string& b);
 
+// Prints, when the surface was re-meshed, at which size, why, and the
+// triangles sorted; nothing otherwise.
+void print_resizing(const nlohmann::json& report);
+
 // Prints what the report says of the sorting: the degeneracies that stop the
 // method apart from those only counted, then the distance to the input and
 // whether the sorting is clean.

@@ -166,6 +166,12 @@ TEST_F(Cli, FineTrianglesOption) {
     EXPECT_TRUE(j["clean"].get<bool>()) << limit;
     EXPECT_GE(j["extrusion_pairs"].get<int>(), 1) << limit;
   }
+  // The abstraction's summary says so too: its sheets are the re-meshed surface's.
+  RunResult sheets =
+      run("abstract " + in + " --fine-triangles 8000 -o " + path("sheets.vtu") + " -q");
+  ASSERT_EQ(sheets.code, 0) << sheets.out;
+  EXPECT_NE(sheets.out.find("surface: re-meshed at size "), std::string::npos) << sheets.out;
+  EXPECT_NE(sheets.out.find("; too fine ("), std::string::npos) << sheets.out;
   EXPECT_EQ(run("analyze " + in + " --fine-triangles 8000 --size 3").code, 2);
   EXPECT_EQ(run("analyze " + in + " --fine-triangles 8000 --no-resize").code, 2);
   EXPECT_EQ(run("analyze " + in + " --fine-triangles -1").code, 2);
