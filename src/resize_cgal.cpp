@@ -633,10 +633,38 @@ Result<SurfaceMesh> remesh(const SurfaceMesh& in, const FeatureEdges& features, 
   return out;
 }
 
+// What every re-sizing of one input reads, found once however many sizes are
+// tried: its feature edges, those kept fixed, the creases pinned when asked
+// for, and the distance to it (built on the other core while CGAL runs).
+struct InputFeatures {
+  InputFeatures(const SurfaceMesh& in, const ResizeOptions& options)
+      : in(in),
+        features(find_feature_edges(in, options.feature_angle_degrees)),
+        kept(options.protect_angle_degrees > 0 &&
+                     options.protect_angle_degrees != options.feature_angle_degrees
+                 ? find_feature_edges(in, options.protect_angle_degrees)
+                 : features) {}
+  // The distance, built on the other core from the first call on.
+  void start_distance() {
+    if (!to_input.valid())
+      to_input = std::async(std::launch::async, [this] { return SurfaceDistance(in); }).share();
+  }
+  // The creases above `angle` (always the same angle for one input).
+  const FeatureEdges& pinned(double angle) {
+    if (!more) more = find_feature_edges(in, angle);
+    return *more;
+  }
+  const SurfaceMesh& in;
+  const FeatureEdges features;
+  const FeatureEdges kept;
+  std::optional<FeatureEdges> more;
+  std::shared_future<SurfaceDistance> to_input;  // once started
+};
+
 // One re-sizing at decision.target_size (the stage's contract: resize_surface).
 Result<SurfaceMesh> resize_at(const SurfaceMesh& in, const ResizeOptions& options,
                               const SizingStats& stats, const ResizeDecision& decision,
-                              ResizeInfo* info) {
+                              InputFeatures& given, ResizeInfo* info) {
   const auto start = std::chrono::steady_clock::now();
   ResizeInfo r;
   r.input_vertices = in.vertices.size();
@@ -650,13 +678,10 @@ Result<SurfaceMesh> resize_at(const SurfaceMesh& in, const ResizeOptions& option
       decision.too_fine && coarser > 1
           ? options.iterations + 2 * static_cast<int>(std::ceil(std::log2(std::min(coarser, 64.0))))
           : options.iterations;
-  const FeatureEdges features = find_feature_edges(in, options.feature_angle_degrees);
+  const FeatureEdges& features = given.features;
   r.feature_edges = static_cast<int>(features.edges.size());
   r.corners = features.num_corners();
-  const FeatureEdges kept = options.protect_angle_degrees > 0 &&
-                                    options.protect_angle_degrees != options.feature_angle_degrees
-                                ? find_feature_edges(in, options.protect_angle_degrees)
-                                : features;
+  const FeatureEdges& kept = given.kept;
 
   SurfaceMesh out;
   if (decision.resize) {
@@ -701,20 +726,17 @@ Result<SurfaceMesh> resize_at(const SurfaceMesh& in, const ResizeOptions& option
       crossing.reset();
       return valid;
     };
-    // The distance to the input is built on the other core while the
-    // re-meshing, which runs on one, goes on.
-    std::future<SurfaceDistance> building =
-        std::async(std::launch::async, [&in] { return SurfaceDistance(in); });
+    given.start_distance();  // while the first re-meshing runs on this core
     Result<SurfaceMesh> first = pass(kept);
-    const SurfaceDistance to_input = building.get();
+    const SurfaceDistance& to_input = given.to_input.get();
     const double protect_angle = options.protect_angle_degrees > 0 ? options.protect_angle_degrees
                                                                    : options.feature_angle_degrees;
     const double retry_angle = 2.0 / 3.0 * options.feature_angle_degrees;
     const bool can_pin_more = retry_angle < protect_angle;
-    std::optional<FeatureEdges> more;  // the creases above retry_angle, when asked for
+    bool creases_pinned = false;  // those above retry_angle, in this size's passes
     const auto pinned_more = [&]() -> const FeatureEdges& {
-      if (!more) more = find_feature_edges(in, retry_angle);
-      return *more;
+      creases_pinned = true;
+      return given.pinned(retry_angle);
     };
     r.protected_edges = static_cast<int>(kept.edges.size());
     // A size too coarse for a thin place folds the surface through itself
@@ -728,7 +750,7 @@ Result<SurfaceMesh> resize_at(const SurfaceMesh& in, const ResizeOptions& option
                     " deg protected (the first pass made the surface intersect itself near " +
                     point_text(where) + ")";
         first = std::move(pinned);
-        r.protected_edges = static_cast<int>(more->edges.size());
+        r.protected_edges = static_cast<int>(given.more->edges.size());
       }
     }
     if (!first.ok()) {
@@ -746,7 +768,7 @@ Result<SurfaceMesh> resize_at(const SurfaceMesh& in, const ResizeOptions& option
     // budget, a second pass pins those above 2/3 of the feature angle too,
     // unless they already were; the closer pass wins.
     const double budget = options.distance_budget_relative;
-    if (budget > 0 && r.hausdorff > 0.5 * budget && can_pin_more && !more) {
+    if (budget > 0 && r.hausdorff > 0.5 * budget && can_pin_more && !creases_pinned) {
       Result<SurfaceMesh> second = pass(pinned_more());
       // A second pass that fails validation is no worse than none: the first stands.
       const double h = second.ok() ? to_input.relative_distance(*second) : r.hausdorff;
@@ -756,7 +778,7 @@ Result<SurfaceMesh> resize_at(const SurfaceMesh& in, const ResizeOptions& option
                     " of the diagonal)";
         out = std::move(second.value());
         r.hausdorff = h;
-        r.protected_edges = static_cast<int>(more->edges.size());
+        r.protected_edges = static_cast<int>(given.more->edges.size());
       }
     }
     bool kept_input = false;
@@ -801,7 +823,8 @@ Result<SurfaceMesh> resize(const SurfaceMesh& in, const ResizeOptions& options, 
   const auto start = std::chrono::steady_clock::now();
   const SizingStats stats = measure_sizing(in, options.feature_angle_degrees);
   ResizeDecision decision = decide_resize(stats, options);
-  if (!decision.too_fine) return resize_at(in, options, stats, decision, info);
+  InputFeatures given(in, options);
+  if (!decision.too_fine) return resize_at(in, options, stats, decision, given, info);
   ResizeOptions as_if = options;
   as_if.fine_triangles = 0;
   const ResizeDecision own = decide_resize(stats, as_if);
@@ -809,7 +832,7 @@ Result<SurfaceMesh> resize(const SurfaceMesh& in, const ResizeOptions& options, 
   for (int step = 0; step < 2 && decision.target_size > own.target_size;
        ++step, decision.target_size /= std::numbers::sqrt2) {
     ResizeInfo r;
-    Result<SurfaceMesh> out = resize_at(in, options, stats, decision, &r);
+    Result<SurfaceMesh> out = resize_at(in, options, stats, decision, given, &r);
     std::string why;
     if (!out.ok())
       why = out.status().message();
@@ -827,7 +850,7 @@ Result<SurfaceMesh> resize(const SurfaceMesh& in, const ResizeOptions& options, 
     failed += "; not at size " + number(decision.target_size) + ": " + why;
   }
   ResizeInfo r;
-  Result<SurfaceMesh> out = resize_at(in, options, stats, own, &r);
+  Result<SurfaceMesh> out = resize_at(in, options, stats, own, given, &r);
   const std::string fine = decision.reason.substr(decision.reason.rfind("; too fine"));
   if (!out.ok()) return Status::Internal(out.status().message() + fine + failed);
   r.reason += fine + ": re-meshed at the rule's own size instead" + failed;
