@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "geometry.h"
+#include "long_edges.h"
 #include "resize.h"
 #include "surface.h"
 
@@ -549,8 +550,37 @@ int flip_collinear_triangles(Mesh& mesh, const Mesh::Property_map<EdgeIndex, boo
 // splits and collapses their edges at the target too (their vertices still do
 // not move, so what is left of them lies on the input's lines), and only the
 // corners are fixed.
-Result<SurfaceMesh> remesh(const SurfaceMesh& in, const FeatureEdges& features, double target,
-                           int iterations, bool redivide) {
+Result<SurfaceMesh> remesh(const SurfaceMesh& given, const FeatureEdges& given_features,
+                           double target, int iterations, bool redivide) {
+  // CGAL fans the triangles along an edge many times the target and splits
+  // the fans' needles over and over: a 12-triangle box of 1000 x 1 x 1 at size
+  // 1 took minutes and every gigabyte of the machine. Such edges are bisected
+  // first, longest first, down to twice the target (long_edges.h); no edge of
+  // the corpus is that long, so their re-meshing does not change.
+  const double bisect_above = 2 * target;
+  SurfaceMesh bisected;
+  FeatureEdges bisected_features;
+  const SurfaceMesh* surface = &given;
+  const FeatureEdges* feature_lines = &given_features;
+  const bool too_long =
+      std::any_of(given.triangles.begin(), given.triangles.end(), [&](const Tri& t) {
+        for (std::size_t i = 0; i < 3; ++i) {
+          const Vec3 d = sub(given.vertices[static_cast<std::size_t>(t[i])],
+                             given.vertices[static_cast<std::size_t>(t[(i + 1) % 3])]);
+          if (dot(d, d) > bisect_above * bisect_above) return true;
+        }
+        return false;
+      });
+  if (too_long) {
+    bisected = given;
+    bisected_features = given_features;
+    bisect_long_edges(bisected, bisected_features, bisect_above);
+    surface = &bisected;
+    feature_lines = &bisected_features;
+  }
+  const SurfaceMesh& in = *surface;
+  const FeatureEdges& features = *feature_lines;
+
   Mesh mesh;
   mesh.reserve(static_cast<Mesh::size_type>(in.vertices.size()),
                static_cast<Mesh::size_type>(in.triangles.size() * 3 / 2),

@@ -20,6 +20,7 @@
 
 #include "feature_edges.h"
 #include "io.h"
+#include "long_edges.h"
 #include "pipeline.h"
 #include "report.h"
 #include "resize.h"
@@ -143,6 +144,106 @@ TEST(ResizeBox, CoarseBoxAtSizeOneKeepsCornersAndEdgesExact) {
   EXPECT_NEAR(length, 4 * (4 + 3 + 2), 1e-9);
   EXPECT_LE(info.hausdorff, 1e-12);
   EXPECT_GE(info.seconds, 0.0);
+}
+
+double smallest_angle_degrees(const SurfaceMesh& m) {
+  double smallest = 180;
+  for (const Tri& t : m.triangles)
+    for (std::size_t i = 0; i < 3; ++i) {
+      const Vec3 &a = m.vertices[t[i]], &b = m.vertices[t[(i + 1) % 3]],
+                 &c = m.vertices[t[(i + 2) % 3]];
+      const Vec3 u{b[0] - a[0], b[1] - a[1], b[2] - a[2]}, v{c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+      const Vec3 x{u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+      smallest = std::min(smallest, std::atan2(std::sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]),
+                                               u[0] * v[0] + u[1] * v[1] + u[2] * v[2]) *
+                                        180 / std::numbers::pi);
+    }
+  return smallest;
+}
+
+double longest_edge(const SurfaceMesh& m) {
+  double longest = 0;
+  for (const Tri& t : m.triangles)
+    for (std::size_t i = 0; i < 3; ++i) {
+      const Vec3 &a = m.vertices[t[i]], &b = m.vertices[t[(i + 1) % 3]];
+      longest = std::max(longest,
+                         std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) +
+                                   (a[2] - b[2]) * (a[2] - b[2])));
+    }
+  return longest;
+}
+
+TEST(LongEdges, BisectionKeepsTheBoxAndItsFeatureLines) {
+  const Vec3 l{4, 3, 2};
+  const SurfaceMesh in = coarse_box(l[0], l[1], l[2]);
+  SurfaceMesh out = in;
+  FeatureEdges f = find_feature_edges(out);
+  const double before = smallest_angle_degrees(in);
+  const int splits = bisect_long_edges(out, f, 1.0);
+  EXPECT_GT(splits, 0);
+  EXPECT_EQ(out.vertices.size(), in.vertices.size() + static_cast<std::size_t>(splits));
+  EXPECT_EQ(out.triangles.size(), in.triangles.size() + 2 * static_cast<std::size_t>(splits));
+  EXPECT_LE(longest_edge(out), 1.0);
+  // Longest-edge bisection: no angle below half the smallest one of the input.
+  EXPECT_GE(smallest_angle_degrees(out), before / 2);
+  // The same solid, closed, manifold, oriented as before; the old vertices kept.
+  ValidateInfo vi;
+  Result<SurfaceMesh> valid = validate_surface(out, {}, &vi);
+  ASSERT_TRUE(valid.ok()) << valid.status().message();
+  EXPECT_FALSE(vi.reoriented);
+  EXPECT_NEAR(signed_volume(out), 24.0, 1e-9);
+  for (std::size_t v = 0; v < in.vertices.size(); ++v) EXPECT_EQ(out.vertices[v], in.vertices[v]);
+  for (const Vec3& p : out.vertices) EXPECT_LE(box_distance(p, l), 1e-12);
+  // The feature lines split with their edges are those found on the result.
+  const FeatureEdges found = find_feature_edges(out);
+  EXPECT_EQ(f.edges, found.edges);
+  EXPECT_EQ(f.convex, found.convex);
+  EXPECT_EQ(f.degree, found.degree);
+  EXPECT_EQ(f.feature_vertex, found.feature_vertex);
+  EXPECT_EQ(f.corner, found.corner);
+  EXPECT_EQ(f.angle.size(), f.edges.size());
+  // Nothing to split: nothing changes.
+  SurfaceMesh again = out;
+  FeatureEdges g = f;
+  EXPECT_EQ(bisect_long_edges(again, g, 1.0), 0);
+  EXPECT_TRUE(same_bytes(again, out));
+  EXPECT_EQ(g.edges, f.edges);
+}
+
+TEST(LongEdges, BisectionIsDeterministic) {
+  const SurfaceMesh in = coarse_box(7, 1, 1);
+  SurfaceMesh a = in, b = in;
+  FeatureEdges fa = find_feature_edges(a), fb = find_feature_edges(b);
+  EXPECT_EQ(bisect_long_edges(a, fa, 0.3), bisect_long_edges(b, fb, 0.3));
+  EXPECT_TRUE(same_bytes(a, b));
+  EXPECT_EQ(fa.edges, fb.edges);
+}
+
+// A needle box of 12 triangles (100 x 1 x 1) at size 1: CGAL's own splitting
+// fanned its long faces into needles and split those again (2,268 triangles,
+// 3.5 s, 126 MB; 1000 long: every gigabyte of the machine). Bisected first,
+// it gets about the isotropic count of triangles.
+TEST(LongEdges, ANeedleBoxIsReMeshedAtAboutTheIsotropicCount) {
+  const Vec3 l{100, 1, 1};
+  const SurfaceMesh in = coarse_box(l[0], l[1], l[2]);
+  ResizeInfo info;
+  Result<SurfaceMesh> r = resize_surface(in, forced(1.0), &info);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  const double isotropic = (4 * 100 + 2) / (0.4330127018922193 * 1.0 * 1.0);
+  EXPECT_GT(static_cast<double>(r->triangles.size()), 0.6 * isotropic);
+  EXPECT_LT(static_cast<double>(r->triangles.size()), 1.6 * isotropic);
+  EXPECT_NEAR(signed_volume(*r), 100.0, 1e-9);
+  for (const Vec3& p : r->vertices) EXPECT_LE(box_distance(p, l), 1e-9);
+  // The twelve box edges are still feature lines, whole.
+  const FeatureEdges f = find_feature_edges(*r);
+  double length = 0;
+  for (const auto& [a, b] : f.edges) {
+    const Vec3 &p = r->vertices[a], &q = r->vertices[b];
+    length += std::sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) +
+                        (p[2] - q[2]) * (p[2] - q[2]));
+  }
+  EXPECT_NEAR(length, 4 * (100 + 1 + 1), 1e-9);
+  EXPECT_EQ(f.num_corners(), 8);
 }
 
 TEST(ResizeRule, DoesNotFireOnASingleTet) {
