@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "feature_edges.h"
+#include "geometry.h"
 #include "io.h"
 #include "long_edges.h"
 #include "pipeline.h"
@@ -150,13 +151,11 @@ double smallest_angle_degrees(const SurfaceMesh& m) {
   double smallest = 180;
   for (const Tri& t : m.triangles)
     for (std::size_t i = 0; i < 3; ++i) {
-      const Vec3 &a = m.vertices[t[i]], &b = m.vertices[t[(i + 1) % 3]],
-                 &c = m.vertices[t[(i + 2) % 3]];
-      const Vec3 u{b[0] - a[0], b[1] - a[1], b[2] - a[2]}, v{c[0] - a[0], c[1] - a[1], c[2] - a[2]};
-      const Vec3 x{u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
-      smallest = std::min(smallest, std::atan2(std::sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]),
-                                               u[0] * v[0] + u[1] * v[1] + u[2] * v[2]) *
-                                        180 / std::numbers::pi);
+      const Vec3& a = m.vertices[t[i]];
+      const Vec3 u = sub(m.vertices[t[(i + 1) % 3]], a), v = sub(m.vertices[t[(i + 2) % 3]], a);
+      const Vec3 x = cross(u, v);
+      smallest =
+          std::min(smallest, std::atan2(std::sqrt(dot(x, x)), dot(u, v)) * 180 / std::numbers::pi);
     }
   return smallest;
 }
@@ -165,10 +164,8 @@ double longest_edge(const SurfaceMesh& m) {
   double longest = 0;
   for (const Tri& t : m.triangles)
     for (std::size_t i = 0; i < 3; ++i) {
-      const Vec3 &a = m.vertices[t[i]], &b = m.vertices[t[(i + 1) % 3]];
-      longest = std::max(longest,
-                         std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) +
-                                   (a[2] - b[2]) * (a[2] - b[2])));
+      const Vec3 d = sub(m.vertices[t[i]], m.vertices[t[(i + 1) % 3]]);
+      longest = std::max(longest, std::sqrt(dot(d, d)));
     }
   return longest;
 }
@@ -238,9 +235,8 @@ TEST(LongEdges, ANeedleBoxIsReMeshedAtAboutTheIsotropicCount) {
   const FeatureEdges f = find_feature_edges(*r);
   double length = 0;
   for (const auto& [a, b] : f.edges) {
-    const Vec3 &p = r->vertices[a], &q = r->vertices[b];
-    length += std::sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) +
-                        (p[2] - q[2]) * (p[2] - q[2]));
+    const Vec3 d = sub(r->vertices[a], r->vertices[b]);
+    length += std::sqrt(dot(d, d));
   }
   EXPECT_NEAR(length, 4 * (100 + 1 + 1), 1e-9);
   EXPECT_EQ(f.num_corners(), 8);
