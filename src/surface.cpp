@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
 #include <exception>
 #include <numbers>
 #include <string>
@@ -154,10 +155,10 @@ Result<SurfaceMesh> validate(SurfaceMesh mesh, const ValidateOptions& options,
   // or underflow: their determinants raise coordinate differences to the fifth
   // power. Parts of 1e9 or 1e-9 are far inside; beyond, lengths like 1e200 would
   // overflow and read as degenerate triangles.
+  Vec3 lo{0, 0, 0}, hi{0, 0, 0};  // the bounding box
   {
     constexpr double kMaxCoordinate = 1e60;
     constexpr double kMinExtent = 1e-60;
-    Vec3 lo{0, 0, 0}, hi{0, 0, 0};
     for (std::size_t v = 0; v < nv; ++v) {
       const Vec3& p = mesh.vertices[v];
       for (std::size_t d = 0; d < 3; ++d) {
@@ -190,16 +191,37 @@ Result<SurfaceMesh> validate(SurfaceMesh mesh, const ValidateOptions& options,
   }
   const auto V = [&](int v) -> const Vec3& { return mesh.vertices[static_cast<std::size_t>(v)]; };
 
-  // 3. Degenerate triangles.
+  // 3. Degenerate triangles. A part far from the origin for its size may have
+  // lost them to 32-bit coordinates (binary STL, most PLY files): 2^-23 of the
+  // distance apart, they run together when that is a thousandth of the part.
+  const auto far_out = [&]() -> std::string {
+    const double distance = std::max({std::abs(lo[0]), std::abs(hi[0]), std::abs(lo[1]),
+                                      std::abs(hi[1]), std::abs(lo[2]), std::abs(hi[2])});
+    const Vec3 size = sub(hi, lo);
+    const double diagonal = std::sqrt(dot(size, size));
+    const double spacing = std::ldexp(distance, -23);
+    if (!(spacing > 1e-3 * diagonal)) return "";
+    const auto short_num = [](double x) {
+      char text[32];
+      std::snprintf(text, sizeof text, "%.3g", x);
+      return std::string(text);
+    };
+    return (diagonal > 0 ? "; the part is " + short_num(diagonal) + " across but "
+                         : std::string("; all its vertices are one point ")) +
+           short_num(distance) +
+           " from the origin, where 32-bit coordinates (binary STL, most PLY files) are " +
+           short_num(spacing) + " apart: export it nearer the origin or with 64-bit coordinates";
+  };
   for (std::size_t t = 0; t < nt; ++t) {
     const Tri& tri = mesh.triangles[t];
     if (tri[0] == tri[1] || tri[1] == tri[2] || tri[2] == tri[0]) {
       const int rep = tri[0] == tri[1] || tri[0] == tri[2] ? tri[0] : tri[1];
-      return Status::BadInput("triangle " + std::to_string(t) +
-                              " is degenerate (repeated vertex " + std::to_string(rep) + ")");
+      return Status::BadInput("triangle " + std::to_string(t) + " is degenerate (repeated vertex " +
+                              std::to_string(rep) + ")" + far_out());
     }
     if (zero_area(V(tri[0]), V(tri[1]), V(tri[2]))) {
-      return Status::BadInput("triangle " + std::to_string(t) + " is degenerate (zero area)");
+      return Status::BadInput("triangle " + std::to_string(t) + " is degenerate (zero area)" +
+                              far_out());
     }
   }
 

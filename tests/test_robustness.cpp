@@ -709,6 +709,19 @@ TEST_F(Robust, ZeroAreaTriangles) {
                    path("repeated.obj") + ": triangle 48 is degenerate (repeated vertex 4)");
 }
 
+// 1e7 from the origin a part of 1e-2 is one point in a binary STL's floats:
+// the message says so instead of naming a degenerate triangle alone.
+TEST_F(Robust, APartCollapsedByThirtyTwoBitCoordinatesSaysWhy) {
+  const std::string in =
+      put("far.stl", binary_stl(shifted(scaled(small_box(), 1e-3), {1e7, -1e7, 1e7})));
+  expect_bad_input(
+      analyze(in),
+      in + ": triangle 0 is degenerate (repeated vertex 0); all its vertices are one "
+           "point 1e+07 from the origin, where 32-bit coordinates (binary STL, most PLY "
+           "files) are 1.19 apart: export it nearer the origin or with 64-bit "
+           "coordinates");
+}
+
 TEST_F(Robust, SelfIntersectingSurface) {
   const std::string in = put("crossing.obj", merged(small_box(), shifted(small_box(), {5.5, 4.5, 3.5})));
   const Outcome r = analyze(in);

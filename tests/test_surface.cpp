@@ -219,6 +219,25 @@ TEST(SurfaceErrors, RepeatedIndex) {
   expect_bad_input(validate_surface(m), {"triangle 5 is degenerate", "repeated vertex 2"});
 }
 
+// A part whose corners ran together in 32-bit coordinates says why.
+TEST(SurfaceErrors, ADegenerateTriangleFarFromTheOriginSaysWhy) {
+  SurfaceMesh m = cube({3e6, 0, 0}, 2.0);
+  m.triangles[5] = {2, 7, 2};
+  expect_bad_input(
+      validate_surface(m),
+      {"triangle 5 is degenerate (repeated vertex 2); the part is 3.46 across but 3e+06 from "
+       "the origin, where 32-bit coordinates (binary STL, most PLY files) are 0.358 apart: "
+       "export it nearer the origin or with 64-bit coordinates"});
+  // Near the origin, or far but large enough for 32 bits, the triangle alone.
+  for (const auto& [corner, size] : {std::pair<Vec3, double>{{0, 0, 0}, 2.0}, {{3e6, 0, 0}, 1e4}}) {
+    SurfaceMesh near = cube(corner, size);
+    near.triangles[5] = {2, 7, 2};
+    const auto r = validate_surface(near);
+    ASSERT_FALSE(r.ok());
+    EXPECT_EQ(r.status().message(), "triangle 5 is degenerate (repeated vertex 2)");
+  }
+}
+
 TEST(SurfaceErrors, CollinearTriangle) {
   for (double s : {1.0, 1e9, 1e-9}) {
     SurfaceMesh m = cube({0, 0, 0}, s);
