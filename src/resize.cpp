@@ -21,6 +21,9 @@ constexpr double kSkinnyAngle = 15.0;        // degrees
 constexpr double kMaxSkinnyShare = 0.05;     // of the triangles
 constexpr double kAmbiguousBand = 2.0 / 3.0;  // of the feature angle
 constexpr double kMaxAmbiguousShare = 5e-4;  // of the edges
+constexpr double kCocircularDegrees = 0.5;   // |opposite angles' sum - 180| of a tie
+constexpr double kCurvedDegrees = 1.0;       // a quad's outer edge turning more is on a curved face
+constexpr double kMaxCocircularShare = 0.05;  // of the edges
 // Area of an equilateral triangle of unit edge: an isotropic mesh of edge h
 // has about area / (kUnitTriangle h^2) triangles.
 constexpr double kUnitTriangle = 0.4330127018922193;
@@ -82,9 +85,39 @@ SizingStats measure_sizing(const SurfaceMesh& mesh, double feature_angle_degrees
   }
   s.skinny_share = static_cast<double>(skinny) / static_cast<double>(mesh.triangles.size());
 
+  // An edge whose quad (its two triangles) is cocircular, the opposite angles
+  // summing to 180 degrees, where a neighbouring edge of the quad turns
+  // smoothly: a parametric grid on a curved face (a torus as u-v quads, each
+  // an isosceles trapezoid). Every such quad is a tie of the Delaunay mesh, on
+  // planar faces harmless, on curved ones not: tori so exported sort with
+  // captive patches and tiny prisms, and clean once re-meshed.
+  const auto turn_at = [&](int a, int b) {
+    const auto it = sides.find(edge_key(a, b));
+    if (it == sides.end() || it->second[1] < 0) return 0.0;
+    return angle_degrees(normal[static_cast<std::size_t>(it->second[0])],
+                         normal[static_cast<std::size_t>(it->second[1])]);
+  };
+  const auto opposite = [&](int t, int a, int b) {
+    for (int v : mesh.triangles[static_cast<std::size_t>(t)])
+      if (v != a && v != b) return v;
+    return a;
+  };
+  const auto cocircular_on_curved_face = [&](std::uint64_t key, const std::array<int, 2>& tris) {
+    const int a = edge_key_first(key), b = edge_key_second(key);
+    const int c = opposite(tris[0], a, b), d = opposite(tris[1], a, b);
+    const double sum = angle_degrees(sub(P(a), P(c)), sub(P(b), P(c))) +
+                       angle_degrees(sub(P(a), P(d)), sub(P(b), P(d)));
+    if (!(std::abs(sum - 180.0) < kCocircularDegrees)) return false;
+    for (const auto& [x, y] : {std::pair{a, c}, {c, b}, {b, d}, {d, a}}) {
+      const double t = turn_at(x, y);
+      if (t > kCurvedDegrees && t <= feature_angle_degrees) return true;
+    }
+    return false;
+  };
+
   std::vector<double> lengths;
   lengths.reserve(sides.size());
-  std::size_t ambiguous = 0;
+  std::size_t ambiguous = 0, cocircular = 0;
   const double band_low = kAmbiguousBand * feature_angle_degrees;
   for (const auto& [key, tris] : sides) {
     lengths.push_back(std::sqrt(dot(sub(P(edge_key_first(key)), P(edge_key_second(key))),
@@ -93,6 +126,7 @@ SizingStats measure_sizing(const SurfaceMesh& mesh, double feature_angle_degrees
     const double turn = angle_degrees(normal[static_cast<std::size_t>(tris[0])],
                                       normal[static_cast<std::size_t>(tris[1])]);
     ambiguous += turn > band_low && turn <= feature_angle_degrees ? 1 : 0;
+    cocircular += cocircular_on_curved_face(key, tris) ? 1 : 0;
   }
   std::sort(lengths.begin(), lengths.end());
   s.edges = lengths.size();
@@ -100,6 +134,7 @@ SizingStats measure_sizing(const SurfaceMesh& mesh, double feature_angle_degrees
   s.edge_p50 = percentile(lengths, 0.5);
   s.edge_p90 = percentile(lengths, 0.9);
   s.ambiguous_share = static_cast<double>(ambiguous) / static_cast<double>(s.edges);
+  s.cocircular_share = static_cast<double>(cocircular) / static_cast<double>(s.edges);
 
   const FeatureEdges features = find_feature_edges(mesh, feature_angle_degrees);
   s.dangling_feature_ends =
@@ -128,6 +163,9 @@ ResizeDecision decide_resize(const SizingStats& s, const ResizeOptions& o) {
   } else if (s.dangling_feature_ends > 0) {
     d.reason = "feature lines ending inside faces (" + std::to_string(s.dangling_feature_ends) +
                " ends)";
+  } else if (s.cocircular_share > kMaxCocircularShare) {
+    d.reason = "a grid on curved faces (" + std::to_string(100 * s.cocircular_share) +
+               "% of the edges between cocircular triangles)";
   } else {
     d.reason = "not needed";
     return d;

@@ -54,6 +54,10 @@ struct SizingStats {
   double edge_p10 = 0, edge_p50 = 0, edge_p90 = 0;  // edge length percentiles
   double skinny_share = 0;     // triangles with an angle below 15 degrees
   double ambiguous_share = 0;  // edges whose normals turn by (2/3, 1] x the feature angle
+  // Edges between two triangles on one circle (opposite angles summing to 180
+  // degrees, within half a degree) with an edge of the two turning by 1 degree
+  // to the feature angle: a parametric grid on a curved face.
+  double cocircular_share = 0;
   int dangling_feature_ends = 0;  // vertices on exactly one feature edge
   int feature_edges = 0;
   double feature_p50 = 0;  // median feature edge length (0 without features)
@@ -94,7 +98,10 @@ SizingStats measure_sizing(const SurfaceMesh& mesh, double feature_angle_degrees
 //  - ambiguous: more than 0.05% of the edges turn by between 2/3 of the feature
 //    angle and the feature angle (20-30 degrees by default): too close to the
 //    threshold to be clearly smooth or sharp, the signature of coarsely faceted
-//    curved CAD faces; or some feature line ends in the middle of a face.
+//    curved CAD faces; or some feature line ends in the middle of a face;
+//  - a grid on curved faces: more than 5% of the edges lie between two
+//    cocircular triangles next to a smoothly turning edge (u-v quads of a
+//    torus: every one a tie of the Delaunay mesh).
 // A merely coarse surface is left alone: small test parts (a single tet, a
 // 48-triangle box) must sort as they are; --size refines them on request.
 // Target: options.target_size when given, else the median edge, but no

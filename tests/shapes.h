@@ -371,4 +371,26 @@ inline SurfaceMesh torus_surface(double R, double r, double h, std::uint64_t see
   return m;
 }
 
+// The same torus as a parametric exporter writes it: `around` x `across`
+// quads of its u-v grid, each split along one diagonal, no jitter. Every quad
+// is an isosceles trapezoid, so its four corners lie on one circle.
+inline SurfaceMesh grid_torus(double R, double r, int around, int across) {
+  SurfaceMesh m;
+  for (int i = 0; i < around; ++i)
+    for (int k = 0; k < across; ++k) {
+      const double phi = 2 * M_PI * i / around, theta = 2 * M_PI * k / across;
+      const double rho = R + r * std::cos(theta);
+      m.vertices.push_back({rho * std::cos(phi), rho * std::sin(phi), r * std::sin(theta)});
+    }
+  const auto at = [&](int i, int k) { return (i % around) * across + (k % across); };
+  for (int i = 0; i < around; ++i)
+    for (int k = 0; k < across; ++k) {
+      const int p = at(i, k), q = at(i + 1, k), s = at(i, k + 1), t = at(i + 1, k + 1);
+      // (p, q, t) and (p, t, s) turn outward: d/dphi x d/dtheta points out.
+      m.triangles.push_back({p, q, t});
+      m.triangles.push_back({p, t, s});
+    }
+  return m;
+}
+
 }  // namespace hexsort::testing

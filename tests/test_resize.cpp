@@ -268,6 +268,30 @@ TEST(ResizeRule, DoesNotFireOnTheTestShapes) {
   }
 }
 
+// A torus exported as its u-v grid: every quad a tie of the Delaunay mesh.
+// As given it sorted with captive patches and tiny prisms (16 degeneracies
+// that stop the method, 10 s, six stretches); re-meshed, clean in 0.7 s.
+TEST(ResizeRule, AGridOnACurvedFaceIsReMeshed) {
+  const SurfaceMesh grid = testing::grid_torus(3, 1, 72, 36);
+  ValidateInfo vi;
+  ASSERT_TRUE(validate_surface(grid, {}, &vi).ok());
+  EXPECT_FALSE(vi.reoriented);
+  const SizingStats stats = measure_sizing(grid);
+  EXPECT_GT(stats.cocircular_share, 0.3);  // the diagonals: a third of the edges
+  const ResizeDecision d = decide_resize(stats, {});
+  EXPECT_TRUE(d.resize);
+  EXPECT_EQ(d.reason.rfind("a grid on curved faces (", 0), 0u) << d.reason;
+  // Ties on planar faces and a torus of jittered vertices are no such grid.
+  EXPECT_EQ(measure_sizing(testing::box_surface(10, 8, 6, 2.0)).cocircular_share, 0.0);
+  EXPECT_LT(measure_sizing(testing::torus_surface(3, 1, 0.25)).cocircular_share, 0.01);
+
+  PipelineOptions o;
+  Result<Analysis> a = analyze_surface(grid, o);
+  ASSERT_TRUE(a.ok()) << a.status().message();
+  EXPECT_TRUE(a->resize_info.resized) << a->resize_info.reason;
+  EXPECT_EQ(make_report(*a)["clean"], true);
+}
+
 TEST(ResizeRule, FiresOnSkinnyTriangles) {
   const SurfaceMesh in = sliver_cylinder(1.0, 10.0, 64);
   ASSERT_TRUE(validate_surface(in).ok());
