@@ -149,6 +149,9 @@ void add_common_options(CLI::App* cmd, CommonOptions& o) {
   cmd->add_flag("--no-second-look", o.no_second_look,
                 "leave the captive patches the repair ends with as they are: no second "
                 "sorting that reads the 33-tets' facing more freely");
+  cmd->add_flag("--no-finer-retry", o.no_finer_retry,
+                "keep an analysis that ends with a degeneracy that stops the method as it is: no "
+                "second run on the surface re-meshed at half the automatic size");
   cmd->add_flag("-q,--quiet", o.quiet, "no progress lines on stderr");
   // Outputs never replace the input (hard links and symlinks included).
   cmd->parse_complete_callback([&o] {
@@ -221,6 +224,7 @@ PipelineOptions pipeline_options(const CommonOptions& o) {
   p.repair.min_structure_gain = o.min_structure_gain;
   p.repair.structure_retries = o.structure_retries;
   p.repair.second_look_facing = !o.no_second_look;
+  p.finer_retry = !o.no_finer_retry;
   p.sorting.split_sheets = p.sorting.carve_partners = !o.no_facing_pairs;
   p.resize.feature_angle_degrees = o.feature_angle;
   p.resize.target_size = o.size;

@@ -48,13 +48,16 @@ struct CommonOptions {
   int structure_retries = RepairOptions{}.structure_retries;
   // --no-second-look: no freer facing for the captive patches the repair leaves
   bool no_second_look = false;
+  // --no-finer-retry: no second run at half the size after an unclean one
+  bool no_finer_retry = false;
 };
 
 // Adds INPUT, --report, --stages, --no-affine, --no-self-intersection-check,
 // --timeout, --max-triangles, --memory-limit, --feature-angle, --size, --no-resize,
 // --fine-triangles,
 // --no-repair, --no-facing-pairs, --max-repair-rounds, --max-polish-trials,
-// --max-round-share-change, --min-structure-gain, --structure-retries, --no-second-look and --quiet
+// --max-round-share-change, --min-structure-gain, --structure-retries, --no-second-look,
+// --no-finer-retry and --quiet
 // to `cmd`. A --report or --stages path that is the input itself is a usage error.
 void add_common_options(CLI::App* cmd, CommonOptions& options);
 

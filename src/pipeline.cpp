@@ -259,6 +259,100 @@ Status run_stages(Analysis& a, SurfaceMesh surface, const PipelineOptions& optio
   return Status::Ok();
 }
 
+// The degeneracies that stop the method in the kept attempt, and whether it
+// is within the distance budget.
+int structural_of(const Analysis& a) {
+  return a.affine_attempts[a.kept_affine_attempt].structural;
+}
+bool within_budget_of(const Analysis& a) {
+  const AffineAttempt& t = a.affine_attempts[a.kept_affine_attempt];
+  return a.distance_budget <= 0 || t.distance <= a.distance_budget;
+}
+
+// run_stages, then PipelineOptions::finer_retry, which starts again from the
+// validated input (validating it again changes nothing).
+Status run_with_finer_retry(Analysis& a, SurfaceMesh surface, const PipelineOptions& options) {
+  Status s = run_stages(a, std::move(surface), options);
+  if (!s.ok()) return s;
+  const ResizeInfo& z = a.resize_info;
+  if (!options.finer_retry || !options.resize_enabled || options.resize.force ||
+      !options.repair.enabled || a.affine_attempts.empty() || structural_of(a) == 0 ||
+      z.stats.triangles == 0)
+    return Status::Ok();
+  ResizeOptions own = options.resize;
+  own.force = true;
+  own.target_size = 0;
+  const double from = z.resized ? z.target_size : decide_resize(z.stats, own).target_size;
+  const double to = from / 2;
+  const double needed = z.stats.area / (0.4330127018922193 * to * to);
+  if (!(to > 0) || (options.resize.fine_triangles > 0 &&
+                    needed > static_cast<double>(options.resize.fine_triangles)))
+    return Status::Ok();
+  FinerRetry retry;
+  retry.tried = true;
+  retry.from_size = from;
+  retry.to_size = to;
+  retry.structural_before = structural_of(a);
+  const auto size_text = [](double h) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%g", h);
+    return std::string(text);
+  };
+  if (options.note)
+    options.note(stopping_the_method(retry.structural_before) + " left at size " + size_text(from) +
+                 ": re-meshed at half that size and analysed again");
+  PipelineOptions finer = options;
+  finer.finer_retry = false;
+  finer.resize.force = true;
+  finer.resize.target_size = to;
+  Analysis b;
+  b.input_path = a.input_path;
+  const Status t = run_stages(b, a.input_surface, finer);
+  if (!t.ok()) {
+    retry.why = t.message();
+  } else {
+    retry.structural_after = structural_of(b);
+    if (!within_budget_of(b))
+      retry.why = "beyond the distance budget";
+    else if (retry.structural_after >= retry.structural_before)
+      retry.why = stopping_the_method(retry.structural_after) + " left";
+    else
+      retry.kept = true;
+  }
+  if (retry.kept) {
+    b.resize_info.reason = z.resized
+                               ? z.reason + "; " + stopping_the_method(retry.structural_before) +
+                                     " left at that size: re-meshed at half of it"
+                               : stopping_the_method(retry.structural_before) +
+                                     " left on the surface as given (" + z.reason +
+                                     "): re-meshed at half the rule's size " + size_text(from);
+    // The input as read, and the first run's time (its reading apart).
+    b.input_vertices = a.input_vertices;
+    b.input_triangles = a.input_triangles;
+    b.unused_vertices = a.unused_vertices;
+    b.validation = a.validation;
+    std::vector<std::pair<std::string, double>> stages;
+    double read = 0;
+    for (const auto& stage : a.timings.stages)
+      if (stage.first == "read") {
+        stages.push_back(stage);
+        read += stage.second;
+      }
+    stages.emplace_back("finer_retry_first_run", a.timings.total - read);
+    stages.insert(stages.end(), b.timings.stages.begin(), b.timings.stages.end());
+    b.timings.stages = std::move(stages);
+    b.timings.total += a.timings.total;
+    b.finer_retry = retry;
+    a = std::move(b);
+  } else {
+    const double finer_seconds = t.ok() ? b.timings.total : 0.0;
+    a.timings.stages.emplace_back("finer_retry", finer_seconds);
+    a.timings.total += finer_seconds;
+    a.finer_retry = retry;
+  }
+  return Status::Ok();
+}
+
 }  // namespace
 
 CpuSeconds cpu_seconds_now() {
@@ -268,7 +362,7 @@ CpuSeconds cpu_seconds_now() {
 Result<Analysis> analyze_surface(SurfaceMesh surface, const PipelineOptions& options) {
   prefork_tetgen();  // while this process is at its smallest (else at the first run)
   Analysis a;
-  Status s = run_stages(a, std::move(surface), options);
+  Status s = run_with_finer_retry(a, std::move(surface), options);
   if (!s.ok()) return s;
   return a;
 }
@@ -287,7 +381,7 @@ Result<Analysis> analyze_file(const std::string& path, const PipelineOptions& op
       return Status::BadInput(path + ": " + std::to_string(surface.triangles.size()) +
                               " triangles, more than the limit of " + std::to_string(options.max_triangles));
   }
-  Status s = run_stages(a, std::move(surface), options);
+  Status s = run_with_finer_retry(a, std::move(surface), options);
   if (!s.ok()) {
     // Every failure names the file, internal ones (a TetGen crash) included.
     if (s.message().rfind(path, 0) == 0) return s;

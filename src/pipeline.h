@@ -40,6 +40,15 @@ struct PipelineOptions {
   // tie). 0: a clean attempt always ends the retries.
   int affine_structure_retries = 2;
   double poor_structure_share = 0.9;
+  // When the analysis ends with a degeneracy that stops the method and the
+  // size was the rule's (not forced), it runs again on the surface re-meshed
+  // at half that size (the rule's target, also when the rule kept the
+  // surface), and keeps that run when it leaves fewer such degeneracies within
+  // the distance budget. A surface too coarse for the part's thickness (a
+  // needle box with one edge across, a torus of coarse u-v quads) sorts clean
+  // so. Skipped when the finer surface would need more than
+  // resize.fine_triangles triangles.
+  bool finer_retry = true;
   ValidateOptions validate;
   bool resize_enabled = true;  // stage "prepare": re-size when the rule fires or when forced
   ResizeOptions resize;        // also holds the feature angle and the distance budget
@@ -96,6 +105,17 @@ struct AffineAttempt {
   double seconds = 0;
 };
 
+// What PipelineOptions::finer_retry did.
+struct FinerRetry {
+  bool tried = false;
+  bool kept = false;          // the finer run is the analysis
+  double from_size = 0;       // the size of the first run (the rule's target)
+  double to_size = 0;         // half of it
+  int structural_before = 0;  // degeneracies that stop the method, first run
+  int structural_after = -1;  // and the finer run (-1: it failed)
+  std::string why;            // why it was not kept, when tried
+};
+
 struct Analysis {
   std::string input_path;
   std::size_t input_vertices = 0, input_triangles = 0;
@@ -114,6 +134,7 @@ struct Analysis {
   std::string tetgen_switches;  // those every tetrahedralization ran with
   Sorting sorting;
   double distance_budget = 0;  // options.resize.distance_budget_relative (0: none)
+  FinerRetry finer_retry;
   Timings timings;
 
   // Coordinates of tet-mesh vertex v in the part's own frame (Φ⁻¹): exact

@@ -39,6 +39,14 @@ nlohmann::json make_report(const Analysis& a) {
                   {"too_fine", z.too_fine},
                   {"target_size", z.target_size},
                   {"hausdorff_relative", z.hausdorff}};
+  const FinerRetry& f = a.finer_retry;
+  r["surface"]["finer_retry"] = {{"tried", f.tried},
+                                 {"kept", f.kept},
+                                 {"from_size", f.from_size},
+                                 {"to_size", f.to_size},
+                                 {"structural_before", f.structural_before},
+                                 {"structural_after", f.structural_after},
+                                 {"why_not_kept", f.why}};
   r["affine"] = {{"applied", !a.phi.identity()}, {"scale", a.phi.scale}, {"centre", a.phi.centre}};
   json attempts = json::array();
   for (const AffineAttempt& t : a.affine_attempts)

@@ -23,6 +23,7 @@
 #include "io.h"
 #include "long_edges.h"
 #include "pipeline.h"
+#include "repair.h"
 #include "report.h"
 #include "resize.h"
 #include "shapes.h"
@@ -975,6 +976,62 @@ TEST(ResizePipeline, CleanNeedsTheSurfaceWithinTheDistanceBudget) {
   EXPECT_EQ(make_report(*a)["clean"], false);
   a->distance_budget = 0;  // no budget
   EXPECT_EQ(make_report(*a)["clean"], true);
+}
+
+// A needle box of 12 triangles, 10 x 1 x 1: the rule re-meshes it (uneven) at
+// its median feature edge, 1, one edge across the section, and the sorting
+// ends with a degeneracy that stops the method. At half the size it is clean,
+// and that run is the analysis: its surface, sorting and report.
+TEST(FinerRetry, ANeedleBoxWithOneEdgeAcrossIsAnalysedAgainAtHalfTheSize) {
+  const SurfaceMesh needle = coarse_box(10, 1, 1);
+  PipelineOptions once;
+  once.finer_retry = false;
+  Result<Analysis> first = analyze_surface(needle, once);
+  ASSERT_TRUE(first.ok()) << first.status().message();
+  ASSERT_TRUE(first->resize_info.resized);
+  EXPECT_EQ(first->resize_info.target_size, 1.0);
+  const int left = degeneracy_score(first->sorting).structural;
+  ASSERT_GT(left, 0);
+  EXPECT_FALSE(first->finer_retry.tried);
+
+  Result<Analysis> a = analyze_surface(needle);
+  ASSERT_TRUE(a.ok()) << a.status().message();
+  EXPECT_TRUE(a->finer_retry.tried);
+  EXPECT_TRUE(a->finer_retry.kept);
+  EXPECT_EQ(a->finer_retry.from_size, 1.0);
+  EXPECT_EQ(a->finer_retry.to_size, 0.5);
+  EXPECT_EQ(a->finer_retry.structural_before, left);
+  EXPECT_EQ(a->finer_retry.structural_after, 0);
+  EXPECT_EQ(a->resize_info.target_size, 0.5);
+  EXPECT_NE(a->resize_info.reason.find("left at that size: re-meshed at half of it"),
+            std::string::npos)
+      << a->resize_info.reason;
+  EXPECT_GT(a->surface.triangles.size(), first->surface.triangles.size());
+  EXPECT_EQ(a->input_triangles, 12u);
+  const nlohmann::json r = make_report(*a);
+  EXPECT_EQ(r["clean"], true);
+  EXPECT_EQ(r["surface"]["finer_retry"]["kept"], true);
+  EXPECT_EQ(r["surface"]["triangles"], a->surface.triangles.size());
+  // The stages, the first run among them, add up to the total.
+  double stages = 0;
+  for (const auto& [stage, seconds] : a->timings.stages) stages += seconds;
+  EXPECT_NEAR(stages, a->timings.total, 1e-9 + 1e-9 * a->timings.total);
+  EXPECT_TRUE(r["timings"].contains("finer_retry_first_run"));
+
+  // Not when the finer surface would need more triangles than the limit.
+  PipelineOptions few;
+  few.resize.fine_triangles = 100;
+  Result<Analysis> limited = analyze_surface(needle, few);
+  ASSERT_TRUE(limited.ok()) << limited.status().message();
+  EXPECT_FALSE(limited->finer_retry.tried);
+  EXPECT_EQ(degeneracy_score(limited->sorting).structural, left);
+  // Nor when the size was forced: it is the user's.
+  PipelineOptions forced_size;
+  forced_size.resize.force = true;
+  forced_size.resize.target_size = 1.0;
+  Result<Analysis> given = analyze_surface(needle, forced_size);
+  ASSERT_TRUE(given.ok()) << given.status().message();
+  EXPECT_FALSE(given->finer_retry.tried);
 }
 
 TEST(ResizePipeline, ResizedSurfaceIsTheOneTetrahedralized) {
