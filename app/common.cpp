@@ -174,10 +174,15 @@ bool names_same_file(const std::string& a, const std::string& b) {
 }
 
 void print_resizing(const nlohmann::json& r) {
-  if (const auto& s = r["surface"]; s["resized"].get<bool>())
+  const auto& s = r["surface"];
+  if (s["resized"].get<bool>())
     std::printf("surface: re-meshed at size %g (%s); %d triangles sorted\n",
                 s["target_size"].get<double>(), s["resize_reason"].get<std::string>().c_str(),
                 s["triangles"].get<int>());
+  // A finer run that did not do better: the summary is the first run's.
+  if (const auto& f = s["finer_retry"]; f["tried"].get<bool>() && !f["kept"].get<bool>())
+    std::printf("surface: also analysed re-meshed at size %g, not kept: %s\n",
+                f["to_size"].get<double>(), f["why_not_kept"].get<std::string>().c_str());
 }
 
 void print_sorting_verdict(const nlohmann::json& r) {
