@@ -10,6 +10,8 @@
 #include <system_error>
 #include <utility>
 
+#include "text.h"
+
 namespace hexsort::cli {
 
 int fail(const Status& s) {
@@ -18,13 +20,6 @@ int fail(const Status& s) {
 }
 
 namespace {
-
-// "0.001", "180", "1e+09": bounds as a user would write them.
-std::string number_text(double v) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%g", v);
-  return text;
-}
 
 // One finite number, all of the text, for which `accept` holds; else the
 // message: "not a number: abc", "not a finite number: nan", or the text and
@@ -47,8 +42,8 @@ CLI::Validator number_check(std::function<bool(double)> accept, std::string refu
 
 CLI::Validator number_between(double lo, double hi) {
   return number_check([lo, hi](double v) { return v >= lo && v <= hi; },
-                      " is not within " + number_text(lo) + " to " + number_text(hi),
-                      "[" + number_text(lo) + ", " + number_text(hi) + "]");
+                      " is not within " + g_text(lo) + " to " + g_text(hi),
+                      "[" + g_text(lo) + ", " + g_text(hi) + "]");
 }
 
 CLI::Validator positive_number() {
@@ -132,14 +127,14 @@ void add_common_options(CLI::App* cmd, CommonOptions& o) {
   cmd->add_option("--max-round-share-change", o.max_round_share_change,
                   "largest fall of the paired share of the area, or rise of the largest "
                   "patch's share, for a repair round to keep the structure (default " +
-                      number_text(RepairOptions{}.max_round_share_change) +
+                      g_text(RepairOptions{}.max_round_share_change) +
                       "; 1: rounds ranked by their counts alone)")
       ->check(number_between(0.0, 1.0));
   cmd->add_option("--min-structure-gain", o.min_structure_gain,
                   "how much more of the area in extrusion pairs the most structured repair "
                   "round must have than the result, for its single edits to be tried as well "
                   "(default " +
-                      number_text(RepairOptions{}.min_structure_gain) + "; -1: never)")
+                      g_text(RepairOptions{}.min_structure_gain) + "; -1: never)")
       ->check(number_between(-1.0, 1.0));
   cmd->add_option("--structure-retries", o.structure_retries,
                   "times the repair may start a round again from the one before, with the "

@@ -11,6 +11,7 @@
 
 #include "delaunay.h"
 #include "io.h"
+#include "text.h"
 
 namespace hexsort {
 namespace {
@@ -293,13 +294,8 @@ Status run_with_finer_retry(Analysis& a, SurfaceMesh surface, const PipelineOpti
   retry.from_size = from;
   retry.to_size = to;
   retry.structural_before = structural_of(a);
-  const auto size_text = [](double h) {
-    char text[32];
-    std::snprintf(text, sizeof text, "%g", h);
-    return std::string(text);
-  };
   if (options.note)
-    options.note(stopping_the_method(retry.structural_before) + " left at size " + size_text(from) +
+    options.note(stopping_the_method(retry.structural_before) + " left at size " + g_text(from) +
                  ": re-meshed at half that size and analysed again");
   PipelineOptions finer = options;
   finer.finer_retry = false;
@@ -325,7 +321,7 @@ Status run_with_finer_retry(Analysis& a, SurfaceMesh surface, const PipelineOpti
                                      " left at that size: re-meshed at half of it"
                                : stopping_the_method(retry.structural_before) +
                                      " left on the surface as given (" + z.reason +
-                                     "): re-meshed at half the rule's size " + size_text(from);
+                                     "): re-meshed at half the rule's size " + g_text(from);
     // The input as read, and the first run's time (its reading apart).
     b.input_vertices = a.input_vertices;
     b.input_triangles = a.input_triangles;

@@ -27,6 +27,7 @@
 #include "long_edges.h"
 #include "resize.h"
 #include "surface.h"
+#include "text.h"
 
 namespace hexsort {
 namespace {
@@ -480,12 +481,6 @@ double farthest(const std::vector<Vec3>& points, const TriangleGrid& grid) {
   return std::sqrt(std::max(first.get(), second));
 }
 
-std::string number(double x) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%g", x);
-  return buf;
-}
-
 // A share of the diagonal as a percentage with two significant digits, for reasons.
 std::string percent(double share) {
   char buf[32];
@@ -717,13 +712,13 @@ Result<SurfaceMesh> resize_at(const SurfaceMesh& in, const ResizeOptions& option
   if (decision.resize) {
     if (!(decision.target_size > 0) || !std::isfinite(decision.target_size))
       return Status::Usage("re-meshing needs a positive target size, not " +
-                           number(decision.target_size));
+                           g_text(decision.target_size));
     // A size that would need far more triangles than the budget is a mistake
     // (a size in the wrong unit), not a wish: refuse it rather than run for hours.
     const double needed = r.stats.area / (0.4330127018922193 * decision.target_size *
                                           decision.target_size);
     if (options.max_triangles > 0 && needed > 25.0 * static_cast<double>(options.max_triangles))
-      return Status::Usage("re-meshing at size " + number(decision.target_size) +
+      return Status::Usage("re-meshing at size " + g_text(decision.target_size) +
                            " would need more than " + std::to_string(25 * options.max_triangles) +
                            " triangles");
     // One pass: re-mesh with `protect` fixed, then validate. A surface that
@@ -738,7 +733,7 @@ Result<SurfaceMesh> resize_at(const SurfaceMesh& in, const ResizeOptions& option
       ValidateInfo vi;
       Result<SurfaceMesh> valid = validate_surface(std::move(remeshed.value()), vo, &vi);
       if (!valid.ok())
-        return Status::Internal("re-meshing at size " + number(decision.target_size) +
+        return Status::Internal("re-meshing at size " + g_text(decision.target_size) +
                                 " produced an invalid surface: " + valid.status().message());
       if (vi.reoriented)
         return Status::Internal("re-meshing reversed the orientation of the surface");
@@ -750,7 +745,7 @@ Result<SurfaceMesh> resize_at(const SurfaceMesh& in, const ResizeOptions& option
           for (int v : m.triangles[static_cast<std::size_t>(t)])
             c = add(c, scale(m.vertices[static_cast<std::size_t>(v)], 1.0 / 6.0));
         crossing = c;
-        return Status::Internal("re-meshing at size " + number(decision.target_size) +
+        return Status::Internal("re-meshing at size " + g_text(decision.target_size) +
                                 " made the surface intersect itself near " + point_text(c));
       }
       crossing.reset();
@@ -776,7 +771,7 @@ Result<SurfaceMesh> resize_at(const SurfaceMesh& in, const ResizeOptions& option
       const Vec3 where = *crossing;
       Result<SurfaceMesh> pinned = pass(pinned_more());
       if (pinned.ok()) {
-        r.reason += "; re-meshed again with the creases above " + number(retry_angle) +
+        r.reason += "; re-meshed again with the creases above " + g_text(retry_angle) +
                     " deg protected (the first pass made the surface intersect itself near " +
                     point_text(where) + ")";
         first = std::move(pinned);
@@ -790,7 +785,7 @@ Result<SurfaceMesh> resize_at(const SurfaceMesh& in, const ResizeOptions& option
       return Status::Usage(first.status().message() +
                            ": the size is too coarse for the part there; try a smaller one (the "
                            "automatic rule would take " +
-                           number(decide_resize(r.stats, automatic).target_size) + ")");
+                           g_text(decide_resize(r.stats, automatic).target_size) + ")");
     }
     out = std::move(first.value());
     r.hausdorff = to_input.relative_distance(out);
@@ -803,7 +798,7 @@ Result<SurfaceMesh> resize_at(const SurfaceMesh& in, const ResizeOptions& option
       // A second pass that fails validation is no worse than none: the first stands.
       const double h = second.ok() ? to_input.relative_distance(*second) : r.hausdorff;
       if (second.ok() && h < r.hausdorff) {
-        r.reason += "; re-meshed again with the creases above " + number(retry_angle) +
+        r.reason += "; re-meshed again with the creases above " + g_text(retry_angle) +
                     " deg protected (the first pass moved the surface by " + percent(r.hausdorff) +
                     " of the diagonal)";
         out = std::move(second.value());
@@ -877,7 +872,7 @@ Result<SurfaceMesh> resize(const SurfaceMesh& in, const ResizeOptions& options, 
       if (info) *info = std::move(r);
       return out;
     }
-    failed += "; not at size " + number(decision.target_size) + ": " + why;
+    failed += "; not at size " + g_text(decision.target_size) + ": " + why;
   }
   ResizeInfo r;
   Result<SurfaceMesh> out = resize_at(in, options, stats, own, given, &r);

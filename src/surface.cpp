@@ -7,13 +7,14 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
-#include <cstdio>
 #include <exception>
 #include <numbers>
 #include <string>
 #include <unordered_map>
 #include <utility>
 #include <vector>
+
+#include "text.h"
 
 namespace hexsort {
 namespace {
@@ -201,16 +202,11 @@ Result<SurfaceMesh> validate(SurfaceMesh mesh, const ValidateOptions& options,
     const double diagonal = std::sqrt(dot(size, size));
     const double spacing = std::ldexp(distance, -23);
     if (!(spacing > 1e-3 * diagonal)) return "";
-    const auto short_num = [](double x) {
-      char text[32];
-      std::snprintf(text, sizeof text, "%.3g", x);
-      return std::string(text);
-    };
-    return (diagonal > 0 ? "; the part is " + short_num(diagonal) + " across but "
+    return (diagonal > 0 ? "; the part is " + g_text(diagonal, 3) + " across but "
                          : std::string("; all its vertices are one point ")) +
-           short_num(distance) +
+           g_text(distance, 3) +
            " from the origin, where 32-bit coordinates (binary STL, most PLY files) are " +
-           short_num(spacing) + " apart: export it nearer the origin or with 64-bit coordinates";
+           g_text(spacing, 3) + " apart: export it nearer the origin or with 64-bit coordinates";
   };
   for (std::size_t t = 0; t < nt; ++t) {
     const Tri& tri = mesh.triangles[t];
