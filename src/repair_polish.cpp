@@ -11,16 +11,16 @@
 #include "surface_edit.h"
 
 namespace hexsort {
-namespace {
 
-// The surface vertices of one structural degeneracy.
 std::vector<std::vector<int>> structural_sites(const PolishState& state, int max_triangles) {
   std::vector<std::vector<int>> sites;
   for (const PrimaryPrism& prism : state.sorting.primary_prisms) {
     if (prism.tets.size() >= 3) continue;
     std::vector<int> site;
     for (int t : prism.tets)
-      for (int v : state.tets.tets[t]) site.push_back(v);
+      for (int v : state.tets.tets[t])
+        if (v < state.tets.input_vertices)
+          site.push_back(v);  // a Steiner point is no surface vertex
     sites.push_back(std::move(site));
   }
   for (const Patch& patch : state.sorting.patches) {
@@ -38,6 +38,8 @@ std::vector<std::vector<int>> structural_sites(const PolishState& state, int max
   }
   return sites;
 }
+
+namespace {
 
 enum class Edit { kCollapse, kFlip, kSplit };
 

@@ -34,6 +34,13 @@ struct PolishState {
   std::unordered_set<std::uint64_t> features;  // feature edge keys of `surface`
 };
 
+// The sites of the structural degeneracies the single edits work at, each the
+// sorted surface vertices of one prism of fewer than 3 tets or one captive
+// patch of at most `max_triangles` triangles. A prism's tet may have a
+// Steiner point of TetGen's (the sliver cylinder re-meshed finer): it is no
+// surface vertex, so it is left out (it was read past the surface's vertices).
+std::vector<std::vector<int>> structural_sites(const PolishState& state, int max_triangles);
+
 // Which tier of edits at which site the single edits try next: the first
 // tier never tried, with every site's tier 0 (the edges between its vertices)
 // before any site's tier 1 (the edges from them to their neighbours), since a

@@ -422,6 +422,32 @@ TEST(RepairStructure, NoRetryWhereNoRoundLosesStructure) {
 }
 
 // A clean part has no site: the phase tries nothing.
+// A one-tet prism whose tet has a Steiner point, and a captive patch: the
+// sites are surface vertices only (the Steiner point was read past the
+// surface's vertices, which the sanitizers caught on a sliver cylinder
+// re-meshed finer).
+TEST(RepairPolish, SitesHoldSurfaceVerticesOnly) {
+  PolishState state;
+  state.surface.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  state.surface.triangles = {{0, 2, 1}, {0, 1, 3}, {1, 2, 3}, {0, 3, 2}};
+  state.tets.vertices = state.surface.vertices;
+  state.tets.vertices.push_back({0.2, 0.2, 0.2});  // a Steiner point, vertex 4
+  state.tets.input_vertices = 4;
+  state.tets.tets = {{0, 1, 2, 4}, {0, 1, 4, 3}};
+  PrimaryPrism prism;
+  prism.tets = {0, 1};
+  state.sorting.primary_prisms.push_back(prism);
+  Patch captive;
+  captive.kind = PatchKind::kCaptive;
+  captive.triangles = {2};
+  state.sorting.patches.push_back(captive);
+  const std::vector<std::vector<int>> sites = structural_sites(state, 24);
+  ASSERT_EQ(sites.size(), 2u);
+  EXPECT_EQ(sites[0], (std::vector<int>{0, 1, 2, 3}));
+  EXPECT_EQ(sites[1], (std::vector<int>{1, 2, 3}));
+  EXPECT_TRUE(structural_sites(state, 0).size() == 1u);  // the patch above the limit
+}
+
 TEST(RepairPolish, CleanPartTriesNothing) {
   const SurfaceMesh plate = data_part("plate_holes_small.stl");
   auto r = repair(plate, 64);
