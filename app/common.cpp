@@ -144,9 +144,12 @@ void add_common_options(CLI::App* cmd, CommonOptions& o) {
   cmd->add_flag("--no-second-look", o.no_second_look,
                 "leave the captive patches the repair ends with as they are: no second "
                 "sorting that reads the 33-tets' facing more freely");
-  cmd->add_flag("--no-finer-retry", o.no_finer_retry,
-                "keep an analysis that ends with a degeneracy that stops the method as it is: no "
-                "second run on the surface re-meshed at half the automatic size");
+  cmd->add_option("--finer-retries", o.finer_retries,
+                  "when the analysis ends with a degeneracy that stops the method at the "
+                  "automatic size, analyse the surface re-meshed at half that size, and again "
+                  "at half of that while it does better, at most this many times (default " +
+                      std::to_string(PipelineOptions{}.finer_retries) + "; 0: never)")
+      ->check(CLI::Range(0, 4));
   cmd->add_flag("-q,--quiet", o.quiet, "no progress lines on stderr");
   // Outputs never replace the input (hard links and symlinks included).
   cmd->parse_complete_callback([&o] {
@@ -174,8 +177,9 @@ void print_resizing(const nlohmann::json& r) {
     std::printf("surface: re-meshed at size %g (%s); %d triangles sorted\n",
                 s["target_size"].get<double>(), s["resize_reason"].get<std::string>().c_str(),
                 s["triangles"].get<int>());
-  // A finer run that did not do better: the summary is the first run's.
-  if (const auto& f = s["finer_retry"]; f["tried"].get<bool>() && !f["kept"].get<bool>())
+  // A finer run that did not do better: the summary is the one before it.
+  if (const auto& f = s["finer_retry"];
+      f["runs"].get<int>() > 0 && !f["why_not_kept"].get<std::string>().empty())
     std::printf("surface: also analysed re-meshed at size %g, not kept: %s\n",
                 f["to_size"].get<double>(), f["why_not_kept"].get<std::string>().c_str());
 }
@@ -224,7 +228,7 @@ PipelineOptions pipeline_options(const CommonOptions& o) {
   p.repair.min_structure_gain = o.min_structure_gain;
   p.repair.structure_retries = o.structure_retries;
   p.repair.second_look_facing = !o.no_second_look;
-  p.finer_retry = !o.no_finer_retry;
+  p.finer_retries = o.finer_retries;
   p.sorting.split_sheets = p.sorting.carve_partners = !o.no_facing_pairs;
   p.resize.feature_angle_degrees = o.feature_angle;
   p.resize.target_size = o.size;

@@ -48,8 +48,8 @@ struct CommonOptions {
   int structure_retries = RepairOptions{}.structure_retries;
   // --no-second-look: no freer facing for the captive patches the repair leaves
   bool no_second_look = false;
-  // --no-finer-retry: no second run at half the size after an unclean one
-  bool no_finer_retry = false;
+  // --finer-retries N: runs at half the size after an unclean one
+  int finer_retries = PipelineOptions{}.finer_retries;
 };
 
 // Adds INPUT, --report, --stages, --no-affine, --no-self-intersection-check,
@@ -57,7 +57,7 @@ struct CommonOptions {
 // --fine-triangles,
 // --no-repair, --no-facing-pairs, --max-repair-rounds, --max-polish-trials,
 // --max-round-share-change, --min-structure-gain, --structure-retries, --no-second-look,
-// --no-finer-retry and --quiet
+// --finer-retries and --quiet
 // to `cmd`. A --report or --stages path that is the input itself is a usage error.
 void add_common_options(CLI::App* cmd, CommonOptions& options);
 

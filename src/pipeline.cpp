@@ -270,82 +270,92 @@ bool within_budget_of(const Analysis& a) {
   return a.distance_budget <= 0 || t.distance <= a.distance_budget;
 }
 
-// run_stages, then PipelineOptions::finer_retry, which starts again from the
+// run_stages, then PipelineOptions::finer_retries, which start again from the
 // validated input (validating it again changes nothing).
 Status run_with_finer_retry(Analysis& a, SurfaceMesh surface, const PipelineOptions& options) {
   Status s = run_stages(a, std::move(surface), options);
   if (!s.ok()) return s;
-  const ResizeInfo& z = a.resize_info;
-  if (!options.finer_retry || !options.resize_enabled || options.resize.force ||
+  const ResizeInfo z = a.resize_info;  // the first run's
+  if (options.finer_retries <= 0 || !options.resize_enabled || options.resize.force ||
       !options.repair.enabled || a.affine_attempts.empty() || structural_of(a) == 0 ||
       z.stats.triangles == 0)
     return Status::Ok();
   ResizeOptions own = options.resize;
   own.force = true;
   own.target_size = 0;
-  const double from = z.resized ? z.target_size : decide_resize(z.stats, own).target_size;
-  const double to = from / 2;
-  const double needed = z.stats.area / (0.4330127018922193 * to * to);
-  if (!(to > 0) || (options.resize.fine_triangles > 0 &&
-                    needed > static_cast<double>(options.resize.fine_triangles)))
-    return Status::Ok();
   FinerRetry retry;
-  retry.tried = true;
-  retry.from_size = from;
-  retry.to_size = to;
+  retry.from_size = z.resized ? z.target_size : decide_resize(z.stats, own).target_size;
   retry.structural_before = structural_of(a);
-  if (options.note)
-    options.note(stopping_the_method(retry.structural_before) + " left at size " + g_text(from) +
-                 ": re-meshed at half that size and analysed again");
-  PipelineOptions finer = options;
-  finer.finer_retry = false;
-  finer.resize.force = true;
-  finer.resize.target_size = to;
-  Analysis b;
-  b.input_path = a.input_path;
-  const Status t = run_stages(b, a.input_surface, finer);
-  if (!t.ok()) {
-    retry.why = t.message();
-  } else {
+  // The reading (analyze_file's), which stays a stage of its own.
+  std::vector<std::pair<std::string, double>> stages;
+  double read = 0;
+  for (const auto& stage : a.timings.stages)
+    if (stage.first == "read") {
+      stages.push_back(stage);
+      read += stage.second;
+    }
+  double other_runs = 0;  // the seconds of the runs not kept
+  double size = retry.from_size;
+  for (int run = 0; run < options.finer_retries; ++run) {
+    const double to = size / 2;
+    const double needed = z.stats.area / (0.4330127018922193 * to * to);
+    if (!(to > 0) || (options.resize.fine_triangles > 0 &&
+                      needed > static_cast<double>(options.resize.fine_triangles)))
+      break;
+    ++retry.runs;
+    retry.to_size = to;
+    if (options.note)
+      options.note(stopping_the_method(structural_of(a)) + " left at size " + g_text(size) +
+                   ": re-meshed at half that size and analysed again");
+    PipelineOptions finer = options;
+    finer.resize.force = true;
+    finer.resize.target_size = to;
+    finer.resize.refuse_beyond_budget = true;  // such a run could not be kept
+    Analysis b;
+    b.input_path = a.input_path;
+    const Status t = run_stages(b, a.input_surface, finer);
+    if (!t.ok()) {
+      retry.structural_after = -1;
+      retry.why = t.message();
+      break;
+    }
     retry.structural_after = structural_of(b);
-    if (!within_budget_of(b))
-      retry.why = "beyond the distance budget";
-    else if (retry.structural_after >= retry.structural_before)
-      retry.why = stopping_the_method(retry.structural_after) + " left";
-    else
-      retry.kept = true;
-  }
-  if (retry.kept) {
-    b.resize_info.reason = z.resized
-                               ? z.reason + "; " + stopping_the_method(retry.structural_before) +
-                                     " left at that size: re-meshed at half of it"
-                               : stopping_the_method(retry.structural_before) +
-                                     " left on the surface as given (" + z.reason +
-                                     "): re-meshed at half the rule's size " + g_text(from);
-    // The input as read, and the first run's time (its reading apart).
+    if (!within_budget_of(b) || retry.structural_after >= structural_of(a)) {
+      retry.why = within_budget_of(b) ? stopping_the_method(retry.structural_after) + " left"
+                                      : "beyond the distance budget";
+      other_runs += b.timings.total;
+      break;
+    }
+    // Better: the analysis from now on, with the input as read.
+    retry.kept = true;
+    retry.kept_size = to;
+    retry.why.clear();
     b.input_vertices = a.input_vertices;
     b.input_triangles = a.input_triangles;
     b.unused_vertices = a.unused_vertices;
     b.validation = a.validation;
-    std::vector<std::pair<std::string, double>> stages;
-    double read = 0;
-    for (const auto& stage : a.timings.stages)
-      if (stage.first == "read") {
-        stages.push_back(stage);
-        read += stage.second;
-      }
-    stages.emplace_back("finer_retry_first_run", a.timings.total - read);
-    stages.insert(stages.end(), b.timings.stages.begin(), b.timings.stages.end());
-    b.timings.stages = std::move(stages);
-    b.timings.total += a.timings.total;
-    b.finer_retry = retry;
-    a = std::move(b);
-  } else {
-    const double finer_seconds = t.ok() ? b.timings.total : 0.0;
-    a.timings.stages.emplace_back("finer_retry", finer_seconds);
-    a.timings.total += finer_seconds;
-    a.finer_retry = retry;
+    other_runs += a.timings.total - read;
+    b.timings.total += read;
+    std::swap(a, b);
+    size = to;
+    if (structural_of(a) == 0) break;
   }
+  if (retry.runs == 0) return Status::Ok();
+  if (retry.kept) {
+    a.resize_info.reason =
+        (z.resized
+             ? z.reason + "; " + stopping_the_method(retry.structural_before) + " left at that size"
+             : stopping_the_method(retry.structural_before) + " left on the surface as given (" +
+                   z.reason + ") at the rule's size " + g_text(retry.from_size)) +
+        ": re-meshed finer, at " + g_text(retry.kept_size);
+  }
+  // The reading first, the runs not kept next, then the kept run's stages.
+  stages.emplace_back(retry.kept ? "finer_retry_earlier_runs" : "finer_retry", other_runs);
+  for (const auto& stage : a.timings.stages)
+    if (stage.first != "read") stages.push_back(stage);
+  a.timings.stages = std::move(stages);
+  a.timings.total += other_runs;
+  a.finer_retry = retry;
   return Status::Ok();
 }
 

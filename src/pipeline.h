@@ -43,12 +43,13 @@ struct PipelineOptions {
   // When the analysis ends with a degeneracy that stops the method and the
   // size was the rule's (not forced), it runs again on the surface re-meshed
   // at half that size (the rule's target, also when the rule kept the
-  // surface), and keeps that run when it leaves fewer such degeneracies within
-  // the distance budget. A surface too coarse for the part's thickness (a
-  // needle box with one edge across, a torus of coarse u-v quads) sorts clean
-  // so. Skipped when the finer surface would need more than
-  // resize.fine_triangles triangles.
-  bool finer_retry = true;
+  // surface), and that run is kept when it leaves fewer such degeneracies
+  // within the distance budget; while it does and some are left, at half that
+  // size again, at most this many runs. A surface too coarse for the part's
+  // thickness (a needle box with one edge across, a torus of coarse u-v
+  // quads, a box in a box) sorts clean so. A run is skipped when its surface
+  // would need more than resize.fine_triangles triangles. 0: never.
+  int finer_retries = 2;
   ValidateOptions validate;
   bool resize_enabled = true;  // stage "prepare": re-size when the rule fires or when forced
   ResizeOptions resize;        // also holds the feature angle and the distance budget
@@ -105,15 +106,16 @@ struct AffineAttempt {
   double seconds = 0;
 };
 
-// What PipelineOptions::finer_retry did.
+// What PipelineOptions::finer_retries did.
 struct FinerRetry {
-  bool tried = false;
-  bool kept = false;          // the finer run is the analysis
+  int runs = 0;               // finer runs made
+  bool kept = false;          // one of them is the analysis
   double from_size = 0;       // the size of the first run (the rule's target)
-  double to_size = 0;         // half of it
+  double to_size = 0;         // the last finer run's
+  double kept_size = 0;       // the kept one's (0: none kept)
   int structural_before = 0;  // degeneracies that stop the method, first run
-  int structural_after = -1;  // and the finer run (-1: it failed)
-  std::string why;            // why it was not kept, when tried
+  int structural_after = -1;  // and the last finer run (-1: it failed)
+  std::string why;            // why the last one was not kept ("" when it was)
 };
 
 struct Analysis {

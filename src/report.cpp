@@ -40,10 +40,11 @@ nlohmann::json make_report(const Analysis& a) {
                   {"target_size", z.target_size},
                   {"hausdorff_relative", z.hausdorff}};
   const FinerRetry& f = a.finer_retry;
-  r["surface"]["finer_retry"] = {{"tried", f.tried},
+  r["surface"]["finer_retry"] = {{"runs", f.runs},
                                  {"kept", f.kept},
                                  {"from_size", f.from_size},
                                  {"to_size", f.to_size},
+                                 {"kept_size", f.kept_size},
                                  {"structural_before", f.structural_before},
                                  {"structural_after", f.structural_after},
                                  {"why_not_kept", f.why}};

@@ -43,6 +43,9 @@ struct ResizeOptions {
   // of the feature angle protected; an automatic re-sizing still above it keeps
   // the input. 0: no limit.
   double distance_budget_relative = 1e-3;
+  // With `force`, an output beyond the budget is refused (a usage error)
+  // instead of kept: the pipeline's finer retries, which need not run on it.
+  bool refuse_beyond_budget = false;
 };
 
 // The figures the automatic rule reads (measure_sizing).

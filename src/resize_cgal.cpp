@@ -810,7 +810,9 @@ Result<SurfaceMesh> resize_at(const SurfaceMesh& in, const ResizeOptions& option
     if (budget > 0 && r.hausdorff > budget) {
       const std::string moved = "re-meshing moved the surface by " + percent(r.hausdorff) +
                                 " of the diagonal, above the " + percent(budget) + " budget";
-      if (options.force) {
+      if (options.force && options.refuse_beyond_budget) {
+        return Status::Usage(moved);
+      } else if (options.force) {
         // The size was asked for: keep it, but say what it costs.
         r.reason += "; " + moved;
       } else {

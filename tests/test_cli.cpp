@@ -139,17 +139,17 @@ TEST_F(Cli, NoTetGenOptimizationOption) {
 // --fine-triangles is re-meshed coarser, and sorts clean into its sheet; 0
 // re-meshes it at its own size; a size asked for or --no-resize excludes it.
 // A needle box sorted at one edge across is analysed again at half the size,
-// and the summary says so; --no-finer-retry keeps the first run.
-TEST_F(Cli, NoFinerRetryOption) {
+// and the summary says so; --finer-retries 0 keeps the first run.
+TEST_F(Cli, FinerRetriesOption) {
   const std::string in = write("needle.stl", testing::coarse_box(10, 1, 1));
   for (bool retry : {true, false}) {
     RunResult r =
-        run("analyze " + in + (retry ? "" : " --no-finer-retry") + " --report " + path("n.json"));
+        run("analyze " + in + (retry ? "" : " --finer-retries 0") + " --report " + path("n.json"));
     ASSERT_EQ(r.code, 0) << r.out;
     std::ifstream f(path("n.json"));
     const nlohmann::json j = nlohmann::json::parse(f);
     EXPECT_EQ(j["clean"], retry) << r.out;
-    EXPECT_EQ(j["surface"]["finer_retry"]["tried"], retry);
+    EXPECT_EQ(j["surface"]["finer_retry"]["runs"], retry ? 1 : 0);
     EXPECT_EQ(j["surface"]["target_size"], retry ? 0.5 : 1.0);
     EXPECT_EQ(r.out.find("surface: re-meshed at size 0.5 (") != std::string::npos, retry) << r.out;
     EXPECT_EQ(r.out.find("left at size 1: re-meshed at half that size and analysed again") !=
@@ -220,7 +220,7 @@ TEST_F(Cli, PolishTrialsOption) {
   for (int trials : {64, 0}) {
     const std::string report = path("fin" + std::to_string(trials) + ".json");
     RunResult r = run("analyze " + in + " --max-polish-trials " + std::to_string(trials) +
-                      " --affine-retries 0 --no-finer-retry --report " + report + " -q");
+                      " --affine-retries 0 --finer-retries 0 --report " + report + " -q");
     ASSERT_EQ(r.code, 0) << r.out;
     std::ifstream f(report);
     nlohmann::json j = nlohmann::json::parse(f);
@@ -304,7 +304,7 @@ TEST_F(Cli, SecondLookOption) {
     const std::string report = path(look ? "look.json" : "nolook.json");
     RunResult r =
         run("analyze " + in +
-            " --max-repair-rounds 0 --max-polish-trials 0 --affine-retries 0 --no-finer-retry -q" +
+            " --max-repair-rounds 0 --max-polish-trials 0 --affine-retries 0 --finer-retries 0 -q" +
             (look ? "" : " --no-second-look") + " --report " + report);
     ASSERT_EQ(r.code, 0) << r.out;
     std::ifstream f(report);
@@ -467,7 +467,7 @@ TEST_F(Cli, AffineRetriesOption) {
   for (int retries : {2, 0}) {
     const std::string report = path("fin_retries" + std::to_string(retries) + ".json");
     const RunResult r =
-        run("analyze " + in + " --max-polish-trials 0 --no-finer-retry --affine-retries " +
+        run("analyze " + in + " --max-polish-trials 0 --finer-retries 0 --affine-retries " +
             std::to_string(retries) + " --report " + report);
     ASSERT_EQ(r.code, 0) << r.out;
     std::ifstream f(report);

@@ -1225,7 +1225,7 @@ TEST(AffineRetries, AnUncleanResultIsTriedWithTheNextStretch) {
   PipelineOptions options;
   options.repair.polish.max_trials = 0;
   options.affine_retries = 0;
-  options.finer_retry = false;  // the stretches alone
+  options.finer_retries = 0;  // the stretches alone
   const Result<Analysis> once = analyze_surface(*fin, options);
   ASSERT_TRUE(once.ok()) << once.status().message();
   ASSERT_EQ(once->affine_attempts.size(), 1u);

@@ -985,25 +985,27 @@ TEST(ResizePipeline, CleanNeedsTheSurfaceWithinTheDistanceBudget) {
 TEST(FinerRetry, ANeedleBoxWithOneEdgeAcrossIsAnalysedAgainAtHalfTheSize) {
   const SurfaceMesh needle = coarse_box(10, 1, 1);
   PipelineOptions once;
-  once.finer_retry = false;
+  once.finer_retries = 0;
   Result<Analysis> first = analyze_surface(needle, once);
   ASSERT_TRUE(first.ok()) << first.status().message();
   ASSERT_TRUE(first->resize_info.resized);
   EXPECT_EQ(first->resize_info.target_size, 1.0);
   const int left = degeneracy_score(first->sorting).structural;
   ASSERT_GT(left, 0);
-  EXPECT_FALSE(first->finer_retry.tried);
+  EXPECT_EQ(first->finer_retry.runs, 0);
 
   Result<Analysis> a = analyze_surface(needle);
   ASSERT_TRUE(a.ok()) << a.status().message();
-  EXPECT_TRUE(a->finer_retry.tried);
+  EXPECT_EQ(a->finer_retry.runs, 1);  // clean at the first: no second
   EXPECT_TRUE(a->finer_retry.kept);
+  EXPECT_EQ(a->finer_retry.kept_size, 0.5);
+  EXPECT_EQ(a->finer_retry.why, "");
   EXPECT_EQ(a->finer_retry.from_size, 1.0);
   EXPECT_EQ(a->finer_retry.to_size, 0.5);
   EXPECT_EQ(a->finer_retry.structural_before, left);
   EXPECT_EQ(a->finer_retry.structural_after, 0);
   EXPECT_EQ(a->resize_info.target_size, 0.5);
-  EXPECT_NE(a->resize_info.reason.find("left at that size: re-meshed at half of it"),
+  EXPECT_NE(a->resize_info.reason.find("left at that size: re-meshed finer, at 0.5"),
             std::string::npos)
       << a->resize_info.reason;
   EXPECT_GT(a->surface.triangles.size(), first->surface.triangles.size());
@@ -1016,14 +1018,14 @@ TEST(FinerRetry, ANeedleBoxWithOneEdgeAcrossIsAnalysedAgainAtHalfTheSize) {
   double stages = 0;
   for (const auto& [stage, seconds] : a->timings.stages) stages += seconds;
   EXPECT_NEAR(stages, a->timings.total, 1e-9 + 1e-9 * a->timings.total);
-  EXPECT_TRUE(r["timings"].contains("finer_retry_first_run"));
+  EXPECT_TRUE(r["timings"].contains("finer_retry_earlier_runs"));
 
   // Not when the finer surface would need more triangles than the limit.
   PipelineOptions few;
   few.resize.fine_triangles = 100;
   Result<Analysis> limited = analyze_surface(needle, few);
   ASSERT_TRUE(limited.ok()) << limited.status().message();
-  EXPECT_FALSE(limited->finer_retry.tried);
+  EXPECT_EQ(limited->finer_retry.runs, 0);
   EXPECT_EQ(degeneracy_score(limited->sorting).structural, left);
   // Nor when the size was forced: it is the user's.
   PipelineOptions forced_size;
@@ -1031,7 +1033,39 @@ TEST(FinerRetry, ANeedleBoxWithOneEdgeAcrossIsAnalysedAgainAtHalfTheSize) {
   forced_size.resize.target_size = 1.0;
   Result<Analysis> given = analyze_surface(needle, forced_size);
   ASSERT_TRUE(given.ok()) << given.status().message();
-  EXPECT_FALSE(given->finer_retry.tried);
+  EXPECT_EQ(given->finer_retry.runs, 0);
+}
+
+// A 3-box with a 1-box cavity, 12 triangles each: re-meshed at 3 (uneven), 6
+// degeneracies that stop the method are left; at 1.5, 2; at 0.75 it is clean.
+// Each run that does better is kept, and halved again while some are left.
+TEST(FinerRetry, ABoxWithACavityIsHalvedTwice) {
+  SurfaceMesh part = coarse_box(3, 3, 3);
+  const SurfaceMesh cavity = coarse_box(1, 1, 1);
+  const int n = static_cast<int>(part.vertices.size());
+  for (const Vec3& p : cavity.vertices) part.vertices.push_back({p[0] + 1, p[1] + 1, p[2] + 1});
+  for (const Tri& t : cavity.triangles) part.triangles.push_back({t[0] + n, t[1] + n, t[2] + n});
+  Result<Analysis> a = analyze_surface(part);
+  ASSERT_TRUE(a.ok()) << a.status().message();
+  const FinerRetry& f = a->finer_retry;
+  EXPECT_EQ(a->validation.cavities, 1);
+  EXPECT_EQ(f.from_size, 3.0);
+  EXPECT_GT(f.structural_before, 0);
+  EXPECT_EQ(f.runs, 2);
+  EXPECT_TRUE(f.kept);
+  EXPECT_EQ(f.kept_size, 0.75);
+  EXPECT_EQ(f.structural_after, 0);
+  EXPECT_EQ(a->resize_info.target_size, 0.75);
+  EXPECT_EQ(make_report(*a)["clean"], true);
+  // At most one finer run: the one at 1.5, better but not clean.
+  PipelineOptions one;
+  one.finer_retries = 1;
+  Result<Analysis> b = analyze_surface(part, one);
+  ASSERT_TRUE(b.ok()) << b.status().message();
+  EXPECT_EQ(b->finer_retry.runs, 1);
+  EXPECT_EQ(b->finer_retry.kept_size, 1.5);
+  EXPECT_GT(degeneracy_score(b->sorting).structural, 0);
+  EXPECT_LT(degeneracy_score(b->sorting).structural, f.structural_before);
 }
 
 TEST(ResizePipeline, ResizedSurfaceIsTheOneTetrahedralized) {
