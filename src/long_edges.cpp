@@ -2,6 +2,7 @@
 #include "long_edges.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <queue>
 #include <unordered_map>
@@ -10,6 +11,17 @@
 #include "geometry.h"
 
 namespace hexsort {
+
+double longest_edge(const SurfaceMesh& s) {
+  double longest2 = 0;
+  for (const Tri& t : s.triangles)
+    for (std::size_t i = 0; i < 3; ++i) {
+      const Vec3 d = sub(s.vertices[static_cast<std::size_t>(t[i])],
+                         s.vertices[static_cast<std::size_t>(t[(i + 1) % 3])]);
+      longest2 = std::max(longest2, dot(d, d));
+    }
+  return std::sqrt(longest2);
+}
 
 int bisect_long_edges(SurfaceMesh& s, FeatureEdges& f, double max_length) {
   if (!(max_length > 0)) return 0;

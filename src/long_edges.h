@@ -18,4 +18,7 @@ namespace hexsort {
 // Returns the number of edges split (0 when `max_length` is not positive).
 int bisect_long_edges(SurfaceMesh& surface, FeatureEdges& features, double max_length);
 
+// The length of the longest edge of `surface` (0 without triangles).
+double longest_edge(const SurfaceMesh& surface);
+
 }  // namespace hexsort

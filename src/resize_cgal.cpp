@@ -557,16 +557,7 @@ Result<SurfaceMesh> remesh(const SurfaceMesh& given, const FeatureEdges& given_f
   FeatureEdges bisected_features;
   const SurfaceMesh* surface = &given;
   const FeatureEdges* feature_lines = &given_features;
-  const bool too_long =
-      std::any_of(given.triangles.begin(), given.triangles.end(), [&](const Tri& t) {
-        for (std::size_t i = 0; i < 3; ++i) {
-          const Vec3 d = sub(given.vertices[static_cast<std::size_t>(t[i])],
-                             given.vertices[static_cast<std::size_t>(t[(i + 1) % 3])]);
-          if (dot(d, d) > bisect_above * bisect_above) return true;
-        }
-        return false;
-      });
-  if (too_long) {
+  if (longest_edge(given) > bisect_above) {
     bisected = given;
     bisected_features = given_features;
     bisect_long_edges(bisected, bisected_features, bisect_above);

@@ -161,16 +161,6 @@ double smallest_angle_degrees(const SurfaceMesh& m) {
   return smallest;
 }
 
-double longest_edge(const SurfaceMesh& m) {
-  double longest = 0;
-  for (const Tri& t : m.triangles)
-    for (std::size_t i = 0; i < 3; ++i) {
-      const Vec3 d = sub(m.vertices[t[i]], m.vertices[t[(i + 1) % 3]]);
-      longest = std::max(longest, std::sqrt(dot(d, d)));
-    }
-  return longest;
-}
-
 TEST(LongEdges, BisectionKeepsTheBoxAndItsFeatureLines) {
   const Vec3 l{4, 3, 2};
   const SurfaceMesh in = coarse_box(l[0], l[1], l[2]);
