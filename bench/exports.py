@@ -12,7 +12,7 @@ surface was re-sized, whether it ends clean and what is left.
   them ("%g" and coarser): vertices that move a little, triangles that tilt.
 usage: bench/exports.py [gmsh] [rounded] [--hexsort build/hexsort] [-- extra analyze options]
 (default: both)"""
-import json, os, subprocess, sys, tempfile
+import os, sys, tempfile
 
 import numpy as np
 
@@ -92,13 +92,10 @@ def main():
             exports = gmsh_exports(tmp) if family == "gmsh" else rounded_exports(tmp)
             for name, variant, stl in exports:
                 report = stl[:-4] + ".json"
-                r = subprocess.run([binary, "analyze", stl, "--report", report, "-q"] + extra,
-                                   capture_output=True, text=True)
-                if r.returncode != 0:
-                    line = (r.stderr.strip().splitlines() or [f"exit code {r.returncode}"])[0]
-                    print(f"| {name} | {variant} | | failed: {line} |", flush=True)
+                d, error = outcome.analyze(binary, stl, report, extra)
+                if error:
+                    print(f"| {name} | {variant} | | failed: {error} |", flush=True)
                     continue
-                d = json.load(open(report))
                 s = d["surface"]
                 print(f"| {name} | {variant} | {d['input']['triangles']} | {s['triangles']} | "
                       f"{'yes' if s['resized'] else 'no'} | {outcome.cells(d)} |", flush=True)

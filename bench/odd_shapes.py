@@ -10,7 +10,7 @@ whether it ends clean (docs/resize.md: "Re-meshing", the grid criterion,
 - tori as parametric exporters write them (u-v quads, each split along one
   diagonal), and a sphere in lat-long quads.
 usage: bench/odd_shapes.py [--hexsort build/hexsort] [-- extra analyze options]"""
-import json, os, subprocess, sys, tempfile
+import os, sys, tempfile
 
 import numpy as np
 
@@ -94,13 +94,10 @@ def main():
             stl = os.path.join(tmp, f"shape{i}.stl")
             placements.write_stl(stl, tris)
             report = stl[:-4] + ".json"
-            r = subprocess.run([binary, "analyze", stl, "--report", report, "-q"] + extra,
-                               capture_output=True, text=True)
-            if r.returncode != 0:
-                line = (r.stderr.strip().splitlines() or [f"exit code {r.returncode}"])[0]
-                print(f"| {name} | {len(tris)} | failed: {line} |", flush=True)
+            d, error = outcome.analyze(binary, stl, report, extra)
+            if error:
+                print(f"| {name} | {len(tris)} | failed: {error} |", flush=True)
                 continue
-            d = json.load(open(report))
             s = d["surface"]
             f = s.get("finer_retry", {})
             resized = f"at {s['target_size']:g}" if s["resized"] else "no"

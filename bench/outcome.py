@@ -1,5 +1,8 @@
 """What the placement and shape tables print of one `hexsort analyze` report:
 whether it ended clean and what is left, in the same columns."""
+import json
+import subprocess
+
 
 HEADER = ("clean | captive | <3 tets | loose rail ends | distance % | largest patch % | "
           "paired % | rounds kept/run | single edits kept/tried | stretch kept/tried | s")
@@ -24,3 +27,13 @@ def stretch(affine):
     """The attempt kept of those tried (`--affine-retries`), counted from 1."""
     tried = len(affine.get("attempts", [])) or 1
     return f"{affine.get('kept_attempt', 0) + 1}/{tried}"
+
+
+def analyze(binary, part, report, extra=()):
+    """`binary analyze part --report report -q extra...`: (the report as a
+    dict, None), or (None, the first line of the error) when the run fails."""
+    r = subprocess.run([binary, "analyze", part, "--report", report, "-q"] + list(extra),
+                       capture_output=True, text=True)
+    if r.returncode != 0:
+        return None, (r.stderr.strip().splitlines() or [f"exit code {r.returncode}"])[0]
+    return json.load(open(report)), None

@@ -8,7 +8,7 @@ the analysis copes with surfaces finer than the parts' own (docs/resize.md,
 usage: bench/refined.py [PART.stl ...] [--levels N] [--hexsort build/hexsort]
                         [-- extra analyze options]
 (default parts: every .stl of ../shared/models; default 1 level)"""
-import json, os, subprocess, sys, tempfile
+import os, sys, tempfile
 
 import numpy as np
 
@@ -43,13 +43,10 @@ def main():
             stl = os.path.join(tmp, name + ".stl")
             placements.write_stl(stl, tris)
             report = os.path.join(tmp, name + ".json")
-            r = subprocess.run([binary, "analyze", stl, "--report", report, "-q"] + extra,
-                               capture_output=True, text=True)
-            if r.returncode != 0:
-                line = (r.stderr.strip().splitlines() or [f"exit code {r.returncode}"])[0]
-                print(f"| {name} | {len(tris)} | failed: {line} |")
+            d, error = outcome.analyze(binary, stl, report, extra)
+            if error:
+                print(f"| {name} | {len(tris)} | failed: {error} |")
                 continue
-            d = json.load(open(report))
             s = d["surface"]
             why = "too fine" if s.get("too_fine") else ("yes" if s["resized"] else "no")
             print(f"| {name} | {len(tris)} | {s['triangles']} | {why} | {outcome.cells(d)} |",

@@ -11,22 +11,20 @@ usage: bench/same_reports.py BUILD_A BUILD_B [PART.stl ...] [--placements] [--ig
 import concurrent.futures
 import json
 import os
-import subprocess
 import sys
 import tempfile
 
 import bench_args
+import outcome
 import placements
 
 
 def report(binary, part, path, extra, ignored=()):
     """The report of `binary` on `part` without its timings (nor the keys
     `ignored`), or the error's first line."""
-    r = subprocess.run([binary, "analyze", part, "--report", path, "-q"] + extra,
-                       capture_output=True, text=True)
-    if r.returncode != 0:
-        return None, (r.stderr.strip().splitlines() or ["exit code %d" % r.returncode])[0]
-    d = json.load(open(path))
+    d, error = outcome.analyze(binary, part, path, extra)
+    if error:
+        return None, error
     for key in ("timings",) + tuple(ignored):
         *outer, last = key.split(".")  # a dotted key names a nested one
         inner = d
