@@ -13,7 +13,7 @@ namespace hexsort {
 
 // Reads a triangle surface; the format follows the extension (case-insensitive):
 // .stl (ASCII or binary, told apart by file size), .obj, .off, .ply (ASCII or
-// binary little-endian). Vertices with bitwise-equal coordinates are merged, never
+// binary of either byte order). Vertices with bitwise-equal coordinates are merged, never
 // by a tolerance. Errors are BadInput and name the file and the line or triangle.
 Result<SurfaceMesh> read_surface(const std::string& path);
 

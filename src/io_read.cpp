@@ -1,5 +1,5 @@
 // Stage 1 readers: STL (ASCII and binary), OBJ, OFF and PLY (ASCII and binary
-// little-endian) into a SurfaceMesh with exactly merged vertices.
+// of either byte order) into a SurfaceMesh with exactly merged vertices.
 //
 // Each reader loads the whole file in one go and parses it in memory. Errors are
 // raised internally as ReadFailure and turned into a BadInput Status at the API
@@ -363,16 +363,24 @@ void add_fan(const std::vector<int>& poly, std::vector<Tri>& triangles) {
 // ---------------------------------------------------------------------------
 // STL.
 
+// A value stored in the given byte order (STL: little-endian; PLY: either).
 template <class T>
-T load_le(const char* p) {
+T load_ordered(const char* p, std::endian order) {
   T value;
   std::memcpy(&value, p, sizeof(T));
-  if constexpr (std::endian::native == std::endian::big && sizeof(T) > 1) {
-    auto bits = std::bit_cast<std::array<unsigned char, sizeof(T)>>(value);
-    std::reverse(bits.begin(), bits.end());
-    value = std::bit_cast<T>(bits);
+  if constexpr (sizeof(T) > 1) {
+    if (order != std::endian::native) {
+      auto bits = std::bit_cast<std::array<unsigned char, sizeof(T)>>(value);
+      std::reverse(bits.begin(), bits.end());
+      value = std::bit_cast<T>(bits);
+    }
   }
   return value;
+}
+
+template <class T>
+T load_le(const char* p) {
+  return load_ordered<T>(p, std::endian::little);
 }
 
 SurfaceMesh read_binary_stl(const std::string& path, std::string_view data, std::uint32_t count) {
@@ -810,24 +818,32 @@ std::size_t ply_size(PlyType t) {
 
 bool ply_integer(PlyType t) { return t != PlyType::kFloat32 && t != PlyType::kFloat64; }
 
-double ply_load(PlyType t, const char* p) {
+double ply_load(PlyType t, const char* p, std::endian order) {
   switch (t) {
-    case PlyType::kInt8: return load_le<std::int8_t>(p);
-    case PlyType::kUint8: return load_le<std::uint8_t>(p);
-    case PlyType::kInt16: return load_le<std::int16_t>(p);
-    case PlyType::kUint16: return load_le<std::uint16_t>(p);
-    case PlyType::kInt32: return load_le<std::int32_t>(p);
-    case PlyType::kUint32: return load_le<std::uint32_t>(p);
-    case PlyType::kFloat32: return static_cast<double>(load_le<float>(p));
-    case PlyType::kFloat64: return load_le<double>(p);
+    case PlyType::kInt8:
+      return load_ordered<std::int8_t>(p, order);
+    case PlyType::kUint8:
+      return load_ordered<std::uint8_t>(p, order);
+    case PlyType::kInt16:
+      return load_ordered<std::int16_t>(p, order);
+    case PlyType::kUint16:
+      return load_ordered<std::uint16_t>(p, order);
+    case PlyType::kInt32:
+      return load_ordered<std::int32_t>(p, order);
+    case PlyType::kUint32:
+      return load_ordered<std::uint32_t>(p, order);
+    case PlyType::kFloat32:
+      return static_cast<double>(load_ordered<float>(p, order));
+    case PlyType::kFloat64:
+      return load_ordered<double>(p, order);
   }
   return 0.0;
 }
 
 // Integer types up to 32 bits are exact in a double.
-long long ply_load_int(PlyType t, const char* p) {
+long long ply_load_int(PlyType t, const char* p, std::endian order) {
   // The header check keeps float types out of here.
-  return ply_integer(t) ? static_cast<long long>(ply_load(t, p)) : 0;
+  return ply_integer(t) ? static_cast<long long>(ply_load(t, p, order)) : 0;
 }
 
 struct PlyProperty {
@@ -846,6 +862,7 @@ struct PlyElement {
 // What the body parsers need from the header, resolved once.
 struct PlyLayout {
   bool binary = false;
+  std::endian byte_order = std::endian::little;  // binary bodies only
   std::size_t data_offset = 0;
   int data_line = 0;  // line number just before the first body line (ASCII)
   std::vector<PlyElement> elements;
@@ -882,13 +899,12 @@ PlyLayout read_ply_header(const std::string& path, std::string_view data) {
     while (t.next(w)) words.push_back(w);
     if (keyword == "format") {
       if (words.size() != 2) fail(where + "malformed format line" + suffix);
-      if (words[0] == "binary_big_endian") {
-        fail(where + "binary_big_endian is unsupported (use ascii or binary_little_endian)" + suffix);
-      }
       if (words[0] == "ascii") {
         layout.binary = false;
-      } else if (words[0] == "binary_little_endian") {
+      } else if (words[0] == "binary_little_endian" || words[0] == "binary_big_endian") {
         layout.binary = true;
+        layout.byte_order =
+            words[0] == "binary_big_endian" ? std::endian::big : std::endian::little;
       } else {
         fail(where + "unknown format " + quoted(words[0]) + suffix);
       }
@@ -1017,7 +1033,8 @@ SurfaceMesh read_ply_binary(const std::string& path, std::string_view data, cons
           if (is_vertex) {
             for (int a = 0; a < 3; ++a) {
               if (layout.xyz[a] == static_cast<int>(k)) {
-                p[static_cast<std::size_t>(a)] = ply_load(property.type, data.data() + pos);
+                p[static_cast<std::size_t>(a)] =
+                    ply_load(property.type, data.data() + pos, layout.byte_order);
               }
             }
           }
@@ -1025,7 +1042,8 @@ SurfaceMesh read_ply_binary(const std::string& path, std::string_view data, cons
           continue;
         }
         need(ply_size(property.count_type));
-        const long long count = ply_load_int(property.count_type, data.data() + pos);
+        const long long count =
+            ply_load_int(property.count_type, data.data() + pos, layout.byte_order);
         pos += ply_size(property.count_type);
         if (count < 0) {
           fail(path + ": PLY element '" + element.name + "' record " + std::to_string(r) + " has a negative list count");
@@ -1037,7 +1055,8 @@ SurfaceMesh read_ply_binary(const std::string& path, std::string_view data, cons
           if (count < 3) fail(where + "face with " + std::to_string(count) + " vertices (need at least 3)");
           poly.clear();
           for (long long i = 0; i < count; ++i) {
-            const long long index = ply_load_int(property.type, data.data() + pos);
+            const long long index =
+                ply_load_int(property.type, data.data() + pos, layout.byte_order);
             pos += item;
             check_ply_index(where, index, nv);
             poly.push_back(static_cast<int>(index));

@@ -160,20 +160,30 @@ void expect_same(const SurfaceMesh& want, const SurfaceMesh& got) {
   for (std::size_t t = 0; t < want.triangles.size(); ++t) EXPECT_EQ(want.triangles[t], got.triangles[t]) << "triangle " << t;
 }
 
-// --- Little-endian byte builders for the binary files the tests write.
+// --- Byte builders for the binary files the tests write (little-endian
+// unless told otherwise: binary STL always is, PLY may be either).
 
+void put_bytes(std::string& s, std::uint64_t bits, int size, std::endian order) {
+  for (int i = 0; i < size; ++i) {
+    const int shift = 8 * (order == std::endian::little ? i : size - 1 - i);
+    s.push_back(static_cast<char>((bits >> shift) & 0xff));
+  }
+}
 void put_u8(std::string& s, std::uint8_t v) { s.push_back(static_cast<char>(v)); }
-void put_u16(std::string& s, std::uint16_t v) {
-  for (int i = 0; i < 2; ++i) s.push_back(static_cast<char>((v >> (8 * i)) & 0xff));
+void put_u16(std::string& s, std::uint16_t v, std::endian order = std::endian::little) {
+  put_bytes(s, v, 2, order);
 }
-void put_u32(std::string& s, std::uint32_t v) {
-  for (int i = 0; i < 4; ++i) s.push_back(static_cast<char>((v >> (8 * i)) & 0xff));
+void put_u32(std::string& s, std::uint32_t v, std::endian order = std::endian::little) {
+  put_bytes(s, v, 4, order);
 }
-void put_i32(std::string& s, std::int32_t v) { put_u32(s, static_cast<std::uint32_t>(v)); }
-void put_f32(std::string& s, float v) { put_u32(s, std::bit_cast<std::uint32_t>(v)); }
-void put_f64(std::string& s, double v) {
-  const auto bits = std::bit_cast<std::uint64_t>(v);
-  for (int i = 0; i < 8; ++i) s.push_back(static_cast<char>((bits >> (8 * i)) & 0xff));
+void put_i32(std::string& s, std::int32_t v, std::endian order = std::endian::little) {
+  put_u32(s, static_cast<std::uint32_t>(v), order);
+}
+void put_f32(std::string& s, float v, std::endian order = std::endian::little) {
+  put_u32(s, std::bit_cast<std::uint32_t>(v), order);
+}
+void put_f64(std::string& s, double v, std::endian order = std::endian::little) {
+  put_bytes(s, std::bit_cast<std::uint64_t>(v), 8, order);
 }
 
 // A binary STL of `mesh` with the given 80-byte header text.
@@ -680,52 +690,85 @@ TEST(IoOff, Errors) {
 // ===========================================================================
 // PLY.
 
-TEST(IoPly, BinaryLittleEndianWithMixedTypesAndExtraElements) {
-  Scratch dir;
-  const std::string path = dir.file("mixed.ply");
+// A binary PLY with mixed types, lists and elements the reader skips, in the
+// given byte order; its surface is `mixed_ply_surface()`.
+const double kMixedXs[4] = {0.1, 1.0 + kThird, 0.1, 0.1};
+const float kMixedYs[4] = {0.2f, 0.2f, 1.5f, 0.2f};
+const std::int32_t kMixedZs[4] = {0, 0, 0, -3};
+
+std::string mixed_ply(std::endian order) {
   std::string s =
-      "ply\r\nformat binary_little_endian 1.0\r\ncomment made by the test\r\nobj_info nothing\r\n"
+      std::string("ply\r\nformat ") +
+      (order == std::endian::little ? "binary_little_endian" : "binary_big_endian") +
+      " 1.0\r\ncomment made by the test\r\nobj_info nothing\r\n"
       "element material 2\r\nproperty uchar id\r\nproperty list uint8 float32 rgb\r\n"
       "element vertex 4\r\nproperty int16 flag\r\nproperty double x\r\nproperty float y\r\n"
       "property list uchar int neighbours\r\nproperty int z\r\nproperty uchar alpha\r\n"
-      "element face 2\r\nproperty uchar kind\r\nproperty list int uint vertex_index\r\nproperty float weight\r\n"
+      "element face 2\r\nproperty uchar kind\r\nproperty list int uint vertex_index\r\n"
+      "property float weight\r\n"
       "element edge 1\r\nproperty int a\r\nproperty int b\r\n"
       "end_header\n";
   // material: id, list of floats
   put_u8(s, 1);
   put_u8(s, 3);
-  for (int i = 0; i < 3; ++i) put_f32(s, 0.5f);
+  for (int i = 0; i < 3; ++i) put_f32(s, 0.5f, order);
   put_u8(s, 2);
   put_u8(s, 0);
-  const double xs[4] = {0.1, 1.0 + kThird, 0.1, 0.1};
-  const float ys[4] = {0.2f, 0.2f, 1.5f, 0.2f};
-  const std::int32_t zs[4] = {0, 0, 0, -3};
   for (int v = 0; v < 4; ++v) {
-    put_u16(s, 0xffff);
-    put_f64(s, xs[v]);
-    put_f32(s, ys[v]);
+    put_u16(s, 0xff00, order);
+    put_f64(s, kMixedXs[v], order);
+    put_f32(s, kMixedYs[v], order);
     put_u8(s, static_cast<std::uint8_t>(v));  // list of v ints
-    for (int k = 0; k < v; ++k) put_i32(s, 99);
-    put_i32(s, zs[v]);
+    for (int k = 0; k < v; ++k) put_i32(s, 99, order);
+    put_i32(s, kMixedZs[v], order);
     put_u8(s, 7);
   }
   put_u8(s, 0);
-  put_i32(s, 4);  // quad 0 1 2 3
-  for (std::uint32_t i : {0u, 1u, 2u, 3u}) put_u32(s, i);
-  put_f32(s, 1.0f);
+  put_i32(s, 4, order);  // quad 0 1 2 3
+  for (std::uint32_t i : {0u, 1u, 2u, 3u}) put_u32(s, i, order);
+  put_f32(s, 1.0f, order);
   put_u8(s, 0);
-  put_i32(s, 3);
-  for (std::uint32_t i : {0u, 3u, 1u}) put_u32(s, i);
-  put_f32(s, 1.0f);
-  put_i32(s, 0);
-  put_i32(s, 1);
-  write_file(path, s);
+  put_i32(s, 3, order);
+  for (std::uint32_t i : {0u, 3u, 1u}) put_u32(s, i, order);
+  put_f32(s, 1.0f, order);
+  put_i32(s, 0, order);
+  put_i32(s, 1, order);
+  return s;
+}
+
+SurfaceMesh mixed_ply_surface() {
   SurfaceMesh want;
-  for (int v = 0; v < 4; ++v) want.vertices.push_back({xs[v], static_cast<double>(ys[v]), static_cast<double>(zs[v])});
+  for (int v = 0; v < 4; ++v) {
+    want.vertices.push_back(
+        {kMixedXs[v], static_cast<double>(kMixedYs[v]), static_cast<double>(kMixedZs[v])});
+  }
   want.triangles = {{0, 1, 2}, {0, 2, 3}, {0, 3, 1}};
-  expect_same(want, read_ok(path));
+  return want;
+}
+
+TEST(IoPly, BinaryLittleEndianWithMixedTypesAndExtraElements) {
+  Scratch dir;
+  const std::string path = dir.file("mixed.ply");
+  const std::string s = mixed_ply(std::endian::little);
+  write_file(path, s);
+  expect_same(mixed_ply_surface(), read_ok(path));
 
   // Cut inside the face element.
+  write_file(path, s.substr(0, s.size() - 20));
+  expect_error(path, path + ": PLY data ends early in element 'face' (record 1 of 2)");
+}
+
+// Big-endian files (older scanners' and workstations' exports) hold the same
+// records with every multi-byte value reversed; read as the other order they
+// would give wrong coordinates and out-of-range indices.
+TEST(IoPly, BinaryBigEndianReadsTheSameSurface) {
+  Scratch dir;
+  const std::string path = dir.file("big.ply");
+  const std::string s = mixed_ply(std::endian::big);
+  ASSERT_NE(s, mixed_ply(std::endian::little));
+  write_file(path, s);
+  expect_same(mixed_ply_surface(), read_ok(path));
+
   write_file(path, s.substr(0, s.size() - 20));
   expect_error(path, path + ": PLY data ends early in element 'face' (record 1 of 2)");
 }
@@ -758,8 +801,8 @@ TEST(IoPly, HeaderErrors) {
 
   write_file(path, "plyx\nformat ascii 1.0\n" + vertex + face + "end_header\n" + body);
   expect_error(path, path + ": PLY header: the first line must be 'ply'");
-  write_file(path, "ply\nformat binary_big_endian 1.0\n" + vertex + face + "end_header\n");
-  expect_error(path, path + ": PLY header: binary_big_endian is unsupported (use ascii or binary_little_endian) (line 2)");
+  write_file(path, "ply\nformat binary_middle_endian 1.0\n" + vertex + face + "end_header\n");
+  expect_error(path, path + ": PLY header: unknown format 'binary_middle_endian' (line 2)");
   write_file(path, "ply\nformat ascii 2.0\n" + vertex + face + "end_header\n" + body);
   expect_error(path, path + ": PLY header: unsupported format version '2.0' (line 2)");
   write_file(path, "ply\n" + vertex + face + "end_header\n" + body);

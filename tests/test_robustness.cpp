@@ -588,15 +588,18 @@ TEST_F(Robust, PlyWrongHeader) {
     std::string message;  // after "PATH: "
   } cases[] = {
       {"notply.ply", "plx\nformat ascii 1.0\n" + body, "PLY header: the first line must be 'ply'"},
-      {"version.ply", "ply\nformat ascii 2.0\n" + body, "PLY header: unsupported format version '2.0' (line 2)"},
-      {"bigendian.ply", "ply\nformat binary_big_endian 1.0\n" + body,
-       "PLY header: binary_big_endian is unsupported (use ascii or binary_little_endian) (line 2)"},
+      {"version.ply", "ply\nformat ascii 2.0\n" + body,
+       "PLY header: unsupported format version '2.0' (line 2)"},
+      {"middleendian.ply", "ply\nformat binary_middle_endian 1.0\n" + body,
+       "PLY header: unknown format 'binary_middle_endian' (line 2)"},
       {"noformat.ply", "ply\n" + body, "PLY header: missing 'format' line"},
-      {"noend.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n", "PLY header: missing 'end_header'"},
+      {"noend.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n",
+       "PLY header: missing 'end_header'"},
       {"type.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty real x\n" + body,
        "PLY header: unknown property type 'real' (line 4)"},
       {"noface.ply",
-       "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nend_header\n",
+       "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty "
+       "float z\nend_header\n",
        "PLY header: no 'face' element"},
       {"count.ply", "ply\nformat ascii 1.0\nelement vertex -3\n" + body,
        "PLY header: malformed element line, expected 'element NAME COUNT' (line 3)"},
