@@ -525,15 +525,23 @@ SurfaceMesh read_ascii_stl(const std::string& path, std::string_view text) {
   return mesh;
 }
 
+// A text file saved by Windows tools may begin with the UTF-8 byte order mark;
+// it is no part of the first line's text.
+std::string_view without_utf8_bom(std::string_view text) {
+  constexpr std::string_view kBom = "\xEF\xBB\xBF";
+  return text.substr(0, kBom.size()) == kBom ? text.substr(kBom.size()) : text;
+}
+
 // Binary iff the size is exactly 84 + 50 n for the count n at offset 80, so a
 // binary file whose header happens to begin with "solid" is still binary.
-SurfaceMesh read_stl(const std::string& path, std::string_view data) {
-  const std::uint64_t size = data.size();
+SurfaceMesh read_stl(const std::string& path, std::string_view bytes) {
+  const std::uint64_t size = bytes.size();
   if (size >= 84) {
-    const std::uint32_t count = load_le<std::uint32_t>(data.data() + 80);
+    const std::uint32_t count = load_le<std::uint32_t>(bytes.data() + 80);
     const std::uint64_t needed = 84 + 50 * static_cast<std::uint64_t>(count);
-    if (needed == size) return read_binary_stl(path, data, count);
+    if (needed == size) return read_binary_stl(path, bytes, count);
   }
+  const std::string_view data = without_utf8_bom(bytes);
   std::size_t first = 0;
   while (first < data.size() && is_space(data[first])) ++first;
   const bool solid = data.size() - first >= 5 && iequals(data.substr(first, 5), "solid");
@@ -542,7 +550,7 @@ SurfaceMesh read_stl(const std::string& path, std::string_view data) {
   const bool text = data.find('\0') == std::string_view::npos;
   if (solid && text) return read_ascii_stl(path, data);
   if (size >= 84) {
-    const std::uint32_t count = load_le<std::uint32_t>(data.data() + 80);
+    const std::uint32_t count = load_le<std::uint32_t>(bytes.data() + 80);
     const std::uint64_t needed = 84 + 50 * static_cast<std::uint64_t>(count);
     fail(path + ": binary STL claims " + std::to_string(count) + " triangles (needs " + std::to_string(needed) +
          " bytes) but the file has " + std::to_string(size) + " bytes");
@@ -1191,9 +1199,15 @@ SurfaceMesh parse(Format format, const std::string& name, std::string_view data)
   SurfaceMesh mesh;
   switch (format) {
     case Format::kStl: mesh = read_stl(name, data); break;
-    case Format::kObj: mesh = read_obj(name, data); break;
-    case Format::kOff: mesh = read_off(name, data); break;
-    case Format::kPly: mesh = read_ply(name, data); break;
+    case Format::kObj:
+      mesh = read_obj(name, without_utf8_bom(data));
+      break;
+    case Format::kOff:
+      mesh = read_off(name, without_utf8_bom(data));
+      break;
+    case Format::kPly:
+      mesh = read_ply(name, without_utf8_bom(data));
+      break;
   }
   if (mesh.triangles.empty()) fail(name + ": no triangles");
   return mesh;

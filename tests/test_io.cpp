@@ -773,6 +773,54 @@ TEST(IoPly, BinaryBigEndianReadsTheSameSurface) {
   expect_error(path, path + ": PLY data ends early in element 'face' (record 1 of 2)");
 }
 
+// Windows tools may save text with the UTF-8 byte order mark in front. It was
+// read as part of the first token: an ASCII STL taken for a broken binary,
+// an OBJ's first vertex skipped as an unknown statement, "OFF" not recognised.
+TEST(IoText, AUtf8ByteOrderMarkIsSkippedInEveryTextFormat) {
+  Scratch dir;
+  const std::string bom = "\xEF\xBB\xBF";
+  const std::string tet_stl =
+      "solid tet\n"
+      "facet normal 0 0 0\nouter loop\nvertex 0 0 0\nvertex 0 1 0\nvertex 1 0 "
+      "0\nendloop\nendfacet\n"
+      "facet normal 0 0 0\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 0 "
+      "1\nendloop\nendfacet\n"
+      "facet normal 0 0 0\nouter loop\nvertex 1 0 0\nvertex 0 1 0\nvertex 0 0 "
+      "1\nendloop\nendfacet\n"
+      "facet normal 0 0 0\nouter loop\nvertex 0 1 0\nvertex 0 0 0\nvertex 0 0 "
+      "1\nendloop\nendfacet\n"
+      "endsolid tet\n";
+  const std::string corners = "0 0 0\n0 1 0\n1 0 0\n0 0 1\n";
+  const std::string faces = "3 0 1 2\n3 0 2 3\n3 2 1 3\n3 1 0 3\n";
+  const struct {
+    const char* name;
+    std::string text;
+  } files[] = {
+      {"tet.stl", tet_stl},
+      {"tet.obj", "v 0 0 0\nv 0 1 0\nv 1 0 0\nv 0 0 1\nf 1 2 3\nf 1 3 4\nf 3 2 4\nf 2 1 4\n"},
+      {"tet.off", "OFF\n4 4 0\n" + corners + faces},
+      {"tet.ply",
+       "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty "
+       "float z\n"
+       "element face 4\nproperty list uchar int vertex_indices\nend_header\n" +
+           corners + faces},
+  };
+  for (const auto& file : files) {
+    SCOPED_TRACE(file.name);
+    const std::string plain = dir.file(std::string("plain_") + file.name);
+    const std::string marked = dir.file(std::string("bom_") + file.name);
+    write_file(plain, file.text);
+    write_file(marked, bom + file.text);
+    const SurfaceMesh want = read_ok(plain);
+    ASSERT_EQ(want.triangles.size(), 4u);
+    expect_same(want, read_ok(marked));
+  }
+  // The mark does not shift line numbers: an error on the first line is on line 1.
+  const std::string bad = dir.file("bad.obj");
+  write_file(bad, bom + "v 0 0\n");
+  expect_error(bad, bad + ":1: vertex needs 3 coordinates, found 2");
+}
+
 TEST(IoPly, AsciiWithOtherElementsAndProperties) {
   Scratch dir;
   const std::string path = dir.file("a.ply");
