@@ -27,13 +27,14 @@ std::string num(double x) {
 }
 
 // Built by appending: GCC 12 warns falsely (-Wrestrict) on "literal" + string&&.
-std::string point_text(const Vec3& p) {
+// Coordinates as given are written exactly (`num`); computed ones are rounded.
+std::string point_text(const Vec3& p, std::string (*text)(double) = num) {
   std::string s = "(";
-  s += num(p[0]);
+  s += text(p[0]);
   s += ", ";
-  s += num(p[1]);
+  s += text(p[1]);
   s += ", ";
-  s += num(p[2]);
+  s += text(p[2]);
   s += ")";
   return s;
 }
@@ -337,18 +338,19 @@ Result<SurfaceMesh> validate(SurfaceMesh mesh, const ValidateOptions& options,
     }
   }
   std::vector<Shell> shells;
+  std::vector<int> shell_of(nt, -1);  // per triangle
   {
     DisjointSets comp(nt);
     for (const Edge& e : edges) comp.unite(e.t0, e.t1);
-    std::vector<int> shell_of(nt, -1);
     for (std::size_t t = 0; t < nt; ++t) {
-      const int root = comp.find(static_cast<int>(t));
-      int& s = shell_of[static_cast<std::size_t>(root)];  // roots are the smallest member
-      if (s < 0) {
-        s = static_cast<int>(shells.size());
+      const auto root = static_cast<std::size_t>(comp.find(static_cast<int>(t)));
+      // Roots are the smallest member, so the root's shell is already known.
+      if (shell_of[root] < 0) {
+        shell_of[root] = static_cast<int>(shells.size());
         shells.emplace_back();
       }
-      shells[static_cast<std::size_t>(s)].triangles.push_back(static_cast<int>(t));
+      shell_of[t] = shell_of[root];
+      shells[static_cast<std::size_t>(shell_of[t])].triangles.push_back(static_cast<int>(t));
     }
   }
   for (std::size_t s = 0; s < shells.size(); ++s) {
@@ -428,8 +430,19 @@ Result<SurfaceMesh> validate(SurfaceMesh mesh, const ValidateOptions& options,
     int a = -1;
     int b = -1;
     if (find_self_intersection(mesh, &a, &b)) {
-      return Status::BadInput("self-intersecting surface: triangles " + std::to_string(a) +
-                              " and " + std::to_string(b) + " intersect");
+      const int sa = shell_of[static_cast<std::size_t>(a)];
+      const int sb = shell_of[static_cast<std::size_t>(b)];
+      // Assemblies exported as one file are the usual cause of two shells meeting.
+      const std::string shells_text =
+          sa == sb ? ""
+                   : "; they are on different shells (" + std::to_string(sa) + " and " +
+                         std::to_string(sb) +
+                         "): two bodies touch or overlap, unite them into one closed surface";
+      return Status::BadInput(
+          "self-intersecting surface: triangles " + std::to_string(a) + " and " +
+          std::to_string(b) + " intersect at about " +
+          point_text(self_intersection_point(mesh, a, b), [](double x) { return g_text(x); }) +
+          shells_text);
     }
   }
 

@@ -53,6 +53,10 @@ bool find_self_intersection(const SurfaceMesh& mesh, int* a, int* b);
 // triangles they made): far cheaper than all pairs when `among` is small.
 bool find_self_intersection(const SurfaceMesh& mesh, const std::vector<int>& among, int* a, int* b);
 
+// A point where triangles a and b of a self-intersection meet (beyond what they
+// share), for the message that names them: inexact, and only for showing.
+Vec3 self_intersection_point(const SurfaceMesh& mesh, int a, int b);
+
 // Every (point, box) pair with the point inside the closed box (lo, hi), sorted:
 // the candidate enclosures of the nesting test, without comparing every shell
 // with every other (CGAL's box intersection, same translation unit).

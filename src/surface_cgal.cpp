@@ -11,7 +11,9 @@
 #include <cstdint>
 #include <future>
 #include <limits>
+#include <optional>
 #include <utility>
+#include <variant>
 #include <vector>
 
 #include "surface.h"
@@ -293,6 +295,54 @@ bool first_self_intersection(const SurfaceMesh& mesh, const std::vector<int>* am
 }
 
 }  // namespace
+
+namespace {
+
+// The mean of a construction's points: inside a convex intersection (point,
+// segment, triangle or polygon), so inside both triangles that made it.
+struct MeanPoint {
+  using result_type = Vec3;  // for boost::apply_visitor
+  Vec3 operator()(const Point& p) const { return {p.x(), p.y(), p.z()}; }
+  Vec3 operator()(const Segment& s) const { return mean({s.source(), s.target()}); }
+  Vec3 operator()(const Triangle& t) const { return mean({t.vertex(0), t.vertex(1), t.vertex(2)}); }
+  Vec3 operator()(const std::vector<Point>& polygon) const { return mean(polygon); }
+  static Vec3 mean(const std::vector<Point>& points) {
+    Vec3 sum{0, 0, 0};
+    for (const Point& p : points) sum = {sum[0] + p.x(), sum[1] + p.y(), sum[2] + p.z()};
+    const double n = points.empty() ? 1.0 : static_cast<double>(points.size());
+    return {sum[0] / n, sum[1] / n, sum[2] / n};
+  }
+};
+
+template <class A, class B>
+std::optional<Vec3> common_point(const A& a, const B& b) {
+  const auto result = CGAL::intersection(a, b);
+  if (!result) return std::nullopt;
+  // CGAL 5 answers with a boost::variant, CGAL 6 with a std::variant.
+  if constexpr (requires { std::visit(MeanPoint{}, *result); }) {
+    return std::visit(MeanPoint{}, *result);
+  } else {
+    return boost::apply_visitor(MeanPoint{}, *result);
+  }
+}
+
+}  // namespace
+
+Vec3 self_intersection_point(const SurfaceMesh& mesh, int a, int b) {
+  const auto P = [&](int v) {
+    const Vec3& p = mesh.vertices[static_cast<std::size_t>(v)];
+    return Point(p[0], p[1], p[2]);
+  };
+  const Tri& s = mesh.triangles[static_cast<std::size_t>(a)];
+  const Tri& t = mesh.triangles[static_cast<std::size_t>(b)];
+  const Triangle ts(P(s[0]), P(s[1]), P(s[2]));
+  const Triangle tt(P(t[0]), P(t[1]), P(t[2]));
+  // Crossing triangles meet in a segment, coplanar ones in a polygon; either's
+  // mean lies in both, and beyond what they share: that is more than what they
+  // share, and convex.
+  if (auto p = common_point(ts, tt)) return *p;
+  return MeanPoint::mean({ts.vertex(0), ts.vertex(1), ts.vertex(2)});
+}
 
 bool find_self_intersection(const SurfaceMesh& mesh, int* a, int* b) {
   return first_self_intersection(mesh, nullptr, a, b);

@@ -729,7 +729,14 @@ TEST_F(Robust, SelfIntersectingSurface) {
   const std::string in = put("crossing.obj", merged(small_box(), shifted(small_box(), {5.5, 4.5, 3.5})));
   const Outcome r = analyze(in);
   expect_bad_input(r, in + ": self-intersecting surface: triangles ");
-  EXPECT_NE(r.out.find(" intersect"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(" intersect at about ("), std::string::npos) << r.out;
+  // Two boxes in one file, each closed: two bodies, and the message says so.
+  EXPECT_NE(
+      r.out.find(
+          "); they are on different shells (0 and 1): two bodies touch or overlap, unite them "
+          "into one closed surface"),
+      std::string::npos)
+      << r.out;
 }
 
 // Scale-free: a part of 1e9 and one of 1e-9 give exactly the unit part's sorting.

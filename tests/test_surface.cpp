@@ -455,6 +455,73 @@ TEST(SurfaceSelfIntersection, InterpenetratingCubes) {
   EXPECT_TRUE(validate_surface(m, {.check_self_intersections = false}).ok());
 }
 
+// Whether p lies on triangle t of m, within `tol` (relative to the triangle).
+bool on_triangle(const SurfaceMesh& m, int t, const Vec3& p, double tol = 1e-9) {
+  const Tri& tri = m.triangles[static_cast<std::size_t>(t)];
+  const Vec3 a = m.vertices[static_cast<std::size_t>(tri[0])];
+  const Vec3 u = sub(m.vertices[static_cast<std::size_t>(tri[1])], a);
+  const Vec3 v = sub(m.vertices[static_cast<std::size_t>(tri[2])], a);
+  const Vec3 w = sub(p, a);
+  const Vec3 n = cross(u, v);
+  const double area2 = std::sqrt(dot(n, n));
+  if (std::abs(dot(w, n)) / area2 > tol * std::sqrt(area2)) return false;  // off the plane
+  // Barycentric coordinates in the plane.
+  const double beta = dot(cross(w, v), n) / (area2 * area2);
+  const double gamma = dot(cross(u, w), n) / (area2 * area2);
+  return beta >= -tol && gamma >= -tol && beta + gamma <= 1 + tol;
+}
+
+// The message says where the two triangles meet, and when they belong to two
+// shells, that two bodies meet (an assembly exported as one surface).
+TEST(SurfaceSelfIntersection, TheMessageSaysWhereAndOnWhichShells) {
+  SurfaceMesh m = cube();
+  append(m, cube({0.5, 0.25, 0.4}, 1));
+  const auto [i, j] = brute_force_first_pair(m);
+  ASSERT_GE(i, 0);
+  const Vec3 p = self_intersection_point(m, i, j);
+  EXPECT_TRUE(on_triangle(m, i, p)) << p[0] << " " << p[1] << " " << p[2];
+  EXPECT_TRUE(on_triangle(m, j, p)) << p[0] << " " << p[1] << " " << p[2];
+  const Status status = validate_surface(m).status();
+  ASSERT_FALSE(status.ok());
+  EXPECT_NE(status.message().find(" intersect at about ("), std::string::npos) << status.message();
+  EXPECT_NE(status.message().find(
+                "; they are on different shells (0 and 1): two bodies touch or overlap"),
+            std::string::npos)
+      << status.message();
+
+  // One shell folded through itself: a point on both, and no word of shells.
+  SurfaceMesh folded = cube();
+  folded.vertices[7] = {0.3, 0.6, -0.5};
+  const auto [k, l] = brute_force_first_pair(folded);
+  ASSERT_GE(k, 0);
+  const Vec3 q = self_intersection_point(folded, k, l);
+  EXPECT_TRUE(on_triangle(folded, k, q));
+  EXPECT_TRUE(on_triangle(folded, l, q));
+  const Status one = validate_surface(folded).status();
+  ASSERT_FALSE(one.ok());
+  EXPECT_EQ(one.message().find("shells"), std::string::npos) << one.message();
+}
+
+// Two triangles that share a vertex meet beyond it, and two coplanar ones on
+// a shared edge overlap off that edge: the point shown is there, not at what
+// they share.
+TEST(SurfaceSelfIntersection, ThePointShownIsBeyondWhatTheTrianglesShare) {
+  SurfaceMesh m;
+  // Triangle 0 in z = 0; triangle 1 shares vertex 0 and dips through it.
+  m.vertices = {{0, 0, 0}, {3, 0, 0}, {0, 3, 0}, {1, 1, -1}, {1, 1, 1}, {1, 0, 0}, {0, 1, 0}};
+  m.triangles = {{0, 1, 2}, {0, 3, 4}};
+  const Vec3 p = self_intersection_point(m, 0, 1);
+  EXPECT_TRUE(on_triangle(m, 0, p));
+  EXPECT_TRUE(on_triangle(m, 1, p));
+  EXPECT_GT(std::sqrt(dot(p, p)), 0.1) << p[0] << " " << p[1] << " " << p[2];
+  // Coplanar on edge 0-1, the second folded back over the first.
+  m.triangles = {{0, 1, 2}, {1, 0, 6}};
+  const Vec3 q = self_intersection_point(m, 0, 1);
+  EXPECT_TRUE(on_triangle(m, 0, q));
+  EXPECT_TRUE(on_triangle(m, 1, q));
+  EXPECT_GT(q[1], 0.1) << q[0] << " " << q[1] << " " << q[2];
+}
+
 TEST(SurfaceSelfIntersection, VertexPushedThroughOppositeFace) {
   SurfaceMesh m = cube();
   m.vertices[7] = {0.3, 0.6, -0.5};  // corner (1, 1, 1) poked out through z = 0
