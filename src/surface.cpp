@@ -14,6 +14,7 @@
 #include <utility>
 #include <vector>
 
+#include "geometry.h"
 #include "text.h"
 
 namespace hexsort {
@@ -48,12 +49,25 @@ std::string edge_text(int u, int w) {
   return s;
 }
 
-Vec3 sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-Vec3 scale(const Vec3& a, double s) { return {a[0] * s, a[1] * s, a[2] * s}; }
-double dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-Vec3 cross(const Vec3& a, const Vec3& b) {
-  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+// An edge by its vertex numbers (after merging) and where it is: an STL has no
+// vertex numbers, so a user finds it in a viewer by its coordinates.
+std::string edge_text(const SurfaceMesh& mesh, int u, int w) {
+  std::string s = edge_text(u, w);
+  s += " from ";
+  s += point_text(mesh.vertices[static_cast<std::size_t>(u)]);
+  s += " to ";
+  s += point_text(mesh.vertices[static_cast<std::size_t>(w)]);
+  return s;
 }
+
+// "at about (x, y, z)", a triangle's centroid rounded: for finding it.
+std::string triangle_where(const SurfaceMesh& mesh, std::size_t t) {
+  Vec3 c{0, 0, 0};
+  for (int v : mesh.triangles[t]) c = add(c, mesh.vertices[static_cast<std::size_t>(v)]);
+  return "at about " + point_text(scale(c, 1.0 / 3.0), [](double x) { return g_text(x); });
+}
+
+// sub, scale, dot and cross are geometry.h's.
 double det(const Vec3& a, const Vec3& b, const Vec3& c) { return dot(a, cross(b, c)); }
 
 // Undirected edge key: both 32-bit vertex indices in one word, smaller first.
@@ -109,6 +123,22 @@ struct Edge {
   int count = 0;
   bool same_direction = false;  // t1 traverses it u -> w as well
 };
+
+// How many holes the open edges (used by one triangle) outline: their
+// connected groups, joined at shared vertices.
+std::string holes_text(const std::vector<Edge>& edges, std::size_t nv) {
+  DisjointSets at(nv);
+  std::vector<char> on_boundary(nv, 0);
+  for (const Edge& e : edges) {
+    if (e.count != 1) continue;
+    at.unite(e.u, e.w);
+    on_boundary[static_cast<std::size_t>(e.u)] = on_boundary[static_cast<std::size_t>(e.w)] = 1;
+  }
+  int holes = 0;
+  for (std::size_t v = 0; v < nv; ++v)
+    holes += on_boundary[v] && at.find(static_cast<int>(v)) == static_cast<int>(v);
+  return "around " + std::to_string(holes) + (holes == 1 ? " hole" : " holes");
+}
 
 // Generalised winding number of a closed shell around p: the sum of signed solid
 // angles (Van Oosterom-Strackee) over 4 pi. It is +-1 inside and 0 outside for any
@@ -213,12 +243,13 @@ Result<SurfaceMesh> validate(SurfaceMesh mesh, const ValidateOptions& options,
     const Tri& tri = mesh.triangles[t];
     if (tri[0] == tri[1] || tri[1] == tri[2] || tri[2] == tri[0]) {
       const int rep = tri[0] == tri[1] || tri[0] == tri[2] ? tri[0] : tri[1];
-      return Status::BadInput("triangle " + std::to_string(t) + " is degenerate (repeated vertex " +
-                              std::to_string(rep) + ")" + far_out());
+      return Status::BadInput("triangle " + std::to_string(t) + " " + triangle_where(mesh, t) +
+                              " is degenerate (repeated vertex " + std::to_string(rep) + ")" +
+                              far_out());
     }
     if (zero_area(V(tri[0]), V(tri[1]), V(tri[2]))) {
-      return Status::BadInput("triangle " + std::to_string(t) + " is degenerate (zero area)" +
-                              far_out());
+      return Status::BadInput("triangle " + std::to_string(t) + " " + triangle_where(mesh, t) +
+                              " is degenerate (zero area)" + far_out());
     }
   }
 
@@ -232,7 +263,8 @@ Result<SurfaceMesh> validate(SurfaceMesh mesh, const ValidateOptions& options,
       const auto [it, inserted] = seen.emplace(key, static_cast<int>(t));
       if (!inserted) {
         return Status::BadInput("triangles " + std::to_string(it->second) + " and " +
-                                std::to_string(t) + " are duplicates");
+                                std::to_string(t) + " " + triangle_where(mesh, t) +
+                                " are duplicates");
       }
     }
   }
@@ -278,9 +310,10 @@ Result<SurfaceMesh> validate(SurfaceMesh mesh, const ValidateOptions& options,
     }
     if (first_open) {
       const Edge& e = *first_open;
-      return Status::BadInput("open surface: edge " + edge_text(std::min(e.u, e.w), std::max(e.u, e.w)) +
-                              " belongs to only triangle " + std::to_string(e.t0) + " (" +
-                              std::to_string(open) + " boundary edges in all)");
+      return Status::BadInput(
+          "open surface: edge " + edge_text(mesh, std::min(e.u, e.w), std::max(e.u, e.w)) +
+          " belongs to only triangle " + std::to_string(e.t0) + " (" + std::to_string(open) +
+          " boundary edges in all, " + holes_text(edges, nv) + ")");
     }
     for (std::size_t id = 0; id < edges.size(); ++id) {
       const Edge& e = edges[id];
@@ -296,8 +329,9 @@ Result<SurfaceMesh> validate(SurfaceMesh mesh, const ValidateOptions& options,
         list += (listed ? ", " : "") + std::to_string(k / 3);
         ++listed;
       }
-      return Status::BadInput("non-manifold edge " + edge_text(std::min(e.u, e.w), std::max(e.u, e.w)) +
-                              " shared by " + std::to_string(e.count) + " triangles (" + list + ")");
+      return Status::BadInput(
+          "non-manifold edge " + edge_text(mesh, std::min(e.u, e.w), std::max(e.u, e.w)) +
+          " shared by " + std::to_string(e.count) + " triangles (" + list + ")");
     }
   }
 
@@ -334,7 +368,7 @@ Result<SurfaceMesh> validate(SurfaceMesh mesh, const ValidateOptions& options,
     if (e.same_direction) {
       return Status::BadInput("inconsistent orientation: triangles " + std::to_string(e.t0) +
                               " and " + std::to_string(e.t1) + " traverse edge " +
-                              edge_text(e.u, e.w) + " in the same direction");
+                              edge_text(mesh, e.u, e.w) + " in the same direction");
     }
   }
   std::vector<Shell> shells;

@@ -630,9 +630,9 @@ TEST_F(Robust, OpenSurface) {
   m.triangles.pop_back();
   const std::string in = put("open.obj", m);
   const Outcome r = analyze(in);
-  expect_bad_input(r, in + ": open surface: edge (");
-  EXPECT_NE(r.out.find("belongs to only triangle"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("(3 boundary edges in all)"), std::string::npos) << r.out;
+  expect_bad_input(r, in + ": open surface: edge (17, 23) from (10, 10, 10) to (4.640106850397227, "
+                           "10, 10) belongs to "
+                           "only triangle 30 (3 boundary edges in all, around 1 hole)");
 }
 
 // Two shells side by side are one part of two solids: both are meshed.
@@ -662,8 +662,8 @@ TEST_F(Robust, NonManifoldEdge) {
   // Two cubes sharing the edge x = y = 1: four triangles on one edge.
   const std::string in = put("edge.obj", merged(unit_cube({0, 0, 0}), unit_cube({1, 1, 0})));
   const Outcome r = analyze(in);
-  expect_bad_input(r, in + ": non-manifold edge (");
-  EXPECT_NE(r.out.find("shared by 4 triangles"), std::string::npos) << r.out;
+  expect_bad_input(r, in + ": non-manifold edge (3, 7) from (1, 1, 0) to (1, 1, 1) shared by 4 "
+                           "triangles (7, 11, 16, 20)");
 }
 
 TEST_F(Robust, NonManifoldVertex) {
@@ -677,8 +677,9 @@ TEST_F(Robust, FlippedTriangle) {
   SurfaceMesh m = small_box();
   std::swap(m.triangles[7][1], m.triangles[7][2]);
   const Outcome r = analyze(put("flipped.obj", m));
-  expect_bad_input(r, path("flipped.obj") + ": inconsistent orientation: triangles ");
-  EXPECT_NE(r.out.find("in the same direction"), std::string::npos) << r.out;
+  expect_bad_input(r, path("flipped.obj") +
+                          ": inconsistent orientation: triangles 3 and 7 traverse edge (4, 2) from "
+                          "(0, 5.566435308606571, 10) to (0, 3.66, 3.66) in the same direction");
 }
 
 // Facing inward everywhere is a convention, not a fault: the surface is turned.
@@ -691,11 +692,15 @@ TEST_F(Robust, FlippedSurfaceIsTurnedOutward) {
 TEST_F(Robust, DuplicateTriangles) {
   SurfaceMesh m = small_box();
   m.triangles.push_back(m.triangles[3]);
-  expect_bad_input(analyze(put("duplicate.obj", m)), path("duplicate.obj") + ": triangles 3 and 48 are duplicates");
+  expect_bad_input(
+      analyze(put("duplicate.obj", m)),
+      path("duplicate.obj") + ": triangles 3 and 48 at about (0, 3.07548, 7.88667) are duplicates");
   SurfaceMesh r = small_box();
   Tri t = r.triangles[5];
   r.triangles.push_back({t[0], t[2], t[1]});
-  expect_bad_input(analyze(put("reversed.obj", r)), path("reversed.obj") + ": triangles 5 and 48 are duplicates");
+  expect_bad_input(
+      analyze(put("reversed.obj", r)),
+      path("reversed.obj") + ": triangles 5 and 48 at about (0, 7.88667, 3.16855) are duplicates");
 }
 
 TEST_F(Robust, ZeroAreaTriangles) {
@@ -705,11 +710,15 @@ TEST_F(Robust, ZeroAreaTriangles) {
   m.vertices.push_back({1, 0, -1});
   m.vertices.push_back({3, 0, -1});
   m.triangles.push_back({n, n + 1, n + 2});
-  expect_bad_input(analyze(put("flat.obj", m)), path("flat.obj") + ": triangle 48 is degenerate (zero area)");
+  expect_bad_input(
+      analyze(put("flat.obj", m)),
+      path("flat.obj") + ": triangle 48 at about (1.33333, 0, -1) is degenerate (zero area)");
   SurfaceMesh k = small_box();
   k.triangles.push_back({4, 9, 4});
-  expect_bad_input(analyze(put("repeated.obj", k)),
-                   path("repeated.obj") + ": triangle 48 is degenerate (repeated vertex 4)");
+  expect_bad_input(
+      analyze(put("repeated.obj", k)),
+      path("repeated.obj") +
+          ": triangle 48 at about (3.33333, 3.71096, 6.66667) is degenerate (repeated vertex 4)");
 }
 
 // 1e7 from the origin a part of 1e-2 is one point in a binary STL's floats:
@@ -719,7 +728,8 @@ TEST_F(Robust, APartCollapsedByThirtyTwoBitCoordinatesSaysWhy) {
       put("far.stl", binary_stl(shifted(scaled(small_box(), 1e-3), {1e7, -1e7, 1e7})));
   expect_bad_input(
       analyze(in),
-      in + ": triangle 0 is degenerate (repeated vertex 0); all its vertices are one "
+      in + ": triangle 0 at about (1e+07, -1e+07, 1e+07) is degenerate (repeated vertex 0); all "
+           "its vertices are one "
            "point 1e+07 from the origin, where 32-bit coordinates (binary STL, most PLY "
            "files) are 1.19 apart: export it nearer the origin or with 64-bit "
            "coordinates");

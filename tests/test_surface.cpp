@@ -14,6 +14,7 @@
 
 #include "shapes.h"
 #include "surface.h"
+#include "text.h"
 
 namespace hexsort {
 namespace {
@@ -216,7 +217,9 @@ TEST(SurfaceErrors, IndexOutOfRangeIsInternal) {
 TEST(SurfaceErrors, RepeatedIndex) {
   SurfaceMesh m = cube();
   m.triangles[5] = {2, 7, 2};
-  expect_bad_input(validate_surface(m), {"triangle 5 is degenerate", "repeated vertex 2"});
+  expect_bad_input(
+      validate_surface(m),
+      {"triangle 5 at about (0.333333, 1, 0.333333) is degenerate (repeated vertex 2)"});
 }
 
 // A part whose corners ran together in 32-bit coordinates says why.
@@ -225,16 +228,30 @@ TEST(SurfaceErrors, ADegenerateTriangleFarFromTheOriginSaysWhy) {
   m.triangles[5] = {2, 7, 2};
   expect_bad_input(
       validate_surface(m),
-      {"triangle 5 is degenerate (repeated vertex 2); the part is 3.46 across but 3e+06 from "
+      {"triangle 5 at about (3e+06, 2, 0.666667) is degenerate (repeated vertex 2); the part is "
+       "3.46 "
+       "across but 3e+06 from "
        "the origin, where 32-bit coordinates (binary STL, most PLY files) are 0.358 apart: "
        "export it nearer the origin or with 64-bit coordinates"});
   // Near the origin, or far but large enough for 32 bits, the triangle alone.
-  for (const auto& [corner, size] : {std::pair<Vec3, double>{{0, 0, 0}, 2.0}, {{3e6, 0, 0}, 1e4}}) {
-    SurfaceMesh near = cube(corner, size);
+  const struct {
+    Vec3 corner;
+    double size;
+    const char* message;
+  } cases[] = {
+      {{0, 0, 0},
+       2.0,
+       "triangle 5 at about (0.666667, 2, 0.666667) is degenerate (repeated vertex 2)"},
+      {{3e6, 0, 0},
+       1e4,
+       "triangle 5 at about (3.00333e+06, 10000, 3333.33) is degenerate (repeated vertex 2)"},
+  };
+  for (const auto& c : cases) {
+    SurfaceMesh near = cube(c.corner, c.size);
     near.triangles[5] = {2, 7, 2};
     const auto r = validate_surface(near);
     ASSERT_FALSE(r.ok());
-    EXPECT_EQ(r.status().message(), "triangle 5 is degenerate (repeated vertex 2)");
+    EXPECT_EQ(r.status().message(), c.message);
   }
 }
 
@@ -244,7 +261,9 @@ TEST(SurfaceErrors, CollinearTriangle) {
     // A sliver with its third corner on the edge between corners 0 and 1.
     m.vertices.push_back({s / 3, 0, 0});
     m.triangles.push_back({0, 8, 1});
-    expect_bad_input(validate_surface(m), {"triangle 12 is degenerate (zero area)"});
+    // Where it is: its centroid, (4s/9, 0, 0).
+    expect_bad_input(validate_surface(m), {"triangle 12 at about (" + g_text(4 * s / 9) +
+                                           ", 0, 0) is degenerate (zero area)"});
   }
 }
 
@@ -252,7 +271,9 @@ TEST(SurfaceErrors, CoincidentCornersAreZeroArea) {
   SurfaceMesh m = cube();
   m.vertices.push_back(m.vertices[6]);
   m.triangles.push_back({6, 8, 1});
-  expect_bad_input(validate_surface(m), {"triangle 12 is degenerate (zero area)"});
+  expect_bad_input(
+      validate_surface(m),
+      {"triangle 12 at about (0.333333, 0.666667, 0.666667) is degenerate (zero area)"});
 }
 
 TEST(SurfaceErrors, DuplicateTriangle) {
@@ -260,14 +281,28 @@ TEST(SurfaceErrors, DuplicateTriangle) {
   Tri t = m.triangles[4];
   std::swap(t[0], t[2]);  // the same triangle, reversed
   m.triangles.push_back(t);
-  expect_bad_input(validate_surface(m), {"triangles 4 and 12 are duplicates"});
+  expect_bad_input(validate_surface(m),
+                   {"triangles 4 and 12 at about (0.666667, 0, 0.333333) are duplicates"});
 }
 
 TEST(SurfaceErrors, OpenSurface) {
   SurfaceMesh m = cube();
   m.triangles.pop_back();
-  expect_bad_input(validate_surface(m), {"open surface: edge (", "belongs to only triangle",
-                                         "(3 boundary edges in all)"});
+  expect_bad_input(validate_surface(m),
+                   {"open surface: edge (4, 6) from (0, 0, 1) to (0, 1, 1) belongs to only "
+                    "triangle 1 (3 boundary edges in all, around 1 hole)"});
+  // Two holes: the last triangle and one that shares no corner with it gone.
+  SurfaceMesh two = cube();
+  const Tri last = two.triangles.back();
+  two.triangles.pop_back();
+  const auto apart = std::find_if(two.triangles.begin(), two.triangles.end(), [&](const Tri& t) {
+    return std::none_of(t.begin(), t.end(), [&](int v) {
+      return std::find(last.begin(), last.end(), v) != last.end();
+    });
+  });
+  ASSERT_NE(apart, two.triangles.end());
+  two.triangles.erase(apart);
+  expect_bad_input(validate_surface(two), {"(6 boundary edges in all, around 2 holes)"});
 }
 
 TEST(SurfaceErrors, NonManifoldEdgeWithMembrane) {
@@ -276,8 +311,9 @@ TEST(SurfaceErrors, NonManifoldEdgeWithMembrane) {
   SurfaceMesh m;
   m.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}, {0, 0, -1}};
   m.triangles = {{0, 1, 2}, {0, 1, 3}, {1, 2, 3}, {2, 0, 3}, {1, 0, 4}, {2, 1, 4}, {0, 2, 4}};
-  expect_bad_input(validate_surface(m),
-                   {"non-manifold edge (0, 1) shared by 3 triangles (0, 1, 4)"});
+  expect_bad_input(
+      validate_surface(m),
+      {"non-manifold edge (0, 1) from (0, 0, 0) to (1, 0, 0) shared by 3 triangles (0, 1, 4)"});
 }
 
 TEST(SurfaceErrors, NonManifoldEdgeOfTwoCubes) {
@@ -292,7 +328,8 @@ TEST(SurfaceErrors, NonManifoldEdgeOfTwoCubes) {
       if (v == 12) v = 7;
     }
   }
-  expect_bad_input(validate_surface(m), {"non-manifold edge (3, 7) shared by 4 triangles"});
+  expect_bad_input(validate_surface(m),
+                   {"non-manifold edge (3, 7) from (1, 1, 0) to (1, 1, 1) shared by 4 triangles"});
 }
 
 TEST(SurfaceErrors, NonManifoldVertex) {
