@@ -72,10 +72,7 @@ Command add_abstract_command(CLI::App& app) {
   return [cmd, options]() -> int {
     if (!cmd->parsed()) return -1;
     const AbstractOptions& o = *options;
-    if (!abstraction_format_known(o.output))
-      return fail(Status::Usage(o.output + ": unknown output format '" +
-                                fs::path(o.output).extension().string() +
-                                "' (expected .vtu, .obj, .inp or .msh)"));
+    if (Status format = check_abstraction_format(o.output); !format.ok()) return fail(format);
     if (names_same_file(o.common.input, o.output))
       return fail(Status::Usage(o.output + ": the output would overwrite the input"));
     {

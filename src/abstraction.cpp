@@ -483,9 +483,14 @@ Status write_shell_inp(std::ostream& os, const Abstraction& a) {
 
 }  // namespace
 
-bool abstraction_format_known(const std::string& path) {
+Status check_abstraction_format(const std::string& path) {
   const std::string ext = lower_extension(path);
-  return ext == ".vtu" || ext == ".msh" || ext == ".inp" || ext == ".obj";
+  if (ext == ".vtu" || ext == ".msh" || ext == ".inp" || ext == ".obj") return Status::Ok();
+  const std::string expected = " (expected .vtu, .obj, .inp or .msh)";
+  if (ext.empty())
+    return Status::Usage(path + ": no file extension to tell the output format" + expected);
+  return Status::Usage(path + ": unknown output format '" +
+                       std::filesystem::path(path).extension().string() + "'" + expected);
 }
 
 Status write_abstraction(const std::string& path, const Abstraction& a) {
@@ -494,8 +499,7 @@ Status write_abstraction(const std::string& path, const Abstraction& a) {
   if (ext == ".obj") return write_surface(path, SurfaceMesh{a.vertices, a.triangles});
   if (ext == ".inp")
     return write_atomically(path, [&](std::ostream& os) { return write_shell_inp(os, a); });
-  return Status::Usage(path + ": unknown output format '" + ext +
-                       "' (expected .vtu, .obj, .inp or .msh)");
+  return check_abstraction_format(path);
 }
 
 }  // namespace hexsort

@@ -229,7 +229,8 @@ CellMesh abstraction_cells(const Abstraction& abstraction);
 // sheet. Another extension is a Usage error.
 Status write_abstraction(const std::string& path, const Abstraction& abstraction);
 
-// True for the extensions write_abstraction knows (.vtu, .obj, .inp, .msh; any case).
-bool abstraction_format_known(const std::string& path);
+// Ok for the extensions write_abstraction knows (.vtu, .obj, .inp, .msh; any
+// case), else the Usage error it would give: checked before the pipeline runs.
+Status check_abstraction_format(const std::string& path);
 
 }  // namespace hexsort

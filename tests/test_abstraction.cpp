@@ -421,9 +421,17 @@ TEST_F(AbstractionFiles, VtuCarriesSheetAndThicknessAndWritesAreDeterministic) {
   const std::string vtu = slurp(path("a.vtu"));
   EXPECT_NE(vtu.find("Name=\"sheet\""), std::string::npos);
   EXPECT_NE(vtu.find("Name=\"thickness\""), std::string::npos);
-  Status bad = write_abstraction(path("a.stl"), s);
+  Status bad = write_abstraction(path("a.STL"), s);
   EXPECT_FALSE(bad.ok());
   EXPECT_EQ(bad.code(), ErrorCode::kUsage);
+  EXPECT_EQ(bad.message(),
+            path("a.STL") + ": unknown output format '.STL' (expected .vtu, .obj, .inp or .msh)");
+  EXPECT_FALSE(fs::exists(path("a.STL")));
+  bad = write_abstraction(path("sheets"), s);
+  EXPECT_EQ(
+      bad.message(),
+      path("sheets") +
+          ": no file extension to tell the output format (expected .vtu, .obj, .inp or .msh)");
 }
 
 TEST_F(AbstractionFiles, CliWritesAbstractionReportAndStages) {
