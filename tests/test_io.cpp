@@ -746,31 +746,23 @@ SurfaceMesh mixed_ply_surface() {
   return want;
 }
 
-TEST(IoPly, BinaryLittleEndianWithMixedTypesAndExtraElements) {
-  Scratch dir;
-  const std::string path = dir.file("mixed.ply");
-  const std::string s = mixed_ply(std::endian::little);
-  write_file(path, s);
-  expect_same(mixed_ply_surface(), read_ok(path));
-
-  // Cut inside the face element.
-  write_file(path, s.substr(0, s.size() - 20));
-  expect_error(path, path + ": PLY data ends early in element 'face' (record 1 of 2)");
-}
-
 // Big-endian files (older scanners' and workstations' exports) hold the same
 // records with every multi-byte value reversed; read as the other order they
 // would give wrong coordinates and out-of-range indices.
-TEST(IoPly, BinaryBigEndianReadsTheSameSurface) {
+TEST(IoPly, BinaryOfEitherByteOrderWithMixedTypesAndExtraElements) {
   Scratch dir;
-  const std::string path = dir.file("big.ply");
-  const std::string s = mixed_ply(std::endian::big);
-  ASSERT_NE(s, mixed_ply(std::endian::little));
-  write_file(path, s);
-  expect_same(mixed_ply_surface(), read_ok(path));
+  ASSERT_NE(mixed_ply(std::endian::big), mixed_ply(std::endian::little));
+  for (const std::endian order : {std::endian::little, std::endian::big}) {
+    SCOPED_TRACE(order == std::endian::little ? "little-endian" : "big-endian");
+    const std::string path = dir.file("mixed.ply");
+    const std::string s = mixed_ply(order);
+    write_file(path, s);
+    expect_same(mixed_ply_surface(), read_ok(path));
 
-  write_file(path, s.substr(0, s.size() - 20));
-  expect_error(path, path + ": PLY data ends early in element 'face' (record 1 of 2)");
+    // Cut inside the face element.
+    write_file(path, s.substr(0, s.size() - 20));
+    expect_error(path, path + ": PLY data ends early in element 'face' (record 1 of 2)");
+  }
 }
 
 // Windows tools may save text with the UTF-8 byte order mark in front. It was
