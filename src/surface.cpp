@@ -16,6 +16,7 @@
 
 #include "geometry.h"
 #include "text.h"
+#include "union_find.h"
 
 namespace hexsort {
 namespace {
@@ -77,33 +78,6 @@ std::uint64_t edge_key(int u, int w) {
          static_cast<std::uint32_t>(w);
 }
 
-// Union-find whose roots are always the smallest member, so every derived
-// numbering (shells, fans) depends only on the input order.
-class DisjointSets {
- public:
-  explicit DisjointSets(std::size_t n) : parent_(n) {
-    for (std::size_t i = 0; i < n; ++i) parent_[i] = static_cast<int>(i);
-  }
-  int find(int x) {
-    while (parent_[static_cast<std::size_t>(x)] != x) {
-      int& p = parent_[static_cast<std::size_t>(x)];
-      p = parent_[static_cast<std::size_t>(p)];  // path halving
-      x = p;
-    }
-    return x;
-  }
-  void unite(int a, int b) {
-    a = find(a);
-    b = find(b);
-    if (a == b) return;
-    if (a > b) std::swap(a, b);
-    parent_[static_cast<std::size_t>(b)] = a;
-  }
-
- private:
-  std::vector<int> parent_;
-};
-
 struct TriKeyHash {
   std::size_t operator()(const Tri& t) const {
     std::uint64_t h = 0x9e3779b97f4a7c15ULL;
@@ -127,7 +101,7 @@ struct Edge {
 // How many holes the open edges (used by one triangle) outline: their
 // connected groups, joined at shared vertices.
 std::string holes_text(const std::vector<Edge>& edges, std::size_t nv) {
-  DisjointSets at(nv);
+  UnionFind at(nv);
   std::vector<char> on_boundary(nv, 0);
   for (const Edge& e : edges) {
     if (e.count != 1) continue;
@@ -343,7 +317,7 @@ Result<SurfaceMesh> validate(SurfaceMesh mesh, const ValidateOptions& options,
       const int i = tri[0] == v ? 0 : (tri[1] == v ? 1 : 2);
       return t * 3 + i;
     };
-    DisjointSets corners(nt * 3);
+    UnionFind corners(nt * 3);
     for (const Edge& e : edges) {
       corners.unite(corner(e.t0, e.u), corner(e.t1, e.u));
       corners.unite(corner(e.t0, e.w), corner(e.t1, e.w));
@@ -374,7 +348,7 @@ Result<SurfaceMesh> validate(SurfaceMesh mesh, const ValidateOptions& options,
   std::vector<Shell> shells;
   std::vector<int> shell_of(nt, -1);  // per triangle
   {
-    DisjointSets comp(nt);
+    UnionFind comp(nt);
     for (const Edge& e : edges) comp.unite(e.t0, e.t1);
     for (std::size_t t = 0; t < nt; ++t) {
       const auto root = static_cast<std::size_t>(comp.find(static_cast<int>(t)));
