@@ -79,7 +79,7 @@ if(HEXSORT_FUZZ)
   endif()
   set(HEXSORT_FUZZ_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
   add_library(hexsort_fuzz_lib STATIC ${CMAKE_SOURCE_DIR}/src/io_read.cpp ${CMAKE_SOURCE_DIR}/src/surface.cpp
-                                      ${CMAKE_SOURCE_DIR}/src/surface_cgal.cpp)
+                                      ${CMAKE_SOURCE_DIR}/src/surface_cgal.cpp ${CMAKE_SOURCE_DIR}/src/weld.cpp)
   target_include_directories(hexsort_fuzz_lib PUBLIC ${CMAKE_SOURCE_DIR}/src)
   target_compile_options(hexsort_fuzz_lib PRIVATE ${HEXSORT_WARNINGS} ${HEXSORT_FUZZ_FLAGS} -fsanitize=fuzzer-no-link)
   target_link_libraries(hexsort_fuzz_lib PRIVATE CGAL::CGAL)

@@ -76,6 +76,11 @@ void add_common_options(CLI::App* cmd, CommonOptions& o) {
                       std::to_string(PipelineOptions{}.affine_structure_retries) +
                       "; 0: a clean result ends the retries)")
       ->check(CLI::Range(0, 5));
+  cmd->add_option("--weld", o.weld,
+                  "merge each vertex of an open edge into one within this distance (model units) "
+                  "before validation: closes the cracks of exporters that tessellate each face "
+                  "alone (default 0: off, only equal coordinates are one vertex)")
+      ->check(number_between(0, 1e300));
   cmd->add_flag("--no-self-intersection-check", o.no_self_intersection_check,
                 "trust the input not to self-intersect (saves the test on huge inputs)");
   cmd->add_flag("--no-tetgen-optimization", o.no_tetgen_optimization,
@@ -229,6 +234,7 @@ PipelineOptions pipeline_options(const CommonOptions& o) {
   p.repair.structure_retries = o.structure_retries;
   p.repair.second_look_facing = !o.no_second_look;
   p.finer_retries = o.finer_retries;
+  p.weld_tolerance = o.weld;
   p.sorting.split_sheets = p.sorting.carve_partners = !o.no_facing_pairs;
   p.resize.feature_angle_degrees = o.feature_angle;
   p.resize.target_size = o.size;

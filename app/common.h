@@ -26,6 +26,7 @@ struct CommonOptions {
   int affine_structure_retries = PipelineOptions{}.affine_structure_retries;
   bool quiet = false;
   bool no_self_intersection_check = false;
+  double weld = 0;                      // --weld D: merge open-edge vertices within D (0: off)
   bool no_tetgen_optimization = false;  // --no-tetgen-optimization: TetGen -O0
   double timeout = 600;
   std::size_t max_triangles = 20'000'000;  // --max-triangles N: refuse larger inputs

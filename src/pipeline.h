@@ -16,6 +16,7 @@
 #include "status.h"
 #include "surface.h"
 #include "types.h"
+#include "weld.h"
 
 namespace hexsort {
 
@@ -50,6 +51,11 @@ struct PipelineOptions {
   // quads, a box in a box) sorts clean so. A run is skipped when its surface
   // would need more than resize.fine_triangles triangles. 0: never.
   int finer_retries = 2;
+  // Before validation, each vertex of an open edge is merged into one within
+  // this distance (model units; weld_open_edges): closes the cracks of
+  // exporters that tessellate each face alone. 0: off, only exactly equal
+  // vertices are one (the readers' merge).
+  double weld_tolerance = 0;
   ValidateOptions validate;
   bool resize_enabled = true;  // stage "prepare": re-size when the rule fires or when forced
   ResizeOptions resize;        // also holds the feature angle and the distance budget
@@ -125,6 +131,7 @@ struct Analysis {
                         // when prepare did: the surface the tets are built on
   SurfaceMesh input_surface;  // validated input before re-sizing (== surface when not re-sized)
   ValidateInfo validation;
+  WeldInfo weld;            // what PipelineOptions::weld_tolerance did
   int unused_vertices = 0;  // input vertices no triangle used, dropped before validation
   ResizeInfo resize_info;   // what prepare decided and did
   FeatureEdges features;    // of `surface`, at options.resize.feature_angle_degrees

@@ -26,6 +26,12 @@ nlohmann::json make_report(const Analysis& a) {
                      {"cavities", a.validation.cavities},
                      {"reoriented", a.validation.reoriented},
                      {"unused_vertices_removed", a.unused_vertices},
+                     {"weld",
+                      {{"tolerance", a.weld.tolerance},
+                       {"open_edges_before", a.weld.open_edges_before},
+                       {"open_edges_after", a.weld.open_edges_after},
+                       {"merged_vertices", a.weld.merged_vertices},
+                       {"dropped_triangles", a.weld.dropped_triangles}}},
                      {"volume", a.validation.volume}};
   const ResizeInfo& z = a.resize_info;
   r["surface"] = {{"vertices", a.surface.vertices.size()},

@@ -17,6 +17,7 @@
 #include "geometry.h"
 #include "text.h"
 #include "union_find.h"
+#include "weld.h"
 
 namespace hexsort {
 namespace {
@@ -68,15 +69,8 @@ std::string triangle_where(const SurfaceMesh& mesh, std::size_t t) {
   return "at about " + point_text(scale(c, 1.0 / 3.0), [](double x) { return g_text(x); });
 }
 
-// sub, scale, dot and cross are geometry.h's.
+// sub, scale, dot, cross and edge_key are geometry.h's.
 double det(const Vec3& a, const Vec3& b, const Vec3& c) { return dot(a, cross(b, c)); }
-
-// Undirected edge key: both 32-bit vertex indices in one word, smaller first.
-std::uint64_t edge_key(int u, int w) {
-  if (u > w) std::swap(u, w);
-  return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(u)) << 32) |
-         static_cast<std::uint32_t>(w);
-}
 
 struct TriKeyHash {
   std::size_t operator()(const Tri& t) const {
@@ -112,6 +106,26 @@ std::string holes_text(const std::vector<Edge>& edges, std::size_t nv) {
   for (std::size_t v = 0; v < nv; ++v)
     holes += on_boundary[v] && at.find(static_cast<int>(v)) == static_cast<int>(v);
   return "around " + std::to_string(holes) + (holes == 1 ? " hole" : " holes");
+}
+
+// For an open surface whose open edges are a crack (every vertex of one
+// within a ten-thousandth of the part of another, the way exporters that
+// tessellate each face alone leave shared edges): the weld that closes it,
+// checked by welding. Empty for holes.
+std::string crack_hint(const SurfaceMesh& mesh, const Vec3& lo, const Vec3& hi) {
+  const Vec3 size = sub(hi, lo);
+  const double width = crack_width(mesh, 1e-4 * std::sqrt(dot(size, size)));
+  if (!(width > 0)) return "";
+  // Rounded up to two digits, so that the value shown closes it too.
+  const double unit = std::pow(10.0, std::floor(std::log10(width)) - 1);
+  const std::string tolerance = g_text((std::floor(width / unit) + 1) * unit, 2);
+  WeldInfo welded;
+  weld_open_edges(mesh, std::stod(tolerance), &welded);
+  if (welded.open_edges_after != 0) return "";
+  return "; every vertex of an open edge is within " + g_text(width, 2) +
+         " of another: a crack between separately exported faces, which welding them closes "
+         "(--weld " +
+         tolerance + ")";
 }
 
 // Generalised winding number of a closed shell around p: the sum of signed solid
@@ -287,7 +301,7 @@ Result<SurfaceMesh> validate(SurfaceMesh mesh, const ValidateOptions& options,
       return Status::BadInput(
           "open surface: edge " + edge_text(mesh, std::min(e.u, e.w), std::max(e.u, e.w)) +
           " belongs to only triangle " + std::to_string(e.t0) + " (" + std::to_string(open) +
-          " boundary edges in all, " + holes_text(edges, nv) + ")");
+          " boundary edges in all, " + holes_text(edges, nv) + ")" + crack_hint(mesh, lo, hi));
     }
     for (std::size_t id = 0; id < edges.size(); ++id) {
       const Edge& e = edges[id];

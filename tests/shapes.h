@@ -371,6 +371,42 @@ inline SurfaceMesh torus_surface(double R, double r, double h, std::uint64_t see
   return m;
 }
 
+inline double top_of(const SurfaceMesh& m) {
+  double top = m.vertices[0][2];
+  for (const Vec3& p : m.vertices) top = std::max(top, p[2]);
+  return top;
+}
+
+// `m` as an exporter that tessellates each face alone may write it: the top
+// face's triangles get their own copies, `offset` away along x, of the
+// vertices they share with the side faces. The copies come after the
+// originals, so welding them back gives `m` exactly.
+inline SurfaceMesh cracked_top(const SurfaceMesh& m, double offset) {
+  const double top = top_of(m);
+  const auto on_top = [&](const Tri& t) {
+    return std::all_of(t.begin(), t.end(),
+                       [&](int v) { return m.vertices[static_cast<std::size_t>(v)][2] == top; });
+  };
+  std::set<int> shared;  // top vertices a side triangle uses too
+  for (const Tri& t : m.triangles)
+    if (!on_top(t))
+      for (int v : t)
+        if (m.vertices[static_cast<std::size_t>(v)][2] == top) shared.insert(v);
+  SurfaceMesh out = m;
+  std::vector<int> copy(m.vertices.size(), -1);
+  for (int v : shared) {
+    copy[static_cast<std::size_t>(v)] = static_cast<int>(out.vertices.size());
+    Vec3 p = m.vertices[static_cast<std::size_t>(v)];
+    p[0] += offset;
+    out.vertices.push_back(p);
+  }
+  for (Tri& t : out.triangles)
+    if (on_top(t))
+      for (int& v : t)
+        if (copy[static_cast<std::size_t>(v)] >= 0) v = copy[static_cast<std::size_t>(v)];
+  return out;
+}
+
 // The same torus as a parametric exporter writes it: `around` x `across`
 // quads of its u-v grid, each split along one diagonal, no jitter. Every quad
 // is an isosceles trapezoid, so its four corners lie on one circle.

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <filesystem>
@@ -9,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "io.h"
 #include "shapes.h"
@@ -157,6 +159,44 @@ TEST_F(Cli, FinerRetriesOption) {
               retry)
         << r.out;
   }
+}
+
+// A box whose top face was exported with its own copies of the edge vertices,
+// 1e-6 off: refused as open, with the weld that closes it; with --weld, the
+// same analysis as the box itself.
+TEST_F(Cli, WeldOption) {
+  const SurfaceMesh box = testing::box_surface(100, 60, 40, 4.0);
+  const SurfaceMesh crack = testing::cracked_top(box, 1e-6);
+  const std::string in = write("crack.obj", crack);
+  RunResult r = run("analyze " + in + " -q");
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_NE(
+      r.out.find(
+          "a crack between separately exported faces, which welding them closes (--weld 1.1e-06)"),
+      std::string::npos)
+      << r.out;
+
+  r = run("analyze " + in + " --weld 1.1e-06 -q --report " + path("welded.json"));
+  ASSERT_EQ(r.code, 0) << r.out;
+  r = run("analyze " + write("box.obj", box) + " -q --report " + path("box.json"));
+  ASSERT_EQ(r.code, 0) << r.out;
+  std::ifstream fw(path("welded.json"));
+  std::ifstream fb(path("box.json"));
+  const nlohmann::json w = nlohmann::json::parse(fw);
+  const nlohmann::json b = nlohmann::json::parse(fb);
+  EXPECT_EQ(w["validation"]["weld"]["tolerance"], 1.1e-6);
+  EXPECT_GT(w["validation"]["weld"]["open_edges_before"].get<int>(), 0);
+  EXPECT_EQ(w["validation"]["weld"]["open_edges_after"], 0);
+  EXPECT_EQ(w["validation"]["weld"]["merged_vertices"],
+            static_cast<int>(crack.vertices.size() - box.vertices.size()));
+  EXPECT_EQ(w["validation"]["unused_vertices_removed"], w["validation"]["weld"]["merged_vertices"]);
+  EXPECT_EQ(b["validation"]["weld"]["tolerance"], 0.0);
+  for (const char* key :
+       {"surface", "labels", "prisms", "patches", "extrusion_pairs", "degeneracies"})
+    EXPECT_EQ(w[key], b[key]) << key;
+
+  r = run("analyze " + in + " --weld -1");
+  EXPECT_EQ(r.code, 2) << r.out;
 }
 
 TEST_F(Cli, FineTrianglesOption) {

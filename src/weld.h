@@ -1,0 +1,36 @@
+// Welding of cracks: exporters that tessellate each CAD face on its own may
+// write a shared edge's vertices twice, a few float steps apart, so the
+// surface reads as open along that edge. Vertices are merged only when exactly
+// equal (io.h); this closes such cracks when the user asks for it.
+#pragma once
+
+#include <string>
+
+#include "types.h"
+
+namespace hexsort {
+
+struct WeldInfo {
+  double tolerance = 0;       // as asked
+  int open_edges_before = 0;  // edges of one triangle
+  int open_edges_after = 0;
+  int merged_vertices = 0;    // vertices merged into another (then unused)
+  int dropped_triangles = 0;  // triangles that lost a corner to a merge
+};
+
+// Merges every vertex of an open edge (an edge of one triangle) into the
+// open-edge vertex of smallest index within `tolerance` of it (Euclidean),
+// unless an edge joins the two. A vertex keeps its place only by being the one
+// merged into, so every vertex stays an input point, and the distances are to
+// that vertex, never chained. Vertices on no open edge are never touched.
+// Triangles left with a repeated corner are dropped. A tolerance of 0 or a
+// closed surface returns the surface as it is. Deterministic: the result
+// depends only on the input's numbering.
+SurfaceMesh weld_open_edges(SurfaceMesh mesh, double tolerance, WeldInfo* info = nullptr);
+
+// The smallest tolerance that gives every open-edge vertex a partner to weld
+// with, when that is at most `limit`, else 0 (no open edge, or a vertex with
+// no partner within `limit`: a hole, not a crack).
+double crack_width(const SurfaceMesh& mesh, double limit);
+
+}  // namespace hexsort
