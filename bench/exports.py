@@ -10,9 +10,15 @@ surface was re-sized, whether it ends clean and what is left.
 - `rounded`: every part of ../shared/models written as ASCII STL with its
   coordinates rounded to 6 and to 4 significant digits, as exporters print
   them ("%g" and coarser): vertices that move a little, triangles that tilt.
-usage: bench/exports.py [gmsh] [rounded] [--hexsort build/hexsort] [-- extra analyze options]
-(default: both)"""
-import os, sys, tempfile
+- `cracked`: every part of ../shared/models as an exporter that tessellates
+  each CAD face alone writes it: the faces (split at the 30 degree feature
+  lines) after the first get their own copies of their feature-line vertices,
+  1e-7 of the diagonal off in a random direction (seed 1), as an OBJ. The
+  analysis must refuse it as open and name the weld that closes it; the row is
+  the analysis with that `--weld` (a part with no feature line has no crack).
+usage: bench/exports.py [gmsh] [rounded] [cracked] [--hexsort build/hexsort] [-- extra analyze options]
+(default: all three)"""
+import os, re, sys, tempfile
 
 import numpy as np
 
@@ -79,20 +85,117 @@ def rounded_exports(folder):
             yield name, f"{digits} digits", path
 
 
+def reader_numbered(tris):
+    """Vertices and triangles of `tris` (n x 3 x 3) with equal points merged,
+    numbered by first appearance, as hexsort's readers number them."""
+    flat = tris.reshape(-1, 3)
+    unique, first, inverse = np.unique(flat, axis=0, return_index=True, return_inverse=True)
+    order = np.argsort(first)
+    rank = np.empty_like(order)
+    rank[order] = np.arange(len(order))
+    return unique[order], rank[inverse.reshape(-1)].reshape(-1, 3)
+
+
+def face_patches(points, triangles, degrees=30.0):
+    """A face number per triangle: components of triangles joined across
+    edges that turn by less than `degrees`."""
+    n = np.cross(points[triangles[:, 1]] - points[triangles[:, 0]],
+                 points[triangles[:, 2]] - points[triangles[:, 0]])
+    n /= np.linalg.norm(n, axis=1)[:, None]
+    edges = np.sort(np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]]), axis=1)
+    owner = np.tile(np.arange(len(triangles)), 3)
+    order = np.lexsort((edges[:, 1], edges[:, 0]))
+    edges, owner = edges[order], owner[order]
+    a, b = owner[0::2], owner[1::2]  # closed and manifold: each edge twice
+    smooth = np.einsum("ij,ij->i", n[a], n[b]) > np.cos(np.radians(degrees))
+    parent = list(range(len(triangles)))
+
+    def find(x):
+        while parent[x] != x:
+            parent[x] = parent[parent[x]]
+            x = parent[x]
+        return x
+    for s, t in zip(a[smooth], b[smooth]):
+        rs, rt = find(s), find(t)
+        if rs != rt:
+            parent[max(rs, rt)] = min(rs, rt)
+    roots = [find(t) for t in range(len(triangles))]
+    number = {r: i for i, r in enumerate(sorted(set(roots)))}
+    feature_vertices = np.unique(edges[0::2][~smooth])
+    return np.array([number[r] for r in roots]), feature_vertices
+
+
+def write_cracked(path, tris, relative, seed=1):
+    """`tris` as an OBJ whose faces after the first have their own copies of
+    their feature-line vertices, `relative` of the diagonal off. Returns the
+    number of copies."""
+    points, triangles = reader_numbered(tris)
+    face, feature_vertices = face_patches(points, triangles)
+    on_feature = np.zeros(len(points), bool)
+    on_feature[feature_vertices] = True
+    diagonal = np.linalg.norm(points.max(0) - points.min(0))
+    rng = np.random.default_rng(seed)
+    extra, out = [], triangles.copy()
+    count = len(points)
+    for f in range(1, face.max() + 1):
+        members = np.where(face == f)[0]
+        corners = np.unique(triangles[members])
+        corners = corners[on_feature[corners]]
+        copy = {int(v): count + i for i, v in enumerate(corners)}
+        count += len(corners)
+        d = rng.normal(size=(len(corners), 3))
+        extra.append(points[corners] + d * (relative * diagonal / np.linalg.norm(d, axis=1)[:, None]))
+        for t in members:
+            out[t] = [copy.get(int(v), int(v)) for v in triangles[t]]
+    all_points = np.concatenate([points] + extra)
+    with open(path, "w") as f:
+        f.write("".join(f"v {x!r} {y!r} {z!r}\n" for x, y, z in all_points.tolist()))
+        f.write("".join(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in out.tolist()))
+    return count - len(points)
+
+
+def cracked_exports(folder):
+    """(part, variant, path) of each corpus part cracked along its feature lines."""
+    for part in sorted(f for f in os.listdir(MODELS) if f.endswith(".stl")):
+        name = part[:-4]
+        path = os.path.join(folder, f"{name}_cracked.obj")
+        copies = write_cracked(path, placements.read_stl(os.path.join(MODELS, part)), 1e-7)
+        yield name, f"cracked, {copies} copies", path
+
+
+def weld_hint(binary, part, report, extra):
+    """The `--weld` value the refusal of a cracked part names, or None when it
+    is not refused (no crack) or refused otherwise; and that first line."""
+    d, error = outcome.analyze(binary, part, report, extra)
+    if error is None:
+        return None, None
+    found = re.search(r"\(--weld ([0-9.e+-]+)\)", error)
+    return (found.group(1) if found else None), error
+
+
 def main():
     args, binary, extra = bench_args.parse(sys.argv[1:])
-    families = args or ["gmsh", "rounded"]
+    families = args or ["gmsh", "rounded", "cracked"]
     for f in families:
-        if f not in ("gmsh", "rounded"):
-            sys.exit(f"exports.py: unknown family '{f}' (gmsh, rounded)")
+        if f not in ("gmsh", "rounded", "cracked"):
+            sys.exit(f"exports.py: unknown family '{f}' (gmsh, rounded, cracked)")
     print("| part | export | triangles | sorted | re-sized | " + outcome.HEADER + " |")
     print("|---" * (5 + outcome.HEADER.count("|") + 1) + "|")
     with tempfile.TemporaryDirectory() as tmp:
         for family in families:
-            exports = gmsh_exports(tmp) if family == "gmsh" else rounded_exports(tmp)
+            exports = {"gmsh": gmsh_exports, "rounded": rounded_exports, "cracked": cracked_exports}[family](tmp)
             for name, variant, stl in exports:
                 report = stl[:-4] + ".json"
-                d, error = outcome.analyze(binary, stl, report, extra)
+                options = list(extra)
+                if family == "cracked":
+                    weld, refusal = weld_hint(binary, stl, report, extra)
+                    if refusal is not None and weld is None:
+                        print(f"| {name} | {variant} | | refused without a weld: {refusal} |", flush=True)
+                        continue
+                    if weld is not None:
+                        options += ["--weld", weld]
+                        variant += f", --weld {weld}"
+                d, error = outcome.analyze(binary, stl, report, options)
                 if error:
                     print(f"| {name} | {variant} | | failed: {error} |", flush=True)
                     continue
