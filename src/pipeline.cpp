@@ -346,7 +346,8 @@ Status run_with_finer_retry(Analysis& a, SurfaceMesh surface, const PipelineOpti
   if (retry.kept) {
     a.resize_info.reason =
         (z.resized
-             ? z.reason + "; " + stopping_the_method(retry.structural_before) + " left at that size"
+             ? z.reason + "; " + stopping_the_method(retry.structural_before) + " left at size " +
+                   g_text(retry.from_size)
              : stopping_the_method(retry.structural_before) + " left on the surface as given (" +
                    z.reason + ") at the rule's size " + g_text(retry.from_size)) +
         ": re-meshed finer, at " + g_text(retry.kept_size);

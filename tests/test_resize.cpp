@@ -995,7 +995,9 @@ TEST(FinerRetry, ANeedleBoxWithOneEdgeAcrossIsAnalysedAgainAtHalfTheSize) {
   EXPECT_EQ(a->finer_retry.structural_before, left);
   EXPECT_EQ(a->finer_retry.structural_after, 0);
   EXPECT_EQ(a->resize_info.target_size, 0.5);
-  EXPECT_NE(a->resize_info.reason.find("left at that size: re-meshed finer, at 0.5"),
+  // The sizes by their values: "at that size" read as the kept one's, after "re-meshed at size 0.5
+  // (".
+  EXPECT_NE(a->resize_info.reason.find("left at size 1: re-meshed finer, at 0.5"),
             std::string::npos)
       << a->resize_info.reason;
   EXPECT_GT(a->surface.triangles.size(), first->surface.triangles.size());
