@@ -178,7 +178,17 @@ bool names_same_file(const std::string& a, const std::string& b) {
 
 void print_resizing(const nlohmann::json& r) {
   const auto& s = r["surface"];
-  if (s["resized"].get<bool>())
+  if (const auto& bodies = s["body_sizes"]; s["resized"].get<bool>() && bodies.size() > 1) {
+    std::string sizes;
+    for (std::size_t b = 0; b < bodies.size() && b < 4; ++b) {
+      const double size = bodies[b].get<double>();
+      sizes += (b ? ", " : "") + (size > 0 ? g_text(size) : std::string("kept"));
+    }
+    if (bodies.size() > 4) sizes += ", ...";
+    std::printf("surface: re-meshed body by body, at sizes %s (%s); %d triangles sorted\n",
+                sizes.c_str(), s["resize_reason"].get<std::string>().c_str(),
+                s["triangles"].get<int>());
+  } else if (s["resized"].get<bool>())
     std::printf("surface: re-meshed at size %g (%s); %d triangles sorted\n",
                 s["target_size"].get<double>(), s["resize_reason"].get<std::string>().c_str(),
                 s["triangles"].get<int>());

@@ -79,7 +79,11 @@ Status prepare_surface(Analysis& a, const PipelineOptions& options) {
   if (options.resize_enabled) {
     ResizeOptions ro = options.resize;
     ro.check_self_intersections = ro.check_self_intersections && options.validate.check_self_intersections;
-    Result<SurfaceMesh> r = resize_surface(a.surface, ro, &info);
+    // Separate bodies are re-sized one by one; a body with cavities is one
+    // surface, its walls' thickness between them.
+    const bool bodies = a.validation.shells > 1 && a.validation.cavities == 0;
+    Result<SurfaceMesh> r =
+        bodies ? resize_bodies(a.surface, ro, &info) : resize_surface(a.surface, ro, &info);
     if (r.ok()) {
       resized = info.resized;
       if (resized) a.surface = std::move(r.value());
@@ -286,7 +290,15 @@ Status run_with_finer_retry(Analysis& a, SurfaceMesh surface, const PipelineOpti
   own.force = true;
   own.target_size = 0;
   FinerRetry retry;
-  retry.from_size = z.resized ? z.target_size : decide_resize(z.stats, own).target_size;
+  // Separate bodies re-sized one by one (resize_bodies) are each halved from
+  // their own rule's size; the sizes reported are the largest body's.
+  const bool by_body = !z.body_rule_sizes.empty();
+  std::size_t largest = 0;
+  for (std::size_t b = 0; b < z.body_areas.size(); ++b)
+    if (z.body_areas[b] > z.body_areas[largest]) largest = b;
+  retry.from_size = by_body     ? z.body_rule_sizes[largest]
+                    : z.resized ? z.target_size
+                                : decide_resize(z.stats, own).target_size;
   retry.structural_before = structural_of(a);
   // The reading (analyze_file's), which stays a stage of its own.
   std::vector<std::pair<std::string, double>> stages;
@@ -300,18 +312,29 @@ Status run_with_finer_retry(Analysis& a, SurfaceMesh surface, const PipelineOpti
   double size = retry.from_size;
   for (int run = 0; run < options.finer_retries; ++run) {
     const double to = size / 2;
-    const double needed = z.stats.area / (0.4330127018922193 * to * to);
+    const double scale = to / retry.from_size;  // of each body's rule size
+    double needed = 0;
+    if (by_body)
+      for (std::size_t b = 0; b < z.body_areas.size(); ++b)
+        needed +=
+            z.body_areas[b] / (0.4330127018922193 * std::pow(z.body_rule_sizes[b] * scale, 2));
+    else
+      needed = z.stats.area / (0.4330127018922193 * to * to);
     if (!(to > 0) || (options.resize.fine_triangles > 0 &&
                       needed > static_cast<double>(options.resize.fine_triangles)))
       break;
     ++retry.runs;
     retry.to_size = to;
     if (options.note)
-      options.note(stopping_the_method(structural_of(a)) + " left at size " + g_text(size) +
-                   ": re-meshed at half that size and analysed again");
+      options.note(stopping_the_method(structural_of(a)) +
+                   (by_body ? " left with each body at " + g_text(scale * 2) +
+                                  " of its own size: re-meshed at half that and analysed again"
+                            : " left at size " + g_text(size) +
+                                  ": re-meshed at half that size and analysed again"));
     PipelineOptions finer = options;
     finer.resize.force = true;
-    finer.resize.target_size = to;
+    finer.resize.target_size = by_body ? 0.0 : to;
+    finer.resize.size_scale = by_body ? scale : 1.0;
     finer.resize.refuse_beyond_budget = true;  // such a run could not be kept
     Analysis b;
     b.input_path = a.input_path;
@@ -343,7 +366,11 @@ Status run_with_finer_retry(Analysis& a, SurfaceMesh surface, const PipelineOpti
     if (structural_of(a) == 0) break;
   }
   if (retry.runs == 0) return Status::Ok();
-  if (retry.kept) {
+  if (retry.kept && by_body) {
+    a.resize_info.reason = z.reason + "; " + stopping_the_method(retry.structural_before) +
+                           " left: re-meshed finer, each body at " +
+                           g_text(retry.kept_size / retry.from_size) + " of its rule's size";
+  } else if (retry.kept) {
     a.resize_info.reason =
         (z.resized
              ? z.reason + "; " + stopping_the_method(retry.structural_before) + " left at size " +

@@ -44,6 +44,7 @@ nlohmann::json make_report(const Analysis& a) {
                   {"resize_reason", z.reason},
                   {"too_fine", z.too_fine},
                   {"target_size", z.target_size},
+                  {"body_sizes", z.body_sizes},
                   {"hausdorff_relative", z.hausdorff}};
   const FinerRetry& f = a.finer_retry;
   r["surface"]["finer_retry"] = {{"runs", f.runs},

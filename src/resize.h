@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "feature_edges.h"
 #include "status.h"
@@ -46,6 +47,9 @@ struct ResizeOptions {
   // With `force`, an output beyond the budget is refused (a usage error)
   // instead of kept: the pipeline's finer retries, which need not run on it.
   bool refuse_beyond_budget = false;
+  // resize_bodies with `force` and no target_size: each body at its own
+  // rule's size times this (the pipeline's finer retries: 1/2, 1/4).
+  double size_scale = 1.0;
 };
 
 // The figures the automatic rule reads (measure_sizing).
@@ -89,6 +93,10 @@ struct ResizeInfo {
   double hausdorff = 0;  // two-sided distance input <-> output over the input's bbox diagonal
   double seconds = 0;
   SizingStats stats;  // of the input
+  // resize_bodies only, per body (separate shell) in input order: the size
+  // its rule picks (as if forced, at size_scale 1), its area, and the size it
+  // was re-meshed at (0: kept as it was). Empty for resize_surface.
+  std::vector<double> body_rule_sizes, body_areas, body_sizes;
 };
 
 // Edge lengths, triangle shapes and dihedral angles of `mesh`, with feature
@@ -132,6 +140,20 @@ ResizeDecision decide_resize(const SizingStats& stats, const ResizeOptions& opti
 // returns `in` unchanged. `info`, when given, is filled on success.
 Result<SurfaceMesh> resize_surface(const SurfaceMesh& in, const ResizeOptions& options = {},
                                    ResizeInfo* info = nullptr);
+
+// resize_surface for a surface of several separate bodies (shells none of
+// which encloses another: validate_surface's shells with no cavity): each
+// body is re-sized by itself, by its own rule and at its own size, so that a
+// small or finely meshed body beside a large one neither sets the large one's
+// size nor gets it. With `force` and no target_size, each at its rule's size
+// times size_scale. Each body's distance budget is of its own diagonal
+// (stricter than the whole's), and ResizeInfo::hausdorff, of the whole
+// diagonal, is the largest body's distance scaled to it (a bound). An
+// automatic re-sizing keeps a body whose re-meshing fails as it is; when the
+// re-meshed bodies intersect one another, the whole surface is re-sized at
+// once instead (resize_surface). The bodies keep their order.
+Result<SurfaceMesh> resize_bodies(const SurfaceMesh& in, const ResizeOptions& options = {},
+                                  ResizeInfo* info = nullptr);
 
 // Distance to one fixed surface (the pipeline's input), for checking edits
 // against the input rather than against the surface they change, so that

@@ -1141,5 +1141,109 @@ TEST(ResizeCli, SizeNoResizeAndFeatureAngle) {
   fs::remove_all(dir);
 }
 
+// ===========================================================================
+// Separate bodies re-sized one by one (resize_bodies).
+
+namespace bodies {
+
+// `b` moved by `d`, appended to `a`.
+SurfaceMesh beside(SurfaceMesh a, const SurfaceMesh& b, const Vec3& d) {
+  const int n = static_cast<int>(a.vertices.size());
+  for (const Vec3& p : b.vertices) a.vertices.push_back(add(p, d));
+  for (const Tri& t : b.triangles) a.triangles.push_back({t[0] + n, t[1] + n, t[2] + n});
+  return a;
+}
+
+}  // namespace bodies
+
+// A 10-box of 12 triangles the rule keeps and a 0.1 x 0.2 x 0.3 one it
+// re-meshes (uneven): each gets its own verdict and size, the small one
+// exactly what it gets alone, the large one untouched. As one surface both
+// got the large one's size, the small one none of its own.
+TEST(ResizeBodies, EachBodyGetsItsOwnRuleAndSize) {
+  const SurfaceMesh large = coarse_box(10, 10, 10);
+  const SurfaceMesh small = coarse_box(0.1, 0.2, 0.3);
+  const SurfaceMesh both = bodies::beside(large, small, {20, 0, 0});
+  ResizeInfo info;
+  Result<SurfaceMesh> r = resize_bodies(both, {}, &info);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  ASSERT_TRUE(info.resized) << info.reason;
+  ASSERT_EQ(info.body_sizes.size(), 2u);
+  EXPECT_EQ(info.body_sizes[0], 0.0);  // kept
+  EXPECT_EQ(info.body_rule_sizes[0], 10.0);
+  EXPECT_GT(info.body_sizes[1], 0.0);
+  EXPECT_EQ(info.target_size, 0.0);  // the largest body's: kept
+  EXPECT_NE(info.reason.find("each of the 2 bodies by itself: body 0 (12 triangles) kept: "),
+            std::string::npos)
+      << info.reason;
+
+  ResizeInfo alone;
+  Result<SurfaceMesh> s =
+      resize_surface(bodies::beside(SurfaceMesh{}, small, {20, 0, 0}), {}, &alone);
+  ASSERT_TRUE(s.ok());
+  ASSERT_TRUE(alone.resized);
+  EXPECT_EQ(info.body_sizes[1], alone.target_size);
+  ASSERT_EQ(r->triangles.size(), 12 + s->triangles.size());
+  for (std::size_t v = 0; v < 8; ++v) EXPECT_EQ(r->vertices[v], large.vertices[v]);
+  for (std::size_t v = 0; v < s->vertices.size(); ++v)
+    EXPECT_EQ(r->vertices[8 + v], s->vertices[v]);
+  EXPECT_TRUE(validate_surface(*r).ok());
+
+  // As one surface: one size for both.
+  ResizeInfo whole;
+  Result<SurfaceMesh> w = resize_surface(both, {}, &whole);
+  ASSERT_TRUE(w.ok());
+  EXPECT_TRUE(whole.body_sizes.empty());
+  EXPECT_NE(whole.target_size, alone.target_size);
+}
+
+// Forced with a scale (the finer retries), each body at its rule's size times
+// it; a size the user gives is one size for every body.
+TEST(ResizeBodies, AScaleHalvesEachBodysOwnSizeAndAGivenSizeIsOneForAll) {
+  const SurfaceMesh both = bodies::beside(coarse_box(10, 10, 10), coarse_box(2, 2, 2), {20, 0, 0});
+  ResizeOptions half;
+  half.force = true;
+  half.size_scale = 0.5;
+  ResizeInfo info;
+  Result<SurfaceMesh> r = resize_bodies(both, half, &info);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  ASSERT_EQ(info.body_sizes.size(), 2u);
+  EXPECT_EQ(info.body_rule_sizes, (std::vector<double>{10.0, 2.0}));
+  EXPECT_EQ(info.body_sizes, (std::vector<double>{5.0, 1.0}));
+  EXPECT_EQ(info.target_size, 5.0);
+  EXPECT_TRUE(validate_surface(*r).ok());
+
+  ResizeOptions given;
+  given.force = true;
+  given.target_size = 1.0;
+  ResizeInfo one;
+  ASSERT_TRUE(resize_bodies(both, given, &one).ok());
+  EXPECT_TRUE(one.body_sizes.empty());
+  EXPECT_EQ(one.target_size, 1.0);
+}
+
+// The pipeline re-sizes separate bodies one by one and halves each from its
+// own size when the result is not clean: a 10-box and a 2-box of 12
+// triangles each end clean at 5 and 1. A body with a cavity stays one
+// surface (ABoxWithACavityIsHalvedTwice).
+TEST(ResizeBodies, ThePipelineHalvesEachBodyFromItsOwnSize) {
+  const SurfaceMesh both = bodies::beside(coarse_box(10, 10, 10), coarse_box(2, 2, 2), {20, 0, 0});
+  Result<Analysis> a = analyze_surface(both);
+  ASSERT_TRUE(a.ok()) << a.status().message();
+  EXPECT_EQ(a->validation.shells, 2);
+  const FinerRetry& f = a->finer_retry;
+  EXPECT_EQ(f.from_size, 10.0);  // the largest body's
+  EXPECT_EQ(f.runs, 1);
+  EXPECT_TRUE(f.kept);
+  EXPECT_EQ(f.kept_size, 5.0);
+  EXPECT_EQ(a->resize_info.body_sizes, (std::vector<double>{5.0, 1.0}));
+  EXPECT_NE(
+      a->resize_info.reason.find("left: re-meshed finer, each body at 0.5 of its rule's size"),
+      std::string::npos)
+      << a->resize_info.reason;
+  EXPECT_EQ(make_report(*a)["clean"], true);
+  EXPECT_EQ(make_report(*a)["surface"]["body_sizes"], (std::vector<double>{5.0, 1.0}));
+}
+
 }  // namespace
 }  // namespace hexsort
