@@ -25,6 +25,7 @@ nlohmann::json make_report(const Analysis& a) {
   r["validation"] = {{"shells", a.validation.shells},
                      {"cavities", a.validation.cavities},
                      {"reoriented", a.validation.reoriented},
+                     {"turned_triangles", a.validation.turned_triangles},
                      {"unused_vertices_removed", a.unused_vertices},
                      {"weld",
                       {{"tolerance", a.weld.tolerance},

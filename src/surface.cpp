@@ -352,13 +352,6 @@ Result<SurfaceMesh> validate(SurfaceMesh mesh, const ValidateOptions& options,
   }
 
   // 7. Orientation: consistent across every edge, then each shell by nesting.
-  for (const Edge& e : edges) {
-    if (e.same_direction) {
-      return Status::BadInput("inconsistent orientation: triangles " + std::to_string(e.t0) +
-                              " and " + std::to_string(e.t1) + " traverse edge " +
-                              edge_text(mesh, e.u, e.w) + " in the same direction");
-    }
-  }
   std::vector<Shell> shells;
   std::vector<int> shell_of(nt, -1);  // per triangle
   {
@@ -373,6 +366,54 @@ Result<SurfaceMesh> validate(SurfaceMesh mesh, const ValidateOptions& options,
       }
       shell_of[t] = shell_of[root];
       shells[static_cast<std::size_t>(shell_of[t])].triangles.push_back(static_cast<int>(t));
+    }
+  }
+  // Triangles that cross an edge the way their neighbour does (exporters that
+  // orient each CAD face by its own parameters) are turned to agree with the
+  // rest of their shell: walking the shell from its first triangle decides
+  // each one's side, and the smaller side is turned. Only a one-sided surface
+  // has no such sides.
+  int turned = 0;
+  if (std::any_of(edges.begin(), edges.end(), [](const Edge& e) { return e.same_direction; })) {
+    std::vector<signed char> side(nt, -1);
+    std::vector<int> walk;
+    for (std::size_t s = 0; s < shells.size(); ++s) {
+      const std::vector<int>& members = shells[s].triangles;
+      side[static_cast<std::size_t>(members[0])] = 0;
+      walk.assign(1, members[0]);
+      while (!walk.empty()) {
+        const int t = walk.back();
+        walk.pop_back();
+        for (int i = 0; i < 3; ++i) {
+          const Edge& e =
+              edges[static_cast<std::size_t>(tri_edge[static_cast<std::size_t>(t) * 3 + i])];
+          const int other = e.t0 == t ? e.t1 : e.t0;
+          const auto want = static_cast<signed char>(side[static_cast<std::size_t>(t)] ^
+                                                     (e.same_direction ? 1 : 0));
+          signed char& has = side[static_cast<std::size_t>(other)];
+          if (has < 0) {
+            has = want;
+            walk.push_back(other);
+          } else if (has != want) {
+            return Status::BadInput(
+                "shell " + std::to_string(s) + " (from triangle " + std::to_string(members[0]) +
+                ") is one-sided (not orientable): triangles " + std::to_string(t) + " and " +
+                std::to_string(other) + " cannot both face out across edge " +
+                edge_text(mesh, e.u, e.w));
+          }
+        }
+      }
+      const auto other_side =
+          static_cast<std::size_t>(std::count_if(members.begin(), members.end(), [&](int t) {
+            return side[static_cast<std::size_t>(t)] == 1;
+          }));
+      const signed char turn = 2 * other_side > members.size() ? 0 : 1;  // the smaller side
+      for (int t : members) {
+        if (side[static_cast<std::size_t>(t)] != turn) continue;
+        Tri& tri = mesh.triangles[static_cast<std::size_t>(t)];
+        std::swap(tri[1], tri[2]);
+        ++turned;
+      }
     }
   }
   for (std::size_t s = 0; s < shells.size(); ++s) {
@@ -474,6 +515,7 @@ Result<SurfaceMesh> validate(SurfaceMesh mesh, const ValidateOptions& options,
     info->volume = volume;
     info->cavities = cavities;
     info->reversed_shells = reversed;
+    info->turned_triangles = turned;
   }
   return mesh;
 }

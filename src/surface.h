@@ -21,13 +21,18 @@ struct ValidateInfo {
   // Added with the implementation: nesting decides how each shell must face.
   int cavities = 0;         // shells inside an odd number of others: voids in the solid
   int reversed_shells = 0;  // shells whose triangles were reversed (reoriented when > 0)
+  int turned_triangles =
+      0;  // turned to agree with the rest of their shell (before the shells' own turn)
 };
 
 // Checks that `mesh` bounds a solid: non-empty, finite coordinates, no degenerate
 // (zero-area) or duplicate triangle, every edge shared by exactly two triangles,
-// every vertex a single fan, consistent orientation, no self-intersection.
-// A surface oriented inward everywhere is reversed (info->reoriented). Every
-// failure is BadInput naming the offending triangle, edge or vertex.
+// every vertex a single fan, orientable, no self-intersection.
+// Triangles that disagree with their neighbours are turned to agree with the
+// rest of their shell, the smaller side of it (info->turned_triangles); a
+// one-sided shell is an error. A surface oriented inward everywhere is
+// reversed (info->reoriented). Every failure is BadInput naming the offending
+// triangle, edge or vertex.
 // More generally each shell (edge-connected component) is made to face by its
 // nesting depth, the number of other shells enclosing it: even depth faces
 // outward (a solid), odd depth inward (a cavity); shells facing the wrong way are

@@ -430,8 +430,9 @@ TEST_F(Cli, BadInputsExitOneWithTheirOwnMessage) {
   SurfaceMesh box = testing::box_surface(10, 10, 10, 5.0);
   SurfaceMesh open = box;
   open.triangles.pop_back();
-  SurfaceMesh flipped = box;
-  std::swap(flipped.triangles[0][1], flipped.triangles[0][2]);
+  // (A flipped triangle is no longer bad input: it is turned to agree.)
+  SurfaceMesh duplicate = box;
+  duplicate.triangles.push_back(box.triangles[0]);
   SurfaceMesh degenerate = box;
   degenerate.vertices.push_back({0, 0, 0});
   degenerate.vertices.push_back({1, 0, 0});
@@ -445,7 +446,7 @@ TEST_F(Cli, BadInputsExitOneWithTheirOwnMessage) {
   } cases[] = {
       {"missing", path("missing.stl"), "no such file"},
       {"open", write("open.obj", open), "open surface"},
-      {"flipped", write("flipped.obj", flipped), "inconsistent orientation"},
+      {"duplicate", write("duplicate.obj", duplicate), "are duplicates"},
       {"degenerate", write("degenerate.obj", degenerate), "degenerate"},
   };
   for (const Case& c : cases) {

@@ -673,13 +673,30 @@ TEST_F(Robust, NonManifoldVertex) {
   expect_bad_input(r, in + ": non-manifold vertex 7 at (1, 1, 1): its triangles form 2 separate fans");
 }
 
-TEST_F(Robust, FlippedTriangle) {
+// A triangle facing the other way from its neighbours is turned, and the
+// part is analysed as if it never was.
+TEST_F(Robust, FlippedTriangleIsTurnedToAgree) {
   SurfaceMesh m = small_box();
   std::swap(m.triangles[7][1], m.triangles[7][2]);
-  const Outcome r = analyze(put("flipped.obj", m));
-  expect_bad_input(r, path("flipped.obj") +
-                          ": inconsistent orientation: triangles 3 and 7 traverse edge (4, 2) from "
-                          "(0, 5.566435308606571, 10) to (0, 3.66, 3.66) in the same direction");
+  const json j = expect_ok(analyze(put("flipped.obj", m)));
+  EXPECT_EQ(j["validation"]["turned_triangles"], 1);
+  EXPECT_EQ(j["validation"]["reoriented"], false);
+  const json k = expect_ok(analyze(put("box.obj", small_box())));
+  for (const char* key : {"surface", "labels", "prisms", "patches", "degeneracies"})
+    EXPECT_EQ(j[key], k[key]) << key;
+}
+
+// A one-sided closed surface (the projective plane on six vertices) cannot be
+// oriented: refused, naming where.
+TEST_F(Robust, OneSidedSurface) {
+  SurfaceMesh m;
+  m.vertices = {{0, 0, 1},        {1, 0, 0.1},        {0.3, 0.95, -0.2},
+                {-0.8, 0.6, 0.3}, {-0.8, -0.6, -0.1}, {0.3, -0.95, 0.2}};
+  m.triangles = {{0, 1, 2}, {0, 2, 3}, {0, 3, 4}, {0, 4, 5}, {0, 5, 1},
+                 {1, 2, 4}, {2, 3, 5}, {3, 4, 1}, {4, 5, 2}, {5, 1, 3}};
+  const Outcome r = analyze(put("rp2.obj", m));
+  expect_bad_input(
+      r, path("rp2.obj") + ": shell 0 (from triangle 0) is one-sided (not orientable): triangles ");
 }
 
 // Facing inward everywhere is a convention, not a fault: the surface is turned.

@@ -357,11 +357,53 @@ TEST(SurfaceErrors, NonManifoldVertexOfTwoCubes) {
   expect_bad_input(validate_surface(m), {"non-manifold vertex 7 at (1, 1, 1)", "2 separate fans"});
 }
 
-TEST(SurfaceErrors, InconsistentOrientation) {
-  SurfaceMesh m = cube();
-  std::swap(m.triangles[3][1], m.triangles[3][2]);
-  expect_bad_input(validate_surface(m), {"inconsistent orientation: triangles", "3",
-                                         "in the same direction"});
+// Exporters that orient each CAD face by its own parameters leave triangles
+// that cross an edge the way their neighbour does: they are turned to agree
+// with the rest of their shell (the smaller side), whichever side is larger.
+TEST(SurfaceOrientation, TrianglesThatDisagreeWithTheirShellAreTurned) {
+  const SurfaceMesh good = cube();
+  SurfaceMesh one = good;
+  std::swap(one.triangles[3][1], one.triangles[3][2]);
+  ValidateInfo info;
+  Result<SurfaceMesh> r = validate_surface(one, {}, &info);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(info.turned_triangles, 1);
+  EXPECT_FALSE(info.reoriented);
+  EXPECT_EQ(r->triangles, good.triangles);
+
+  // Eight of the twelve the wrong way: the four others are turned, and then
+  // the whole shell by its volume, which gives the cube back.
+  SurfaceMesh most = good;
+  for (int t = 0; t < 8; ++t) std::swap(most.triangles[t][1], most.triangles[t][2]);
+  r = validate_surface(most, {}, &info);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(info.turned_triangles, 4);
+  EXPECT_TRUE(info.reoriented);
+  EXPECT_EQ(r->triangles, good.triangles);
+  EXPECT_NEAR(info.volume, 1.0, 1e-12);
+
+  // Two shells: each is walked on its own.
+  SurfaceMesh two = good;
+  append(two, cube({3, 0, 0}));
+  std::swap(two.triangles[14][1], two.triangles[14][2]);
+  r = validate_surface(two, {}, &info);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(info.turned_triangles, 1);
+  EXPECT_EQ(info.shells, 2);
+}
+
+// The real projective plane on six vertices: closed, manifold, and one-sided,
+// so no orientation agrees across every edge (in space it would intersect
+// itself; the orientation is checked first).
+TEST(SurfaceErrors, AOneSidedSurfaceIsRefused) {
+  SurfaceMesh m;
+  m.vertices = {{0, 0, 1},        {1, 0, 0.1},        {0.3, 0.95, -0.2},
+                {-0.8, 0.6, 0.3}, {-0.8, -0.6, -0.1}, {0.3, -0.95, 0.2}};
+  m.triangles = {{0, 1, 2}, {0, 2, 3}, {0, 3, 4}, {0, 4, 5}, {0, 5, 1},
+                 {1, 2, 4}, {2, 3, 5}, {3, 4, 1}, {4, 5, 2}, {5, 1, 3}};
+  expect_bad_input(validate_surface(m),
+                   {"shell 0 (from triangle 0) is one-sided (not orientable): triangles ",
+                    " cannot both face out across edge ("});
 }
 
 TEST(SurfaceErrors, FlatShellHasNoVolume) {
