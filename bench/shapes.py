@@ -55,6 +55,26 @@ def l_with_fillet():
     fillet_edges(volume, 0.5, keep=inner)
 
 
+def cut(outer, inner):
+    gmsh.model.occ.cut(outer, inner)
+
+
+def capsule(r):
+    """A cylinder of radius r and length 3 with hemispherical ends, as one volume."""
+    occ = gmsh.model.occ
+    return occ.fuse([(3, occ.addCylinder(0, 0, 0, 0, 0, 3, r))],
+                    [(3, occ.addSphere(0, 0, 0, r)), (3, occ.addSphere(0, 0, 3, r))])[0]
+
+
+def pipe_tee():
+    """Two pipes of wall 0.05 joined in a T, both ends open."""
+    occ = gmsh.model.occ
+    solid = occ.fuse([(3, occ.addCylinder(-2, 0, 0, 4, 0, 0, 0.5))], [(3, occ.addCylinder(0, 0, 0, 0, 0, 1.5, 0.4))])[0]
+    bore = occ.fuse([(3, occ.addCylinder(-2.1, 0, 0, 4.2, 0, 0, 0.45))],
+                    [(3, occ.addCylinder(0, 0, 0, 0, 0, 1.6, 0.35))])[0]
+    occ.cut(solid, bore)
+
+
 # name → (builder, mesh size)
 SHAPES = {
     "sphere": (lambda: gmsh.model.occ.addSphere(0, 0, 0, 1), 0.1),
@@ -66,6 +86,16 @@ SHAPES = {
     "plate, 1 hole": (lambda: plate_holes(1, 1), 0.2),
     "plate, 8 holes": (lambda: plate_holes(4, 2), 0.2),
     "L, inner edge filleted": (l_with_fillet, 0.2),
+    # Thin walls (33rd session): closed vessels have no rail at all, their two
+    # walls pair as one sheet; Gmsh orients the cup's faces each its own way.
+    "hollow sphere, wall 0.1": (lambda: cut([(3, gmsh.model.occ.addSphere(0, 0, 0, 1))],
+                                            [(3, gmsh.model.occ.addSphere(0, 0, 0, 0.9))]), 0.1),
+    "capsule shell, wall 0.1": (lambda: cut(capsule(1), capsule(0.9)), 0.1),
+    "hollow torus, wall 0.1": (lambda: cut([(3, gmsh.model.occ.addTorus(0, 0, 0, 2, 0.5))],
+                                           [(3, gmsh.model.occ.addTorus(0, 0, 0, 2, 0.4))]), 0.1),
+    "cup, wall 0.1": (lambda: cut([(3, gmsh.model.occ.addBox(0, 0, 0, 3, 2, 1.5))],
+                                  [(3, gmsh.model.occ.addBox(0.1, 0.1, 0.1, 2.8, 1.8, 2))]), 0.1),
+    "pipe tee, wall 0.05": (pipe_tee, 0.05),
 }
 
 args, binary, extra = bench_args.parse(sys.argv[1:])

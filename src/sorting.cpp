@@ -850,10 +850,13 @@ class Sorter {
       for (int r : patch.rails) ++rails_per_prism[out_.rails[r].prism];
       bool edge = false;
       for (const auto& [prism, count] : rails_per_prism) edge |= count >= 2;
+      // A patch with no rail is a whole shell (the two sides of a closed
+      // vessel: a hollow sphere, a capsule, a hollow torus); it pairs only
+      // with another such.
       if (edge)
         patch.kind = PatchKind::kEdge;
-      else if (!patch.rails.empty())
-        candidate[p] = 1;
+      else
+        candidate[p] = patch.rails.empty() ? 2 : 1;
     }
     const std::map<std::pair<int, int>, int> joins = count_joins();
     // Patch areas, for the balance of a pair.
@@ -869,8 +872,10 @@ class Sorter {
     };
     // Pairs by identical bounding prism sets.
     std::map<std::vector<int>, std::vector<int>> by_prisms;
+    // (Patches with no rail have no prisms to match: only the tets joining
+    // them pair them, below; two separate solids' would match here.)
     for (std::size_t p = 0; p < np; ++p)
-      if (candidate[p]) by_prisms[out_.patches[p].prisms].push_back(static_cast<int>(p));
+      if (candidate[p] == 1) by_prisms[out_.patches[p].prisms].push_back(static_cast<int>(p));
     auto make_pair = [&](int a, int b) {
       pair_patches(a, b, joins);
       candidate[a] = candidate[b] = 0;
@@ -884,7 +889,8 @@ class Sorter {
       if (candidate[pq.first] && candidate[pq.second]) ranked.push_back({-count, pq});
     std::sort(ranked.begin(), ranked.end());
     for (const auto& [neg, pq] : ranked)
-      if (candidate[pq.first] && candidate[pq.second] && balanced(pq.first, pq.second))
+      if (candidate[pq.first] && candidate[pq.first] == candidate[pq.second] &&
+          balanced(pq.first, pq.second))
         make_pair(pq.first, pq.second);
     for (std::size_t p = 0; p < np; ++p)
       if (candidate[p]) {

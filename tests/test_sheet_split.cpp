@@ -352,6 +352,58 @@ TEST(SortingSheets, TorusEndsCleanAsOnePairOfSides) {
   EXPECT_GT(b->sorting.degeneracies.at("captive_patches"), 0);
 }
 
+// The walls of a closed vessel (a hollow sphere, a hollow torus): two shells,
+// each one patch with no rail, joined across the wall by its tets. They pair
+// as one sheet with no rim (they were two captive patches, which nothing
+// repaired). Two solid tori apart, each a rail-less patch too, are not
+// paired with each other: nothing joins them.
+TEST(SortingSheets, TheTwoWallsOfAClosedVesselPair) {
+  const auto nested = [](SurfaceMesh outer, const SurfaceMesh& inner) {
+    const int n = static_cast<int>(outer.vertices.size());
+    outer.vertices.insert(outer.vertices.end(), inner.vertices.begin(), inner.vertices.end());
+    for (const Tri& t : inner.triangles) outer.triangles.push_back({t[0] + n, t[1] + n, t[2] + n});
+    return outer;
+  };
+  const SurfaceMesh vessels[] = {
+      nested(testing::ellipsoid_surface(10, 10, 10, 24, 1.0, 3),
+             testing::ellipsoid_surface(9, 9, 9, 22, 1.0, 7)),
+      nested(testing::torus_surface(10, 3, 0.6, 4), testing::torus_surface(10, 2.4, 0.6, 8)),
+  };
+  for (const SurfaceMesh& vessel : vessels) {
+    Result<Analysis> a = analyze_surface(vessel);
+    ASSERT_TRUE(a.ok()) << a.status().message();
+    EXPECT_EQ(a->validation.cavities, 1);
+    const Sorting& s = a->sorting;
+    EXPECT_EQ(degeneracy_score(s).structural, 0);
+    ASSERT_EQ(s.extrusion_pairs.size(), 1u);
+    ASSERT_EQ(s.patches.size(), 2u);
+    for (const Patch& p : s.patches) {
+      EXPECT_TRUE(p.rails.empty());
+      EXPECT_EQ(p.kind, PatchKind::kExtrusion);
+    }
+    EXPECT_GT(patch_area_shares(a->surface, s).paired, 0.99);
+  }
+  // Two solid tori side by side: each is split into its own two sides.
+  const SurfaceMesh torus = testing::torus_surface(3, 1, 0.3);
+  SurfaceMesh two = torus;
+  const int n = static_cast<int>(two.vertices.size());
+  for (const Vec3& p : torus.vertices) two.vertices.push_back({p[0] + 10, p[1], p[2]});
+  for (const Tri& t : torus.triangles) two.triangles.push_back({t[0] + n, t[1] + n, t[2] + n});
+  Result<Analysis> b = analyze_surface(two);
+  ASSERT_TRUE(b.ok()) << b.status().message();
+  EXPECT_EQ(degeneracy_score(b->sorting).structural, 0);
+  ASSERT_EQ(b->sorting.extrusion_pairs.size(), 2u);
+  for (const ExtrusionPair& pair : b->sorting.extrusion_pairs) {
+    // Both sides of a pair are on one torus: their triangles on one side of x = 5.
+    const auto side = [&](int patch) {
+      const Tri& t =
+          b->surface.triangles[static_cast<std::size_t>(b->sorting.patches[patch].triangles[0])];
+      return b->surface.vertices[static_cast<std::size_t>(t[0])][0] > 5;
+    };
+    EXPECT_EQ(side(pair.source), side(pair.target));
+  }
+}
+
 // A 12 × 10 × 2 lens: no feature edge, no rim prism, so its whole surface is
 // one patch facing itself through its 33-tets.
 TEST(SortingSheets, ThinLensIsOnePairOfUpperAndLowerHalves) {
