@@ -316,10 +316,9 @@ Status run_with_finer_retry(Analysis& a, SurfaceMesh surface, const PipelineOpti
     double needed = 0;
     if (by_body)
       for (std::size_t b = 0; b < z.body_areas.size(); ++b)
-        needed +=
-            z.body_areas[b] / (0.4330127018922193 * std::pow(z.body_rule_sizes[b] * scale, 2));
+        needed += isotropic_triangles(z.body_areas[b], z.body_rule_sizes[b] * scale);
     else
-      needed = z.stats.area / (0.4330127018922193 * to * to);
+      needed = isotropic_triangles(z.stats.area, to);
     if (!(to > 0) || (options.resize.fine_triangles > 0 &&
                       needed > static_cast<double>(options.resize.fine_triangles)))
       break;

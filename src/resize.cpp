@@ -24,9 +24,6 @@ constexpr double kMaxAmbiguousShare = 5e-4;  // of the edges
 constexpr double kCocircularDegrees = 0.5;   // |opposite angles' sum - 180| of a tie
 constexpr double kCurvedDegrees = 1.0;       // a quad's outer edge turning more is on a curved face
 constexpr double kMaxCocircularShare = 0.05;  // of the edges
-// Area of an equilateral triangle of unit edge: an isotropic mesh of edge h
-// has about area / (kUnitTriangle h^2) triangles.
-constexpr double kUnitTriangle = 0.4330127018922193;
 
 double percentile(const std::vector<double>& sorted, double q) {
   if (sorted.empty()) return 0;
@@ -42,7 +39,7 @@ double angle_degrees(const Vec3& u, const Vec3& v) {
 // The size of a too fine surface (ResizeOptions::fine_triangles), 0 when it is not.
 double fine_size(const SizingStats& s, const ResizeOptions& o) {
   if (o.fine_triangles == 0 || s.triangles <= o.fine_triangles || !(s.area > 0)) return 0;
-  return std::sqrt(2.0 * s.area / (kUnitTriangle * static_cast<double>(o.fine_triangles)));
+  return std::sqrt(2.0 * s.area / (kUnitTriangleArea * static_cast<double>(o.fine_triangles)));
 }
 
 }  // namespace
@@ -180,7 +177,8 @@ ResizeDecision decide_resize(const SizingStats& s, const ResizeOptions& o) {
 
   // Never aim above the triangle budget.
   if (o.max_triangles > 0 && s.area > 0) {
-    const double smallest = std::sqrt(s.area / (kUnitTriangle * static_cast<double>(o.max_triangles)));
+    const double smallest =
+        std::sqrt(s.area / (kUnitTriangleArea * static_cast<double>(o.max_triangles)));
     d.target_size = std::max(d.target_size, smallest);
   }
   if (const double h = o.force ? 0 : fine_size(s, o); h > d.target_size) {

@@ -52,6 +52,13 @@ struct ResizeOptions {
   double size_scale = 1.0;
 };
 
+// Area of an equilateral triangle of unit edge: an isotropic mesh of edge
+// `size` covers `area` with about isotropic_triangles(area, size) triangles.
+inline constexpr double kUnitTriangleArea = 0.4330127018922193;
+inline double isotropic_triangles(double area, double size) {
+  return area / (kUnitTriangleArea * size * size);
+}
+
 // The figures the automatic rule reads (measure_sizing).
 struct SizingStats {
   std::size_t triangles = 0;

@@ -706,8 +706,7 @@ Result<SurfaceMesh> resize_at(const SurfaceMesh& in, const ResizeOptions& option
                            g_text(decision.target_size));
     // A size that would need far more triangles than the budget is a mistake
     // (a size in the wrong unit), not a wish: refuse it rather than run for hours.
-    const double needed = r.stats.area / (0.4330127018922193 * decision.target_size *
-                                          decision.target_size);
+    const double needed = isotropic_triangles(r.stats.area, decision.target_size);
     if (options.max_triangles > 0 && needed > 25.0 * static_cast<double>(options.max_triangles))
       return Status::Usage("re-meshing at size " + g_text(decision.target_size) +
                            " would need more than " + std::to_string(25 * options.max_triangles) +

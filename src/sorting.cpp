@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <future>
+#include <numbers>
 #include <numeric>
 #include <set>
 #include <unordered_map>
@@ -855,8 +856,10 @@ class Sorter {
       // with another such.
       if (edge)
         patch.kind = PatchKind::kEdge;
-      else
-        candidate[p] = patch.rails.empty() ? 2 : 1;
+      else if (!patch.rails.empty())
+        candidate[p] = 1;
+      else if (smooth_wall(static_cast<int>(p)))
+        candidate[p] = 2;
     }
     const std::map<std::pair<int, int>, int> joins = count_joins();
     // Patch areas, for the balance of a pair.
@@ -902,6 +905,19 @@ class Sorter {
         patch.between_bonded_prisms = bonded_strip(static_cast<int>(p), rails_per_prism);
         patch.kind = patch.between_bonded_prisms ? PatchKind::kEdge : PatchKind::kCaptive;
       }
+  }
+
+  // Whether no edge inside patch p turns by more than smooth_wall_degrees.
+  bool smooth_wall(int p) const {
+    const double least_cos = std::cos(options_.smooth_wall_degrees * std::numbers::pi / 180.0);
+    for (int f : out_.patches[p].triangles)
+      for (int k = 0; k < 3; ++k) {
+        const int g = triangle_across_[3 * f + k];
+        if (g > f && out_.triangle_patch[g] == p &&
+            dot(triangle_normal_[f], triangle_normal_[g]) < least_cos)
+          return false;
+      }
+    return true;
   }
 
   void pair_patches(int a, int b, const std::map<std::pair<int, int>, int>& joins) {

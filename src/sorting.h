@@ -128,6 +128,11 @@ struct SortingOptions {
   // (generated parts: 0.24 and up). Without it, a rim whose prisms broke
   // merged the wrench into one patch "paired" with one triangle.
   double min_pair_area_ratio = 0.1;
+  // A patch with no rail pairs with another such (the two walls of a closed
+  // vessel) only when no edge inside it turns by more than this: a rail-less
+  // patch with a crease (a coarse box whose edges grew no prism) is a sorting
+  // the repair or a finer size should mend, not a wall.
+  double smooth_wall_degrees = 30.0;
   // Components of 34-tets alone are not prisms (Sorting::lone_34_components);
   // false counts them as prisms of one or two tets, as DESIGN.md §3 did.
   bool drop_lone_34_tets = true;
