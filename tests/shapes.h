@@ -407,6 +407,17 @@ inline SurfaceMesh cracked_top(const SurfaceMesh& m, double offset) {
   return out;
 }
 
+// The real projective plane on six vertices (the hemi-icosahedron): closed,
+// manifold and one-sided. In space it intersects itself.
+inline SurfaceMesh projective_plane() {
+  SurfaceMesh m;
+  m.vertices = {{0, 0, 1},        {1, 0, 0.1},        {0.3, 0.95, -0.2},
+                {-0.8, 0.6, 0.3}, {-0.8, -0.6, -0.1}, {0.3, -0.95, 0.2}};
+  m.triangles = {{0, 1, 2}, {0, 2, 3}, {0, 3, 4}, {0, 4, 5}, {0, 5, 1},
+                 {1, 2, 4}, {2, 3, 5}, {3, 4, 1}, {4, 5, 2}, {5, 1, 3}};
+  return m;
+}
+
 // The same torus as a parametric exporter writes it: `around` x `across`
 // quads of its u-v grid, each split along one diagonal, no jitter. Every quad
 // is an isosceles trapezoid, so its four corners lie on one circle.

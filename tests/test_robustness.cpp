@@ -689,11 +689,7 @@ TEST_F(Robust, FlippedTriangleIsTurnedToAgree) {
 // A one-sided closed surface (the projective plane on six vertices) cannot be
 // oriented: refused, naming where.
 TEST_F(Robust, OneSidedSurface) {
-  SurfaceMesh m;
-  m.vertices = {{0, 0, 1},        {1, 0, 0.1},        {0.3, 0.95, -0.2},
-                {-0.8, 0.6, 0.3}, {-0.8, -0.6, -0.1}, {0.3, -0.95, 0.2}};
-  m.triangles = {{0, 1, 2}, {0, 2, 3}, {0, 3, 4}, {0, 4, 5}, {0, 5, 1},
-                 {1, 2, 4}, {2, 3, 5}, {3, 4, 1}, {4, 5, 2}, {5, 1, 3}};
+  const SurfaceMesh m = testing::projective_plane();
   const Outcome r = analyze(put("rp2.obj", m));
   expect_bad_input(
       r, path("rp2.obj") + ": shell 0 (from triangle 0) is one-sided (not orientable): triangles ");

@@ -396,11 +396,7 @@ TEST(SurfaceOrientation, TrianglesThatDisagreeWithTheirShellAreTurned) {
 // so no orientation agrees across every edge (in space it would intersect
 // itself; the orientation is checked first).
 TEST(SurfaceErrors, AOneSidedSurfaceIsRefused) {
-  SurfaceMesh m;
-  m.vertices = {{0, 0, 1},        {1, 0, 0.1},        {0.3, 0.95, -0.2},
-                {-0.8, 0.6, 0.3}, {-0.8, -0.6, -0.1}, {0.3, -0.95, 0.2}};
-  m.triangles = {{0, 1, 2}, {0, 2, 3}, {0, 3, 4}, {0, 4, 5}, {0, 5, 1},
-                 {1, 2, 4}, {2, 3, 5}, {3, 4, 1}, {4, 5, 2}, {5, 1, 3}};
+  const SurfaceMesh m = testing::projective_plane();
   expect_bad_input(validate_surface(m),
                    {"shell 0 (from triangle 0) is one-sided (not orientable): triangles ",
                     " cannot both face out across edge ("});
