@@ -25,6 +25,7 @@ struct AbstractOptions {
 };
 
 void print_summary(const nlohmann::json& r) {
+  print_input_changes(r);
   print_resizing(r);         // the sheets are those of the re-meshed surface
   print_sorting_verdict(r);  // the abstraction holds the extrusion pairs the sorting found
   const auto& a = r["abstraction"];

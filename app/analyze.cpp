@@ -13,6 +13,7 @@ void print_summary(const nlohmann::json& r) {
   auto l = [&](const char* k) { return r["labels"].contains(k) ? r["labels"][k].get<int>() : 0; };
   std::printf("input: %d vertices, %d triangles\n", r["input"]["vertices"].get<int>(),
               r["input"]["triangles"].get<int>());
+  print_input_changes(r);
   print_resizing(r);
   std::printf("delaunay: %d tets, %d Steiner points\n", r["delaunay"]["tets"].get<int>(),
               r["delaunay"]["steiner_points"].get<int>());

@@ -176,6 +176,24 @@ bool names_same_file(const std::string& a, const std::string& b) {
   return ca == cb;
 }
 
+void print_input_changes(const nlohmann::json& r) {
+  const auto& v = r["validation"];
+  std::string changes;
+  const auto add = [&](const std::string& text) {
+    changes += (changes.empty() ? "" : "; ") + text;
+  };
+  if (const auto& w = v["weld"]; w["merged_vertices"].get<int>() > 0)
+    add("welded " + std::to_string(w["merged_vertices"].get<int>()) + " vertices within " +
+        g_text(w["tolerance"].get<double>()) + " (" +
+        std::to_string(w["open_edges_before"].get<int>()) + " open edges, " +
+        std::to_string(w["open_edges_after"].get<int>()) + " left)");
+  if (const int turned = v["turned_triangles"].get<int>(); turned > 0)
+    add(std::to_string(turned) + (turned == 1 ? " triangle" : " triangles") +
+        " turned to agree with their neighbours");
+  if (v["reoriented"].get<bool>()) add("shells facing the wrong way reversed");
+  if (!changes.empty()) std::printf("validation: %s\n", changes.c_str());
+}
+
 void print_resizing(const nlohmann::json& r) {
   const auto& s = r["surface"];
   if (const auto& bodies = s["body_sizes"]; s["resized"].get<bool>() && bodies.size() > 1) {

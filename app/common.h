@@ -75,6 +75,9 @@ bool names_same_file(const std::string& a, const std::string& b);
 // Prints, when the surface was re-meshed, at which size, why, and the
 // triangles sorted; nothing otherwise.
 void print_resizing(const nlohmann::json& report);
+// What the validation changed in the input (a weld, triangles turned, shells
+// reversed), one line, or nothing when it changed nothing.
+void print_input_changes(const nlohmann::json& report);
 
 // Prints what the report says of the sorting: the degeneracies that stop the
 // method apart from those only counted, then the distance to the input and

@@ -178,6 +178,11 @@ TEST_F(Cli, WeldOption) {
 
   r = run("analyze " + in + " --weld 1.1e-06 -q --report " + path("welded.json"));
   ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("validation: welded " +
+                       std::to_string(crack.vertices.size() - box.vertices.size()) +
+                       " vertices within 1.1e-06 ("),
+            std::string::npos)
+      << r.out;
   r = run("analyze " + write("box.obj", box) + " -q --report " + path("box.json"));
   ASSERT_EQ(r.code, 0) << r.out;
   std::ifstream fw(path("welded.json"));

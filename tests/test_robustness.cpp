@@ -678,7 +678,11 @@ TEST_F(Robust, NonManifoldVertex) {
 TEST_F(Robust, FlippedTriangleIsTurnedToAgree) {
   SurfaceMesh m = small_box();
   std::swap(m.triangles[7][1], m.triangles[7][2]);
-  const json j = expect_ok(analyze(put("flipped.obj", m)));
+  const Outcome flipped = analyze(put("flipped.obj", m));
+  EXPECT_NE(flipped.out.find("validation: 1 triangle turned to agree with their neighbours\n"),
+            std::string::npos)
+      << flipped.out;
+  const json j = expect_ok(flipped);
   EXPECT_EQ(j["validation"]["turned_triangles"], 1);
   EXPECT_EQ(j["validation"]["reoriented"], false);
   const json k = expect_ok(analyze(put("box.obj", small_box())));
