@@ -61,15 +61,6 @@ std::vector<SurfaceMesh> shells_of(const SurfaceMesh& mesh) {
   return out;
 }
 
-void append(SurfaceMesh& to, const SurfaceMesh& part) {
-  const int offset = static_cast<int>(to.vertices.size());
-  to.vertices.insert(to.vertices.end(), part.vertices.begin(), part.vertices.end());
-  for (Tri t : part.triangles) {
-    for (int& v : t) v += offset;
-    to.triangles.push_back(t);
-  }
-}
-
 Status with_body(const Status& s, std::size_t body) {
   const std::string message = "body " + std::to_string(body) + ": " + s.message();
   return s.code() == ErrorCode::kUsage ? Status::Usage(message) : Status::Internal(message);
@@ -108,7 +99,7 @@ Result<SurfaceMesh> resize_bodies(const SurfaceMesh& in, const ResizeOptions& op
       got.reason = "re-meshing failed, kept: " + out.status().message();
     }
     const SurfaceMesh& kept = got.resized ? out.value() : body;
-    append(joined, kept);
+    append_surface(joined, kept);
     all.body_rule_sizes.push_back(rule_size);
     all.body_areas.push_back(stats.area);
     all.body_sizes.push_back(got.resized ? got.target_size : 0.0);

@@ -552,6 +552,14 @@ Result<SurfaceMesh> validate_surface(SurfaceMesh mesh, const ValidateOptions& op
   }
 }
 
+void append_surface(SurfaceMesh& to, const SurfaceMesh& part) {
+  const int offset = static_cast<int>(to.vertices.size());
+  to.vertices.insert(to.vertices.end(), part.vertices.begin(), part.vertices.end());
+  to.triangles.reserve(to.triangles.size() + part.triangles.size());
+  for (Tri t : part.triangles)
+    to.triangles.push_back({t[0] + offset, t[1] + offset, t[2] + offset});
+}
+
 SurfaceMesh remove_unused_vertices(SurfaceMesh mesh, int* removed) {
   std::vector<int> index(mesh.vertices.size(), -1);
   for (const Tri& t : mesh.triangles)

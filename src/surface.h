@@ -46,6 +46,10 @@ Result<SurfaceMesh> validate_surface(SurfaceMesh mesh, const ValidateOptions& op
 // `removed` receives how many were dropped.
 SurfaceMesh remove_unused_vertices(SurfaceMesh mesh, int* removed = nullptr);
 
+// Appends `part`'s vertices to `to`'s and its triangles, renumbered, to
+// `to`'s: the two surfaces as one, in that order.
+void append_surface(SurfaceMesh& to, const SurfaceMesh& part);
+
 // Whether triangle (a, b, c) is degenerate as validate_surface judges it: its
 // height over the longest side below 1e-14 of that side.
 bool zero_area(const Vec3& a, const Vec3& b, const Vec3& c);

@@ -11,9 +11,23 @@
 #include <tuple>
 #include <vector>
 
+#include "geometry.h"
+#include "surface.h"
 #include "types.h"
 
 namespace hexsort::testing {
+
+// `a` and `b` as one surface (append_surface).
+inline SurfaceMesh merged(SurfaceMesh a, const SurfaceMesh& b) {
+  append_surface(a, b);
+  return a;
+}
+
+// `m` moved by `d`.
+inline SurfaceMesh shifted(SurfaceMesh m, const Vec3& d) {
+  for (Vec3& p : m.vertices) p = add(p, d);
+  return m;
+}
 
 // A small deterministic generator in [-1, 1].
 class Jitter {

@@ -26,18 +26,8 @@ SurfaceMesh reversed(SurfaceMesh m) {
   return m;
 }
 
-SurfaceMesh merged(const SurfaceMesh& a, const SurfaceMesh& b) {
-  SurfaceMesh m = a;
-  int offset = static_cast<int>(m.vertices.size());
-  m.vertices.insert(m.vertices.end(), b.vertices.begin(), b.vertices.end());
-  for (Tri t : b.triangles) m.triangles.push_back({t[0] + offset, t[1] + offset, t[2] + offset});
-  return m;
-}
-
-SurfaceMesh shifted(SurfaceMesh m, const Vec3& d) {
-  for (Vec3& p : m.vertices) p = add(p, d);
-  return m;
-}
+using testing::merged;
+using testing::shifted;
 
 TEST(Affine, ForwardInverseAboutBoxCentre) {
   SurfaceMesh s = testing::box_surface(10, 20, 30, 5);

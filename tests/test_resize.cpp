@@ -1032,11 +1032,8 @@ TEST(FinerRetry, ANeedleBoxWithOneEdgeAcrossIsAnalysedAgainAtHalfTheSize) {
 // degeneracies that stop the method are left; at 1.5, 2; at 0.75 it is clean.
 // Each run that does better is kept, and halved again while some are left.
 TEST(FinerRetry, ABoxWithACavityIsHalvedTwice) {
-  SurfaceMesh part = coarse_box(3, 3, 3);
-  const SurfaceMesh cavity = coarse_box(1, 1, 1);
-  const int n = static_cast<int>(part.vertices.size());
-  for (const Vec3& p : cavity.vertices) part.vertices.push_back({p[0] + 1, p[1] + 1, p[2] + 1});
-  for (const Tri& t : cavity.triangles) part.triangles.push_back({t[0] + n, t[1] + n, t[2] + n});
+  const SurfaceMesh part =
+      testing::merged(coarse_box(3, 3, 3), testing::shifted(coarse_box(1, 1, 1), {1, 1, 1}));
   Result<Analysis> a = analyze_surface(part);
   ASSERT_TRUE(a.ok()) << a.status().message();
   const FinerRetry& f = a->finer_retry;
@@ -1144,18 +1141,6 @@ TEST(ResizeCli, SizeNoResizeAndFeatureAngle) {
 // ===========================================================================
 // Separate bodies re-sized one by one (resize_bodies).
 
-namespace bodies {
-
-// `b` moved by `d`, appended to `a`.
-SurfaceMesh beside(SurfaceMesh a, const SurfaceMesh& b, const Vec3& d) {
-  const int n = static_cast<int>(a.vertices.size());
-  for (const Vec3& p : b.vertices) a.vertices.push_back(add(p, d));
-  for (const Tri& t : b.triangles) a.triangles.push_back({t[0] + n, t[1] + n, t[2] + n});
-  return a;
-}
-
-}  // namespace bodies
-
 // A 10-box of 12 triangles the rule keeps and a 0.1 x 0.2 x 0.3 one it
 // re-meshes (uneven): each gets its own verdict and size, the small one
 // exactly what it gets alone, the large one untouched. As one surface both
@@ -1163,7 +1148,7 @@ SurfaceMesh beside(SurfaceMesh a, const SurfaceMesh& b, const Vec3& d) {
 TEST(ResizeBodies, EachBodyGetsItsOwnRuleAndSize) {
   const SurfaceMesh large = coarse_box(10, 10, 10);
   const SurfaceMesh small = coarse_box(0.1, 0.2, 0.3);
-  const SurfaceMesh both = bodies::beside(large, small, {20, 0, 0});
+  const SurfaceMesh both = testing::merged(large, testing::shifted(small, {20, 0, 0}));
   ResizeInfo info;
   Result<SurfaceMesh> r = resize_bodies(both, {}, &info);
   ASSERT_TRUE(r.ok()) << r.status().message();
@@ -1178,8 +1163,7 @@ TEST(ResizeBodies, EachBodyGetsItsOwnRuleAndSize) {
       << info.reason;
 
   ResizeInfo alone;
-  Result<SurfaceMesh> s =
-      resize_surface(bodies::beside(SurfaceMesh{}, small, {20, 0, 0}), {}, &alone);
+  Result<SurfaceMesh> s = resize_surface(testing::shifted(small, {20, 0, 0}), {}, &alone);
   ASSERT_TRUE(s.ok());
   ASSERT_TRUE(alone.resized);
   EXPECT_EQ(info.body_sizes[1], alone.target_size);
@@ -1200,7 +1184,8 @@ TEST(ResizeBodies, EachBodyGetsItsOwnRuleAndSize) {
 // Forced with a scale (the finer retries), each body at its rule's size times
 // it; a size the user gives is one size for every body.
 TEST(ResizeBodies, AScaleHalvesEachBodysOwnSizeAndAGivenSizeIsOneForAll) {
-  const SurfaceMesh both = bodies::beside(coarse_box(10, 10, 10), coarse_box(2, 2, 2), {20, 0, 0});
+  const SurfaceMesh both =
+      testing::merged(coarse_box(10, 10, 10), testing::shifted(coarse_box(2, 2, 2), {20, 0, 0}));
   ResizeOptions half;
   half.force = true;
   half.size_scale = 0.5;
@@ -1227,7 +1212,8 @@ TEST(ResizeBodies, AScaleHalvesEachBodysOwnSizeAndAGivenSizeIsOneForAll) {
 // triangles each end clean at 5 and 1. A body with a cavity stays one
 // surface (ABoxWithACavityIsHalvedTwice).
 TEST(ResizeBodies, ThePipelineHalvesEachBodyFromItsOwnSize) {
-  const SurfaceMesh both = bodies::beside(coarse_box(10, 10, 10), coarse_box(2, 2, 2), {20, 0, 0});
+  const SurfaceMesh both =
+      testing::merged(coarse_box(10, 10, 10), testing::shifted(coarse_box(2, 2, 2), {20, 0, 0}));
   Result<Analysis> a = analyze_surface(both);
   ASSERT_TRUE(a.ok()) << a.status().message();
   EXPECT_EQ(a->validation.shells, 2);

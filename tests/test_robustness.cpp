@@ -248,23 +248,12 @@ std::string obj(const SurfaceMesh& m, bool relative = false) {
 
 SurfaceMesh small_box() { return testing::box_surface(10, 10, 10, 5.0); }
 
-SurfaceMesh shifted(SurfaceMesh m, const Vec3& d) {
-  for (Vec3& p : m.vertices)
-    for (int k = 0; k < 3; ++k) p[k] += d[k];
-  return m;
-}
+using testing::merged;
+using testing::shifted;
 
 SurfaceMesh scaled(SurfaceMesh m, double s) {
   for (Vec3& p : m.vertices)
     for (double& c : p) c *= s;
-  return m;
-}
-
-SurfaceMesh merged(const SurfaceMesh& a, const SurfaceMesh& b) {
-  SurfaceMesh m = a;
-  const int n = static_cast<int>(a.vertices.size());
-  m.vertices.insert(m.vertices.end(), b.vertices.begin(), b.vertices.end());
-  for (Tri t : b.triangles) m.triangles.push_back({t[0] + n, t[1] + n, t[2] + n});
   return m;
 }
 

@@ -358,16 +358,11 @@ TEST(SortingSheets, TorusEndsCleanAsOnePairOfSides) {
 // repaired). Two solid tori apart, each a rail-less patch too, are not
 // paired with each other: nothing joins them.
 TEST(SortingSheets, TheTwoWallsOfAClosedVesselPair) {
-  const auto nested = [](SurfaceMesh outer, const SurfaceMesh& inner) {
-    const int n = static_cast<int>(outer.vertices.size());
-    outer.vertices.insert(outer.vertices.end(), inner.vertices.begin(), inner.vertices.end());
-    for (const Tri& t : inner.triangles) outer.triangles.push_back({t[0] + n, t[1] + n, t[2] + n});
-    return outer;
-  };
+  using testing::merged;
   const SurfaceMesh vessels[] = {
-      nested(testing::ellipsoid_surface(10, 10, 10, 24, 1.0, 3),
+      merged(testing::ellipsoid_surface(10, 10, 10, 24, 1.0, 3),
              testing::ellipsoid_surface(9, 9, 9, 22, 1.0, 7)),
-      nested(testing::torus_surface(10, 3, 0.6, 4), testing::torus_surface(10, 2.4, 0.6, 8)),
+      merged(testing::torus_surface(10, 3, 0.6, 4), testing::torus_surface(10, 2.4, 0.6, 8)),
   };
   for (const SurfaceMesh& vessel : vessels) {
     Result<Analysis> a = analyze_surface(vessel);
@@ -385,10 +380,7 @@ TEST(SortingSheets, TheTwoWallsOfAClosedVesselPair) {
   }
   // Two solid tori side by side: each is split into its own two sides.
   const SurfaceMesh torus = testing::torus_surface(3, 1, 0.3);
-  SurfaceMesh two = torus;
-  const int n = static_cast<int>(two.vertices.size());
-  for (const Vec3& p : torus.vertices) two.vertices.push_back({p[0] + 10, p[1], p[2]});
-  for (const Tri& t : torus.triangles) two.triangles.push_back({t[0] + n, t[1] + n, t[2] + n});
+  const SurfaceMesh two = merged(torus, testing::shifted(torus, {10, 0, 0}));
   Result<Analysis> b = analyze_surface(two);
   ASSERT_TRUE(b.ok()) << b.status().message();
   EXPECT_EQ(degeneracy_score(b->sorting).structural, 0);

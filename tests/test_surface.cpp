@@ -102,12 +102,6 @@ SurfaceMesh sphere(int levels, double radius = 1.0, const Vec3& centre = {0, 0, 
 }
 
 // Appends `b` to `a` as a separate set of vertices.
-void append(SurfaceMesh& a, const SurfaceMesh& b) {
-  const int offset = static_cast<int>(a.vertices.size());
-  a.vertices.insert(a.vertices.end(), b.vertices.begin(), b.vertices.end());
-  for (Tri t : b.triangles) a.triangles.push_back({t[0] + offset, t[1] + offset, t[2] + offset});
-}
-
 SurfaceMesh flipped(SurfaceMesh m) {
   for (Tri& t : m.triangles) std::swap(t[1], t[2]);
   return m;
@@ -320,7 +314,7 @@ TEST(SurfaceErrors, NonManifoldEdgeOfTwoCubes) {
   // Two cubes sharing only the edge between corners 3 and 7 of the first.
   SurfaceMesh m = cube();
   SurfaceMesh other = cube({1, 1, 0});
-  append(m, other);
+  append_surface(m, other);
   // Merge the second cube's corners 0 and 4 onto the first cube's 3 and 7.
   for (Tri& t : m.triangles) {
     for (int& v : t) {
@@ -336,7 +330,7 @@ TEST(SurfaceErrors, NonManifoldVertex) {
   // Two tetrahedra pinched together at vertex 0.
   SurfaceMesh m = tetrahedron({0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1});
   const SurfaceMesh other = tetrahedron({0, 0, 0}, {-1, 0, 0}, {0, -1, 0}, {0, 0, -1});
-  append(m, other);
+  append_surface(m, other);
   for (Tri& t : m.triangles) {
     for (int& v : t) {
       if (v == 4) v = 0;
@@ -348,7 +342,7 @@ TEST(SurfaceErrors, NonManifoldVertex) {
 
 TEST(SurfaceErrors, NonManifoldVertexOfTwoCubes) {
   SurfaceMesh m = cube();
-  append(m, cube({1, 1, 1}));
+  append_surface(m, cube({1, 1, 1}));
   for (Tri& t : m.triangles) {
     for (int& v : t) {
       if (v == 8) v = 7;  // the second cube's corner 0 is the first's corner 7
@@ -384,7 +378,7 @@ TEST(SurfaceOrientation, TrianglesThatDisagreeWithTheirShellAreTurned) {
 
   // Two shells: each is walked on its own.
   SurfaceMesh two = good;
-  append(two, cube({3, 0, 0}));
+  append_surface(two, cube({3, 0, 0}));
   std::swap(two.triangles[14][1], two.triangles[14][2]);
   r = validate_surface(two, {}, &info);
   ASSERT_TRUE(r.ok()) << r.status().message();
@@ -427,7 +421,7 @@ TEST(SurfaceOrientation, GlobalFlipIsReversed) {
 
 TEST(SurfaceOrientation, CavityIsAccepted) {
   SurfaceMesh m = cube({0, 0, 0}, 3);
-  append(m, flipped(cube({1, 1, 1}, 1)));
+  append_surface(m, flipped(cube({1, 1, 1}, 1)));
   ValidateInfo info;
   auto r = validate_surface(m, {}, &info);
   ASSERT_TRUE(r.ok()) << r.status().message();
@@ -441,7 +435,7 @@ TEST(SurfaceOrientation, CavityIsAccepted) {
 TEST(SurfaceOrientation, OutwardInnerShellBecomesCavity) {
   // Nesting decides: a shell inside another is a void, whichever way it faced.
   SurfaceMesh m = cube({0, 0, 0}, 3);
-  append(m, cube({1, 1, 1}, 1));
+  append_surface(m, cube({1, 1, 1}, 1));
   ValidateInfo info;
   auto r = validate_surface(m, {}, &info);
   ASSERT_TRUE(r.ok()) << r.status().message();
@@ -453,7 +447,7 @@ TEST(SurfaceOrientation, OutwardInnerShellBecomesCavity) {
 
 TEST(SurfaceOrientation, FlippedSolidWithCavityIsReversed) {
   SurfaceMesh m = cube({0, 0, 0}, 3);
-  append(m, flipped(cube({1, 1, 1}, 1)));
+  append_surface(m, flipped(cube({1, 1, 1}, 1)));
   ValidateInfo info;
   auto r = validate_surface(flipped(m), {}, &info);
   ASSERT_TRUE(r.ok()) << r.status().message();
@@ -465,8 +459,8 @@ TEST(SurfaceOrientation, FlippedSolidWithCavityIsReversed) {
 
 TEST(SurfaceOrientation, IslandInsideCavityIsSolid) {
   SurfaceMesh m = cube({0, 0, 0}, 5);
-  append(m, flipped(cube({1, 1, 1}, 3)));
-  append(m, cube({2, 2, 2}, 1));
+  append_surface(m, flipped(cube({1, 1, 1}, 3)));
+  append_surface(m, cube({2, 2, 2}, 1));
   ValidateInfo info;
   auto r = validate_surface(m, {}, &info);
   ASSERT_TRUE(r.ok()) << r.status().message();
@@ -478,7 +472,7 @@ TEST(SurfaceOrientation, IslandInsideCavityIsSolid) {
 
 TEST(SurfaceOrientation, TwoDisjointCubes) {
   SurfaceMesh m = cube();
-  append(m, cube({2, 0, 0}, 1));
+  append_surface(m, cube({2, 0, 0}, 1));
   ValidateInfo info;
   auto r = validate_surface(m, {}, &info);
   ASSERT_TRUE(r.ok()) << r.status().message();
@@ -490,7 +484,7 @@ TEST(SurfaceOrientation, TwoDisjointCubes) {
 
 TEST(SurfaceOrientation, DisjointInwardCubeIsReversed) {
   SurfaceMesh m = cube();
-  append(m, flipped(cube({2, 0, 0}, 1)));
+  append_surface(m, flipped(cube({2, 0, 0}, 1)));
   ValidateInfo info;
   auto r = validate_surface(m, {}, &info);
   ASSERT_TRUE(r.ok()) << r.status().message();
@@ -499,7 +493,7 @@ TEST(SurfaceOrientation, DisjointInwardCubeIsReversed) {
   EXPECT_TRUE(info.reoriented);
   EXPECT_NEAR(info.volume, 2.0, 1e-12);
   SurfaceMesh expected = cube();
-  append(expected, cube({2, 0, 0}, 1));
+  append_surface(expected, cube({2, 0, 0}, 1));
   EXPECT_EQ(r->triangles, expected.triangles);
 }
 
@@ -516,7 +510,7 @@ std::pair<int, int> brute_force_first_pair(const SurfaceMesh& m) {
 
 TEST(SurfaceSelfIntersection, InterpenetratingCubes) {
   SurfaceMesh m = cube();
-  append(m, cube({0.5, 0.25, 0.4}, 1));
+  append_surface(m, cube({0.5, 0.25, 0.4}, 1));
   const auto [i, j] = brute_force_first_pair(m);
   ASSERT_GE(i, 0);
   const std::string expected = "self-intersecting surface: triangles " + std::to_string(i) +
@@ -550,7 +544,7 @@ bool on_triangle(const SurfaceMesh& m, int t, const Vec3& p, double tol = 1e-9) 
 // shells, that two bodies meet (an assembly exported as one surface).
 TEST(SurfaceSelfIntersection, TheMessageSaysWhereAndOnWhichShells) {
   SurfaceMesh m = cube();
-  append(m, cube({0.5, 0.25, 0.4}, 1));
+  append_surface(m, cube({0.5, 0.25, 0.4}, 1));
   const auto [i, j] = brute_force_first_pair(m);
   ASSERT_GE(i, 0);
   const Vec3 p = self_intersection_point(m, i, j);
@@ -664,8 +658,8 @@ TEST(SurfaceSelfIntersection, TouchingWithoutSharedIndexCounts) {
 // and subsets spread over the whole surface, near each other or far apart.
 TEST(SurfaceSelfIntersection, SearchAmongSomeMatchesEveryPairWithThem) {
   SurfaceMesh m = sphere(3);
-  append(m, cube({0.9, -0.05, -0.05}, 0.2));
-  append(m, cube({-0.1, 0.92, 0.0}, 0.15));
+  append_surface(m, cube({0.9, -0.05, -0.05}, 0.2));
+  append_surface(m, cube({-0.1, 0.92, 0.0}, 0.15));
   const int n = static_cast<int>(m.vertices.size());
   for (const Vec3& p : {Vec3{-2, -2, 0.3}, Vec3{2, -1.5, 0.31}, Vec3{0, 2, 0.29}})
     m.vertices.push_back(p);
@@ -717,7 +711,7 @@ TEST(SurfaceSelfIntersection, TwoThreadSearchGivesTheSmallestPair) {
   for (unsigned which = 1; which < 8; ++which) {
     SurfaceMesh m = ball;
     for (std::size_t k = 0; k < pokes.size(); ++k)
-      if (which & (1u << k)) append(m, cube(pokes[k], 0.1));
+      if (which & (1u << k)) append_surface(m, cube(pokes[k], 0.1));
     // Among all triangles: two threads as well. Among the cubes' alone: the
     // boxes near them only, one thread, the reference (every pair that
     // intersects has a cube triangle).
