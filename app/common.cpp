@@ -182,11 +182,17 @@ void print_input_changes(const nlohmann::json& r) {
   const auto add = [&](const std::string& text) {
     changes += (changes.empty() ? "" : "; ") + text;
   };
-  if (const auto& w = v["weld"]; w["merged_vertices"].get<int>() > 0)
+  if (const auto& w = v["weld"];
+      w["merged_vertices"].get<int>() > 0 || w["split_edges"].get<int>() > 0) {
+    const int split = w["split_edges"].get<int>();
     add("welded " + std::to_string(w["merged_vertices"].get<int>()) + " vertices within " +
-        g_text(w["tolerance"].get<double>()) + " (" +
-        std::to_string(w["open_edges_before"].get<int>()) + " open edges, " +
+        g_text(w["tolerance"].get<double>()) +
+        (split > 0 ? " and split " + std::to_string(split) + (split == 1 ? " edge" : " edges") +
+                         " at T-junctions"
+                   : "") +
+        " (" + std::to_string(w["open_edges_before"].get<int>()) + " open edges, " +
         std::to_string(w["open_edges_after"].get<int>()) + " left)");
+  }
   if (const int turned = v["turned_triangles"].get<int>(); turned > 0)
     add(std::to_string(turned) + (turned == 1 ? " triangle" : " triangles") +
         " turned to agree with their neighbours");

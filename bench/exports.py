@@ -16,8 +16,13 @@ surface was re-sized, whether it ends clean and what is left.
   1e-7 of the diagonal off in a random direction (seed 1), as an OBJ. The
   analysis must refuse it as open and name the weld that closes it; the row is
   the analysis with that `--weld` (a part with no feature line has no crack).
-usage: bench/exports.py [gmsh] [rounded] [cracked] [--hexsort build/hexsort] [-- extra analyze options]
-(default: all three)"""
+- `t-junctions`: as `cracked`, and where two faces meet, the triangles of the
+  one numbered higher divide their shared edge at its midpoint (each its first
+  such edge), which the other face does not: a crack with T-junctions, as
+  exporters that tessellate each face to its own tolerance write. The same
+  refusal and row as `cracked`.
+usage: bench/exports.py [gmsh] [rounded] [cracked] [t-junctions] [--hexsort build/hexsort] [-- extra analyze options]
+(default: all four)"""
 import os, re, sys, tempfile
 
 import numpy as np
@@ -30,6 +35,7 @@ MODELS = "../shared/models"
 TOOLS = "../shared/tools"
 GMSH_VARIANTS = [(0.75, 6), (1.5, 6), (2.0, 6), (1.0, 1), (1.0, 5)]  # (size factor, algorithm)
 ALGORITHMS = {1: "MeshAdapt", 5: "Delaunay", 6: "Frontal-Delaunay"}
+FAMILIES = ["gmsh", "rounded", "cracked", "t-junctions"]
 
 
 def gmsh_exports(folder):
@@ -125,10 +131,12 @@ def face_patches(points, triangles, degrees=30.0):
     return np.array([number[r] for r in roots]), feature_vertices
 
 
-def write_cracked(path, tris, relative, seed=1):
+def write_cracked(path, tris, relative, seed=1, t_junctions=False):
     """`tris` as an OBJ whose faces after the first have their own copies of
-    their feature-line vertices, `relative` of the diagonal off. Returns the
-    number of copies."""
+    their feature-line vertices, `relative` of the diagonal off. With
+    `t_junctions`, each triangle of a face that shares an edge with a face
+    numbered lower is split at that edge's midpoint (its first such edge), on
+    its own side only. Returns the number of copies."""
     points, triangles = reader_numbered(tris)
     face, feature_vertices = face_patches(points, triangles)
     on_feature = np.zeros(len(points), bool)
@@ -148,19 +156,42 @@ def write_cracked(path, tris, relative, seed=1):
         for t in members:
             out[t] = [copy.get(int(v), int(v)) for v in triangles[t]]
     all_points = np.concatenate([points] + extra)
+    if t_junctions:
+        all_points, out = split_shared_edges(all_points, out, triangles, face)
     with open(path, "w") as f:
         f.write("".join(f"v {x!r} {y!r} {z!r}\n" for x, y, z in all_points.tolist()))
         f.write("".join(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in out.tolist()))
     return count - len(points)
 
 
-def cracked_exports(folder):
+def split_shared_edges(points, out, triangles, face):
+    """`out` (the copies' triangles of `triangles`) with each triangle split
+    at the midpoint of its first edge shared with a lower-numbered face."""
+    faces_at = {}
+    for t, tri in enumerate(triangles.tolist()):
+        for i in range(3):
+            faces_at.setdefault(tuple(sorted((tri[i], tri[(i + 1) % 3]))), []).append(int(face[t]))
+    points, split = list(points), []
+    for t, (tri, mine) in enumerate(zip(out.tolist(), triangles.tolist())):
+        at = next((i for i in range(3)
+                   if min(faces_at[tuple(sorted((mine[i], mine[(i + 1) % 3])))]) < face[t]), None)
+        if at is None:
+            split.append(tri)
+            continue
+        a, b, c = tri[at], tri[(at + 1) % 3], tri[(at + 2) % 3]
+        points.append((np.asarray(points[a]) + np.asarray(points[b])) / 2)
+        split += [[a, len(points) - 1, c], [len(points) - 1, b, c]]
+    return np.array(points), np.array(split)
+
+
+def cracked_exports(folder, t_junctions=False):
     """(part, variant, path) of each corpus part cracked along its feature lines."""
     for part in sorted(f for f in os.listdir(MODELS) if f.endswith(".stl")):
         name = part[:-4]
-        path = os.path.join(folder, f"{name}_cracked.obj")
-        copies = write_cracked(path, placements.read_stl(os.path.join(MODELS, part)), 1e-7)
-        yield name, f"cracked, {copies} copies", path
+        path = os.path.join(folder, f"{name}_{'t_junctions' if t_junctions else 'cracked'}.obj")
+        copies = write_cracked(path, placements.read_stl(os.path.join(MODELS, part)), 1e-7,
+                               t_junctions=t_junctions)
+        yield name, f"cracked{', T-junctions' if t_junctions else ''}, {copies} copies", path
 
 
 def weld_hint(binary, part, report, extra):
@@ -175,19 +206,20 @@ def weld_hint(binary, part, report, extra):
 
 def main():
     args, binary, extra = bench_args.parse(sys.argv[1:])
-    families = args or ["gmsh", "rounded", "cracked"]
+    families = args or FAMILIES
     for f in families:
-        if f not in ("gmsh", "rounded", "cracked"):
-            sys.exit(f"exports.py: unknown family '{f}' (gmsh, rounded, cracked)")
+        if f not in FAMILIES:
+            sys.exit(f"exports.py: unknown family '{f}' ({', '.join(FAMILIES)})")
     print("| part | export | triangles | sorted | re-sized | " + outcome.HEADER + " |")
     print("|---" * (5 + outcome.HEADER.count("|") + 1) + "|")
     with tempfile.TemporaryDirectory() as tmp:
         for family in families:
-            exports = {"gmsh": gmsh_exports, "rounded": rounded_exports, "cracked": cracked_exports}[family](tmp)
+            exports = {"gmsh": gmsh_exports, "rounded": rounded_exports, "cracked": cracked_exports,
+                       "t-junctions": lambda f: cracked_exports(f, t_junctions=True)}[family](tmp)
             for name, variant, stl in exports:
                 report = stl[:-4] + ".json"
                 options = list(extra)
-                if family == "cracked":
+                if family in ("cracked", "t-junctions"):
                     weld, refusal = weld_hint(binary, stl, report, extra)
                     if refusal is not None and weld is None:
                         print(f"| {name} | {variant} | | refused without a weld: {refusal} |", flush=True)

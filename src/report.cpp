@@ -32,7 +32,9 @@ nlohmann::json make_report(const Analysis& a) {
                        {"open_edges_before", a.weld.open_edges_before},
                        {"open_edges_after", a.weld.open_edges_after},
                        {"merged_vertices", a.weld.merged_vertices},
-                       {"dropped_triangles", a.weld.dropped_triangles}}},
+                       {"dropped_triangles", a.weld.dropped_triangles},
+                       {"split_edges", a.weld.split_edges},
+                       {"t_junction_vertices", a.weld.t_junction_vertices}}},
                      {"volume", a.validation.volume}};
   const ResizeInfo& z = a.resize_info;
   r["surface"] = {{"vertices", a.surface.vertices.size()},

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <exception>
 #include <numbers>
+#include <optional>
 #include <string>
 #include <unordered_map>
 #include <utility>
@@ -109,23 +110,29 @@ std::string holes_text(const std::vector<Edge>& edges, std::size_t nv) {
 }
 
 // For an open surface whose open edges are a crack (every vertex of one
-// within a ten-thousandth of the part of another, the way exporters that
-// tessellate each face alone leave shared edges): the weld that closes it,
-// checked by welding. Empty for holes.
+// within a ten-thousandth of the part of another or of an open edge, the way
+// exporters that tessellate each face alone leave shared edges): the weld that
+// closes it, checked by welding. Empty for holes.
 std::string crack_hint(const SurfaceMesh& mesh, const Vec3& lo, const Vec3& hi) {
   const Vec3 size = sub(hi, lo);
-  const double width = crack_width(mesh, 1e-4 * std::sqrt(dot(size, size)));
-  if (!(width > 0)) return "";
+  const double diagonal = std::sqrt(dot(size, size));
+  const std::optional<double> gap = crack_width(mesh, 1e-4 * diagonal);
+  if (!gap) return "";
+  // A vertex exactly on an edge still needs a weld above the rounding of
+  // its distance.
+  const double width = std::max(*gap, 1e-12 * diagonal);
   // Rounded up to two digits, so that the value shown closes it too.
   const double unit = std::pow(10.0, std::floor(std::log10(width)) - 1);
   const std::string tolerance = g_text((std::floor(width / unit) + 1) * unit, 2);
   WeldInfo welded;
   weld_open_edges(mesh, std::stod(tolerance), &welded);
   if (welded.open_edges_after != 0) return "";
+  const bool t_junctions = welded.split_edges > 0;
   return "; every vertex of an open edge is within " + g_text(width, 2) +
-         " of another: a crack between separately exported faces, which welding them closes "
-         "(--weld " +
-         tolerance + ")";
+         (t_junctions ? " of another or of an open edge" : " of another") +
+         ": a crack between separately exported faces" +
+         (t_junctions ? " that divide their shared edges differently" : "") +
+         ", which welding them closes (--weld " + tolerance + ")";
 }
 
 // Generalised winding number of a closed shell around p: the sum of signed solid

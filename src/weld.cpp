@@ -4,6 +4,8 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <map>
+#include <optional>
 #include <unordered_map>
 #include <vector>
 
@@ -12,12 +14,27 @@
 namespace hexsort {
 namespace {
 
-// Every edge of the surface with its triangle count, and the vertices of the
-// open ones (used by one triangle), in increasing order.
+const Vec3& point(const SurfaceMesh& mesh, int v) {
+  return mesh.vertices[static_cast<std::size_t>(v)];
+}
+
+double distance(const SurfaceMesh& mesh, int a, int b) {
+  const Vec3 d = sub(point(mesh, a), point(mesh, b));
+  return std::sqrt(dot(d, d));
+}
+
+// An open edge as its triangle has it: from corner `at` to the next.
+struct OpenEdge {
+  int triangle = 0;
+  int at = 0;
+};
+
+// Every edge of the surface with its triangle count; the open ones (used by
+// one triangle) in triangle order, and their vertices in increasing order.
 struct OpenEdges {
   std::unordered_map<std::uint64_t, int> count;
+  std::vector<OpenEdge> edges;
   std::vector<int> vertices;
-  int open = 0;
 };
 
 OpenEdges open_edges(const SurfaceMesh& mesh) {
@@ -26,76 +43,273 @@ OpenEdges open_edges(const SurfaceMesh& mesh) {
   for (const Tri& t : mesh.triangles)
     for (int i = 0; i < 3; ++i) ++e.count[edge_key(t[i], t[(i + 1) % 3])];
   std::vector<char> on_open(mesh.vertices.size(), 0);
-  for (const auto& [key, n] : e.count) {
-    if (n != 1) continue;
-    ++e.open;
-    on_open[static_cast<std::size_t>(edge_key_first(key))] =
-        on_open[static_cast<std::size_t>(edge_key_second(key))] = 1;
-  }
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
+    for (int i = 0; i < 3; ++i) {
+      const Tri& tri = mesh.triangles[t];
+      if (e.count[edge_key(tri[i], tri[(i + 1) % 3])] != 1) continue;
+      e.edges.push_back({static_cast<int>(t), i});
+      on_open[static_cast<std::size_t>(tri[i])] =
+          on_open[static_cast<std::size_t>(tri[(i + 1) % 3])] = 1;
+    }
   for (std::size_t v = 0; v < on_open.size(); ++v)
     if (on_open[v]) e.vertices.push_back(static_cast<int>(v));
   return e;
 }
 
+using Cube = std::array<std::int64_t, 3>;
+
+Cube cube_of(const Vec3& p, const Vec3& lo, double cell) {
+  Cube c{};
+  for (int d = 0; d < 3; ++d) c[d] = static_cast<std::int64_t>(std::floor((p[d] - lo[d]) / cell));
+  return c;
+}
+
+// 21 bits a coordinate wrap around: distinct cubes may share a key, which only
+// adds candidates, each checked by its distance.
+std::uint64_t cube_key(const Cube& c) {
+  std::uint64_t k = 0;
+  for (int d = 0; d < 3; ++d) k = (k << 21) | (static_cast<std::uint64_t>(c[d]) & 0x1fffffu);
+  return k;
+}
+
+// The corner of the box around `points`, and its largest side.
+double bounds(const std::vector<Vec3>& points, Vec3& lo) {
+  lo = points.empty() ? Vec3{0, 0, 0} : points[0];
+  Vec3 hi = lo;
+  for (const Vec3& p : points)
+    for (int d = 0; d < 3; ++d) {
+      lo[d] = std::min(lo[d], p[d]);
+      hi[d] = std::max(hi[d], p[d]);
+    }
+  double extent = 0;
+  for (int d = 0; d < 3; ++d) extent = std::max(extent, hi[d] - lo[d]);
+  return extent;
+}
+
 // The open-edge vertices bucketed in cubes of side `cell`, so that the
 // vertices within `cell` of one are in the 27 cubes around its own.
-class Grid {
+class VertexGrid {
  public:
-  Grid(const SurfaceMesh& mesh, const std::vector<int>& vertices, double cell) : mesh_(mesh) {
-    lo_ = hi_ =
-        vertices.empty() ? Vec3{0, 0, 0} : mesh.vertices[static_cast<std::size_t>(vertices[0])];
-    for (int v : vertices)
-      for (int d = 0; d < 3; ++d) {
-        lo_[d] = std::min(lo_[d], mesh.vertices[static_cast<std::size_t>(v)][d]);
-        hi_[d] = std::max(hi_[d], mesh.vertices[static_cast<std::size_t>(v)][d]);
-      }
+  VertexGrid(const SurfaceMesh& mesh, const std::vector<int>& vertices, double cell) : mesh_(mesh) {
+    std::vector<Vec3> points;
+    for (int v : vertices) points.push_back(point(mesh, v));
     // A cell far below the extent would overflow the cube numbers; there
     // such a cell holds only equal points anyway.
-    double extent = 0;
-    for (int d = 0; d < 3; ++d) extent = std::max(extent, hi_[d] - lo_[d]);
-    cell_ = std::max(cell, extent * 1e-12);
-    for (int v : vertices) cells_[key(cube(v))].push_back(v);
+    cell_ = std::max(cell, bounds(points, lo_) * 1e-12);
+    for (int v : vertices) cells_[cube_key(cube_of(point(mesh, v), lo_, cell_))].push_back(v);
   }
 
   // Calls visit(w) for every bucketed vertex in the cubes around v's.
   template <class Visit>
   void around(int v, Visit&& visit) const {
-    const std::array<std::int64_t, 3> c = cube(v);
+    const Cube c = cube_of(point(mesh_, v), lo_, cell_);
     for (std::int64_t dx = -1; dx <= 1; ++dx)
       for (std::int64_t dy = -1; dy <= 1; ++dy)
         for (std::int64_t dz = -1; dz <= 1; ++dz) {
-          const auto it = cells_.find(key({c[0] + dx, c[1] + dy, c[2] + dz}));
+          const auto it = cells_.find(cube_key({c[0] + dx, c[1] + dy, c[2] + dz}));
           if (it == cells_.end()) continue;
           for (int w : it->second) visit(w);
         }
   }
 
  private:
-  std::array<std::int64_t, 3> cube(int v) const {
-    const Vec3& p = mesh_.vertices[static_cast<std::size_t>(v)];
-    std::array<std::int64_t, 3> c{};
-    for (int d = 0; d < 3; ++d)
-      c[d] = static_cast<std::int64_t>(std::floor((p[d] - lo_[d]) / cell_));
-    return c;
-  }
-  static std::uint64_t key(const std::array<std::int64_t, 3>& c) {
-    // 21 bits a coordinate wrap around: distinct cubes may share a key, which
-    // only adds candidates, each checked by its distance.
-    std::uint64_t k = 0;
-    for (int d = 0; d < 3; ++d) k = (k << 21) | (static_cast<std::uint64_t>(c[d]) & 0x1fffffu);
-    return k;
-  }
-
   const SurfaceMesh& mesh_;
-  Vec3 lo_{}, hi_{};
+  Vec3 lo_{};
   double cell_ = 1;
   std::unordered_map<std::uint64_t, std::vector<int>> cells_;
 };
 
-double distance(const SurfaceMesh& mesh, int a, int b) {
-  const Vec3 d =
-      sub(mesh.vertices[static_cast<std::size_t>(a)], mesh.vertices[static_cast<std::size_t>(b)]);
-  return std::sqrt(dot(d, d));
+// The open edges bucketed by the cubes their box, grown by `reach`, overlaps,
+// in levels of cubes 4 times larger each: an edge goes into the first level
+// where it overlaps at most 64 cubes, so that a long edge beside short ones
+// (a coarse face next to a fine one) costs as little as they do. The points
+// within `reach` of an edge are in the cubes it is listed in.
+class EdgeGrid {
+ public:
+  EdgeGrid(const SurfaceMesh& mesh, const OpenEdges& open, double reach) {
+    std::vector<Vec3> points;
+    std::vector<double> lengths;
+    for (const OpenEdge& e : open.edges) {
+      const Tri& t = mesh.triangles[static_cast<std::size_t>(e.triangle)];
+      points.push_back(point(mesh, t[e.at]));
+      lengths.push_back(distance(mesh, t[e.at], t[(e.at + 1) % 3]));
+    }
+    const double extent = bounds(points, lo_);
+    for (double& d : lo_) d -= reach;
+    double cell = reach;
+    if (!lengths.empty()) {
+      std::nth_element(lengths.begin(), lengths.begin() + lengths.size() / 2, lengths.end());
+      cell = std::max(cell, lengths[lengths.size() / 2]);
+    }
+    cell = std::max(cell, extent * 1e-12);
+    for (std::size_t i = 0; i < open.edges.size(); ++i) {
+      const Tri& t = mesh.triangles[static_cast<std::size_t>(open.edges[i].triangle)];
+      Vec3 lo = point(mesh, t[open.edges[i].at]), hi = lo;
+      const Vec3& q = point(mesh, t[(open.edges[i].at + 1) % 3]);
+      for (int d = 0; d < 3; ++d) {
+        lo[d] = std::min(lo[d], q[d]) - reach;
+        hi[d] = std::max(hi[d], q[d]) + reach;
+      }
+      for (std::size_t level = 0;; ++level) {
+        if (level == levels_.size())
+          levels_.push_back({level == 0 ? cell : levels_.back().cell * 4, {}});
+        Level& l = levels_[level];
+        const Cube a = cube_of(lo, lo_, l.cell), b = cube_of(hi, lo_, l.cell);
+        if ((b[0] - a[0] + 1) * (b[1] - a[1] + 1) * (b[2] - a[2] + 1) > 64) continue;
+        for (std::int64_t x = a[0]; x <= b[0]; ++x)
+          for (std::int64_t y = a[1]; y <= b[1]; ++y)
+            for (std::int64_t z = a[2]; z <= b[2]; ++z)
+              l.cells[cube_key({x, y, z})].push_back(static_cast<int>(i));
+        break;
+      }
+    }
+  }
+
+  // Calls visit(i) for every open edge i listed in p's cubes.
+  template <class Visit>
+  void around(const Vec3& p, Visit&& visit) const {
+    for (const Level& l : levels_) {
+      const auto it = l.cells.find(cube_key(cube_of(p, lo_, l.cell)));
+      if (it == l.cells.end()) continue;
+      for (int i : it->second) visit(i);
+    }
+  }
+
+ private:
+  struct Level {
+    double cell = 1;
+    std::unordered_map<std::uint64_t, std::vector<int>> cells;
+  };
+  Vec3 lo_{};
+  std::vector<Level> levels_;
+};
+
+// Where vertex v lies on an open edge of another triangle: the edge's index,
+// the distance to it and the parameter along it, from its first corner.
+struct OnEdge {
+  int edge = -1;
+  double distance = 0;
+  double along = 0;
+};
+
+// The open edge nearest to v within `reach` that v lies beside, strictly
+// between its ends and farther than `reach` from both (else v is a crack's
+// vertex to merge, not a T-junction): no edge of v's own, nor one v is the
+// third corner of. Ties go to the edge listed first.
+OnEdge edge_beside(const SurfaceMesh& mesh, const OpenEdges& open, const EdgeGrid& grid, int v,
+                   double reach) {
+  OnEdge best;
+  const Vec3& p = point(mesh, v);
+  grid.around(p, [&](int i) {
+    const OpenEdge& e = open.edges[static_cast<std::size_t>(i)];
+    const Tri& t = mesh.triangles[static_cast<std::size_t>(e.triangle)];
+    const int a = t[e.at], b = t[(e.at + 1) % 3];
+    if (t[0] == v || t[1] == v || t[2] == v) return;
+    if (distance(mesh, v, a) <= reach || distance(mesh, v, b) <= reach) return;
+    const Vec3 ab = sub(point(mesh, b), point(mesh, a));
+    const double along = dot(sub(p, point(mesh, a)), ab) / dot(ab, ab);
+    if (!(along > 0 && along < 1)) return;
+    const Vec3 off = sub(p, add(point(mesh, a), scale(ab, along)));
+    const double d = std::sqrt(dot(off, off));
+    if (d > reach ||
+        (best.edge >= 0 && (d > best.distance || (d == best.distance && i > best.edge))))
+      return;
+    best = {i, d, along};
+  });
+  return best;
+}
+
+bool same_side(const SurfaceMesh& mesh, const Tri& t, const Vec3& normal) {
+  const Vec3 n =
+      cross(sub(point(mesh, t[1]), point(mesh, t[0])), sub(point(mesh, t[2]), point(mesh, t[0])));
+  return dot(n, normal) > 0;
+}
+
+// Splits each open edge that open-edge vertices lie on (within `reach`) at
+// them, its triangle into a fan around its third corner, when every piece of
+// the edge is then used by two triangles: it is an open edge of the other
+// side, or a piece of a split there too (both sides divide the edge, each
+// where the other does not). So a split always closes the crack where it is
+// made; the copy of a vertex nearer than the weld left on an edge is no
+// T-junction. A triangle splits at one edge a pass; a fan that would turn a
+// triangle over or repeat an edge the surface has is not made. Returns the
+// number of edges split.
+int split_t_junctions(SurfaceMesh& mesh, double reach, int& inserted) {
+  const OpenEdges open = open_edges(mesh);
+  if (open.edges.empty()) return 0;
+  const EdgeGrid grid(mesh, open, reach);
+  // The vertices on each edge, by their place along it.
+  std::map<int, std::vector<std::pair<double, int>>> on;
+  for (int v : open.vertices)
+    if (const OnEdge at = edge_beside(mesh, open, grid, v, reach); at.edge >= 0)
+      on[at.edge].push_back({at.along, v});
+  struct Split {
+    std::vector<Tri> fan;
+    std::vector<std::uint64_t> pieces;
+    int points = 0;
+  };
+  std::map<int, Split> splits;  // by edge
+  std::vector<char> taken(mesh.triangles.size(), 0);
+  for (auto& [edge, points] : on) {
+    const OpenEdge& e = open.edges[static_cast<std::size_t>(edge)];
+    if (taken[static_cast<std::size_t>(e.triangle)]) continue;  // at another edge this pass
+    const Tri& t = mesh.triangles[static_cast<std::size_t>(e.triangle)];
+    const int a = t[e.at], b = t[(e.at + 1) % 3], c = t[(e.at + 2) % 3];
+    const Vec3 normal =
+        cross(sub(point(mesh, b), point(mesh, a)), sub(point(mesh, c), point(mesh, a)));
+    std::sort(points.begin(), points.end());
+    Split split;
+    split.points = static_cast<int>(points.size());
+    bool fine = true;
+    for (std::size_t k = 0, from = static_cast<std::size_t>(a); k <= points.size() && fine; ++k) {
+      const int to = k < points.size() ? points[k].second : b;
+      split.fan.push_back({static_cast<int>(from), to, c});
+      split.pieces.push_back(edge_key(static_cast<int>(from), to));
+      fine = same_side(mesh, split.fan.back(), normal) &&
+             (k == points.size() || !open.count.count(edge_key(to, c)));
+      from = static_cast<std::size_t>(to);
+    }
+    if (!fine) continue;
+    taken[static_cast<std::size_t>(e.triangle)] = 1;
+    splits.emplace(edge, std::move(split));
+  }
+  // Drop the splits that leave a piece used once or thrice, until none does.
+  for (bool dropped = true; dropped;) {
+    std::unordered_map<std::uint64_t, int> uses;
+    for (const auto& [edge, split] : splits)
+      for (std::uint64_t piece : split.pieces) ++uses[piece];
+    dropped = false;
+    for (auto it = splits.begin(); it != splits.end();) {
+      const bool closes =
+          std::all_of(it->second.pieces.begin(), it->second.pieces.end(), [&](std::uint64_t piece) {
+            const auto there = open.count.find(piece);
+            return uses[piece] + (there == open.count.end() ? 0 : there->second) == 2;
+          });
+      if (closes) {
+        ++it;
+        continue;
+      }
+      it = splits.erase(it);
+      dropped = true;
+    }
+  }
+  if (splits.empty()) return 0;
+  std::vector<const std::vector<Tri>*> fans(mesh.triangles.size(), nullptr);
+  for (const auto& [edge, split] : splits) {
+    fans[static_cast<std::size_t>(open.edges[static_cast<std::size_t>(edge)].triangle)] =
+        &split.fan;
+    inserted += split.points;
+  }
+  std::vector<Tri> triangles;
+  triangles.reserve(mesh.triangles.size() + static_cast<std::size_t>(inserted));
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+    if (fans[t])
+      triangles.insert(triangles.end(), fans[t]->begin(), fans[t]->end());
+    else
+      triangles.push_back(mesh.triangles[t]);
+  }
+  mesh.triangles = std::move(triangles);
+  return static_cast<int>(splits.size());
 }
 
 }  // namespace
@@ -104,9 +318,9 @@ SurfaceMesh weld_open_edges(SurfaceMesh mesh, double tolerance, WeldInfo* info) 
   WeldInfo result;
   result.tolerance = tolerance;
   const OpenEdges edges = open_edges(mesh);
-  result.open_edges_before = result.open_edges_after = edges.open;
+  result.open_edges_before = result.open_edges_after = static_cast<int>(edges.edges.size());
   if (tolerance > 0 && !edges.vertices.empty()) {
-    const Grid grid(mesh, edges.vertices, tolerance);
+    const VertexGrid grid(mesh, edges.vertices, tolerance);
     std::vector<int> into(mesh.vertices.size(),
                           -1);  // the vertex each open-edge vertex merges into
     for (int v : edges.vertices) {
@@ -132,26 +346,38 @@ SurfaceMesh weld_open_edges(SurfaceMesh mesh, double tolerance, WeldInfo* info) 
         kept.push_back(t);
       }
       mesh.triangles = std::move(kept);
-      result.open_edges_after = open_edges(mesh).open;
     }
+    // A vertex that lies on another face's edge, where that face has no
+    // vertex, is a T-junction: the edge is split there. Each pass splits a
+    // triangle at one edge, so a corner triangle may take a few.
+    for (int pass = 0; pass < 8; ++pass) {
+      const int split = split_t_junctions(mesh, tolerance, result.t_junction_vertices);
+      if (split == 0) break;
+      result.split_edges += split;
+    }
+    if (result.merged_vertices > 0 || result.split_edges > 0)
+      result.open_edges_after = static_cast<int>(open_edges(mesh).edges.size());
   }
   if (info) *info = result;
   return mesh;
 }
 
-double crack_width(const SurfaceMesh& mesh, double limit) {
-  if (!(limit > 0)) return 0;
-  const OpenEdges edges = open_edges(mesh);
-  if (edges.vertices.empty()) return 0;
-  const Grid grid(mesh, edges.vertices, limit);
+std::optional<double> crack_width(const SurfaceMesh& mesh, double limit) {
+  if (!(limit > 0)) return std::nullopt;
+  const OpenEdges open = open_edges(mesh);
+  if (open.vertices.empty()) return std::nullopt;
+  const VertexGrid vertices(mesh, open.vertices, limit);
+  const EdgeGrid edges(mesh, open, limit);
   double widest = 0;
-  for (int v : edges.vertices) {
+  for (int v : open.vertices) {
     double nearest = limit * 2;  // beyond the limit: no partner yet
-    grid.around(v, [&](int w) {
-      if (w == v || edges.count.count(edge_key(v, w))) return;
+    vertices.around(v, [&](int w) {
+      if (w == v || open.count.count(edge_key(v, w))) return;
       nearest = std::min(nearest, distance(mesh, v, w));
     });
-    if (nearest > limit) return 0;
+    if (const OnEdge at = edge_beside(mesh, open, edges, v, limit); at.edge >= 0)
+      nearest = std::min(nearest, at.distance);
+    if (nearest > limit) return std::nullopt;
     widest = std::max(widest, nearest);
   }
   return widest;

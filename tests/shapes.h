@@ -421,6 +421,39 @@ inline SurfaceMesh cracked_top(const SurfaceMesh& m, double offset) {
   return out;
 }
 
+// cracked_top whose top face also divides the edges it shares with the sides
+// where they do not (T-junctions, as exporters that tessellate each face to
+// its own tolerance write them): each top triangle's first open edge is split
+// at its midpoint, on the top's side only.
+inline SurfaceMesh t_junction_top(const SurfaceMesh& m, double offset) {
+  SurfaceMesh out = cracked_top(m, offset);
+  std::map<std::pair<int, int>, int> uses;
+  for (const Tri& t : out.triangles)
+    for (int i = 0; i < 3; ++i) ++uses[std::minmax(t[i], t[(i + 1) % 3])];
+  const int copies = static_cast<int>(m.vertices.size());  // cracked_top's copies come after
+  std::vector<Tri> triangles;
+  for (const Tri& t : out.triangles) {
+    int at = -1;
+    for (int i = 0; i < 3 && at < 0; ++i)
+      if (t[i] >= copies && t[(i + 1) % 3] >= copies &&
+          uses[std::minmax(t[i], t[(i + 1) % 3])] == 1)
+        at = i;
+    if (at < 0) {
+      triangles.push_back(t);
+      continue;
+    }
+    const int a = t[at], b = t[(at + 1) % 3], c = t[(at + 2) % 3];
+    const int mid = static_cast<int>(out.vertices.size());
+    out.vertices.push_back(scale(
+        add(out.vertices[static_cast<std::size_t>(a)], out.vertices[static_cast<std::size_t>(b)]),
+        0.5));
+    triangles.push_back({a, mid, c});
+    triangles.push_back({mid, b, c});
+  }
+  out.triangles = std::move(triangles);
+  return out;
+}
+
 // The real projective plane on six vertices (the hemi-icosahedron): closed,
 // manifold and one-sided. In space it intersects itself.
 inline SurfaceMesh projective_plane() {

@@ -204,6 +204,32 @@ TEST_F(Cli, WeldOption) {
   EXPECT_EQ(r.code, 2) << r.out;
 }
 
+// The same top divides the edges it shares with the sides at their midpoints
+// too: the refusal says so, and the weld it names splits those edges.
+TEST_F(Cli, WeldOptionSplitsTJunctions) {
+  const SurfaceMesh box = testing::box_surface(100, 60, 40, 4.0);
+  const SurfaceMesh t = testing::t_junction_top(box, 1e-6);
+  const std::string in = write("t.obj", t);
+  RunResult r = run("analyze " + in + " -q");
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_NE(r.out.find("that divide their shared edges differently, which welding them closes "
+                       "(--weld 1.1e-06)"),
+            std::string::npos)
+      << r.out;
+  const std::size_t midpoints = t.vertices.size() - testing::cracked_top(box, 1e-6).vertices.size();
+  r = run("analyze " + in + " --weld 1.1e-06 -q --report " + path("t.json"));
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find(" vertices within 1.1e-06 and split " + std::to_string(midpoints) +
+                       " edges at T-junctions ("),
+            std::string::npos)
+      << r.out;
+  std::ifstream f(path("t.json"));
+  const nlohmann::json w = nlohmann::json::parse(f)["validation"]["weld"];
+  EXPECT_EQ(w["split_edges"], static_cast<int>(midpoints));
+  EXPECT_EQ(w["t_junction_vertices"], static_cast<int>(midpoints));
+  EXPECT_EQ(w["open_edges_after"], 0);
+}
+
 TEST_F(Cli, FineTrianglesOption) {
   const SurfaceMesh slab = testing::bent_slab(40, 20, 6, 0.5, 25);
   ASSERT_GT(slab.triangles.size(), 16000u);

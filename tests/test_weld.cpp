@@ -1,7 +1,10 @@
 // Welding of cracks (src/weld.h) and what the validation says of them.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <set>
 #include <string>
+#include <vector>
 
 #include "geometry.h"
 #include "shapes.h"
@@ -55,15 +58,122 @@ TEST(Weld, NeverCollapsesAnEdgeNorTouchesClosedParts) {
   EXPECT_EQ(info.open_edges_before, 3);
   EXPECT_EQ(info.merged_vertices, 0);  // the hole's three corners are joined pairwise
   EXPECT_EQ(welded.triangles, box.triangles);
-  EXPECT_EQ(crack_width(box, 100.0), 0.0);  // a hole, not a crack
+  EXPECT_FALSE(crack_width(box, 100.0));  // a hole, not a crack
 }
 
 TEST(Weld, CrackWidthIsTheWidestGapAndZeroForAHole) {
   const SurfaceMesh box = testing::box_surface(4, 3, 2, 0.5);
-  EXPECT_EQ(crack_width(box, 1.0), 0.0);  // closed
+  EXPECT_FALSE(crack_width(box, 1.0));  // closed
   const SurfaceMesh crack = testing::cracked_top(box, 3e-6);
-  EXPECT_NEAR(crack_width(crack, 1e-3), 3e-6, 1e-12);
-  EXPECT_EQ(crack_width(crack, 1e-6), 0.0);  // wider than the limit
+  ASSERT_TRUE(crack_width(crack, 1e-3));
+  EXPECT_NEAR(*crack_width(crack, 1e-3), 3e-6, 1e-12);
+  EXPECT_FALSE(crack_width(crack, 1e-6));  // wider than the limit
+}
+
+// Every vertex of `part` is one of `whole`'s.
+bool vertices_within(const SurfaceMesh& part, const SurfaceMesh& whole) {
+  const std::set<Vec3> all(whole.vertices.begin(), whole.vertices.end());
+  return std::all_of(part.vertices.begin(), part.vertices.end(),
+                     [&](const Vec3& p) { return all.count(p) > 0; });
+}
+
+// The top's copies merge into the sides' vertices, then each rim edge the
+// top divides at its midpoint is split there on the sides' side too.
+TEST(Weld, TJunctionsAreSplitAndTheSurfaceCloses) {
+  const SurfaceMesh box = testing::box_surface(4, 3, 2, 0.5);
+  const SurfaceMesh crack = testing::cracked_top(box, 1e-6);
+  const SurfaceMesh t = testing::t_junction_top(box, 1e-6);
+  const int midpoints = static_cast<int>(t.vertices.size() - crack.vertices.size());
+  ASSERT_GT(midpoints, 0);
+  ASSERT_FALSE(validate_surface(t).ok());
+
+  WeldInfo info;
+  const SurfaceMesh welded = remove_unused_vertices(weld_open_edges(t, 2e-6, &info));
+  EXPECT_EQ(info.merged_vertices, static_cast<int>(crack.vertices.size() - box.vertices.size()));
+  EXPECT_EQ(info.split_edges, midpoints);  // one midpoint an edge
+  EXPECT_EQ(info.t_junction_vertices, midpoints);
+  EXPECT_EQ(info.open_edges_after, 0);
+  EXPECT_EQ(welded.vertices.size(), box.vertices.size() + static_cast<std::size_t>(midpoints));
+  EXPECT_EQ(welded.triangles.size(),
+            box.triangles.size() + 2 * static_cast<std::size_t>(midpoints));
+  EXPECT_TRUE(vertices_within(welded, t));
+  EXPECT_TRUE(validate_surface(welded).ok());
+
+  // Below the offset nothing merges, so no T-junction is found either.
+  weld_open_edges(t, 0.5e-6, &info);
+  EXPECT_EQ(info.merged_vertices, 0);
+  EXPECT_EQ(info.split_edges, 0);
+  EXPECT_EQ(info.open_edges_after, info.open_edges_before);
+}
+
+// Three triangles of a plane: the upper one's long edge (a, b) has the
+// lower two's vertex m on it, which the upper one does not have.
+SurfaceMesh t_junction(const Vec3& m, const Vec3& c) {
+  SurfaceMesh s;
+  s.vertices = {{0, 0, 0}, {2, 0, 0}, c, {1, -1, 0}, m};
+  s.triangles = {{0, 1, 2}, {0, 3, 4}, {4, 3, 1}};
+  return s;
+}
+
+TEST(Weld, AVertexOnAnEdgeSplitsIt) {
+  WeldInfo info;
+  const SurfaceMesh split = weld_open_edges(t_junction({1, 0, 0}, {1, 1, 0}), 0.1, &info);
+  EXPECT_EQ(info.merged_vertices, 0);
+  EXPECT_EQ(info.split_edges, 1);
+  EXPECT_EQ(info.open_edges_before, 7);
+  EXPECT_EQ(info.open_edges_after, 4);  // the outline of the three
+  EXPECT_EQ(split.triangles, (std::vector<Tri>{{0, 4, 2}, {4, 1, 2}, {0, 3, 4}, {4, 3, 1}}));
+}
+
+// Copies and midpoints exactly where the other side's vertices and edges are:
+// a crack of width 0 (rounding aside), which the validation still names a
+// weld for, one that closes it.
+TEST(Weld, ACrackOfWidthZeroHasAWeldToo) {
+  const SurfaceMesh exact = testing::t_junction_top(testing::box_surface(4, 3, 2, 0.5), 0.0);
+  ASSERT_TRUE(crack_width(exact, 0.1));
+  EXPECT_LT(*crack_width(exact, 0.1), 1e-15);
+  const Status s = validate_surface(exact).status();
+  ASSERT_FALSE(s.ok());
+  const std::size_t at = s.message().find("(--weld ");
+  ASSERT_NE(at, std::string::npos) << s.message();
+  WeldInfo info;
+  weld_open_edges(exact, std::stod(s.message().substr(at + 9)), &info);
+  EXPECT_GT(info.split_edges, 0);
+  EXPECT_EQ(info.open_edges_after, 0);
+}
+
+// m is within the tolerance of the edge, but the fan at it would turn the
+// thin upper triangle over: nothing is split.
+TEST(Weld, ASplitNeverTurnsATriangleOver) {
+  WeldInfo info;
+  const SurfaceMesh same = weld_open_edges(t_junction({1, 0.05, 0}, {1.5, 0.01, 0}), 0.06, &info);
+  EXPECT_EQ(info.split_edges, 0);
+  EXPECT_EQ(info.open_edges_after, info.open_edges_before);
+  EXPECT_EQ(same.triangles, t_junction({1, 0.05, 0}, {1.5, 0.01, 0}).triangles);
+  // Nearer than the tolerance to an end of the edge, m is no T-junction.
+  weld_open_edges(t_junction({0.05, 0, 0}, {1, 1, 0}), 0.06, &info);
+  EXPECT_EQ(info.split_edges, 0);
+}
+
+// One long edge with a hundred vertices of a fine side on it: one fan of a
+// hundred and one triangles.
+TEST(Weld, ALongEdgeBesideAFineSideSplitsAtEveryVertex) {
+  SurfaceMesh s;
+  s.vertices = {{0, 0, 0}, {100, 0, 0}, {50, 50, 0}, {50, -50, 0}};
+  s.triangles = {{0, 1, 2}};
+  int previous = 0;
+  for (int i = 1; i <= 101; ++i) {
+    const int next = i == 101 ? 1 : static_cast<int>(s.vertices.size());
+    if (i < 101) s.vertices.push_back({100.0 * i / 101, 1e-9 * (i % 3), 0});
+    s.triangles.push_back({previous, 3, next});
+    previous = next;
+  }
+  WeldInfo info;
+  const SurfaceMesh split = weld_open_edges(s, 1e-6, &info);
+  EXPECT_EQ(info.split_edges, 1);
+  EXPECT_EQ(info.t_junction_vertices, 100);
+  EXPECT_EQ(info.open_edges_after, 4);
+  EXPECT_EQ(split.triangles.size(), 202u);
 }
 
 TEST(Weld, IsDeterministic) {
@@ -72,6 +182,8 @@ TEST(Weld, IsDeterministic) {
   const SurfaceMesh b = weld_open_edges(crack, 2e-6);
   EXPECT_EQ(a.vertices, b.vertices);
   EXPECT_EQ(a.triangles, b.triangles);
+  const SurfaceMesh t = testing::t_junction_top(testing::box_surface(4, 3, 2, 0.5), 1e-6);
+  EXPECT_EQ(weld_open_edges(t, 2e-6).triangles, weld_open_edges(t, 2e-6).triangles);
 }
 
 // The validation of a cracked surface says that welding closes it, with a
@@ -92,6 +204,16 @@ TEST(Weld, TheOpenSurfaceMessageNamesTheWeldThatClosesACrack) {
   WeldInfo info;
   weld_open_edges(crack, 1.3e-6, &info);
   EXPECT_EQ(info.open_edges_after, 0);
+
+  // With T-junctions it says so, and the weld it names closes those too.
+  const Status t = validate_surface(testing::t_junction_top(box, 1.234e-6)).status();
+  ASSERT_FALSE(t.ok());
+  EXPECT_NE(t.message().find("; every vertex of an open edge is within 1.2e-06 of another or of an "
+                             "open edge: a crack between separately exported faces that divide "
+                             "their shared edges differently, which welding them closes (--weld "
+                             "1.3e-06)"),
+            std::string::npos)
+      << t.message();
 
   SurfaceMesh holed = box;
   holed.triangles.pop_back();
