@@ -2,7 +2,8 @@
 """Whether two hexsort builds give the same reports: `hexsort analyze` of each
 build on each part (with --placements, on each of bench/placements.py's
 placements of it too), the two JSON reports compared without their `timings`,
-floats exactly. A change meant only to be faster must leave every one the same.
+floats exactly; where they differ, the area in extrusion pairs and in the
+largest patch of each. A change meant only to be faster must leave every one the same.
 Two analyses run at a time. Exits 1 when any report differs or a run fails.
 `--ignore KEY,...` leaves those keys out too (a key the newer build adds; `a.b` for key b
 of object a).
@@ -33,6 +34,15 @@ def report(binary, part, path, extra, ignored=()):
         if isinstance(inner, dict):
             inner.pop(last, None)
     return d, None
+
+
+def shares(da, db):
+    """How two differing reports differ in structure: the area in extrusion
+    pairs and in the largest patch, A then B."""
+    def pct(d, key):
+        return f"{100 * d.get('patches', {}).get(key, 0):.0f}%"
+    return (f"paired {pct(da, 'paired_area_share')} → {pct(db, 'paired_area_share')}, "
+            f"largest patch {pct(da, 'largest_area_share')} → {pct(db, 'largest_area_share')}")
 
 
 def main():
@@ -66,8 +76,8 @@ def main():
                     continue
                 same = da == db
                 differ += not same
-                print(f"{'same' if same else 'DIFF'} {name} (clean: {da.get('clean')}, {db.get('clean')})",
-                      flush=True)
+                print(f"{'same' if same else 'DIFF'} {name} (clean: {da.get('clean')}, {db.get('clean')})"
+                      + ("" if same else "; " + shares(da, db)), flush=True)
     print(f"{runs - differ} of {runs} the same")
     sys.exit(1 if differ else 0)
 

@@ -8,6 +8,9 @@ OpenCASCADE kernel, Debian's python3-gmsh):
   data/fin_small.stl          a 24 x 20 x 8 base with a fin 4 x 14 x 22, 4 from its side
                               (the heatsink's first fin): the prisms beside and
                               under the fin root lean on its concave edge
+  data/cup_small.stl          a 24 x 16 x 12 box less a 20 x 12 x 10 one open at the
+                              top: a cup of wall 2 meshed at 2, its rim one triangle
+                              wide, where the rim grows no prism
 and, on request only (not carried in data/):
   rounded_box.stl             the 100 x 60 x 40 box with every edge filleted at
                               radius 3: the smallest part showing the doubly
@@ -41,6 +44,11 @@ def fin(occ):
     return 1.2
 
 
+def cup(occ):
+    occ.cut([(3, occ.addBox(0, 0, 0, 24, 16, 12))], [(3, occ.addBox(2, 2, 2, 20, 12, 12))])
+    return 2.0
+
+
 def rounded_box(occ):
     box = occ.addBox(0, 0, 0, 100, 60, 40)
     occ.synchronize()
@@ -48,7 +56,7 @@ def rounded_box(occ):
     return 2.5
 
 
-PARTS = {"plate_holes_small": plate_holes, "tee_small": tee, "fin_small": fin}
+PARTS = {"plate_holes_small": plate_holes, "tee_small": tee, "fin_small": fin, "cup_small": cup}
 ON_REQUEST = {"rounded_box": rounded_box}
 
 

@@ -838,7 +838,7 @@ class Sorter {
   void classify_patches(const std::vector<std::pair<int, int>>& forced) {
     const std::size_t np = out_.patches.size();
     out_.extrusion_pairs.clear();
-    unbalanced_pairs_ = 0;
+    unbalanced_pairs_ = 0;  // self_facing_pairs_ counts over both classifications
     std::vector<char> candidate(np, 0), is_forced(np, 0);
     for (const auto& [a, b] : forced) is_forced[a] = is_forced[b] = 1;
     for (std::size_t p = 0; p < np; ++p) {
@@ -867,11 +867,25 @@ class Sorter {
     const std::vector<double>& triangle_area = triangle_area_;
     for (std::size_t f = 0; f < triangle_area.size(); ++f)
       area[out_.triangle_patch[f]] += triangle_area[f];
+    // A side that mostly faces itself is two sides already
+    // (SortingOptions::refuse_self_facing_sides).
+    std::vector<signed char> self_facing(np, -1);  // per patch, when asked
     const auto balanced = [&](int a, int b) {
       const bool ok =
           std::min(area[a], area[b]) >= options_.min_pair_area_ratio * std::max(area[a], area[b]);
-      if (!ok) ++unbalanced_pairs_;
-      return ok;
+      if (!ok) {
+        ++unbalanced_pairs_;
+        return false;
+      }
+      if (!options_.refuse_self_facing_sides) return true;
+      for (int p : {a, b}) {
+        if (self_facing[p] < 0) self_facing[p] = faces_itself(p, vertex_patch_);
+        if (self_facing[p]) {
+          ++self_facing_pairs_;
+          return false;
+        }
+      }
+      return true;
     };
     // Pairs by identical bounding prism sets.
     std::map<std::vector<int>, std::vector<int>> by_prisms;
@@ -1020,6 +1034,18 @@ class Sorter {
     classify_patches(forced);
   }
 
+  // Whether most (SortingOptions::min_sheet_self_facing) of patch p's 33-tets
+  // whose apex is inside a patch (`vertex_patch`) have it inside p.
+  bool faces_itself(int p, const std::vector<int>& vertex_patch) const {
+    int facing_tets = 0, self_facing = 0;
+    for (int f : out_.patches[p].triangles)
+      if (apex_[f] >= 0 && vertex_patch[apex_[f]] != -1) {
+        ++facing_tets;
+        self_facing += vertex_patch[apex_[f]] == p;
+      }
+    return facing_tets > 0 && self_facing >= options_.min_sheet_self_facing * facing_tets;
+  }
+
   // A captive patch that faces itself is the two sides of a thin sheet whose
   // rim grew no prism (a rounded rim: paper §6.5's convex curvature, where the
   // method gives up). Its 33-tets tell the sides apart: a face and its apex are
@@ -1031,13 +1057,7 @@ class Sorter {
     for (std::size_t p = 0; p < np; ++p) {
       if (out_.patches[p].kind != PatchKind::kCaptive) continue;
       const std::vector<int> tris = out_.patches[p].triangles;  // a copy: patches grow below
-      int facing_tets = 0, self_facing = 0;
-      for (int f : tris)
-        if (facing.apex[f] >= 0 && vertex_patch[facing.apex[f]] != -1) {
-          ++facing_tets;
-          self_facing += vertex_patch[facing.apex[f]] == static_cast<int>(p);
-        }
-      if (facing_tets == 0 || self_facing < options_.min_sheet_self_facing * facing_tets) continue;
+      if (!faces_itself(static_cast<int>(p), vertex_patch)) continue;
       // The patch as a graph: triangles joined across edges on no rail, and
       // each 33-tet's face facing the triangles around its apex.
       std::unordered_map<int, int> local;
@@ -1467,6 +1487,7 @@ class Sorter {
     }
     d["twisted_loop_prisms"] = twisted_loops_;
     d["unbalanced_pairs_refused"] = unbalanced_pairs_;
+    d["self_facing_pairs_refused"] = self_facing_pairs_;
     d["rail_edges_inside_patches"] = inner_rail_edges_;
     for (const Rail& rail : out_.rails) {  // a rail running a → b → a folds back on itself
       const auto& v = rail.vertices;
@@ -1532,6 +1553,7 @@ class Sorter {
   std::vector<int> unsettled_;  // patches whose lists still hold triangles moved out (new_patch_of)
   int twisted_loops_ = 0;
   int unbalanced_pairs_ = 0;  // pairings refused by min_pair_area_ratio
+  int self_facing_pairs_ = 0;  // pairings refused as a side faces itself (both classifications)
   int fused_rail_segments_ = 0;
   int inner_rail_edges_ = 0;
 };

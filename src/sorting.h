@@ -128,6 +128,12 @@ struct SortingOptions {
   // (generated parts: 0.24 and up). Without it, a rim whose prisms broke
   // merged the wrench into one patch "paired" with one triangle.
   double min_pair_area_ratio = 0.1;
+  // Two patches pair only when neither mostly faces itself
+  // (min_sheet_self_facing of its 33-tets have their apex inside it): such a
+  // patch is two sides of a sheet already, as a cup's walls joined across a
+  // rim that grew no prism, and is split as one (split_sheets) instead of
+  // paired with a third patch (the cup's inner bottom).
+  bool refuse_self_facing_sides = true;
   // A patch with no rail pairs with another such (the two walls of a closed
   // vessel) only when no edge inside it turns by more than this: a rail-less
   // patch with a crease (a coarse box whose edges grew no prism) is a sorting

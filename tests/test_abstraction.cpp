@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <limits>
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -251,6 +252,47 @@ TEST(AbstractionPlate, OneSheetWithFourHoles) {
   EXPECT_GE(share, 0.95);
   EXPECT_LE(worst, 0.5);
   expect_thickness(c.stages.smoothed, 4.0, 0.05);
+}
+
+// The cup of wall 2 (data/cup_small.stl, 24 x 16 x 12 open at the top): its
+// walls and rim sort as one patch facing itself, split into the two sides.
+// The sheet is the cup's mid-surface, the open box [1, 23] x [1, 15] x
+// [1, 12] less its top, of area 22 * 14 + 2 * (22 + 14) * 11 = 1100 (it was
+// the bottom's alone, about a quarter of it, when that patch was paired with
+// the inner bottom).
+TEST(AbstractionCup, OneSheetAlongTheWholeWall) {
+  const Case& c = part("cup_small.stl");
+  ASSERT_EQ(c.analysis.sorting.extrusion_pairs.size(), 1u);
+  const Abstraction& a = c.stages.smoothed;
+  const AbstractionStats st = abstraction_stats(a);
+  ASSERT_EQ(st.per_sheet.size(), 1u);
+  EXPECT_GT(st.area, 0.8 * 1100);
+  EXPECT_LT(st.area, 1.1 * 1100);
+  const auto to_mid_surface = [](const Vec3& p) {
+    double best = std::numeric_limits<double>::max();
+    const double lo[3] = {1, 1, 1}, hi[3] = {23, 15, 12};
+    for (int axis = 0; axis < 3; ++axis)
+      for (int side = 0; side < 2; ++side) {
+        if (axis == 2 && side == 1) continue;  // open at the top
+        double d2 = 0;
+        for (int k = 0; k < 3; ++k) {
+          const double v = k == axis ? (side ? hi[k] : lo[k]) : std::clamp(p[k], lo[k], hi[k]);
+          d2 += (p[k] - v) * (p[k] - v);
+        }
+        best = std::min(best, std::sqrt(d2));
+      }
+    return best;
+  };
+  auto [share, worst] = closeness(a, to_mid_surface, 0.5);
+  EXPECT_GE(share, 0.9);
+  EXPECT_LE(worst, 2.0);
+  int rungs = 0, near_two = 0;
+  for (std::size_t v = 0; v < a.vertices.size(); ++v)
+    if (a.kind[v] == AbstractionVertexKind::kRungMidpoint) {
+      ++rungs;
+      near_two += std::fabs(a.thickness[v] - 2.0) < 0.25;
+    }
+  EXPECT_GE(near_two, 0.75 * rungs);  // corners and the rim have longer rungs
 }
 
 TEST(AbstractionTee, ThreeSheetsMeetOnACentreLine) {

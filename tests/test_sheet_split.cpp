@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <deque>
 #include <limits>
@@ -497,8 +498,7 @@ TEST(SortingSheets, PartsWithRimPrismsAreNotSplit) {
 // sorted straight from their first tetrahedralization. Each reading pairs a
 // captive patch the default leaves; neither changes a sorting it does not
 // need (every carve still needs its partner of a size and facing it).
-Analysis first_sorting(SurfaceMesh surface) {
-  PipelineOptions options;
+Analysis first_sorting(SurfaceMesh surface, PipelineOptions options = {}) {
   options.repair.enabled = false;
   options.resize_enabled = false;
   auto a = analyze_surface(std::move(surface), options);
@@ -507,6 +507,88 @@ Analysis first_sorting(SurfaceMesh surface) {
 }
 
 using testing::data_part;
+
+// The share of patch p's triangles whose 33-tet (the tet on the triangle,
+// with its other faces inside) has its apex inside p, among those whose apex
+// is inside some patch (a vertex all of whose triangles are in it). Read from
+// the tets and the patches alone.
+double self_facing_share(const SurfaceMesh& surface, const TetMesh& tets, const Sorting& s, int p) {
+  std::map<std::array<int, 3>, int> triangle_of;
+  for (std::size_t f = 0; f < surface.triangles.size(); ++f) {
+    std::array<int, 3> key = surface.triangles[f];
+    std::sort(key.begin(), key.end());
+    triangle_of[key] = static_cast<int>(f);
+  }
+  std::vector<int> vertex_patch(surface.vertices.size(), -2);  // -2: none yet, -1: several
+  for (std::size_t f = 0; f < surface.triangles.size(); ++f)
+    for (int v : surface.triangles[f]) {
+      int& at = vertex_patch[static_cast<std::size_t>(v)];
+      at = at == -2 || at == s.triangle_patch[f] ? s.triangle_patch[f] : -1;
+    }
+  int facing = 0, self = 0;
+  for (const Tet& t : tets.tets) {
+    int on_surface = 0, face = -1;
+    for (int i = 0; i < 4; ++i) {
+      std::array<int, 3> key{t[(i + 1) % 4], t[(i + 2) % 4], t[(i + 3) % 4]};
+      std::sort(key.begin(), key.end());
+      if (const auto it = triangle_of.find(key); it != triangle_of.end()) {
+        ++on_surface;
+        face = i;
+      }
+    }
+    if (on_surface != 1) continue;
+    std::array<int, 3> key{t[(face + 1) % 4], t[(face + 2) % 4], t[(face + 3) % 4]};
+    std::sort(key.begin(), key.end());
+    const int f = triangle_of.at(key);
+    const int apex = t[face];
+    if (s.triangle_patch[static_cast<std::size_t>(f)] != p ||
+        apex >= static_cast<int>(surface.vertices.size()) ||
+        vertex_patch[static_cast<std::size_t>(apex)] < 0)
+      continue;
+    ++facing;
+    self += vertex_patch[static_cast<std::size_t>(apex)] == p;
+  }
+  return facing > 0 ? static_cast<double>(self) / facing : 0.0;
+}
+
+// A cup of wall 2 meshed at 2 (data/cup_small.stl): its rim, one triangle
+// wide, grows no prism, so the outer walls, the rim and the inner walls are
+// one patch, facing itself across the wall. Paired with the inner bottom (a
+// tenth of the area) it hid the sheet: the mid-surface was the bottom's
+// alone. Refused as a side, it is split into the cup's two sides instead.
+TEST(SortingSheets, APatchFacingItselfIsNoSideOfAPair) {
+  PipelineOptions options;
+  options.repair.enabled = false;
+  options.resize_enabled = false;
+  options.sorting.refuse_self_facing_sides = false;
+  const Analysis before = first_sorting(data_part("cup_small.stl"), options);
+  ASSERT_EQ(before.sorting.extrusion_pairs.size(), 1u);
+  const ExtrusionPair& pair = before.sorting.extrusion_pairs[0];
+  const double largest = patch_area_shares(before.surface, before.sorting).largest;
+  EXPECT_GT(largest, 0.8);
+  EXPECT_GT(std::max(self_facing_share(before.surface, before.tets, before.sorting, pair.source),
+                     self_facing_share(before.surface, before.tets, before.sorting, pair.target)),
+            0.5);
+
+  options.sorting.refuse_self_facing_sides = true;
+  const Analysis after = first_sorting(data_part("cup_small.stl"), options);
+  const Sorting& s = after.sorting;
+  EXPECT_GE(s.degeneracies.at("self_facing_pairs_refused"), 1);
+  EXPECT_GE(s.sheet_splits, 1);
+  ASSERT_FALSE(s.extrusion_pairs.empty());
+  for (const ExtrusionPair& p : s.extrusion_pairs)
+    for (int side : {p.source, p.target})
+      EXPECT_LT(self_facing_share(after.surface, after.tets, s, side), 0.5) << side;
+  EXPECT_EQ(s.labels, before.sorting.labels);  // the same tets, other patches
+
+  // The whole analysis ends clean with the cup's two sides as the pair.
+  Result<Analysis> a = analyze_surface(data_part("cup_small.stl"));
+  ASSERT_TRUE(a.ok()) << a.status().message();
+  EXPECT_EQ(degeneracy_score(a->sorting).structural, 0);
+  const PatchAreaShares shares = patch_area_shares(a->surface, a->sorting);
+  EXPECT_GT(shares.paired, 0.99);
+  EXPECT_LT(shares.largest, 0.7);
+}
 
 // Turned about its bounding-box centre by x, then y, then z degrees.
 SurfaceMesh turned(SurfaceMesh m, double x, double y, double z) {
