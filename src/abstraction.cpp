@@ -17,6 +17,9 @@
 
 namespace hexsort {
 
+using abstraction_detail::Incidence;
+using abstraction_detail::incidences;
+using abstraction_detail::kFoldDegrees;
 using abstraction_detail::norm;
 
 const char* abstraction_vertex_kind_name(AbstractionVertexKind kind) {
@@ -32,29 +35,6 @@ const char* abstraction_vertex_kind_name(AbstractionVertexKind kind) {
 }
 
 namespace {
-
-// One (edge, sheet, triangle) incidence; sorted, equal edges of one sheet are adjacent.
-struct Incidence {
-  std::uint64_t edge;
-  int sheet;
-  int triangle;
-  bool operator<(const Incidence& o) const {
-    return edge != o.edge     ? edge < o.edge
-           : sheet != o.sheet ? sheet < o.sheet
-                              : triangle < o.triangle;
-  }
-};
-
-std::vector<Incidence> incidences(const Abstraction& a) {
-  std::vector<Incidence> inc;
-  inc.reserve(a.triangles.size() * 3);
-  for (std::size_t f = 0; f < a.triangles.size(); ++f)
-    for (int k = 0; k < 3; ++k)
-      inc.push_back({edge_key(a.triangles[f][k], a.triangles[f][(k + 1) % 3]), a.sheet[f],
-                     static_cast<int>(f)});
-  std::sort(inc.begin(), inc.end());
-  return inc;
-}
 
 // Does triangle t run from u to v?
 bool runs(const Tri& t, int u, int v) {
@@ -279,7 +259,7 @@ AbstractionStats abstraction_stats(const Abstraction& a) {
     st.duplicate_vertices += a.vertices[order[i]] == a.vertices[order[i - 1]];
   // Edges over all sheets, and per sheet.
   std::vector<Incidence> inc = incidences(a);
-  const double fold_cos = std::cos(120.0 * M_PI / 180.0);
+  const double fold_cos = std::cos(kFoldDegrees * M_PI / 180.0);
   double min_cos = 1.0;
   std::map<int, std::vector<std::uint64_t>> sheet_boundary;
   std::map<int, int> sheet_edges;

@@ -142,6 +142,33 @@ inline double norm(const Vec3& v) {
   return std::sqrt(dot(v, v));
 }
 
+// One (edge, sheet, triangle) incidence; sorted, equal edges of one sheet are adjacent.
+struct Incidence {
+  std::uint64_t edge;
+  int sheet;
+  int triangle;
+  bool operator<(const Incidence& o) const {
+    return edge != o.edge     ? edge < o.edge
+           : sheet != o.sheet ? sheet < o.sheet
+                              : triangle < o.triangle;
+  }
+};
+
+inline std::vector<Incidence> incidences(const Abstraction& a) {
+  std::vector<Incidence> inc;
+  inc.reserve(a.triangles.size() * 3);
+  for (std::size_t f = 0; f < a.triangles.size(); ++f)
+    for (int k = 0; k < 3; ++k)
+      inc.push_back({edge_key(a.triangles[f][k], a.triangles[f][(k + 1) % 3]), a.sheet[f],
+                     static_cast<int>(f)});
+  std::sort(inc.begin(), inc.end());
+  return inc;
+}
+
+// Two triangles of one sheet across an edge of it (its only two) fold over
+// when their normals are more than this apart (AbstractionStats::fold_overs).
+inline constexpr double kFoldDegrees = 120.0;
+
 // The rung-midpoint vertex of rung (s, t) of sheet `pair` in `out`, made on
 // first use and shared after that through `rungs` (rung edge key → vertex).
 inline int rung_vertex(std::unordered_map<std::uint64_t, int>& rungs, const Analysis& a,

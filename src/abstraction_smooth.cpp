@@ -2,6 +2,7 @@
 // boundaries and the prism centre lines (paper §5.8; Vollmer, Mencl, Müller 1999).
 #include <Eigen/Dense>
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 #include "abstraction.h"
@@ -209,6 +210,80 @@ void project_on_sheets(Abstraction& a, const SheetLinks& links, const Neighbours
     if (has[links.vertex[i]]) a.vertices[links.vertex[i]] = moved[i];
 }
 
+// The two triangles of each edge of one sheet that has only two.
+std::vector<std::array<int, 2>> sheet_edge_pairs(const Abstraction& a) {
+  const std::vector<abstraction_detail::Incidence> inc = abstraction_detail::incidences(a);
+  std::vector<std::array<int, 2>> pairs;
+  for (std::size_t i = 0; i < inc.size();) {
+    std::size_t j = i;
+    while (j < inc.size() && inc[j].edge == inc[i].edge && inc[j].sheet == inc[i].sheet) ++j;
+    if (j - i == 2) pairs.push_back({inc[i].triangle, inc[i + 1].triangle});
+    i = j;
+  }
+  return pairs;
+}
+
+// Twice the area of t, and whether t is too flat for its normal to tell a
+// fold (its area a millionth of its longest edge's square, or less).
+double doubled_area(const std::vector<Vec3>& p, const Tri& t, bool* flat = nullptr) {
+  const double area = abstraction_detail::norm(cross(sub(p[t[1]], p[t[0]]), sub(p[t[2]], p[t[0]])));
+  if (flat) {
+    double longest = 0;
+    for (int k = 0; k < 3; ++k) {
+      const Vec3 e = sub(p[t[(k + 1) % 3]], p[t[k]]);
+      longest = std::max(longest, dot(e, e));
+    }
+    *flat = area <= 1e-6 * longest;
+  }
+  return area;
+}
+
+bool folded(const std::vector<Vec3>& p, const Tri& s, const Tri& t) {
+  const Vec3 m = cross(sub(p[s[1]], p[s[0]]), sub(p[s[2]], p[s[0]]));
+  const Vec3 n = cross(sub(p[t[1]], p[t[0]]), sub(p[t[2]], p[t[0]]));
+  const double lm = abstraction_detail::norm(m), ln = abstraction_detail::norm(n);
+  if (lm == 0 || ln == 0) return false;
+  return dot(m, n) < std::cos(abstraction_detail::kFoldDegrees * M_PI / 180.0) * lm * ln;
+}
+
+// Where the smoothing folded the sheet over (a sharp bend whose narrow
+// triangles it pulled across each other) and `original` was neither folded
+// nor too flat to tell, the vertices of both triangles take back half of
+// their smoothing move, again and again (at most 6 times, then all of it),
+// until no such fold is left: the smoothing adds no fold-over to a sheet that
+// had a shape there, and keeps what of its move it can. (Where the unsmoothed
+// sheet is flat, the smoothing gives it its only shape, folded or not.)
+void undo_new_folds(Abstraction& a, const std::vector<Vec3>& original) {
+  std::vector<std::array<int, 2>> pairs = sheet_edge_pairs(a);
+  std::erase_if(pairs, [&](const std::array<int, 2>& pair) {
+    bool flat_s = false, flat_t = false;
+    doubled_area(original, a.triangles[pair[0]], &flat_s);
+    doubled_area(original, a.triangles[pair[1]], &flat_t);
+    return flat_s || flat_t || folded(original, a.triangles[pair[0]], a.triangles[pair[1]]);
+  });
+  const std::vector<Vec3> smoothed = a.vertices;
+  std::vector<double> share(a.vertices.size(), 1.0);  // of the smoothing move kept
+  for (bool again = true; again;) {
+    again = false;
+    std::vector<int> fold_vertices;
+    for (const auto& [f, g] : pairs) {
+      const Tri &s = a.triangles[f], &t = a.triangles[g];
+      if (!folded(a.vertices, s, t)) continue;
+      fold_vertices.insert(fold_vertices.end(), s.begin(), s.end());
+      fold_vertices.insert(fold_vertices.end(), t.begin(), t.end());
+    }
+    std::sort(fold_vertices.begin(), fold_vertices.end());
+    fold_vertices.erase(std::unique(fold_vertices.begin(), fold_vertices.end()),
+                        fold_vertices.end());
+    for (int v : fold_vertices) {
+      if (share[v] == 0) continue;
+      share[v] = share[v] > 1.0 / 64 ? share[v] / 2 : 0.0;
+      a.vertices[v] = add(original[v], scale(sub(smoothed[v], original[v]), share[v]));
+      again = true;
+    }
+  }
+}
+
 }  // namespace
 
 Abstraction smooth_abstraction(Abstraction a, const SmoothOptions& options) {
@@ -242,6 +317,7 @@ Abstraction smooth_abstraction(Abstraction a, const SmoothOptions& options) {
     }
     if (options.project_centre_lines) project_on_sheets(a, links, nb, original, delta, has);
   }
+  undo_new_folds(a, original);
   return a;
 }
 

@@ -254,6 +254,42 @@ TEST(AbstractionPlate, OneSheetWithFourHoles) {
   expect_thickness(c.stages.smoothed, 4.0, 0.05);
 }
 
+// Every edge of one sheet (its only two triangles) that `smoothed` folds
+// over (normals more than 120 degrees apart) is folded in `raw` too, or one
+// of its triangles is flat there (area at most a millionth of its longest
+// edge squared): the smoothing adds no fold-over. Returns the folds.
+int expect_no_new_folds(const Abstraction& raw, const Abstraction& smoothed) {
+  std::map<std::pair<int, std::uint64_t>, std::vector<int>> edges;
+  for (std::size_t f = 0; f < smoothed.triangles.size(); ++f)
+    for (int k = 0; k < 3; ++k)
+      edges[{smoothed.sheet[f],
+             edge_key(smoothed.triangles[f][k], smoothed.triangles[f][(k + 1) % 3])}]
+          .push_back(static_cast<int>(f));
+  const auto normal = [](const Abstraction& a, int f) { return normal_of(a, a.triangles[f]); };
+  const auto norm = [](const Vec3& v) { return std::sqrt(dot(v, v)); };
+  const auto flat = [&](const Abstraction& a, int f) {
+    const Tri& t = a.triangles[f];
+    double longest = 0;
+    for (int k = 0; k < 3; ++k) {
+      const Vec3 e = sub(a.vertices[t[(k + 1) % 3]], a.vertices[t[k]]);
+      longest = std::max(longest, dot(e, e));
+    }
+    return norm(normal(a, f)) <= 1e-6 * longest;
+  };
+  const auto folded = [&](const Abstraction& a, int f, int g) {
+    const Vec3 m = normal(a, f), n = normal(a, g);
+    return norm(m) > 0 && norm(n) > 0 && dot(m, n) < -0.5 * norm(m) * norm(n);
+  };
+  int folds = 0;
+  for (const auto& [key, tris] : edges) {
+    if (tris.size() != 2 || !folded(smoothed, tris[0], tris[1])) continue;
+    ++folds;
+    EXPECT_TRUE(folded(raw, tris[0], tris[1]) || flat(raw, tris[0]) || flat(raw, tris[1]))
+        << "sheet " << key.first << ", triangles " << tris[0] << " and " << tris[1];
+  }
+  return folds;
+}
+
 // The cup of wall 2 (data/cup_small.stl, 24 x 16 x 12 open at the top): its
 // walls and rim sort as one patch facing itself, split into the two sides.
 // The sheet is the cup's mid-surface, the open box [1, 23] x [1, 15] x
@@ -293,6 +329,19 @@ TEST(AbstractionCup, OneSheetAlongTheWholeWall) {
       near_two += std::fabs(a.thickness[v] - 2.0) < 0.25;
     }
   EXPECT_GE(near_two, 0.75 * rungs);  // corners and the rim have longer rungs
+  // Its bends are sharp, between narrow triangles: the smoothing left 32
+  // fold-overs there, where the unsmoothed sheet has 5, before it took back
+  // its moves where they fold.
+  EXPECT_LE(expect_no_new_folds(c.stages.raw, a), abstraction_stats(c.stages.raw).fold_overs);
+}
+
+// The other parts' smoothing folds nothing that was not folded before either.
+TEST(AbstractionSmoothing, AddsNoFoldOver) {
+  for (const char* name : {"box", "tube", kPlate, kTee, "fin_small.stl", "bracket.stl"}) {
+    SCOPED_TRACE(name);
+    const Case& c = part(name);
+    expect_no_new_folds(c.stages.raw, c.stages.smoothed);
+  }
 }
 
 TEST(AbstractionTee, ThreeSheetsMeetOnACentreLine) {
