@@ -78,7 +78,8 @@ void add_common_options(CLI::App* cmd, CommonOptions& o) {
       ->check(CLI::Range(0, 5));
   cmd->add_option("--weld", o.weld,
                   "merge each vertex of an open edge into one within this distance (model units) "
-                  "before validation: closes the cracks of exporters that tessellate each face "
+                  "before validation, then split the open edges that such vertices lie on within "
+                  "it (T-junctions): closes the cracks of exporters that tessellate each face "
                   "alone (default 0: off, only equal coordinates are one vertex)")
       ->check(number_between(0, 1e300));
   cmd->add_flag("--no-self-intersection-check", o.no_self_intersection_check,
