@@ -142,6 +142,25 @@ TEST(Weld, ACrackOfWidthZeroHasAWeldToo) {
   EXPECT_EQ(info.open_edges_after, 0);
 }
 
+// Both sides divide the edge from (0, 0) to (3, 0), each where the other does
+// not: the upper at p = (1, 0), the lower at q = (2, 0). Each is split at the
+// other's vertex, and the pieces then match: only the outline stays open.
+TEST(Weld, BothSidesDividingAnEdgeDifferentlySplitEachOther) {
+  SurfaceMesh s;
+  //            a: 0       p: 1       b: 2       q: 3       c: 4          d: 5
+  s.vertices = {{0, 0, 0}, {1, 0, 0}, {3, 0, 0}, {2, 0, 0}, {1.5, 1, 0}, {1.5, -1, 0}};
+  s.triangles = {{0, 1, 4}, {1, 2, 4}, {3, 0, 5}, {2, 3, 5}};
+  WeldInfo info;
+  const SurfaceMesh split = weld_open_edges(s, 0.1, &info);
+  EXPECT_EQ(info.merged_vertices, 0);
+  EXPECT_EQ(info.split_edges, 2);
+  EXPECT_EQ(info.t_junction_vertices, 2);
+  EXPECT_EQ(info.open_edges_before, 8);
+  EXPECT_EQ(info.open_edges_after, 4);
+  EXPECT_EQ(split.triangles,
+            (std::vector<Tri>{{0, 1, 4}, {1, 3, 4}, {3, 2, 4}, {3, 1, 5}, {1, 0, 5}, {2, 3, 5}}));
+}
+
 // m is within the tolerance of the edge, but the fan at it would turn the
 // thin upper triangle over: nothing is split.
 TEST(Weld, ASplitNeverTurnsATriangleOver) {
