@@ -223,19 +223,16 @@ std::vector<std::array<int, 2>> sheet_edge_pairs(const Abstraction& a) {
   return pairs;
 }
 
-// Twice the area of t, and whether t is too flat for its normal to tell a
-// fold (its area a millionth of its longest edge's square, or less).
-double doubled_area(const std::vector<Vec3>& p, const Tri& t, bool* flat = nullptr) {
-  const double area = abstraction_detail::norm(cross(sub(p[t[1]], p[t[0]]), sub(p[t[2]], p[t[0]])));
-  if (flat) {
-    double longest = 0;
-    for (int k = 0; k < 3; ++k) {
-      const Vec3 e = sub(p[t[(k + 1) % 3]], p[t[k]]);
-      longest = std::max(longest, dot(e, e));
-    }
-    *flat = area <= 1e-6 * longest;
+// Whether t is too flat for its normal to tell a fold: its area a
+// millionth of its longest edge's square, or less.
+bool too_flat(const std::vector<Vec3>& p, const Tri& t) {
+  double longest = 0;
+  for (int k = 0; k < 3; ++k) {
+    const Vec3 e = sub(p[t[(k + 1) % 3]], p[t[k]]);
+    longest = std::max(longest, dot(e, e));
   }
-  return area;
+  return abstraction_detail::norm(cross(sub(p[t[1]], p[t[0]]), sub(p[t[2]], p[t[0]]))) <=
+         1e-6 * longest;
 }
 
 bool folded(const std::vector<Vec3>& p, const Tri& s, const Tri& t) {
@@ -256,10 +253,8 @@ bool folded(const std::vector<Vec3>& p, const Tri& s, const Tri& t) {
 void undo_new_folds(Abstraction& a, const std::vector<Vec3>& original) {
   std::vector<std::array<int, 2>> pairs = sheet_edge_pairs(a);
   std::erase_if(pairs, [&](const std::array<int, 2>& pair) {
-    bool flat_s = false, flat_t = false;
-    doubled_area(original, a.triangles[pair[0]], &flat_s);
-    doubled_area(original, a.triangles[pair[1]], &flat_t);
-    return flat_s || flat_t || folded(original, a.triangles[pair[0]], a.triangles[pair[1]]);
+    const Tri &s = a.triangles[pair[0]], &t = a.triangles[pair[1]];
+    return too_flat(original, s) || too_flat(original, t) || folded(original, s, t);
   });
   const std::vector<Vec3> smoothed = a.vertices;
   std::vector<double> share(a.vertices.size(), 1.0);  // of the smoothing move kept

@@ -862,7 +862,7 @@ class Sorter {
         candidate[p] = 2;
     }
     const std::map<std::pair<int, int>, int> joins = count_joins();
-    // Patch areas, for the balance of a pair.
+    // Patch areas, for the balance of a pair (pairable).
     std::vector<double> area(out_.patches.size(), 0.0);  // as patch_areas, from the cache
     const std::vector<double>& triangle_area = triangle_area_;
     for (std::size_t f = 0; f < triangle_area.size(); ++f)
@@ -870,7 +870,7 @@ class Sorter {
     // A side that mostly faces itself is two sides already
     // (SortingOptions::refuse_self_facing_sides).
     std::vector<signed char> self_facing(np, -1);  // per patch, when asked
-    const auto balanced = [&](int a, int b) {
+    const auto pairable = [&](int a, int b) {
       const bool ok =
           std::min(area[a], area[b]) >= options_.min_pair_area_ratio * std::max(area[a], area[b]);
       if (!ok) {
@@ -899,7 +899,7 @@ class Sorter {
     };
     for (const auto& [a, b] : forced) pair_patches(a, b, joins);
     for (const auto& [prisms, group] : by_prisms)
-      if (group.size() == 2 && balanced(group[0], group[1])) make_pair(group[0], group[1]);
+      if (group.size() == 2 && pairable(group[0], group[1])) make_pair(group[0], group[1]);
     // The rest: mutual best connection by joining tets, most joined first.
     std::vector<std::pair<int, std::pair<int, int>>> ranked;
     for (const auto& [pq, count] : joins)
@@ -907,7 +907,7 @@ class Sorter {
     std::sort(ranked.begin(), ranked.end());
     for (const auto& [neg, pq] : ranked)
       if (candidate[pq.first] && candidate[pq.first] == candidate[pq.second] &&
-          balanced(pq.first, pq.second))
+          pairable(pq.first, pq.second))
         make_pair(pq.first, pq.second);
     for (std::size_t p = 0; p < np; ++p)
       if (candidate[p]) {

@@ -261,13 +261,14 @@ int split_t_junctions(SurfaceMesh& mesh, double reach, int& inserted) {
     Split split;
     split.points = static_cast<int>(points.size());
     bool fine = true;
-    for (std::size_t k = 0, from = static_cast<std::size_t>(a); k <= points.size() && fine; ++k) {
+    int from = a;
+    for (std::size_t k = 0; k <= points.size() && fine; ++k) {
       const int to = k < points.size() ? points[k].second : b;
-      split.fan.push_back({static_cast<int>(from), to, c});
-      split.pieces.push_back(edge_key(static_cast<int>(from), to));
+      split.fan.push_back({from, to, c});
+      split.pieces.push_back(edge_key(from, to));
       fine = same_side(mesh, split.fan.back(), normal) &&
              (k == points.size() || !open.count.count(edge_key(to, c)));
-      from = static_cast<std::size_t>(to);
+      from = to;
     }
     if (!fine) continue;
     taken[static_cast<std::size_t>(e.triangle)] = 1;
