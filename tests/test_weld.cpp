@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <set>
 #include <string>
 #include <vector>
@@ -104,6 +105,30 @@ TEST(Weld, TJunctionsAreSplitAndTheSurfaceCloses) {
   EXPECT_EQ(info.merged_vertices, 0);
   EXPECT_EQ(info.split_edges, 0);
   EXPECT_EQ(info.open_edges_after, info.open_edges_before);
+}
+
+// Boxes of other sizes, grids and jitters, their tops cracked with
+// T-junctions at offsets across three decades: a weld of twice the offset
+// closes every one, and the welded surface passes the validation.
+TEST(Weld, TJunctionBoxesOfManyShapesAllClose) {
+  int cases = 0;
+  for (std::uint64_t seed : {3u, 5u, 9u})
+    for (double h : {0.5, 0.8, 1.3})
+      for (double offset : {1e-7, 1e-6, 1e-5}) {
+        SCOPED_TRACE(::testing::Message()
+                     << "seed " << seed << ", h " << h << ", offset " << offset);
+        const SurfaceMesh t =
+            testing::t_junction_top(testing::box_surface(6, 4, 3, h, seed), offset);
+        WeldInfo info;
+        const SurfaceMesh welded = remove_unused_vertices(weld_open_edges(t, 2 * offset, &info));
+        EXPECT_GT(info.split_edges, 0);
+        EXPECT_EQ(info.open_edges_after, 0);
+        EXPECT_TRUE(vertices_within(welded, t));
+        const auto v = validate_surface(welded);
+        EXPECT_TRUE(v.ok()) << v.status().message();
+        ++cases;
+      }
+  EXPECT_EQ(cases, 27);
 }
 
 // Three triangles of a plane: the upper one's long edge (a, b) has the
