@@ -58,9 +58,14 @@ OpenEdges open_edges(const SurfaceMesh& mesh) {
 
 using Cube = std::array<std::int64_t, 3>;
 
+// The cube of p, its numbers held within +-1e15 (coordinates near the
+// largest doubles overflow the differences; such a cube only adds candidates).
 Cube cube_of(const Vec3& p, const Vec3& lo, double cell) {
   Cube c{};
-  for (int d = 0; d < 3; ++d) c[d] = static_cast<std::int64_t>(std::floor((p[d] - lo[d]) / cell));
+  for (int d = 0; d < 3; ++d) {
+    const double x = std::floor((p[d] - lo[d]) / cell);
+    c[d] = std::isfinite(x) ? static_cast<std::int64_t>(std::clamp(x, -1e15, 1e15)) : 0;
+  }
   return c;
 }
 
@@ -155,7 +160,9 @@ class EdgeGrid {
           levels_.push_back({level == 0 ? cell : levels_.back().cell * 4, {}});
         Level& l = levels_[level];
         const Cube a = cube_of(lo, lo_, l.cell), b = cube_of(hi, lo_, l.cell);
-        if ((b[0] - a[0] + 1) * (b[1] - a[1] + 1) * (b[2] - a[2] + 1) > 64) continue;
+        double cubes = 1;  // in doubles: a long edge's count would overflow
+        for (int d = 0; d < 3; ++d) cubes *= static_cast<double>(b[d] - a[d]) + 1;
+        if (cubes > 64) continue;
         for (std::int64_t x = a[0]; x <= b[0]; ++x)
           for (std::int64_t y = a[1]; y <= b[1]; ++y)
             for (std::int64_t z = a[2]; z <= b[2]; ++z)

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <set>
 #include <string>
@@ -197,6 +198,44 @@ TEST(Weld, ASplitNeverTurnsATriangleOver) {
   // Nearer than the tolerance to an end of the edge, m is no T-junction.
   weld_open_edges(t_junction({0.05, 0, 0}, {1, 1, 0}), 0.06, &info);
   EXPECT_EQ(info.split_edges, 0);
+}
+
+// Coordinates near the largest doubles, whose differences overflow: the
+// weld ends (no cube count overflows into a loop without end) and changes
+// nothing it cannot measure.
+TEST(Weld, CoordinatesNearTheLargestDoublesEnd) {
+  SurfaceMesh s = t_junction({1, 0, 0}, {1, 1, 0});
+  for (Vec3& p : s.vertices)
+    for (double& x : p) x = (x - 1) * 0.9e308;  // from -0.9e308 to 0.9e308
+  WeldInfo info;
+  const SurfaceMesh out = weld_open_edges(s, 1e307, &info);
+  EXPECT_EQ(info.open_edges_before, 7);
+  EXPECT_LE(info.open_edges_after, info.open_edges_before);
+  EXPECT_GE(out.triangles.size(), s.triangles.size());
+  EXPECT_FALSE(crack_width(s, 1e307).has_value() && std::isnan(*crack_width(s, 1e307)));
+}
+
+// One open edge across the whole part among edges a ten-thousandth of a
+// billionth of it: the grid's first cubes are 1e-12 of the part, so the long
+// edge overlaps 1e36 of them, a count past any integer: it goes up a level
+// instead, and the weld ends.
+TEST(Weld, AnEdgeAcrossTrillionsOfCubesEnds) {
+  SurfaceMesh s;
+  s.vertices = {{0, 0, 0}, {1, 1, 1}, {0, 1, 0}};
+  s.triangles = {{0, 1, 2}};
+  for (int i = 0; i < 5; ++i) {  // tiny triangles, apart from each other
+    const int base = static_cast<int>(s.vertices.size());
+    const double x = 0.1 * (i + 1);
+    s.vertices.push_back({x, 0.5, 0.2});
+    s.vertices.push_back({x + 1e-13, 0.5, 0.2});
+    s.vertices.push_back({x, 0.5 + 1e-13, 0.2});
+    s.triangles.push_back({base, base + 1, base + 2});
+  }
+  WeldInfo info;
+  const SurfaceMesh out = weld_open_edges(s, 1e-14, &info);
+  EXPECT_EQ(info.open_edges_before, 18);
+  EXPECT_EQ(info.split_edges, 0);
+  EXPECT_EQ(out.triangles, s.triangles);
 }
 
 // One long edge with a hundred vertices of a fine side on it: one fan of a
