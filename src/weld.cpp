@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <map>
 #include <optional>
 #include <unordered_map>
@@ -124,71 +125,93 @@ class VertexGrid {
   std::unordered_map<std::uint64_t, std::vector<int>> cells_;
 };
 
-// The open edges bucketed by the cubes their box, grown by `reach`, overlaps,
-// in levels of cubes 4 times larger each: an edge goes into the first level
-// where it overlaps at most 64 cubes, so that a long edge beside short ones
-// (a coarse face next to a fine one) costs as little as they do. The points
-// within `reach` of an edge are in the cubes it is listed in.
+// The open edges listed by the cubes along them, in levels of cubes 4 times
+// larger each, the first twice `reach`: an edge goes into the first level
+// where it is at most `span` cubes long (64, fewer for over 250,000 open
+// edges, so that the lists stay within some 16 million entries), sampled
+// every half cube. So a long edge beside short ones costs as little as they
+// do, and edges apart share no cube, however long (a box around a long edge
+// would hold every point near it). A point within `reach` of an edge lies in
+// one of the 27 cubes around one the edge is listed in: a sample is within a
+// quarter cube of the nearest point of the edge, and that within half a cube
+// of the point. The lists are one sorted array of (level and cube, edge).
 class EdgeGrid {
  public:
-  EdgeGrid(const SurfaceMesh& mesh, const OpenEdges& open, double reach) {
+  EdgeGrid(const SurfaceMesh& mesh, const OpenEdges& open, double reach)
+      : seen_(open.edges.size(), -1) {
     std::vector<Vec3> points;
-    std::vector<double> lengths;
-    for (const OpenEdge& e : open.edges) {
-      const Tri& t = mesh.triangles[static_cast<std::size_t>(e.triangle)];
-      points.push_back(point(mesh, t[e.at]));
-      lengths.push_back(distance(mesh, t[e.at], t[(e.at + 1) % 3]));
-    }
-    const double extent = bounds(points, lo_);
-    for (double& d : lo_) d -= reach;
-    double cell = reach;
-    if (!lengths.empty()) {
-      std::nth_element(lengths.begin(), lengths.begin() + lengths.size() / 2, lengths.end());
-      cell = std::max(cell, lengths[lengths.size() / 2]);
-    }
-    cell = std::max(cell, extent * 1e-12);
+    for (const OpenEdge& e : open.edges)
+      points.push_back(point(mesh, mesh.triangles[static_cast<std::size_t>(e.triangle)][e.at]));
+    first_ = std::max(2 * reach, bounds(points, lo_) * 1e-12);
+    const double span = std::clamp(
+        16e6 / static_cast<double>(std::max<std::size_t>(open.edges.size(), 1)), 8.0, 64.0);
     for (std::size_t i = 0; i < open.edges.size(); ++i) {
       const Tri& t = mesh.triangles[static_cast<std::size_t>(open.edges[i].triangle)];
-      Vec3 lo = point(mesh, t[open.edges[i].at]), hi = lo;
-      const Vec3& q = point(mesh, t[(open.edges[i].at + 1) % 3]);
-      for (int d = 0; d < 3; ++d) {
-        lo[d] = std::min(lo[d], q[d]) - reach;
-        hi[d] = std::max(hi[d], q[d]) + reach;
-      }
-      for (std::size_t level = 0;; ++level) {
-        if (level == levels_.size())
-          levels_.push_back({level == 0 ? cell : levels_.back().cell * 4, {}});
-        Level& l = levels_[level];
-        const Cube a = cube_of(lo, lo_, l.cell), b = cube_of(hi, lo_, l.cell);
-        double cubes = 1;  // in doubles: a long edge's count would overflow
-        for (int d = 0; d < 3; ++d) cubes *= static_cast<double>(b[d] - a[d]) + 1;
-        if (cubes > 64) continue;
-        for (std::int64_t x = a[0]; x <= b[0]; ++x)
-          for (std::int64_t y = a[1]; y <= b[1]; ++y)
-            for (std::int64_t z = a[2]; z <= b[2]; ++z)
-              l.cells[cube_key({x, y, z})].push_back(static_cast<int>(i));
-        break;
+      const Vec3& p = point(mesh, t[open.edges[i].at]);
+      const Vec3 pq = sub(point(mesh, t[(open.edges[i].at + 1) % 3]), p);
+      const double length = std::sqrt(dot(pq, pq));
+      int level = 0;
+      double cell = first_;
+      for (; length > span * cell && level < kLevels - 1; ++level) cell *= 4;
+      levels_used_ |= 1u << level;
+      const double steps = std::ceil(2 * length / cell);
+      const int n = std::isfinite(steps) ? static_cast<int>(std::clamp(steps, 1.0, 2 * span)) : 1;
+      std::uint64_t last = 0;
+      for (int k = 0; k <= n; ++k) {
+        const std::uint64_t key =
+            level_key(level, cube_of(add(p, scale(pq, double(k) / n)), lo_, cell));
+        if (k > 0 && key == last) continue;
+        entries_.push_back({key, static_cast<int>(i)});
+        last = key;
       }
     }
+    std::sort(entries_.begin(), entries_.end());
   }
 
-  // Calls visit(i) for every open edge i listed in p's cubes.
+  // Calls visit(i) once for every open edge i listed in the cubes around
+  // p's, at every level.
   template <class Visit>
-  void around(const Vec3& p, Visit&& visit) const {
-    for (const Level& l : levels_) {
-      const auto it = l.cells.find(cube_key(cube_of(p, lo_, l.cell)));
-      if (it == l.cells.end()) continue;
-      for (int i : it->second) visit(i);
+  void around(const Vec3& p, Visit&& visit) {
+    ++query_;
+    double cell = first_;
+    for (int level = 0; level < kLevels; ++level, cell *= 4) {
+      if (!(levels_used_ & (1u << level))) continue;
+      const Cube c = cube_of(p, lo_, cell);
+      for (std::int64_t dx = -1; dx <= 1; ++dx)
+        for (std::int64_t dy = -1; dy <= 1; ++dy)
+          for (std::int64_t dz = -1; dz <= 1; ++dz) {
+            const std::uint64_t key = level_key(level, {c[0] + dx, c[1] + dy, c[2] + dz});
+            for (auto it = std::lower_bound(entries_.begin(), entries_.end(), Entry{key, -1});
+                 it != entries_.end() && it->key == key; ++it)
+              if (seen_[static_cast<std::size_t>(it->edge)] != query_) {
+                seen_[static_cast<std::size_t>(it->edge)] = query_;
+                visit(it->edge);
+              }
+          }
     }
   }
 
  private:
-  struct Level {
-    double cell = 1;
-    std::unordered_map<std::uint64_t, std::vector<int>> cells;
+  // Levels up to cubes 4^31 times the first: past any part's extent.
+  static constexpr int kLevels = 32;
+  struct Entry {
+    std::uint64_t key;
+    int edge;
+    bool operator<(const Entry& o) const { return key != o.key ? key < o.key : edge < o.edge; }
   };
+  // The level in the top 5 bits, the cube's 19 bits a coordinate below (wrapping
+  // only adds candidates, each checked by its distance).
+  static std::uint64_t level_key(int level, const Cube& c) {
+    std::uint64_t k = static_cast<std::uint64_t>(level);
+    for (int d = 0; d < 3; ++d) k = (k << 19) | (static_cast<std::uint64_t>(c[d]) & 0x7ffffu);
+    return k;
+  }
   Vec3 lo_{};
-  std::vector<Level> levels_;
+  double first_ = 1;
+  std::uint32_t levels_used_ = 0;
+  std::vector<Entry> entries_;
+  std::vector<std::int64_t> seen_;  // per edge: the last query that visited it
+  std::int64_t query_ = 0;
 };
 
 // Where vertex v lies on an open edge of another triangle: the edge's index,
@@ -203,7 +226,7 @@ struct OnEdge {
 // between its ends and farther than `reach` from both (else v is a crack's
 // vertex to merge, not a T-junction): no edge of v's own, nor one v is the
 // third corner of. Ties go to the edge listed first.
-OnEdge edge_beside(const SurfaceMesh& mesh, const OpenEdges& open, const EdgeGrid& grid, int v,
+OnEdge edge_beside(const SurfaceMesh& mesh, const OpenEdges& open, EdgeGrid& grid, int v,
                    double reach) {
   OnEdge best;
   const Vec3& p = point(mesh, v);
@@ -244,7 +267,7 @@ bool same_side(const SurfaceMesh& mesh, const Tri& t, const Vec3& normal) {
 int split_t_junctions(SurfaceMesh& mesh, double reach, int& inserted) {
   const OpenEdges open = open_edges(mesh);
   if (open.edges.empty()) return 0;
-  const EdgeGrid grid(mesh, open, reach);
+  EdgeGrid grid(mesh, open, reach);
   // The vertices on each edge, by their place along it.
   std::map<int, std::vector<std::pair<double, int>>> on;
   for (int v : open.vertices)
@@ -375,7 +398,7 @@ std::optional<double> crack_width(const SurfaceMesh& mesh, double limit) {
   const OpenEdges open = open_edges(mesh);
   if (open.vertices.empty()) return std::nullopt;
   const VertexGrid vertices(mesh, open.vertices, limit);
-  const EdgeGrid edges(mesh, open, limit);
+  EdgeGrid edges(mesh, open, limit);
   double widest = 0;
   for (int v : open.vertices) {
     double nearest = limit * 2;  // beyond the limit: no partner yet

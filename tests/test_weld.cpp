@@ -251,12 +251,20 @@ TEST(Weld, ALongEdgeBesideAFineSideSplitsAtEveryVertex) {
     s.triangles.push_back({previous, 3, next});
     previous = next;
   }
-  WeldInfo info;
-  const SurfaceMesh split = weld_open_edges(s, 1e-6, &info);
-  EXPECT_EQ(info.split_edges, 1);
-  EXPECT_EQ(info.t_junction_vertices, 100);
-  EXPECT_EQ(info.open_edges_after, 4);
-  EXPECT_EQ(split.triangles.size(), 202u);
+  // Along x, and turned onto a diagonal, where the long edge's box holds
+  // every vertex near it: only the cubes along the edge are searched.
+  SurfaceMesh turned = s;
+  for (Vec3& p : turned.vertices)
+    p = {0.6 * p[0] - 0.8 * p[1], 0.48 * p[0] + 0.36 * p[1] + 0.8 * p[2],
+         -0.64 * p[0] - 0.48 * p[1] + 0.6 * p[2]};
+  for (const SurfaceMesh& m : {s, turned}) {
+    WeldInfo info;
+    const SurfaceMesh split = weld_open_edges(m, 1e-6, &info);
+    EXPECT_EQ(info.split_edges, 1);
+    EXPECT_EQ(info.t_junction_vertices, 100);
+    EXPECT_EQ(info.open_edges_after, 4);
+    EXPECT_EQ(split.triangles.size(), 202u);
+  }
 }
 
 TEST(Weld, IsDeterministic) {
