@@ -127,8 +127,9 @@ class VertexGrid {
 
 // The open edges listed by the cubes along them, in levels of cubes 4 times
 // larger each, the first twice `reach`: an edge goes into the first level
-// where it is at most `span` cubes long (64, fewer for over 250,000 open
-// edges, so that the lists stay within some 16 million entries), sampled
+// where it is at most `span` cubes long (64, fewer for over 62,500 open
+// edges, down to 4 past a million, so that the lists stay within some 8 to
+// 10 million entries), sampled
 // every half cube. So a long edge beside short ones costs as little as they
 // do, and edges apart share no cube, however long (a box around a long edge
 // would hold every point near it). A point within `reach` of an edge lies in
@@ -144,7 +145,7 @@ class EdgeGrid {
       points.push_back(point(mesh, mesh.triangles[static_cast<std::size_t>(e.triangle)][e.at]));
     first_ = std::max(2 * reach, bounds(points, lo_) * 1e-12);
     const double span = std::clamp(
-        16e6 / static_cast<double>(std::max<std::size_t>(open.edges.size(), 1)), 8.0, 64.0);
+        4e6 / static_cast<double>(std::max<std::size_t>(open.edges.size(), 1)), 4.0, 64.0);
     for (std::size_t i = 0; i < open.edges.size(); ++i) {
       const Tri& t = mesh.triangles[static_cast<std::size_t>(open.edges[i].triangle)];
       const Vec3& p = point(mesh, t[open.edges[i].at]);
