@@ -115,7 +115,13 @@ Status run_stages(Analysis& a, SurfaceMesh surface, const PipelineOptions& optio
       surface = weld_open_edges(std::move(surface), options.weld_tolerance, &a.weld);
     surface = remove_unused_vertices(std::move(surface), &a.unused_vertices);
     Result<SurfaceMesh> valid = validate_surface(std::move(surface), options.validate, &a.validation);
-    if (!valid.ok()) return valid.status();
+    if (!valid.ok()) {
+      if (!a.weld.t_junction_search_stopped || valid.status().code() != ErrorCode::kBadInput)
+        return valid.status();
+      return Status::BadInput(valid.status().message() +
+                              "; --weld gave up its search for T-junctions (too many long open "
+                              "edges packed close), so it split none");
+    }
     a.surface = std::move(valid.value());
   }
   {

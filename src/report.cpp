@@ -34,7 +34,8 @@ nlohmann::json make_report(const Analysis& a) {
                        {"merged_vertices", a.weld.merged_vertices},
                        {"dropped_triangles", a.weld.dropped_triangles},
                        {"split_edges", a.weld.split_edges},
-                       {"t_junction_vertices", a.weld.t_junction_vertices}}},
+                       {"t_junction_vertices", a.weld.t_junction_vertices},
+                       {"t_junction_search_stopped", a.weld.t_junction_search_stopped}}},
                      {"volume", a.validation.volume}};
   const ResizeInfo& z = a.resize_info;
   r["surface"] = {{"vertices", a.surface.vertices.size()},

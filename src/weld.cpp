@@ -138,8 +138,9 @@ class VertexGrid {
 // of the point. The lists are one sorted array of (level and cube, edge).
 class EdgeGrid {
  public:
-  EdgeGrid(const SurfaceMesh& mesh, const OpenEdges& open, double reach)
-      : seen_(open.edges.size(), -1) {
+  EdgeGrid(const SurfaceMesh& mesh, const OpenEdges& open, double reach,
+           std::int64_t limit = kWeldSearchLimit)
+      : seen_(open.edges.size(), -1), limit_(limit) {
     std::vector<Vec3> points;
     for (const OpenEdge& e : open.edges)
       points.push_back(point(mesh, mesh.triangles[static_cast<std::size_t>(e.triangle)][e.at]));
@@ -170,7 +171,8 @@ class EdgeGrid {
   }
 
   // Calls visit(i) once for every open edge i listed in the cubes around
-  // p's, at every level.
+  // p's, at every level; nothing once `limit` visits are made in all
+  // (exhausted()).
   template <class Visit>
   void around(const Vec3& p, Visit&& visit) {
     ++query_;
@@ -185,6 +187,7 @@ class EdgeGrid {
             for (auto it = std::lower_bound(entries_.begin(), entries_.end(), Entry{key, -1});
                  it != entries_.end() && it->key == key; ++it)
               if (seen_[static_cast<std::size_t>(it->edge)] != query_) {
+                if (++visits_ > limit_) return;
                 seen_[static_cast<std::size_t>(it->edge)] = query_;
                 visit(it->edge);
               }
@@ -213,6 +216,12 @@ class EdgeGrid {
   std::vector<Entry> entries_;
   std::vector<std::int64_t> seen_;  // per edge: the last query that visited it
   std::int64_t query_ = 0;
+  std::int64_t visits_ = 0;
+  std::int64_t limit_ = 0;
+
+ public:
+  // Whether the search stopped short (`limit`): what it found is partial.
+  bool exhausted() const { return visits_ > limit_; }
 };
 
 // Where vertex v lies on an open edge of another triangle: the edge's index,
@@ -265,15 +274,19 @@ bool same_side(const SurfaceMesh& mesh, const Tri& t, const Vec3& normal) {
 // T-junction. A triangle splits at one edge a pass; a fan that would turn a
 // triangle over or repeat an edge the surface has is not made. Returns the
 // number of edges split.
-int split_t_junctions(SurfaceMesh& mesh, double reach, int& inserted) {
+int split_t_junctions(SurfaceMesh& mesh, double reach, std::int64_t search_limit, WeldInfo& info) {
   const OpenEdges open = open_edges(mesh);
   if (open.edges.empty()) return 0;
-  EdgeGrid grid(mesh, open, reach);
+  EdgeGrid grid(mesh, open, reach, search_limit);
   // The vertices on each edge, by their place along it.
   std::map<int, std::vector<std::pair<double, int>>> on;
   for (int v : open.vertices)
     if (const OnEdge at = edge_beside(mesh, open, grid, v, reach); at.edge >= 0)
       on[at.edge].push_back({at.along, v});
+  if (grid.exhausted()) {  // no split on a partial search
+    info.t_junction_search_stopped = true;
+    return 0;
+  }
   struct Split {
     std::vector<Tri> fan;
     std::vector<std::uint64_t> pieces;
@@ -330,10 +343,10 @@ int split_t_junctions(SurfaceMesh& mesh, double reach, int& inserted) {
   for (const auto& [edge, split] : splits) {
     fans[static_cast<std::size_t>(open.edges[static_cast<std::size_t>(edge)].triangle)] =
         &split.fan;
-    inserted += split.points;
+    info.t_junction_vertices += split.points;
   }
   std::vector<Tri> triangles;
-  triangles.reserve(mesh.triangles.size() + static_cast<std::size_t>(inserted));
+  triangles.reserve(mesh.triangles.size() + 2 * splits.size());
   for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
     if (fans[t])
       triangles.insert(triangles.end(), fans[t]->begin(), fans[t]->end());
@@ -346,7 +359,8 @@ int split_t_junctions(SurfaceMesh& mesh, double reach, int& inserted) {
 
 }  // namespace
 
-SurfaceMesh weld_open_edges(SurfaceMesh mesh, double tolerance, WeldInfo* info) {
+SurfaceMesh weld_open_edges(SurfaceMesh mesh, double tolerance, WeldInfo* info,
+                            std::int64_t search_limit) {
   WeldInfo result;
   result.tolerance = tolerance;
   const OpenEdges edges = open_edges(mesh);
@@ -383,7 +397,7 @@ SurfaceMesh weld_open_edges(SurfaceMesh mesh, double tolerance, WeldInfo* info) 
     // vertex, is a T-junction: the edge is split there. Each pass splits a
     // triangle at one edge, so a corner triangle may take a few.
     for (int pass = 0; pass < 8; ++pass) {
-      const int split = split_t_junctions(mesh, tolerance, result.t_junction_vertices);
+      const int split = split_t_junctions(mesh, tolerance, search_limit, result);
       if (split == 0) break;
       result.split_edges += split;
     }
@@ -409,7 +423,7 @@ std::optional<double> crack_width(const SurfaceMesh& mesh, double limit) {
     });
     if (const OnEdge at = edge_beside(mesh, open, edges, v, limit); at.edge >= 0)
       nearest = std::min(nearest, at.distance);
-    if (nearest > limit) return std::nullopt;
+    if (nearest > limit || edges.exhausted()) return std::nullopt;
     widest = std::max(widest, nearest);
   }
   return widest;

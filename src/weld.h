@@ -5,6 +5,7 @@
 // closes such cracks when the user asks for it.
 #pragma once
 
+#include <cstdint>
 #include <optional>
 #include <string>
 
@@ -20,6 +21,9 @@ struct WeldInfo {
   int dropped_triangles = 0;  // triangles that lost a corner to a merge
   int split_edges = 0;        // open edges split at T-junctions
   int t_junction_vertices = 0;  // the vertices they were split at
+  // The search for T-junctions gave up (long open edges packed close, as in a
+  // soup of triangles): no edge was split in that pass.
+  bool t_junction_search_stopped = false;
 };
 
 // Merges every vertex of an open edge (an edge of one triangle) into the
@@ -32,10 +36,15 @@ struct WeldInfo {
 // and farther than that from its ends, is split at them (a T-junction: one
 // side divides the edge where the other does not): its triangle becomes a fan
 // around its third corner, never one that turns a triangle over or repeats an
-// edge. No vertex moves and none is added.
+// edge. No vertex moves and none is added. The search gives up after
+// `search_limit` candidate edges in a pass (long open edges packed close, as
+// in a soup of triangles, put thousands beside every vertex), and then splits
+// nothing in that pass (WeldInfo::t_junction_search_stopped).
 // A tolerance of 0 or a closed surface returns the surface as it is.
 // Deterministic: the result depends only on the input's numbering.
-SurfaceMesh weld_open_edges(SurfaceMesh mesh, double tolerance, WeldInfo* info = nullptr);
+inline constexpr std::int64_t kWeldSearchLimit = 100'000'000;  // candidate edges, in all
+SurfaceMesh weld_open_edges(SurfaceMesh mesh, double tolerance, WeldInfo* info = nullptr,
+                            std::int64_t search_limit = kWeldSearchLimit);
 
 // The smallest tolerance that gives every open-edge vertex a partner to weld
 // with (another such vertex, or an open edge it lies on as above), when that

@@ -132,6 +132,21 @@ TEST(Weld, TJunctionBoxesOfManyShapesAllClose) {
   EXPECT_EQ(cases, 27);
 }
 
+// A search for T-junctions that runs out of candidates splits nothing and
+// says so; with room enough the same surface closes.
+TEST(Weld, ASearchThatGivesUpSplitsNothing) {
+  const SurfaceMesh t = testing::t_junction_top(testing::box_surface(4, 3, 2, 0.5), 1e-6);
+  WeldInfo info;
+  weld_open_edges(t, 2e-6, &info, 10);
+  EXPECT_TRUE(info.t_junction_search_stopped);
+  EXPECT_EQ(info.split_edges, 0);
+  EXPECT_GT(info.merged_vertices, 0);  // the merge is no search
+  EXPECT_GT(info.open_edges_after, 0);
+  weld_open_edges(t, 2e-6, &info);
+  EXPECT_FALSE(info.t_junction_search_stopped);
+  EXPECT_EQ(info.open_edges_after, 0);
+}
+
 // Three triangles of a plane: the upper one's long edge (a, b) has the
 // lower two's vertex m on it, which the upper one does not have.
 SurfaceMesh t_junction(const Vec3& m, const Vec3& c) {
