@@ -78,6 +78,14 @@ std::uint64_t cube_key(const Cube& c) {
   return k;
 }
 
+// Calls at(cube) for the 27 cubes around c, c among them.
+template <class At>
+void cubes_around(const Cube& c, At&& at) {
+  for (std::int64_t dx = -1; dx <= 1; ++dx)
+    for (std::int64_t dy = -1; dy <= 1; ++dy)
+      for (std::int64_t dz = -1; dz <= 1; ++dz) at(Cube{c[0] + dx, c[1] + dy, c[2] + dz});
+}
+
 // The corner of the box around `points`, and its largest side.
 double bounds(const std::vector<Vec3>& points, Vec3& lo) {
   lo = points.empty() ? Vec3{0, 0, 0} : points[0];
@@ -109,13 +117,11 @@ class VertexGrid {
   template <class Visit>
   void around(int v, Visit&& visit) const {
     const Cube c = cube_of(point(mesh_, v), lo_, cell_);
-    for (std::int64_t dx = -1; dx <= 1; ++dx)
-      for (std::int64_t dy = -1; dy <= 1; ++dy)
-        for (std::int64_t dz = -1; dz <= 1; ++dz) {
-          const auto it = cells_.find(cube_key({c[0] + dx, c[1] + dy, c[2] + dz}));
-          if (it == cells_.end()) continue;
-          for (int w : it->second) visit(w);
-        }
+    cubes_around(c, [&](const Cube& cube) {
+      const auto it = cells_.find(cube_key(cube));
+      if (it != cells_.end())
+        for (int w : it->second) visit(w);
+    });
   }
 
  private:
@@ -175,23 +181,21 @@ class EdgeGrid {
   // (exhausted()).
   template <class Visit>
   void around(const Vec3& p, Visit&& visit) {
+    if (exhausted()) return;
     ++query_;
     double cell = first_;
     for (int level = 0; level < kLevels; ++level, cell *= 4) {
       if (!(levels_used_ & (1u << level))) continue;
       const Cube c = cube_of(p, lo_, cell);
-      for (std::int64_t dx = -1; dx <= 1; ++dx)
-        for (std::int64_t dy = -1; dy <= 1; ++dy)
-          for (std::int64_t dz = -1; dz <= 1; ++dz) {
-            const std::uint64_t key = level_key(level, {c[0] + dx, c[1] + dy, c[2] + dz});
-            for (auto it = std::lower_bound(entries_.begin(), entries_.end(), Entry{key, -1});
-                 it != entries_.end() && it->key == key; ++it)
-              if (seen_[static_cast<std::size_t>(it->edge)] != query_) {
-                if (++visits_ > limit_) return;
-                seen_[static_cast<std::size_t>(it->edge)] = query_;
-                visit(it->edge);
-              }
+      cubes_around(c, [&](const Cube& cube) {
+        const std::uint64_t key = level_key(level, cube);
+        for (auto it = std::lower_bound(entries_.begin(), entries_.end(), Entry{key, -1});
+             it != entries_.end() && it->key == key && visits_ <= limit_; ++it)
+          if (seen_[static_cast<std::size_t>(it->edge)] != query_ && ++visits_ <= limit_) {
+            seen_[static_cast<std::size_t>(it->edge)] = query_;
+            visit(it->edge);
           }
+      });
     }
   }
 
