@@ -44,7 +44,7 @@ bool runs(const Tri& t, int u, int v) {
 }
 
 Vec3 triangle_normal(const Abstraction& a, const Tri& t) {
-  return cross(sub(a.vertices[t[1]], a.vertices[t[0]]), sub(a.vertices[t[2]], a.vertices[t[0]]));
+  return doubled_area_vector(a.vertices, t);
 }
 
 }  // namespace

@@ -231,13 +231,11 @@ bool too_flat(const std::vector<Vec3>& p, const Tri& t) {
     const Vec3 e = sub(p[t[(k + 1) % 3]], p[t[k]]);
     longest = std::max(longest, dot(e, e));
   }
-  return abstraction_detail::norm(cross(sub(p[t[1]], p[t[0]]), sub(p[t[2]], p[t[0]]))) <=
-         1e-6 * longest;
+  return abstraction_detail::norm(doubled_area_vector(p, t)) <= 1e-6 * longest;
 }
 
 bool folded(const std::vector<Vec3>& p, const Tri& s, const Tri& t) {
-  const Vec3 m = cross(sub(p[s[1]], p[s[0]]), sub(p[s[2]], p[s[0]]));
-  const Vec3 n = cross(sub(p[t[1]], p[t[0]]), sub(p[t[2]], p[t[0]]));
+  const Vec3 m = doubled_area_vector(p, s), n = doubled_area_vector(p, t);
   const double lm = abstraction_detail::norm(m), ln = abstraction_detail::norm(n);
   if (lm == 0 || ln == 0) return false;
   return dot(m, n) < std::cos(abstraction_detail::kFoldDegrees * M_PI / 180.0) * lm * ln;

@@ -239,6 +239,13 @@ inline Vec3 cross(const Vec3& a, const Vec3& b) {
   return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
 }
 
+// Twice the area of triangle t of `points`, along its normal (b − a) × (c − a).
+inline Vec3 doubled_area_vector(const std::vector<Vec3>& points, const Tri& t) {
+  const Vec3& a = points[static_cast<std::size_t>(t[0])];
+  return cross(sub(points[static_cast<std::size_t>(t[1])], a),
+               sub(points[static_cast<std::size_t>(t[2])], a));
+}
+
 // Six times the signed volume of (a, b, c, d): positive when d lies on the side
 // of the normal (b − a) × (c − a).
 inline double orient3d(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {

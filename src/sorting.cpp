@@ -134,8 +134,7 @@ namespace {
 
 // Twice the area of triangle f of `m`, along its normal.
 Vec3 doubled_area_vector(const SurfaceMesh& m, std::size_t f) {
-  const Tri& t = m.triangles[f];
-  return cross(sub(m.vertices[t[1]], m.vertices[t[0]]), sub(m.vertices[t[2]], m.vertices[t[0]]));
+  return hexsort::doubled_area_vector(m.vertices, m.triangles[f]);
 }
 
 // The area of each patch of `s` on `m` (the surface it sorted, any frame).

@@ -135,13 +135,13 @@ class VertexGrid {
 // larger each, the first twice `reach`: an edge goes into the first level
 // where it is at most `span` cubes long (64, fewer for over 62,500 open
 // edges, down to 4 past a million, so that the lists stay within some 8 to
-// 10 million entries), sampled
-// every half cube. So a long edge beside short ones costs as little as they
-// do, and edges apart share no cube, however long (a box around a long edge
-// would hold every point near it). A point within `reach` of an edge lies in
-// one of the 27 cubes around one the edge is listed in: a sample is within a
-// quarter cube of the nearest point of the edge, and that within half a cube
-// of the point. The lists are one sorted array of (level and cube, edge).
+// 10 million entries), sampled every half cube. So a long edge beside short
+// ones costs as little as they do, and edges apart share no cube, however
+// long (a box around a long edge would hold every point near it). A point
+// within `reach` of an edge lies in one of the 27 cubes around one the edge
+// is listed in: a sample is within a quarter cube of the nearest point of the
+// edge, and that within half a cube of the point. The lists are one sorted
+// array of (level and cube, edge).
 class EdgeGrid {
  public:
   EdgeGrid(const SurfaceMesh& mesh, const OpenEdges& open, double reach,
@@ -199,6 +199,9 @@ class EdgeGrid {
     }
   }
 
+  // Whether the search stopped short (`limit`): what it found is partial.
+  bool exhausted() const { return visits_ > limit_; }
+
  private:
   // Levels up to cubes 4^31 times the first: past any part's extent.
   static constexpr int kLevels = 32;
@@ -222,10 +225,6 @@ class EdgeGrid {
   std::int64_t query_ = 0;
   std::int64_t visits_ = 0;
   std::int64_t limit_ = 0;
-
- public:
-  // Whether the search stopped short (`limit`): what it found is partial.
-  bool exhausted() const { return visits_ > limit_; }
 };
 
 // Where vertex v lies on an open edge of another triangle: the edge's index,
@@ -264,9 +263,7 @@ OnEdge edge_beside(const SurfaceMesh& mesh, const OpenEdges& open, EdgeGrid& gri
 }
 
 bool same_side(const SurfaceMesh& mesh, const Tri& t, const Vec3& normal) {
-  const Vec3 n =
-      cross(sub(point(mesh, t[1]), point(mesh, t[0])), sub(point(mesh, t[2]), point(mesh, t[0])));
-  return dot(n, normal) > 0;
+  return dot(doubled_area_vector(mesh.vertices, t), normal) > 0;
 }
 
 // Splits each open edge that open-edge vertices lie on (within `reach`) at
@@ -303,8 +300,7 @@ int split_t_junctions(SurfaceMesh& mesh, double reach, std::int64_t search_limit
     if (taken[static_cast<std::size_t>(e.triangle)]) continue;  // at another edge this pass
     const Tri& t = mesh.triangles[static_cast<std::size_t>(e.triangle)];
     const int a = t[e.at], b = t[(e.at + 1) % 3], c = t[(e.at + 2) % 3];
-    const Vec3 normal =
-        cross(sub(point(mesh, b), point(mesh, a)), sub(point(mesh, c), point(mesh, a)));
+    const Vec3 normal = doubled_area_vector(mesh.vertices, {a, b, c});
     std::sort(points.begin(), points.end());
     Split split;
     split.points = static_cast<int>(points.size());
