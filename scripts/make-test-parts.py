@@ -11,6 +11,9 @@ OpenCASCADE kernel, Debian's python3-gmsh):
   data/cup_small.stl          a 24 x 16 x 12 box less a 20 x 12 x 10 one open at the
                               top: a cup of wall 2 meshed at 2, its rim one triangle
                               wide, where the rim grows no prism
+  data/cup_knife_rim.stl      a 32 x 20 x 12 box less a 28 x 16 x 10 one, the same
+                              wall and size: its rim grows knife prisms, so the
+                              walls' two sides end as one edge patch
 and, on request only (not carried in data/):
   rounded_box.stl             the 100 x 60 x 40 box with every edge filleted at
                               radius 3: the smallest part showing the doubly
@@ -49,6 +52,11 @@ def cup(occ):
     return 2.0
 
 
+def cup_knife_rim(occ):
+    occ.cut([(3, occ.addBox(0, 0, 0, 32, 20, 12))], [(3, occ.addBox(2, 2, 2, 28, 16, 12))])
+    return 2.0
+
+
 def rounded_box(occ):
     box = occ.addBox(0, 0, 0, 100, 60, 40)
     occ.synchronize()
@@ -56,7 +64,8 @@ def rounded_box(occ):
     return 2.5
 
 
-PARTS = {"plate_holes_small": plate_holes, "tee_small": tee, "fin_small": fin, "cup_small": cup}
+PARTS = {"plate_holes_small": plate_holes, "tee_small": tee, "fin_small": fin, "cup_small": cup,
+         "cup_knife_rim": cup_knife_rim}
 ON_REQUEST = {"rounded_box": rounded_box}
 
 

@@ -365,6 +365,9 @@ class Spawner {
 
 std::mutex g_spawn_mutex;  // one TetGen run at a time through the spawner
 
+// The start of the message of a run stopped at its time limit (tetgen_timed_out).
+constexpr const char* kTimedOut = "tetrahedralization timed out after ";
+
 // "12 s", "0.5 s", "1 MB": short numbers for messages.
 std::string amount(double value, const char* unit) {
   char buf[64];
@@ -500,6 +503,10 @@ std::string tetgen_switches(const DelaunayOptions& options) {
   return switches;
 }
 
+bool tetgen_timed_out(const Status& status) {
+  return status.code() == ErrorCode::kBadInput && status.message().starts_with(kTimedOut);
+}
+
 Result<TetMesh> constrained_delaunay(const SurfaceMesh& surface, const DelaunayOptions& given) {
   if (surface.triangles.empty()) return Status::BadInput("surface has no triangles");
   // The child, the spawner's or this process's, runs options.switches as given.
@@ -574,7 +581,7 @@ Result<TetMesh> constrained_delaunay(const SurfaceMesh& surface, const DelaunayO
     note_child_peak_rss(usage.ru_maxrss);
   }
   lock.unlock();
-  if (timed_out) return Status::BadInput("tetrahedralization timed out after " + amount(seconds, "s"));
+  if (timed_out) return Status::BadInput(std::string(kTimedOut) + amount(seconds, "s"));
   if (over_memory)
     return Status::BadInput("TetGen exceeded the memory limit of " + megabytes(limit) + " and was stopped");
   if (WIFSIGNALED(wstatus)) {

@@ -34,6 +34,9 @@ struct DelaunayOptions {
 // every tet is positively oriented.
 Result<TetMesh> constrained_delaunay(const SurfaceMesh& surface, const DelaunayOptions& options = {});
 
+// Whether `status` is constrained_delaunay's for a run stopped at its time limit.
+bool tetgen_timed_out(const Status& status);
+
 // The switches TetGen runs with: `options.switches`, and -O0 when its own
 // optimization is off.
 std::string tetgen_switches(const DelaunayOptions& options);

@@ -212,8 +212,10 @@ Result<TetMesh> retetrahedralize_with_rings(const TetMesh& old, const SurfaceMes
   }
   if (!walls.empty()) {
     Result<TetMesh> filled = constrained_delaunay(cavity, delaunay);
-    if (!filled.ok())
+    if (!filled.ok()) {
+      if (info) info->timed_out = tetgen_timed_out(filled.status());
       return Status::Internal("local tetrahedralization: " + filled.status().message());
+    }
     if (filled->steiner_points() != 0)
       return Status::Internal("local tetrahedralization: the cavity needs Steiner points");
     for (Tet q : filled->tets) {
@@ -264,7 +266,8 @@ Result<TetMesh> retetrahedralize_locally(const TetMesh& old, const SurfaceMesh& 
     out = retetrahedralize_with_rings(old, edited, vertex_map, delaunay, rings,
                                       options.max_cavity_share, &local);
     ++attempts;
-    if (out.ok()) break;
+    // A larger cavity would be stuck as long.
+    if (out.ok() || local.timed_out) break;
   }
   local.attempts = attempts;
   if (info) *info = local;

@@ -29,6 +29,7 @@ struct LocalRetetInfo {
   int cavity_tets = 0;       // old tets removed
   int new_tets = 0;          // tets TetGen made in their place
   int attempts = 0;          // cavities tried (see extra_rings)
+  bool timed_out = false;    // TetGen stopped at its time limit (no larger cavity tried then)
 };
 
 // The tet mesh of `edited` (Φ frame), built from `old` (the tet mesh of the

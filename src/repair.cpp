@@ -1001,6 +1001,13 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
   // round's (a part left clean by it), is made again with them at the end.
   SortingOptions sorting_options = handed_on_options;
   sorting_options.tet_blocks = false;
+  // The rounds are judged without the sheet split of edge patches
+  // (SortingOptions::split_edge_sheets): it turns an edge patch into a pair
+  // and so would change the structure the loop steers by, and with it the
+  // path. The sorting handed on is made again with it at the end.
+  sorting_options.split_edge_sheets = false;
+  SortingOptions first_round_options = handed_on_options;
+  first_round_options.split_edge_sheets = false;
   // Keeps the best round seen (lowest degeneracy_score, earliest on ties)
   // among those within the distance budget: a repair that makes things worse,
   // or takes the surface too far from the input, is never the answer. Only
@@ -1051,6 +1058,9 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
             : other && &from == structured.get() ? " (the most structured)"
                                                  : "");
   };
+  // The TetGen runs after the first round's, with their own time limit
+  // (RepairOptions::later_tetgen_factor), set once the first has run.
+  DelaunayOptions later_delaunay = delaunay;
   // Its notes go out only while `heard` is set (nullptr: always): an early
   // one's once the loop waits for it, never a dropped one's.
   const auto polish_from = [&](PolishState state, const DegeneracyScore& score, bool within,
@@ -1065,7 +1075,7 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
         progress = [&options, on, heard](const PolishInfo& so_far, int left) {
           if (!heard || heard->load()) options.note(polish_tally(on, so_far, left, false));
         };
-      f.polish = polish_structural(f.state, phi, options, delaunay, sorting_options, oracle,
+      f.polish = polish_structural(f.state, phi, options, later_delaunay, sorting_options, oracle,
                                    round_measure, budget, cancel, progress);
       f.score = degeneracy_score(f.state.sorting);
       if (f.polish.kept_total() > 0) f.distance = f.polish.distance;
@@ -1124,9 +1134,9 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     // the next round forks TetGen's child.
     step.distance = round_measure;
     std::optional<DistanceBeside> distance_to_input;
-    RoundSorting sorted = tetrahedralize_and_sort(surface, mapped, delaunay,
-                                                  round == 0 ? handed_on_options : sorting_options,
-                                                  step, distance_to_input);
+    RoundSorting sorted = tetrahedralize_and_sort(
+        surface, mapped, round == 0 ? delaunay : later_delaunay,
+        round == 0 ? first_round_options : sorting_options, step, distance_to_input);
     auto& steps = info.repair_step_seconds;
     // The wait for the first round's warm-up, booked as the distance's.
     steps["distance"] += sorted.warm_up_wait_seconds;
@@ -1134,12 +1144,14 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     info.overlapped_step_seconds["distance"] += sorted.warm_up.seconds;
     if (!sorted.status.ok()) {
       if (round == 0) return sorted.status;
+      info.tetgen_time_outs += sorted.tetgen_time_outs;
       // An edit made a surface TetGen cannot mesh: keep the best so far.
       info.stop_reason = "round " + std::to_string(round) + " could not be tetrahedralized (" +
                          sorted.status.message() + ")";
       break;
     }
     if (sorted.local) ++info.local_tetrahedralizations;
+    info.tetgen_time_outs += sorted.tetgen_time_outs;
     if (!sorted.peeled_vertex_map.empty())
       features = renumbered_edge_keys(features, sorted.peeled_vertex_map);
     if (sorted.peeled > 0) info.repairs["discard_flat_tets"] += sorted.peeled;
@@ -1148,6 +1160,13 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     TetMesh& tets = sorted.tets;
     Sorting& sorting = sorted.sorting;
     if (round == 0) {
+      const double later_limit =
+          std::max(options.later_tetgen_min_seconds,
+                   options.later_tetgen_factor * sorted.tetrahedralize_seconds);
+      later_delaunay.time_limit_seconds = delaunay.time_limit_seconds > 0
+                                              ? std::min(delaunay.time_limit_seconds, later_limit)
+                                              : later_limit;
+      info.later_tetgen_time_limit = later_delaunay.time_limit_seconds;
       info.delaunay_seconds = sorted.tetrahedralize_seconds;
       info.sorting_seconds = sorted.sort_seconds;
       info.repair_seconds += sorted.peel_seconds + sorted.flip_seconds;
@@ -1450,14 +1469,19 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     info.repair_step_seconds["second_look"] += seconds;
     info.repair_seconds += seconds;
   }
-  if (handed_on_options.tet_blocks &&
-      kept.state.sorting.tet_block.size() != kept.state.tets.tets.size()) {
+  const bool edge_patches =
+      std::any_of(kept.state.sorting.patches.begin(), kept.state.sorting.patches.end(),
+                  [](const Patch& p) { return p.kind == PatchKind::kEdge; });
+  if ((handed_on_options.tet_blocks &&
+       kept.state.sorting.tet_block.size() != kept.state.tets.tets.size()) ||
+      (handed_on_options.split_edge_sheets && edge_patches)) {
     // The same tets, surface and options give the same sorting, now with its
-    // tet blocks.
+    // tet blocks and the sheet split of edge patches.
     const auto s0 = StepClock::now();
     SortingOptions handed_on =
         info.second_look_handed_on ? second_look_options(sorting_options) : sorting_options;
-    handed_on.tet_blocks = true;
+    handed_on.tet_blocks = handed_on_options.tet_blocks;
+    handed_on.split_edge_sheets = handed_on_options.split_edge_sheets;
     kept.state.sorting =
         sort_tets(kept.state.tets, apply_forward(phi, kept.state.surface), handed_on);
     const double seconds = seconds_between(s0, StepClock::now());

@@ -53,6 +53,8 @@ struct PolishInfo {
   int trials = 0;                              // edits evaluated
   std::map<std::string, int> kept;             // edits kept, by kind ("collapse", "flip", "split")
   int over_budget = 0;                         // better edits refused for the distance budget
+  int tetgen_time_outs =
+      0;  // trials whose TetGen run was stopped (RepairOptions::later_tetgen_factor)
   // The distance to the input (RoundDistance) of the surface handed back,
   // when an edit was kept and measured; else -1.
   double distance = -1;
@@ -120,6 +122,14 @@ struct RepairOptions {
   // Rounds after the first tetrahedralize only where the edits reached
   // (src/local_retet.h), falling back to the whole surface when that fails.
   bool local_tetrahedralization = true;
+  // TetGen's runs after the first round's mesh a surface of about its size,
+  // or a cavity of it: one that takes longer than this many times the first
+  // round's (and at least later_tetgen_min_seconds) is stuck (TetGen's
+  // boundary recovery can flip without end on a cavity) and is stopped, the
+  // whole surface tried in its place, or the round given up. The user's
+  // DelaunayOptions::time_limit_seconds stays the most any run may take.
+  double later_tetgen_factor = 20;
+  double later_tetgen_min_seconds = 10;
   // 4.2.7: a tiny prism none of whose collapses passes splits its longest
   // exposed edge instead (split_tiny_prisms). Off: it takes most tiny prisms
   // apart by merging patches (rocker: 255 → 102 tiny prisms, but the paired
@@ -152,6 +162,10 @@ struct RepairInfo {
   std::vector<int> structural_per_round;          // DegeneracyScore::structural of each
   std::vector<PatchAreaShares> shares_per_round;  // each round's patch_area_shares
   int local_tetrahedralizations = 0;              // rounds tetrahedralized only where edited
+  // TetGen runs of the rounds stopped at the later runs' time limit (which
+  // is this), the round's whole surface then tried, or the loop ended.
+  int tetgen_time_outs = 0;
+  double later_tetgen_time_limit = 0;
   int self_intersection_replans = 0;              // plans redone: see max_replans
   int structure_retries = 0;  // rounds started again (RepairOptions::structure_retries)
   std::string stop_reason;                        // why the loop ended (for the report)

@@ -176,6 +176,7 @@ PolishInfo polish_structural(PolishState& state, const AffineMap& phi, const Rep
       RoundSorting sorted = tetrahedralize_and_sort(next.surface, mapped, delaunay, sorting_options,
                                                     step, distance_to_input);
       info.step_seconds["tetrahedralize"] += sorted.tetrahedralize_seconds;
+      info.tetgen_time_outs += sorted.tetgen_time_outs;
       if (!sorted.status.ok()) continue;
       if (!sorted.peeled_vertex_map.empty())
         next.features = renumbered_edge_keys(next.features, sorted.peeled_vertex_map);

@@ -20,13 +20,17 @@ RoundSorting tetrahedralize_and_sort(SurfaceMesh& surface, SurfaceMesh& mapped,
   std::future<SurfaceTopology> ahead;
   if (options.previous) {
     ahead = topology_ahead(mapped);
-    tets = retetrahedralize_locally(*options.previous, mapped, *options.vertex_map, delaunay);
+    LocalRetetInfo local;
+    tets = retetrahedralize_locally(*options.previous, mapped, *options.vertex_map, delaunay, {},
+                                    &local);
     out.local = tets.ok();
+    out.tetgen_time_outs += local.timed_out;
   }
   std::optional<DistanceBeside> warm_up;
   if (!out.local && (!options.previous || options.whole_when_local_fails)) {
     warm_up.emplace(options.warm_up, surface);
     tets = constrained_delaunay(mapped, delaunay);
+    out.tetgen_time_outs += !tets.ok() && tetgen_timed_out(tets.status());
   }
   const auto t1 = StepClock::now();
   out.tetrahedralize_seconds = seconds_between(t0, t1);

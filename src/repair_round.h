@@ -52,6 +52,9 @@ struct RoundSorting {
   TetMesh tets;   // peeled and flipped
   Sorting sorting;
   bool local = false;  // tetrahedralized only around the edits
+  // TetGen runs stopped at their time limit: the local one (the whole
+  // surface then tried, when asked) and the whole one.
+  int tetgen_time_outs = 0;
   int peeled = 0;
   // The surface vertices' numbers after the peel (-1: gone with a tet of three
   // surface faces), empty when none went: the caller renumbers its feature

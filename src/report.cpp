@@ -128,6 +128,9 @@ nlohmann::json make_report(const Analysis& a) {
   r["repair_degeneracies_per_round"] = a.repair_info.degeneracies_per_round;
   r["repair_structural_per_round"] = a.repair_info.structural_per_round;
   r["repair_local_tetrahedralizations"] = a.repair_info.local_tetrahedralizations;
+  // TetGen runs after the first stopped as stuck (RepairOptions::later_tetgen_factor).
+  r["repair_tetgen_time_outs"] =
+      a.repair_info.tetgen_time_outs + a.repair_info.polish.tetgen_time_outs;
   json largest = json::array(), paired = json::array();
   for (const PatchAreaShares& round : a.repair_info.shares_per_round) {
     largest.push_back(six_digits(round.largest));
@@ -164,6 +167,8 @@ nlohmann::json make_report(const Analysis& a) {
   timings["repair_steps"] = a.repair_info.repair_step_seconds;  // where "repair" went
   timings["repair_overlapped"] = a.repair_info.overlapped_step_seconds;  // on another thread
   timings["repair_polish_steps"] = a.repair_info.polish.step_seconds;    // inside "polish"
+  // The time limit of TetGen's runs after the first (from the first's time).
+  timings["repair_tetgen_time_limit"] = a.repair_info.later_tetgen_time_limit;
   r["timings"] = timings;
   return r;
 }

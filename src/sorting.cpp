@@ -1017,18 +1017,34 @@ class Sorter {
   // (split_sheets, carve_partners); the sorting is reclassified with them.
   void find_partners_by_facing() {
     if (!options_.split_sheets && !options_.carve_partners) return;
-    // Both act on captive patches only.
-    if (std::none_of(out_.patches.begin(), out_.patches.end(),
-                     [](const Patch& p) { return p.kind == PatchKind::kCaptive; }))
+    // Both act on captive patches, and the sheet split on edge patches after
+    // them when asked.
+    const auto any_of_kind = [&](PatchKind kind) {
+      return std::any_of(out_.patches.begin(), out_.patches.end(),
+                         [&](const Patch& p) { return p.kind == kind; });
+    };
+    const bool edge_sheets = options_.split_sheets && options_.split_edge_sheets;
+    if (!any_of_kind(PatchKind::kCaptive) && !(edge_sheets && any_of_kind(PatchKind::kEdge)))
       return;
     const Facing facing = facing_data();
     std::vector<std::pair<int, int>> forced;
-    if (options_.split_sheets) split_sheets(facing, forced);
+    if (options_.split_sheets) split_sheets(facing, PatchKind::kCaptive, forced);
     out_.sheet_splits = static_cast<int>(forced.size());
     if (options_.carve_partners) carve_partners(facing, forced);
     out_.carved_partners = static_cast<int>(forced.size()) - out_.sheet_splits;
     while (!unsettled_.empty()) settle_patch_list(unsettled_.back());
-    if (forced.empty()) return;
+    if (!forced.empty()) {
+      collect_patch_rails();
+      classify_patches(forced);
+    }
+    // Edge patches, as the pairs above left them, that are two sides of a
+    // thin sheet (SortingOptions::split_edge_sheets).
+    if (!edge_sheets || !any_of_kind(PatchKind::kEdge)) return;
+    const std::size_t before = forced.size();
+    split_sheets(facing, PatchKind::kEdge, forced);
+    out_.sheet_splits += static_cast<int>(forced.size() - before);
+    while (!unsettled_.empty()) settle_patch_list(unsettled_.back());
+    if (forced.size() == before) return;
     collect_patch_rails();
     classify_patches(forced);
   }
@@ -1050,11 +1066,15 @@ class Sorter {
   // method gives up). Its 33-tets tell the sides apart: a face and its apex are
   // on opposite sides. Such a patch is split in two along the rim and the
   // halves paired, when the split agrees with the tets (two_sided_split).
-  void split_sheets(const Facing& facing, std::vector<std::pair<int, int>>& forced) {
+  // `taken`: the patches split, captive ones, or edge ones that are a sheet's
+  // two sides (edge_sheet).
+  void split_sheets(const Facing& facing, PatchKind taken,
+                    std::vector<std::pair<int, int>>& forced) {
     const std::vector<int> vertex_patch = vertex_patch_;  // as the splits found them
     const std::size_t np = out_.patches.size();
     for (std::size_t p = 0; p < np; ++p) {
-      if (out_.patches[p].kind != PatchKind::kCaptive) continue;
+      const PatchKind kind = out_.patches[p].kind;
+      if (kind != taken) continue;
       const std::vector<int> tris = out_.patches[p].triangles;  // a copy: patches grow below
       if (!faces_itself(static_cast<int>(p), vertex_patch)) continue;
       // The patch as a graph: triangles joined across edges on no rail, and
@@ -1064,8 +1084,19 @@ class Sorter {
       std::vector<std::vector<int>> neighbours(tris.size());
       std::vector<std::vector<std::pair<int, double>>> links(tris.size());
       for (std::size_t i = 0; i < tris.size(); ++i) {
-        for_patch_neighbours(tris[i], static_cast<int>(p),
-                             [&](int other) { neighbours[i].push_back(local.at(other)); });
+        if (kind == PatchKind::kEdge) {
+          // Across the rails inside it too: the rails of the prisms that
+          // made it an edge patch may cut one side into pieces (a cup's
+          // inner walls at its inner vertical corners).
+          for (int k = 0; k < 3; ++k) {
+            const int other = triangle_across_[3 * tris[i] + k];
+            if (other >= 0 && out_.triangle_patch[other] == static_cast<int>(p))
+              neighbours[i].push_back(local.at(other));
+          }
+        } else {
+          for_patch_neighbours(tris[i], static_cast<int>(p),
+                               [&](int other) { neighbours[i].push_back(local.at(other)); });
+        }
         const int v = facing.apex[tris[i]];
         if (v < 0 || vertex_patch[v] != static_cast<int>(p)) continue;
         for (int u : facing.vertex_triangles[v]) {
@@ -1087,8 +1118,76 @@ class Sorter {
           std::min(side_area[0], side_area[1]) <
               options_.min_pair_area_ratio * std::max(side_area[0], side_area[1]))
         continue;
+      if (kind == PatchKind::kEdge &&
+          !edge_sheet(static_cast<int>(p), tris, local, links, split, side_area, vertex_patch))
+        continue;
       forced.push_back({static_cast<int>(p), new_patch_of(other_side)});
     }
+  }
+
+  // Whether the two-sided split of edge patch p (triangles `tris`, facing
+  // `links` between them) gives the two sides of a thin sheet
+  // (SortingOptions::split_edge_sheets): sides of a size that face each other
+  // squarely across a thin gap, and some prism with a rail on each. Across a
+  // convex edge that grew no prism the faces meet at about 90° and face each
+  // other too, but not squarely: those are no sheet.
+  bool edge_sheet(int p, const std::vector<int>& tris, const std::unordered_map<int, int>& local,
+                  const std::vector<std::vector<std::pair<int, double>>>& links,
+                  const TwoSidedSplit& split, const double (&side_area)[2],
+                  const std::vector<int>& vertex_patch) const {
+    if (std::min(side_area[0], side_area[1]) <
+        options_.min_edge_sheet_area_ratio * std::max(side_area[0], side_area[1]))
+      return false;
+    double weight = 0, cosine = 0;  // facing weight across the split, and its mean cosine
+    for (std::size_t i = 0; i < tris.size(); ++i)
+      for (const auto& [j, w] : links[i])
+        if (split.side[i] != split.side[j]) {
+          weight += w;
+          cosine += w * dot(triangle_normal_[tris[i]], triangle_normal_[tris[j]]);
+        }
+    const double most_cosine =
+        std::cos(options_.min_edge_sheet_facing_degrees * std::numbers::pi / 180);
+    if (weight <= 0 || cosine > most_cosine * weight) return false;
+    if (facing_thickness(p, vertex_patch) >
+        options_.max_edge_sheet_thickness * std::sqrt(side_area[0] + side_area[1]))
+      return false;
+    return split_crosses_a_prism(p, local, split.side);
+  }
+
+  // The mean distance of patch p's 33-tets' apexes inside p from their
+  // faces' planes: how thick the sheet is that p's two sides bound.
+  double facing_thickness(int p, const std::vector<int>& vertex_patch) const {
+    double sum = 0;
+    int n = 0;
+    for (int f : out_.patches[p].triangles) {
+      const int v = apex_[f];
+      if (v < 0 || vertex_patch[v] != p) continue;
+      const Vec3& a = surface_.vertices[surface_.triangles[f][0]];
+      sum += std::abs(dot(sub(surface_.vertices[v], a), triangle_normal_[f]));
+      ++n;
+    }
+    return n > 0 ? sum / n : 0.0;
+  }
+
+  // Whether a two-sided split of edge patch p puts rails of some prism on
+  // each side: the patch carried two rails of a prism because the sheet's
+  // two sides were joined (a cup's walls across a rim one triangle wide,
+  // whose knife prisms have a rail on the inner and one on the outer wall).
+  bool split_crosses_a_prism(int p, const std::unordered_map<int, int>& local,
+                             const std::vector<char>& side) const {
+    // Per rail on p: its edges beside p's triangles on side 0 and on side 1.
+    std::map<int, std::array<int, 2>> rail_sides;
+    for (int e : patch_rail_slots_[p])
+      for (int f : edge_faces_[e]) {
+        if (f < 0 || out_.triangle_patch[f] != p) continue;
+        const int s = side[local.at(f)] ? 1 : 0;
+        for (int r : rail_edges_[e]) ++rail_sides[r][s];
+      }
+    std::map<int, std::array<int, 2>> prism_sides;  // rails mostly on each side, per prism
+    for (const auto& [r, n] : rail_sides) ++prism_sides[out_.rails[r].prism][n[1] > n[0] ? 1 : 0];
+    for (const auto& [prism, n] : prism_sides)
+      if (n[0] > 0 && n[1] > 0) return true;
+    return false;
   }
 
   // A captive patch C whose 33-tets mostly reach into one other patch X (an

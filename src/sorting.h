@@ -153,6 +153,21 @@ struct SortingOptions {
   // when at least `min_sheet_agreement` of the facing (by weight) runs across
   // the split and the halves are of a size (min_pair_area_ratio).
   bool split_sheets = true;
+  // The sheet split takes an edge patch too when the split gives the two
+  // sides of a thin sheet: of a size (min_edge_sheet_area_ratio), facing each
+  // other squarely (the facing's mean angle between their normals at least
+  // min_edge_sheet_facing_degrees: across a convex edge that grew no prism
+  // it is about 90°), across a gap of at most max_edge_sheet_thickness of the
+  // square root of its area on average (a boss's side wall faces itself
+  // across its diameter), and with a rail of some prism on each side. A cup
+  // whose rim is one triangle wide has its walls' two sides in one patch,
+  // which carries two rails of each of the rim's knife prisms. The repair
+  // loop judges its rounds without it (so its path is as before); the
+  // sorting handed on has it.
+  bool split_edge_sheets = true;
+  double min_edge_sheet_area_ratio = 0.5;
+  double min_edge_sheet_facing_degrees = 150;
+  double max_edge_sheet_thickness = 0.1;
   double min_sheet_self_facing = 0.5;
   double min_sheet_agreement = 0.8;
   // A captive patch whose 33-tets mostly (min_sheet_self_facing) reach into

@@ -487,4 +487,25 @@ inline SurfaceMesh grid_torus(double R, double r, int around, int across) {
   return m;
 }
 
+// Turned about its bounding-box centre by x, then y, then z degrees.
+inline SurfaceMesh turned(SurfaceMesh m, double x, double y, double z) {
+  Vec3 lo = m.vertices.front(), hi = lo;
+  for (const Vec3& v : m.vertices)
+    for (int k = 0; k < 3; ++k) lo[k] = std::min(lo[k], v[k]), hi[k] = std::max(hi[k], v[k]);
+  const Vec3 c = scale(add(lo, hi), 0.5);
+  const double degrees[3] = {x, y, z};
+  for (Vec3& v : m.vertices) {
+    Vec3 p = sub(v, c);
+    for (int axis = 0; axis < 3; ++axis) {
+      const double a = degrees[axis] * std::acos(-1.0) / 180;
+      const int i = (axis + 1) % 3, j = (axis + 2) % 3;
+      const double pi = p[i], pj = p[j];
+      p[i] = std::cos(a) * pi - std::sin(a) * pj;
+      p[j] = std::sin(a) * pi + std::cos(a) * pj;
+    }
+    v = add(p, c);
+  }
+  return m;
+}
+
 }  // namespace hexsort::testing

@@ -11,6 +11,7 @@
 #include "delaunay.h"
 #include "geometry.h"
 #include "local_retet.h"
+#include "pipeline.h"
 #include "repair.h"
 #include "repair_round.h"
 #include "resize.h"
@@ -325,6 +326,25 @@ TEST(RepairScore, StructuralDegeneraciesComeFirst) {
   Sorting tiny;
   tiny.degeneracies = {{"prisms_under_3_tets", 2}, {"rails_with_loose_ends", 1}};
   EXPECT_EQ(degeneracy_score(tiny).structural, 3);
+}
+
+// data/cup_small.stl turned by 45° about y (in doubles): in its third round
+// the cavity TetGen is given for the edits sends its boundary recovery into
+// flips without end. That run was waited for up to the user's limit (600 s
+// by default), and a grown cavity twice more; now it is stopped at the later
+// runs' limit, no grown cavity is tried, the whole surface is
+// tetrahedralized in its place, and the part ends clean.
+TEST(LocalRetet, AStuckCavityIsStoppedAndTheWholeSurfaceTried) {
+  PipelineOptions options;
+  options.repair.later_tetgen_min_seconds = 1;  // the first round's run is ~20 ms
+  Result<Analysis> a =
+      analyze_surface(testing::turned(testing::data_part("cup_small.stl"), 0, 45, 0), options);
+  ASSERT_TRUE(a.ok()) << a.status().message();
+  EXPECT_EQ(a->repair_info.tetgen_time_outs, 1);
+  EXPECT_GE(a->repair_info.later_tetgen_time_limit, 1.0);
+  EXPECT_LT(a->repair_info.later_tetgen_time_limit, options.delaunay.time_limit_seconds);
+  EXPECT_GT(a->repair_info.degeneracies_per_round.size(), 3u);  // rounds went on after it
+  EXPECT_EQ(degeneracy_score(a->sorting).structural, 0);
 }
 
 }  // namespace

@@ -590,25 +590,59 @@ TEST(SortingSheets, APatchFacingItselfIsNoSideOfAPair) {
   EXPECT_LT(shares.largest, 0.7);
 }
 
-// Turned about its bounding-box centre by x, then y, then z degrees.
-SurfaceMesh turned(SurfaceMesh m, double x, double y, double z) {
-  Vec3 lo = m.vertices.front(), hi = lo;
-  for (const Vec3& v : m.vertices)
-    for (int k = 0; k < 3; ++k) lo[k] = std::min(lo[k], v[k]), hi[k] = std::max(hi[k], v[k]);
-  const Vec3 c = scale(add(lo, hi), 0.5);
-  const double degrees[3] = {x, y, z};
-  for (Vec3& v : m.vertices) {
-    Vec3 p = sub(v, c);
-    for (int axis = 0; axis < 3; ++axis) {
-      const double a = degrees[axis] * std::acos(-1.0) / 180;
-      const int i = (axis + 1) % 3, j = (axis + 2) % 3;
-      const double pi = p[i], pj = p[j];
-      p[i] = std::cos(a) * pi - std::sin(a) * pj;
-      p[j] = std::sin(a) * pi + std::cos(a) * pj;
-    }
-    v = add(p, c);
+using testing::turned;
+
+// A cup of the same wall and size, larger (data/cup_knife_rim.stl): its rim
+// grows knife prisms, each with a rail on the inner and the outer wall, so
+// the walls' two sides end as one edge patch (two rails of one prism on it),
+// which the sheet split of captive patches never takes. The sorting handed
+// on splits it into the two sides (SortingOptions::split_edge_sheets); the
+// repair loop's path is as without it.
+TEST(SortingSheets, AnEdgePatchThatIsBothSidesOfAWallIsSplit) {
+  PipelineOptions off;
+  off.sorting.split_edge_sheets = false;
+  Result<Analysis> before = analyze_surface(data_part("cup_knife_rim.stl"), off);
+  ASSERT_TRUE(before.ok()) << before.status().message();
+  const Sorting& b = before->sorting;
+  int walls = -1;
+  for (std::size_t p = 0; p < b.patches.size(); ++p)
+    if (b.patches[p].kind == PatchKind::kEdge) walls = static_cast<int>(p);
+  ASSERT_GE(walls, 0);
+  EXPECT_GT(self_facing_share(before->surface, before->tets, b, walls), 0.5);
+  EXPECT_LT(patch_area_shares(before->surface, b).paired, 0.4);
+
+  Result<Analysis> after = analyze_surface(data_part("cup_knife_rim.stl"));
+  ASSERT_TRUE(after.ok()) << after.status().message();
+  const Sorting& s = after->sorting;
+  EXPECT_EQ(after->surface.vertices, before->surface.vertices);  // the same path
+  EXPECT_EQ(s.labels, b.labels);
+  EXPECT_EQ(degeneracy_score(s).structural, 0);
+  EXPECT_GT(patch_area_shares(after->surface, s).paired, 0.99);
+  for (const Patch& patch : s.patches) EXPECT_EQ(patch.kind, PatchKind::kExtrusion);
+  // The walls' pair: one side on the outer walls, the other on the inner
+  // ones (the rim, at z = 12, shared out between them).
+  const auto outer = [](const Vec3& c) {
+    return std::min({c[0], 32 - c[0], c[1], 20 - c[1]}) < 1e-6;
+  };
+  bool found = false;
+  for (const ExtrusionPair& pair : s.extrusion_pairs) {
+    int outer_count[2] = {0, 0}, inner_count[2] = {0, 0};
+    for (int k = 0; k < 2; ++k)
+      for (int f : s.patches[k ? pair.target : pair.source].triangles) {
+        const Tri& t = after->surface.triangles[f];
+        Vec3 c{0, 0, 0};
+        for (int v : t) c = add(c, scale(after->surface.vertices[v], 1.0 / 3));
+        if (c[2] < 2 + 1e-6 || c[2] > 12 - 1e-6) continue;  // bottoms and rim
+        ++(outer(c) ? outer_count : inner_count)[k];
+      }
+    if (outer_count[0] + outer_count[1] + inner_count[0] + inner_count[1] < 100) continue;
+    found = true;
+    const int o = outer_count[0] > outer_count[1] ? 0 : 1;
+    EXPECT_EQ(inner_count[o], 0);
+    EXPECT_EQ(outer_count[1 - o], 0);
+    EXPECT_GT(inner_count[1 - o], 100);
   }
-  return m;
+  EXPECT_TRUE(found);
 }
 
 int captive(const Sorting& s) {
