@@ -88,7 +88,9 @@ void add_common_options(CLI::App* cmd, CommonOptions& o) {
                 "TetGen without its own mesh optimization (-O0), which by default flips the "
                 "tets towards larger dihedral angles, away from the Delaunay mesh the method "
                 "assumes");
-  cmd->add_option("--timeout", o.timeout, "seconds the tetrahedralization may take (default 600)")
+  cmd->add_option("--timeout", o.timeout,
+                  "seconds a tetrahedralization may take (default 600; the repair stops its later "
+                  "runs past 20 times the first one's, at least 10 s)")
       ->check(number_between(1e-3, 86400.0));
   cmd->add_option("--max-triangles", o.max_triangles,
                   "refuse an input of more triangles than this (default 20000000)")

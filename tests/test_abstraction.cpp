@@ -296,17 +296,12 @@ int expect_no_new_folds(const Abstraction& raw, const Abstraction& smoothed) {
 // [1, 12] less its top, of area 22 * 14 + 2 * (22 + 14) * 11 = 1100 (it was
 // the bottom's alone, about a quarter of it, when that patch was paired with
 // the inner bottom).
-TEST(AbstractionCup, OneSheetAlongTheWholeWall) {
-  const Case& c = part("cup_small.stl");
-  ASSERT_EQ(c.analysis.sorting.extrusion_pairs.size(), 1u);
-  const Abstraction& a = c.stages.smoothed;
-  const AbstractionStats st = abstraction_stats(a);
-  ASSERT_EQ(st.per_sheet.size(), 1u);
-  EXPECT_GT(st.area, 0.8 * 1100);
-  EXPECT_LT(st.area, 1.1 * 1100);
-  const auto to_mid_surface = [](const Vec3& p) {
+// The distance to the mid-surface of a cup of wall 2 from (0, 0, 0) to `top`:
+// the box from (1, 1, 1) to top less (1, 1, 0), open at the top.
+std::function<double(const Vec3&)> cup_mid_surface(const Vec3& top) {
+  return [top](const Vec3& p) {
     double best = std::numeric_limits<double>::max();
-    const double lo[3] = {1, 1, 1}, hi[3] = {23, 15, 12};
+    const double lo[3] = {1, 1, 1}, hi[3] = {top[0] - 1, top[1] - 1, top[2]};
     for (int axis = 0; axis < 3; ++axis)
       for (int side = 0; side < 2; ++side) {
         if (axis == 2 && side == 1) continue;  // open at the top
@@ -319,7 +314,17 @@ TEST(AbstractionCup, OneSheetAlongTheWholeWall) {
       }
     return best;
   };
-  auto [share, worst] = closeness(a, to_mid_surface, 0.5);
+}
+
+TEST(AbstractionCup, OneSheetAlongTheWholeWall) {
+  const Case& c = part("cup_small.stl");
+  ASSERT_EQ(c.analysis.sorting.extrusion_pairs.size(), 1u);
+  const Abstraction& a = c.stages.smoothed;
+  const AbstractionStats st = abstraction_stats(a);
+  ASSERT_EQ(st.per_sheet.size(), 1u);
+  EXPECT_GT(st.area, 0.8 * 1100);
+  EXPECT_LT(st.area, 1.1 * 1100);
+  auto [share, worst] = closeness(a, cup_mid_surface({24, 16, 12}), 0.5);
   EXPECT_GE(share, 0.9);
   EXPECT_LE(worst, 2.0);
   int rungs = 0, near_two = 0;
@@ -332,6 +337,24 @@ TEST(AbstractionCup, OneSheetAlongTheWholeWall) {
   // Its bends are sharp, between narrow triangles: the smoothing left 32
   // fold-overs there, where the unsmoothed sheet has 5, before it took back
   // its moves where they fold.
+  EXPECT_LE(expect_no_new_folds(c.stages.raw, a), abstraction_stats(c.stages.raw).fold_overs);
+}
+
+// A cup whose rim grows knife prisms (data/cup_knife_rim.stl): its walls'
+// two sides were one edge patch, and the mid-surface was the bottom's alone
+// (about 31% of the cup's). Split into their two sides (split_edge_sheets),
+// the walls have their sheet too.
+TEST(AbstractionCup, AKnifeRimCupsWallsHaveTheirSheet) {
+  const Case& c = part("cup_knife_rim.stl");
+  ASSERT_EQ(c.analysis.sorting.extrusion_pairs.size(), 2u);
+  const Abstraction& a = c.stages.smoothed;
+  const AbstractionStats st = abstraction_stats(a);
+  const double expected = 30 * 18 + 2 * (30 + 18) * 11;  // the open box at mid-wall
+  EXPECT_GT(st.area, 0.85 * expected);
+  EXPECT_LT(st.area, 1.1 * expected);
+  auto [share, worst] = closeness(a, cup_mid_surface({32, 20, 12}), 0.5);
+  EXPECT_GE(share, 0.9);
+  EXPECT_LE(worst, 2.0);
   EXPECT_LE(expect_no_new_folds(c.stages.raw, a), abstraction_stats(c.stages.raw).fold_overs);
 }
 
