@@ -645,6 +645,37 @@ TEST(SortingSheets, AnEdgePatchThatIsBothSidesOfAWallIsSplit) {
   EXPECT_TRUE(found);
 }
 
+// The edge patches' split refuses the cup's walls when asked for sides more
+// of a size (they are 0.66 of each other) or a thinner gap (0.04 of the
+// square root of the area), and takes them however squarely they are asked
+// to face each other: their facing normals are opposite (a mean cosine of
+// -1.000), where a convex edge that grew no prism gives about 95° (the
+// corpus turned: docs/repair.md).
+TEST(SortingSheets, AnEdgeSheetsSidesAreOfASizeAcrossAThinGap) {
+  PipelineOptions off;
+  off.sorting.split_edge_sheets = false;
+  Result<Analysis> a = analyze_surface(data_part("cup_knife_rim.stl"), off);
+  ASSERT_TRUE(a.ok()) << a.status().message();
+  const SurfaceMesh mapped = apply_forward(a->phi, a->surface);
+  const auto edge_patches = [&](const SortingOptions& o) {
+    const Sorting s = sort_tets(a->tets, mapped, o);
+    return std::count_if(s.patches.begin(), s.patches.end(),
+                         [](const Patch& p) { return p.kind == PatchKind::kEdge; });
+  };
+  SortingOptions o;
+  o.split_edge_sheets = false;
+  ASSERT_EQ(edge_patches(o), 1);
+  o.split_edge_sheets = true;
+  EXPECT_EQ(edge_patches(o), 0);
+  SortingOptions balance = o, square = o, thin = o;
+  balance.min_edge_sheet_area_ratio = 0.8;
+  thin.max_edge_sheet_thickness = 0.02;
+  square.min_edge_sheet_facing_degrees = 179;
+  EXPECT_EQ(edge_patches(balance), 1);
+  EXPECT_EQ(edge_patches(thin), 1);
+  EXPECT_EQ(edge_patches(square), 0);
+}
+
 int captive(const Sorting& s) {
   return s.degeneracies.at("captive_patches");
 }
