@@ -1142,6 +1142,11 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     steps["distance"] += sorted.warm_up_wait_seconds;
     info.repair_seconds += sorted.warm_up_wait_seconds;
     info.overlapped_step_seconds["distance"] += sorted.warm_up.seconds;
+    if (sorted.tetgen_time_outs > 0 && round > 0 && options.note)
+      options.note(
+          "round " + std::to_string(round) + ": TetGen stopped as stuck after " +
+          std::to_string(static_cast<int>(std::lround(later_delaunay.time_limit_seconds))) + " s" +
+          (sorted.status.ok() ? ", the whole surface tetrahedralized instead" : ""));
     if (!sorted.status.ok()) {
       if (round == 0) return sorted.status;
       info.tetgen_time_outs += sorted.tetgen_time_outs;
