@@ -112,7 +112,8 @@ Status run_stages(Analysis& a, SurfaceMesh surface, const PipelineOptions& optio
   {
     StageClock clock(options, a.timings, "validate");
     if (options.weld_tolerance > 0)
-      surface = weld_open_edges(std::move(surface), options.weld_tolerance, &a.weld);
+      surface = weld_open_edges(std::move(surface), options.weld_tolerance, &a.weld,
+                                options.weld_search_limit);
     surface = remove_unused_vertices(std::move(surface), &a.unused_vertices);
     Result<SurfaceMesh> valid = validate_surface(std::move(surface), options.validate, &a.validation);
     if (!valid.ok()) {

@@ -2,6 +2,7 @@
 // Delaunay, sorting.
 #pragma once
 
+#include <cstdint>
 #include <functional>
 #include <string>
 #include <utility>
@@ -56,6 +57,9 @@ struct PipelineOptions {
   // exporters that tessellate each face alone. 0: off, only exactly equal
   // vertices are one (the readers' merge).
   double weld_tolerance = 0;
+  // Candidate edges the weld's T-junction search may look at in a pass
+  // before it gives up and splits none (weld_open_edges).
+  std::int64_t weld_search_limit = kWeldSearchLimit;
   ValidateOptions validate;
   bool resize_enabled = true;  // stage "prepare": re-size when the rule fires or when forced
   ResizeOptions resize;        // also holds the feature angle and the distance budget

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "geometry.h"
+#include "pipeline.h"
 #include "shapes.h"
 #include "surface.h"
 #include "weld.h"
@@ -145,6 +146,26 @@ TEST(Weld, ASearchThatGivesUpSplitsNothing) {
   weld_open_edges(t, 2e-6, &info);
   EXPECT_FALSE(info.t_junction_search_stopped);
   EXPECT_EQ(info.open_edges_after, 0);
+}
+
+// The analysis's refusal says why the weld did not close the surface when
+// its search gave up.
+TEST(Weld, TheRefusalSaysTheSearchGaveUp) {
+  const SurfaceMesh t = testing::t_junction_top(testing::box_surface(4, 3, 2, 0.5), 1e-6);
+  PipelineOptions options;
+  options.weld_tolerance = 2e-6;
+  options.weld_search_limit = 10;
+  Result<Analysis> a = analyze_surface(t, options);
+  ASSERT_FALSE(a.ok());
+  EXPECT_EQ(a.status().code(), ErrorCode::kBadInput);
+  EXPECT_NE(a.status().message().find("open surface"), std::string::npos) << a.status().message();
+  EXPECT_NE(a.status().message().find("--weld gave up its search for T-junctions"),
+            std::string::npos)
+      << a.status().message();
+  options.weld_search_limit = kWeldSearchLimit;
+  Result<Analysis> b = analyze_surface(t, options);
+  ASSERT_TRUE(b.ok()) << b.status().message();
+  EXPECT_FALSE(b->weld.t_junction_search_stopped);
 }
 
 // Three triangles of a plane: the upper one's long edge (a, b) has the
