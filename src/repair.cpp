@@ -1147,16 +1147,15 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
           "round " + std::to_string(round) + ": TetGen stopped as stuck after " +
           std::to_string(static_cast<int>(std::lround(later_delaunay.time_limit_seconds))) + " s" +
           (sorted.status.ok() ? ", the whole surface tetrahedralized instead" : ""));
+    info.tetgen_time_outs += sorted.tetgen_time_outs;
     if (!sorted.status.ok()) {
       if (round == 0) return sorted.status;
-      info.tetgen_time_outs += sorted.tetgen_time_outs;
       // An edit made a surface TetGen cannot mesh: keep the best so far.
       info.stop_reason = "round " + std::to_string(round) + " could not be tetrahedralized (" +
                          sorted.status.message() + ")";
       break;
     }
     if (sorted.local) ++info.local_tetrahedralizations;
-    info.tetgen_time_outs += sorted.tetgen_time_outs;
     if (!sorted.peeled_vertex_map.empty())
       features = renumbered_edge_keys(features, sorted.peeled_vertex_map);
     if (sorted.peeled > 0) info.repairs["discard_flat_tets"] += sorted.peeled;

@@ -53,8 +53,8 @@ struct PolishInfo {
   int trials = 0;                              // edits evaluated
   std::map<std::string, int> kept;             // edits kept, by kind ("collapse", "flip", "split")
   int over_budget = 0;                         // better edits refused for the distance budget
-  int tetgen_time_outs =
-      0;  // trials whose TetGen run was stopped (RepairOptions::later_tetgen_factor)
+  // Trials whose TetGen run was stopped as stuck (RepairOptions::later_tetgen_factor).
+  int tetgen_time_outs = 0;
   // The distance to the input (RoundDistance) of the surface handed back,
   // when an edit was kept and measured; else -1.
   double distance = -1;

@@ -1028,25 +1028,25 @@ class Sorter {
       return;
     const Facing facing = facing_data();
     std::vector<std::pair<int, int>> forced;
+    // The patches settled, and classified again when pairs were forced since `before`.
+    const auto reclassify = [&](std::size_t before) {
+      while (!unsettled_.empty()) settle_patch_list(unsettled_.back());
+      if (forced.size() == before) return;
+      collect_patch_rails();
+      classify_patches(forced);
+    };
     if (options_.split_sheets) split_sheets(facing, PatchKind::kCaptive, forced);
     out_.sheet_splits = static_cast<int>(forced.size());
     if (options_.carve_partners) carve_partners(facing, forced);
     out_.carved_partners = static_cast<int>(forced.size()) - out_.sheet_splits;
-    while (!unsettled_.empty()) settle_patch_list(unsettled_.back());
-    if (!forced.empty()) {
-      collect_patch_rails();
-      classify_patches(forced);
-    }
+    reclassify(0);
     // Edge patches, as the pairs above left them, that are two sides of a
     // thin sheet (SortingOptions::split_edge_sheets).
     if (!edge_sheets || !any_of_kind(PatchKind::kEdge)) return;
     const std::size_t before = forced.size();
     split_sheets(facing, PatchKind::kEdge, forced);
     out_.sheet_splits += static_cast<int>(forced.size() - before);
-    while (!unsettled_.empty()) settle_patch_list(unsettled_.back());
-    if (forced.size() == before) return;
-    collect_patch_rails();
-    classify_patches(forced);
+    reclassify(before);
   }
 
   // Whether most (SortingOptions::min_sheet_self_facing) of patch p's 33-tets
