@@ -972,11 +972,12 @@ class Sorter {
     return out;
   }
 
-  // The neighbours of triangle f across edges on no rail, in patch `patch`.
+  // The neighbours of triangle f across edges on no rail (on any edge with
+  // `across_rails`), in patch `patch`.
   template <class Visit>
-  void for_patch_neighbours(int f, int patch, Visit&& visit) const {
+  void for_patch_neighbours(int f, int patch, Visit&& visit, bool across_rails = false) const {
     for (int k = 0; k < 3; ++k) {
-      if (on_rail_[triangle_edge_slot_[3 * f + k]]) continue;
+      if (!across_rails && on_rail_[triangle_edge_slot_[3 * f + k]]) continue;
       const int other = triangle_across_[3 * f + k];
       if (other >= 0 && out_.triangle_patch[other] == patch) visit(other);
     }
@@ -1084,19 +1085,12 @@ class Sorter {
       std::vector<std::vector<int>> neighbours(tris.size());
       std::vector<std::vector<std::pair<int, double>>> links(tris.size());
       for (std::size_t i = 0; i < tris.size(); ++i) {
-        if (kind == PatchKind::kEdge) {
-          // Across the rails inside it too: the rails of the prisms that
-          // made it an edge patch may cut one side into pieces (a cup's
-          // inner walls at its inner vertical corners).
-          for (int k = 0; k < 3; ++k) {
-            const int other = triangle_across_[3 * tris[i] + k];
-            if (other >= 0 && out_.triangle_patch[other] == static_cast<int>(p))
-              neighbours[i].push_back(local.at(other));
-          }
-        } else {
-          for_patch_neighbours(tris[i], static_cast<int>(p),
-                               [&](int other) { neighbours[i].push_back(local.at(other)); });
-        }
+        // An edge patch's across the rails inside it too: the rails of the
+        // prisms that made it one may cut a side into pieces (a cup's inner
+        // walls at its inner vertical corners).
+        for_patch_neighbours(
+            tris[i], static_cast<int>(p),
+            [&](int other) { neighbours[i].push_back(local.at(other)); }, kind == PatchKind::kEdge);
         const int v = facing.apex[tris[i]];
         if (v < 0 || vertex_patch[v] != static_cast<int>(p)) continue;
         for (int u : facing.vertex_triangles[v]) {
