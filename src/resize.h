@@ -158,7 +158,8 @@ Result<SurfaceMesh> resize_surface(const SurfaceMesh& in, const ResizeOptions& o
 // diagonal, is the largest body's distance scaled to it (a bound). An
 // automatic re-sizing keeps a body whose re-meshing fails as it is; when the
 // re-meshed bodies intersect one another, the whole surface is re-sized at
-// once instead (resize_surface). The bodies keep their order.
+// once instead (resize_surface; its error, when it fails, says both), and
+// with `force` that is an error. The bodies keep their order.
 Result<SurfaceMesh> resize_bodies(const SurfaceMesh& in, const ResizeOptions& options = {},
                                   ResizeInfo* info = nullptr);
 

@@ -61,8 +61,9 @@ std::vector<SurfaceMesh> shells_of(const SurfaceMesh& mesh) {
   return out;
 }
 
-Status with_body(const Status& s, std::size_t body) {
-  const std::string message = "body " + std::to_string(body) + ": " + s.message();
+// An error of re-sizing with what it was re-sizing put before its message.
+Status prefixed(const std::string& what, const Status& s) {
+  const std::string message = what + s.message();
   return s.code() == ErrorCode::kUsage ? Status::Usage(message) : Status::Internal(message);
 }
 
@@ -94,7 +95,7 @@ Result<SurfaceMesh> resize_bodies(const SurfaceMesh& in, const ResizeOptions& op
     ResizeInfo got;
     Result<SurfaceMesh> out = resize_surface(body, own, &got);
     if (!out.ok()) {
-      if (options.force) return with_body(out.status(), b);
+      if (options.force) return prefixed("body " + std::to_string(b) + ": ", out.status());
       got = ResizeInfo{};
       got.reason = "re-meshing failed, kept: " + out.status().message();
     }
@@ -127,7 +128,8 @@ Result<SurfaceMesh> resize_bodies(const SurfaceMesh& in, const ResizeOptions& op
     const std::string why = "the bodies re-meshed one by one intersect each other";
     if (options.force) return Status::Internal(why);
     Result<SurfaceMesh> whole = resize_surface(in, options, info);
-    if (whole.ok() && info) info->reason = why + ", so re-sized as one surface: " + info->reason;
+    if (!whole.ok()) return prefixed(why + ", and re-sized as one surface: ", whole.status());
+    if (info) info->reason = why + ", so re-sized as one surface: " + info->reason;
     return whole;
   }
   all.reason = "each of the " + std::to_string(bodies.size()) + " bodies by itself: " + reasons;

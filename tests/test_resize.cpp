@@ -1207,6 +1207,66 @@ TEST(ResizeBodies, AScaleHalvesEachBodysOwnSizeAndAGivenSizeIsOneForAll) {
   EXPECT_EQ(one.target_size, 1.0);
 }
 
+// A 40-long slab along x whose top is a shallow V (each half 0.3° off the
+// level: a crease at y = 0 that is no feature edge), of 16 triangles, which
+// the rule re-meshes (uneven), and over the crease a 2 x 0.7 x 1 box 0.002
+// above it. Re-meshed alone, the slab's triangles across the crease rise
+// above it, into the box.
+SurfaceMesh slab_with_a_box_over_its_crease() {
+  const double rise = 5 * std::tan(0.3 * std::numbers::pi / 180);
+  const std::array<std::array<double, 2>, 5> section = {
+      {{-5, 0}, {5, 0}, {5, 2 + rise}, {0, 2}, {-5, 2 + rise}}};  // (y, z), anticlockwise
+  SurfaceMesh slab;
+  for (double x : {0.0, 40.0})
+    for (const auto& [y, z] : section) slab.vertices.push_back({x, y, z});
+  for (int k : {0, 1, 4})  // the ends: fans from the crease's ends
+    for (int end = 0; end < 2; ++end)
+      testing::add_oriented(slab, 5 * end + 3, 5 * end + k, 5 * end + (k + 1) % 5,
+                            {end ? 1.0 : -1.0, 0, 0});
+  for (int k = 0; k < 5; ++k) {  // the sides, outward from the section
+    const int n = (k + 1) % 5;
+    const Vec3 out{0, section[n][1] - section[k][1], section[k][0] - section[n][0]};
+    testing::add_oriented(slab, k, n, 5 + n, out);
+    testing::add_oriented(slab, k, 5 + n, 5 + k, out);
+  }
+  return testing::merged(slab, testing::shifted(coarse_box(2, 0.7, 1), {15, -0.35, 2.002}));
+}
+
+// Bodies re-meshed one by one that intersect each other are re-sized as one
+// surface instead; when that fails too, the error says both, and the
+// pipeline keeps the input with that reason. With a forced size (the finer
+// retries) they are an error.
+TEST(ResizeBodies, BodiesReMeshedIntoEachOtherAreTriedAsOneSurface) {
+  const SurfaceMesh both = slab_with_a_box_over_its_crease();
+  ASSERT_TRUE(validate_surface(both).ok());
+  SurfaceMesh slab = both;
+  slab.triangles.resize(16);
+  slab.vertices.resize(10);
+  ResizeInfo alone;
+  Result<SurfaceMesh> s = resize_surface(slab, {}, &alone);
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  ASSERT_TRUE(alone.resized) << alone.reason;  // the slab by itself re-meshes well
+
+  Result<SurfaceMesh> whole = resize_surface(both, {}, nullptr);
+  ASSERT_FALSE(whole.ok());  // at one size the box is too thin for it
+  Result<SurfaceMesh> r = resize_bodies(both, {}, nullptr);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().message(),
+            "the bodies re-meshed one by one intersect each other, and re-sized as one surface: " +
+                whole.status().message());
+
+  Result<Analysis> a = analyze_surface(both);
+  ASSERT_TRUE(a.ok()) << a.status().message();
+  EXPECT_FALSE(a->resize_info.resized);
+  EXPECT_EQ(a->resize_info.reason, "re-meshing failed, input kept: " + r.status().message());
+
+  ResizeOptions forced;
+  forced.force = true;
+  Result<SurfaceMesh> f = resize_bodies(both, forced, nullptr);
+  ASSERT_FALSE(f.ok());
+  EXPECT_EQ(f.status().message(), "the bodies re-meshed one by one intersect each other");
+}
+
 // The pipeline re-sizes separate bodies one by one and halves each from its
 // own size when the result is not clean: a 10-box and a 2-box of 12
 // triangles each end clean at 5 and 1. A body with a cavity stays one
