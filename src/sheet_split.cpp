@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <deque>
+#include <limits>
 
 namespace hexsort {
 namespace {
@@ -201,7 +202,11 @@ TwoSidedSplit two_sided_split(const std::vector<std::vector<int>>& neighbours,
     }
   };
   improve();
-  // One component per side: the smaller pieces go over to the side around them.
+  // One component per side: the smaller pieces go over to the side around
+  // them (without connected_sides, the small ones only).
+  const double keep =
+      options.connected_sides ? std::numeric_limits<double>::infinity() : options.side_piece_share;
+  if (!options.connected_sides) out.moved.assign(n, 0);
   for (int round = 0; round < 8; ++round) {
     std::vector<int> sizes;
     const std::vector<int> component = side_components(neighbours, out.side, sizes);
@@ -211,16 +216,20 @@ TwoSidedSplit two_sided_split(const std::vector<std::vector<int>>& neighbours,
       if (best < 0 || sizes[component[i]] > sizes[best]) best = component[i];
     }
     bool changed = false;
-    for (std::size_t i = 0; i < n; ++i)
-      if (component[i] != largest[static_cast<int>(out.side[i])]) {
+    for (std::size_t i = 0; i < n; ++i) {
+      const int of_side = largest[static_cast<int>(out.side[i])];
+      if (component[i] != of_side && sizes[component[i]] < keep * sizes[of_side]) {
         out.side[i] = static_cast<char>(1 - out.side[i]);
+        if (!out.moved.empty()) out.moved[i] = 1;
         changed = true;
       }
+    }
     if (!changed) break;
   }
   double across = 0, total = 0;
   for (std::size_t i = 0; i < n; ++i) {
     for (const auto& [j, w] : facing[i]) {
+      if (!out.moved.empty() && (out.moved[i] || out.moved[j])) continue;
       total += w;
       across += w * (out.side[j] != out.side[i]);
     }

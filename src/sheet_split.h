@@ -22,6 +22,13 @@ struct TwoSidedSplitOptions {
   // within `aggregate_radius` links of a seed (about 10 triangles each at 2).
   int aggregate_above = 20000;
   int aggregate_radius = 2;
+  // Whether each side is made connected at the end (all but its largest
+  // piece given to the other side). Without it, only pieces under
+  // `side_piece_share` of their side's largest are given over, and they are
+  // left out of the agreement (TwoSidedSplit::moved): a bit of another sheet
+  // inside the patch, which the facing puts on the side it does not border.
+  bool connected_sides = true;
+  double side_piece_share = 0.25;
 };
 
 struct TwoSidedSplit {
@@ -29,6 +36,9 @@ struct TwoSidedSplit {
   double agreement = 0;    // facing weight across the two sides over all facing weight
   int cut_links = 0;       // neighbour links between the sides
   int spectral_iterations = 0;  // inverse iterations run
+  // Without connected_sides, per node: whether it was in a small piece given
+  // to the other side (left out of `agreement`); empty with connected_sides.
+  std::vector<char> moved;
 };
 
 // Splits the nodes 0..n-1 of a connected graph into two sides such that
@@ -42,7 +52,9 @@ struct TwoSidedSplit {
 //   by inverse iteration from the grown sides (on groups of nodes above
 //   options.aggregate_above), which undoes seams the growth left;
 // - local improvement, then every component of a side but its largest given
-//   to the other side, so each side is connected.
+//   to the other side, so each side is connected (or without
+//   options.connected_sides, the pieces under options.side_piece_share of
+//   their side's largest, which the agreement then leaves out).
 // Deterministic. The growth and sweeps are O(links × sweeps); the eigenvector
 // costs a sparse factorization and up to options.spectral_iterations solves.
 TwoSidedSplit two_sided_split(const std::vector<std::vector<int>>& neighbours,

@@ -1101,7 +1101,15 @@ class Sorter {
           links[j].push_back({static_cast<int>(i), w});
         }
       }
-      const TwoSidedSplit split = two_sided_split(neighbours, links);
+      // An edge patch's sides may be in pieces (edge_sheet_sides_in_pieces):
+      // the cup's inner walls, joined only across its rim one triangle wide.
+      // The small pieces are a bit of another sheet inside the patch
+      // (rocker's bore chamfer, facing the groove around the boss) and go to
+      // the side around them.
+      TwoSidedSplitOptions split_options;
+      split_options.connected_sides =
+          kind != PatchKind::kEdge || !options_.edge_sheet_sides_in_pieces;
+      const TwoSidedSplit split = two_sided_split(neighbours, links, split_options);
       double side_area[2] = {0, 0};
       std::vector<int> other_side;
       for (std::size_t i = 0; i < tris.size(); ++i) {
@@ -1132,10 +1140,13 @@ class Sorter {
     if (std::min(side_area[0], side_area[1]) <
         options_.min_edge_sheet_area_ratio * std::max(side_area[0], side_area[1]))
       return false;
-    double weight = 0, cosine = 0;  // facing weight across the split, and its mean cosine
+    // The facing weight across the split, and its mean cosine, without the
+    // small pieces moved over (as the agreement).
+    const auto moved = [&](std::size_t i) { return !split.moved.empty() && split.moved[i]; };
+    double weight = 0, cosine = 0;
     for (std::size_t i = 0; i < tris.size(); ++i)
       for (const auto& [j, w] : links[i])
-        if (split.side[i] != split.side[j]) {
+        if (split.side[i] != split.side[j] && !moved(i) && !moved(j)) {
           weight += w;
           cosine += w * dot(triangle_normal_[tris[i]], triangle_normal_[tris[j]]);
         }

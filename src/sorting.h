@@ -165,6 +165,12 @@ struct SortingOptions {
   // loop judges its rounds without it (so its path is as before); the
   // sorting handed on has it.
   bool split_edge_sheets = true;
+  // The sides of an edge sheet may be in pieces (the cup's inner walls when
+  // its rim, one triangle wide, is all the outer side's): pieces of at least
+  // a quarter of their side's largest stay on their side, smaller ones go
+  // to the side around them and out of the agreement (a bit of another
+  // sheet in the patch). Off: each side connected, as for captive patches.
+  bool edge_sheet_sides_in_pieces = true;
   double min_edge_sheet_area_ratio = 0.5;
   double min_edge_sheet_facing_degrees = 150;
   double max_edge_sheet_thickness = 0.1;

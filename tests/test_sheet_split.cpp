@@ -8,6 +8,7 @@
 #include <deque>
 #include <limits>
 #include <map>
+#include <numbers>
 
 #include "affine.h"
 #include "data_parts.h"
@@ -91,6 +92,65 @@ TEST(TwoSidedSplit, WrongFacingLinksAreOutvotedAndEachSideStaysConnected) {
   EXPECT_GT(split.agreement, 0.9);
   EXPECT_TRUE(side_connected(b, split.side, 0));
   EXPECT_TRUE(side_connected(b, split.side, 1));
+}
+
+// The band's top cut in two between nodes 9 and 10: each half is joined to
+// the bottom at one rim only, as a cup's inner walls are when the rim is one
+// triangle wide. Kept connected, one half goes over to the bottom; without
+// connected_sides both halves are the top.
+TEST(TwoSidedSplit, WithoutConnectedSidesASideMayBeInPieces) {
+  Band b = band(20);
+  for (auto [i, j] : {std::pair{9, 10}, std::pair{10, 9}})
+    b.neighbours[i].erase(std::find(b.neighbours[i].begin(), b.neighbours[i].end(), j));
+  const TwoSidedSplit connected = two_sided_split(b.neighbours, b.facing);
+  EXPECT_NEAR(connected.agreement, 0.5, 1e-12);
+  EXPECT_TRUE(connected.moved.empty());
+
+  TwoSidedSplitOptions pieces;
+  pieces.connected_sides = false;
+  const TwoSidedSplit split = two_sided_split(b.neighbours, b.facing, pieces);
+  for (int i = 1; i < 20; ++i) EXPECT_EQ(split.side[i], split.side[0]) << "top node " << i;
+  for (int i = 20; i < 40; ++i) EXPECT_NE(split.side[i], split.side[0]) << "bottom node " << i;
+  EXPECT_DOUBLE_EQ(split.agreement, 1.0);
+  ASSERT_EQ(split.moved.size(), 40u);
+  EXPECT_EQ(std::count(split.moved.begin(), split.moved.end(), 1), 0);
+  EXPECT_FALSE(side_connected(b, split.side, split.side[0]));
+}
+
+// Three nodes inside the bottom (neighbours of bottom nodes only) that face
+// the bottom too: a bit of another sheet within the patch. The facing puts
+// them on the top; being under a quarter of it, they go over to the bottom
+// around them, and the agreement leaves them out.
+TEST(TwoSidedSplit, ASmallPieceGoesToTheSideAroundItAndOutOfTheAgreement) {
+  Band b = band(20);
+  b.neighbours.resize(43);
+  b.facing.resize(43);
+  const auto link = [](auto& lists, int i, auto j) {
+    lists[i].push_back(j);
+    lists[static_cast<int>(j)].push_back(i);
+  };
+  for (auto [i, j] : {std::pair{40, 41}, std::pair{41, 42}, std::pair{40, 25}, std::pair{42, 27}})
+    link(b.neighbours, i, j);
+  for (auto [i, j] : {std::pair{40, 26}, std::pair{41, 26}, std::pair{42, 26}}) {
+    b.facing[i].push_back({j, 1.0});
+    b.facing[j].push_back({i, 1.0});
+  }
+  TwoSidedSplitOptions pieces;
+  pieces.connected_sides = false;
+  const TwoSidedSplit split = two_sided_split(b.neighbours, b.facing, pieces);
+  ASSERT_EQ(split.moved.size(), 43u);
+  for (int i = 20; i < 43; ++i) EXPECT_NE(split.side[i], split.side[0]) << "node " << i;
+  for (int i = 0; i < 43; ++i) EXPECT_EQ(split.moved[i], i >= 40 ? 1 : 0) << "node " << i;
+  EXPECT_DOUBLE_EQ(split.agreement, 1.0);
+  // Kept connected the same nodes go over, but count against the agreement.
+  const TwoSidedSplit connected = two_sided_split(b.neighbours, b.facing);
+  EXPECT_EQ(connected.side, split.side);
+  EXPECT_NEAR(connected.agreement, 20.0 / 23.0, 1e-12);
+  // A quarter of nothing: every piece is a side's.
+  pieces.side_piece_share = 0;
+  const TwoSidedSplit all = two_sided_split(b.neighbours, b.facing, pieces);
+  for (int i = 40; i < 43; ++i) EXPECT_EQ(all.side[i], all.side[0]) << "node " << i;
+  EXPECT_DOUBLE_EQ(all.agreement, 1.0);
 }
 
 TEST(TwoSidedSplit, WithoutFacingThereIsNoAgreement) {
@@ -651,6 +711,65 @@ TEST(SortingSheets, AnEdgePatchThatIsBothSidesOfAWallIsSplit) {
 // to face each other: their facing normals are opposite (a mean cosine of
 // -1.000), where a convex edge that grew no prism gives about 95° (the
 // corpus turned: docs/repair.md).
+// data/cup_small.stl as `bench/placements.py --random 12 --seed 35` turns
+// it, by (24.03°, 89.06°, 91.76°) about its centre, in floats as its STL has
+// it. Its rim is one triangle wide and all on the outer walls' side, so the
+// inner walls are two pieces joined to each other only at vertices.
+SurfaceMesh cup_turned_as_the_bench_does() {
+  SurfaceMesh m = data_part("cup_small.stl");
+  const double degrees[3] = {24.02641044744888, 89.06007490509234, 91.76339380895706};
+  std::array<std::array<double, 3>, 3> r{{{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}};
+  for (int axis = 0; axis < 3; ++axis) {  // r = turn(axis) · r, x first
+    const double a = degrees[axis] * (std::numbers::pi / 180), c = std::cos(a), s = std::sin(a);
+    const int i = (axis + 1) % 3, j = (axis + 2) % 3;
+    std::array<std::array<double, 3>, 3> t{{{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}};
+    t[i][i] = c, t[i][j] = -s, t[j][i] = s, t[j][j] = c;
+    std::array<std::array<double, 3>, 3> next{};
+    for (int row = 0; row < 3; ++row)
+      for (int col = 0; col < 3; ++col)
+        for (int k = 0; k < 3; ++k) next[row][col] += t[row][k] * r[k][col];
+    r = next;
+  }
+  Vec3 lo = m.vertices.front(), hi = lo;
+  for (const Vec3& v : m.vertices)
+    for (int k = 0; k < 3; ++k) lo[k] = std::min(lo[k], v[k]), hi[k] = std::max(hi[k], v[k]);
+  const Vec3 centre = scale(add(lo, hi), 0.5);
+  for (Vec3& v : m.vertices) {
+    const Vec3 p = sub(v, centre);
+    Vec3 q;
+    for (int i = 0; i < 3; ++i)
+      q[i] = static_cast<float>(p[0] * r[i][0] + p[1] * r[i][1] + p[2] * r[i][2] + centre[i]);
+    v = q;
+  }
+  return m;
+}
+
+// Kept connected, the split of that cup's walls sends one inner piece over
+// to the outer side and agrees with the facing at about a half: the walls
+// stay one edge patch. With the sides in pieces they are a pair.
+TEST(SortingSheets, AnEdgeSheetsSideMayBeInPieces) {
+  const SurfaceMesh cup = cup_turned_as_the_bench_does();
+  PipelineOptions connected;
+  connected.sorting.edge_sheet_sides_in_pieces = false;
+  Result<Analysis> before = analyze_surface(cup, connected);
+  ASSERT_TRUE(before.ok()) << before.status().message();
+  const Sorting& b = before->sorting;
+  EXPECT_EQ(degeneracy_score(b).structural, 0);
+  EXPECT_EQ(std::count_if(b.patches.begin(), b.patches.end(),
+                          [](const Patch& p) { return p.kind == PatchKind::kEdge; }),
+            1);
+  EXPECT_LT(patch_area_shares(before->surface, b).paired, 0.6);
+
+  Result<Analysis> after = analyze_surface(cup);
+  ASSERT_TRUE(after.ok()) << after.status().message();
+  const Sorting& s = after->sorting;
+  EXPECT_EQ(after->surface.vertices, before->surface.vertices);  // the same path
+  EXPECT_EQ(s.labels, b.labels);
+  EXPECT_EQ(degeneracy_score(s).structural, 0);
+  EXPECT_GT(patch_area_shares(after->surface, s).paired, 0.99);
+  for (const Patch& patch : s.patches) EXPECT_EQ(patch.kind, PatchKind::kExtrusion);
+}
+
 TEST(SortingSheets, AnEdgeSheetsSidesAreOfASizeAcrossAThinGap) {
   PipelineOptions off;
   off.sorting.split_edge_sheets = false;
