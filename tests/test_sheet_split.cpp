@@ -770,6 +770,52 @@ TEST(SortingSheets, AnEdgeSheetsSideMayBeInPieces) {
   for (const Patch& patch : s.patches) EXPECT_EQ(patch.kind, PatchKind::kExtrusion);
 }
 
+// The area-weighted mean outward normal of triangles `tris`.
+Vec3 mean_normal(const SurfaceMesh& s, const std::vector<int>& tris) {
+  Vec3 n{0, 0, 0};
+  for (int f : tris) {
+    const Tri& t = s.triangles[f];
+    n = add(
+        n, cross(sub(s.vertices[t[1]], s.vertices[t[0]]), sub(s.vertices[t[2]], s.vertices[t[0]])));
+  }
+  const double length = std::sqrt(dot(n, n));
+  return length > 0 ? scale(n, 1 / length) : n;
+}
+
+// data/fin_small.stl turned by (23°, −41°, 67°) (in doubles) has an edge
+// patch that faces itself across a convex edge that grew no prism: a split
+// along it agrees with the facing and its sides are of a size, but they
+// face each other at about 90°, not squarely. Without the squareness test
+// it is made, a pair whose sides' mean normals are 60° apart; with it, every
+// pair's sides face each other, and the loop's path is the same.
+TEST(SortingSheets, ASplitAcrossAConvexEdgeIsNoSheet) {
+  const SurfaceMesh fin = testing::turned(data_part("fin_small.stl"), 23, -41, 67);
+  PipelineOptions loose;
+  loose.sorting.min_edge_sheet_facing_degrees = 0;
+  Result<Analysis> before = analyze_surface(fin, loose);
+  ASSERT_TRUE(before.ok()) << before.status().message();
+  Result<Analysis> after = analyze_surface(fin);
+  ASSERT_TRUE(after.ok()) << after.status().message();
+  EXPECT_EQ(after->surface.vertices, before->surface.vertices);  // the same path
+  EXPECT_EQ(after->sorting.labels, before->sorting.labels);
+  EXPECT_EQ(degeneracy_score(after->sorting).structural, 0);
+
+  const auto facing_cosines = [](const Analysis& a) {
+    std::vector<double> out;
+    for (const ExtrusionPair& p : a.sorting.extrusion_pairs)
+      out.push_back(dot(mean_normal(a.surface, a.sorting.patches[p.source].triangles),
+                        mean_normal(a.surface, a.sorting.patches[p.target].triangles)));
+    return out;
+  };
+  EXPECT_EQ(before->sorting.sheet_splits, after->sorting.sheet_splits + 1);
+  const std::vector<double> loose_pairs = facing_cosines(*before);
+  EXPECT_EQ(std::count_if(loose_pairs.begin(), loose_pairs.end(), [](double c) { return c > 0; }),
+            1);
+  for (double c : facing_cosines(*after)) EXPECT_LT(c, -0.8);
+  EXPECT_GT(patch_area_shares(before->surface, before->sorting).paired,
+            patch_area_shares(after->surface, after->sorting).paired + 0.1);
+}
+
 TEST(SortingSheets, AnEdgeSheetsSidesAreOfASizeAcrossAThinGap) {
   PipelineOptions off;
   off.sorting.split_edge_sheets = false;
