@@ -658,6 +658,16 @@ using testing::turned;
 // which the sheet split of captive patches never takes. The sorting handed
 // on splits it into the two sides (SortingOptions::split_edge_sheets); the
 // repair loop's path is as without it.
+// `after`, sorted with an edge patch's split that `before` lacked: the loop's
+// path the same (equal surfaces and labels), clean, and every patch paired.
+void expect_all_paired_on_the_same_path(const Analysis& before, const Analysis& after) {
+  EXPECT_EQ(after.surface.vertices, before.surface.vertices);
+  EXPECT_EQ(after.sorting.labels, before.sorting.labels);
+  EXPECT_EQ(degeneracy_score(after.sorting).structural, 0);
+  EXPECT_GT(patch_area_shares(after.surface, after.sorting).paired, 0.99);
+  for (const Patch& patch : after.sorting.patches) EXPECT_EQ(patch.kind, PatchKind::kExtrusion);
+}
+
 TEST(SortingSheets, AnEdgePatchThatIsBothSidesOfAWallIsSplit) {
   PipelineOptions off;
   off.sorting.split_edge_sheets = false;
@@ -674,11 +684,7 @@ TEST(SortingSheets, AnEdgePatchThatIsBothSidesOfAWallIsSplit) {
   Result<Analysis> after = analyze_surface(data_part("cup_knife_rim.stl"));
   ASSERT_TRUE(after.ok()) << after.status().message();
   const Sorting& s = after->sorting;
-  EXPECT_EQ(after->surface.vertices, before->surface.vertices);  // the same path
-  EXPECT_EQ(s.labels, b.labels);
-  EXPECT_EQ(degeneracy_score(s).structural, 0);
-  EXPECT_GT(patch_area_shares(after->surface, s).paired, 0.99);
-  for (const Patch& patch : s.patches) EXPECT_EQ(patch.kind, PatchKind::kExtrusion);
+  expect_all_paired_on_the_same_path(*before, *after);
   // The walls' pair: one side on the outer walls, the other on the inner
   // ones (the rim, at z = 12, shared out between them).
   const auto outer = [](const Vec3& c) {
@@ -762,12 +768,7 @@ TEST(SortingSheets, AnEdgeSheetsSideMayBeInPieces) {
 
   Result<Analysis> after = analyze_surface(cup);
   ASSERT_TRUE(after.ok()) << after.status().message();
-  const Sorting& s = after->sorting;
-  EXPECT_EQ(after->surface.vertices, before->surface.vertices);  // the same path
-  EXPECT_EQ(s.labels, b.labels);
-  EXPECT_EQ(degeneracy_score(s).structural, 0);
-  EXPECT_GT(patch_area_shares(after->surface, s).paired, 0.99);
-  for (const Patch& patch : s.patches) EXPECT_EQ(patch.kind, PatchKind::kExtrusion);
+  expect_all_paired_on_the_same_path(*before, *after);
 }
 
 // The area-weighted mean outward normal of triangles `tris`.
