@@ -1209,10 +1209,10 @@ TEST(ResizeBodies, AScaleHalvesEachBodysOwnSizeAndAGivenSizeIsOneForAll) {
 
 // A 40-long slab along x whose top is a shallow V (each half 0.3° off the
 // level: a crease at y = 0 that is no feature edge), of 16 triangles, which
-// the rule re-meshes (uneven), and over the crease a 2 x 0.7 x 1 box 0.002
-// above it. Re-meshed alone, the slab's triangles across the crease rise
-// above it, into the box.
-SurfaceMesh slab_with_a_box_over_its_crease() {
+// the rule re-meshes (uneven, at about 5), and over the crease a 3 x `width`
+// x 2 box `gap` above it. Re-meshed at its own size, the slab's triangles
+// across the crease rise above it by up to about 0.013; at a finer size, less.
+SurfaceMesh slab_with_a_box_over_its_crease(double gap, double width) {
   const double rise = 5 * std::tan(0.3 * std::numbers::pi / 180);
   const std::array<std::array<double, 2>, 5> section = {
       {{-5, 0}, {5, 0}, {5, 2 + rise}, {0, 2}, {-5, 2 + rise}}};  // (y, z), anticlockwise
@@ -1229,42 +1229,64 @@ SurfaceMesh slab_with_a_box_over_its_crease() {
     testing::add_oriented(slab, k, n, 5 + n, out);
     testing::add_oriented(slab, k, 5 + n, 5 + k, out);
   }
-  return testing::merged(slab, testing::shifted(coarse_box(2, 0.7, 1), {15, -0.35, 2.002}));
+  return testing::merged(slab,
+                         testing::shifted(coarse_box(3, width, 2), {15, -width / 2, 2 + gap}));
 }
 
 // Bodies re-meshed one by one that intersect each other are re-sized as one
-// surface instead; when that fails too, the error says both, and the
-// pipeline keeps the input with that reason. With a forced size (the finer
-// retries) they are an error.
+// surface instead, at one finer size; when that fails too, the error says
+// both, and the pipeline keeps the input with that reason. With a forced size
+// (the finer retries) they are an error.
 TEST(ResizeBodies, BodiesReMeshedIntoEachOtherAreTriedAsOneSurface) {
-  const SurfaceMesh both = slab_with_a_box_over_its_crease();
-  ASSERT_TRUE(validate_surface(both).ok());
-  SurfaceMesh slab = both;
-  slab.triangles.resize(16);
-  slab.vertices.resize(10);
-  ResizeInfo alone;
-  Result<SurfaceMesh> s = resize_surface(slab, {}, &alone);
-  ASSERT_TRUE(s.ok()) << s.status().message();
-  ASSERT_TRUE(alone.resized) << alone.reason;  // the slab by itself re-meshes well
+  // 0.0126 above the crease: clear of the slab re-meshed by itself.
+  ResizeInfo apart;
+  const SurfaceMesh clear = slab_with_a_box_over_its_crease(0.0126, 2);
+  ASSERT_TRUE(validate_surface(clear).ok());
+  ASSERT_TRUE(resize_bodies(clear, {}, &apart).ok());
+  EXPECT_EQ(apart.reason.rfind("each of the 2 bodies by itself", 0), 0u) << apart.reason;
+  ASSERT_EQ(apart.body_sizes.size(), 2u);
 
-  Result<SurfaceMesh> whole = resize_surface(both, {}, nullptr);
-  ASSERT_FALSE(whole.ok());  // at one size the box is too thin for it
-  Result<SurfaceMesh> r = resize_bodies(both, {}, nullptr);
-  ASSERT_FALSE(r.ok());
-  EXPECT_EQ(r.status().message(),
-            "the bodies re-meshed one by one intersect each other, and re-sized as one surface: " +
-                whole.status().message());
-
-  Result<Analysis> a = analyze_surface(both);
-  ASSERT_TRUE(a.ok()) << a.status().message();
-  EXPECT_FALSE(a->resize_info.resized);
-  EXPECT_EQ(a->resize_info.reason, "re-meshing failed, input kept: " + r.status().message());
+  // 0.0084 above: the slab re-meshed at its own size rises into the box; as
+  // one surface, at the finer size of both, it does not.
+  const SurfaceMesh close = slab_with_a_box_over_its_crease(0.0084, 2);
+  ASSERT_TRUE(validate_surface(close).ok());
+  ResizeInfo info;
+  Result<SurfaceMesh> r = resize_bodies(close, {}, &info);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_TRUE(info.resized);
+  EXPECT_EQ(info.reason.rfind("the bodies re-meshed one by one intersect each other, so re-sized "
+                              "as one surface: ",
+                              0),
+            0u)
+      << info.reason;
+  EXPECT_TRUE(info.body_sizes.empty());  // one size, the whole surface's
+  EXPECT_LT(info.target_size, apart.body_sizes[0]);
+  EXPECT_TRUE(validate_surface(*r).ok());
+  Result<SurfaceMesh> whole = resize_surface(close, {}, nullptr);
+  ASSERT_TRUE(whole.ok());
+  EXPECT_EQ(r->vertices, whole->vertices);
+  EXPECT_EQ(r->triangles, whole->triangles);
 
   ResizeOptions forced;
   forced.force = true;
-  Result<SurfaceMesh> f = resize_bodies(both, forced, nullptr);
+  Result<SurfaceMesh> f = resize_bodies(close, forced, nullptr);
   ASSERT_FALSE(f.ok());
   EXPECT_EQ(f.status().message(), "the bodies re-meshed one by one intersect each other");
+
+  // A box 3 wide: as one surface the size is too coarse for it as well.
+  const SurfaceMesh wide = slab_with_a_box_over_its_crease(0.0084, 3);
+  ASSERT_TRUE(validate_surface(wide).ok());
+  Result<SurfaceMesh> as_one = resize_surface(wide, {}, nullptr);
+  ASSERT_FALSE(as_one.ok());
+  Result<SurfaceMesh> w = resize_bodies(wide, {}, nullptr);
+  ASSERT_FALSE(w.ok());
+  EXPECT_EQ(w.status().message(),
+            "the bodies re-meshed one by one intersect each other, and re-sized as one surface: " +
+                as_one.status().message());
+  Result<Analysis> a = analyze_surface(wide);
+  ASSERT_TRUE(a.ok()) << a.status().message();
+  EXPECT_FALSE(a->resize_info.resized);
+  EXPECT_EQ(a->resize_info.reason, "re-meshing failed, input kept: " + w.status().message());
 }
 
 // The pipeline re-sizes separate bodies one by one and halves each from its
