@@ -774,11 +774,7 @@ TEST(SortingSheets, AnEdgeSheetsSideMayBeInPieces) {
 // The area-weighted mean outward normal of triangles `tris`.
 Vec3 mean_normal(const SurfaceMesh& s, const std::vector<int>& tris) {
   Vec3 n{0, 0, 0};
-  for (int f : tris) {
-    const Tri& t = s.triangles[f];
-    n = add(
-        n, cross(sub(s.vertices[t[1]], s.vertices[t[0]]), sub(s.vertices[t[2]], s.vertices[t[0]])));
-  }
+  for (int f : tris) n = add(n, doubled_area_vector(s.vertices, s.triangles[f]));
   const double length = std::sqrt(dot(n, n));
   return length > 0 ? scale(n, 1 / length) : n;
 }
