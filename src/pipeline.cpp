@@ -144,6 +144,15 @@ Status run_stages(Analysis& a, SurfaceMesh surface, const PipelineOptions& optio
   // input, so they spend what the re-sizing left of it.
   repair.distance_budget_relative = options.resize.distance_budget_relative;
   a.distance_budget = options.resize.distance_budget_relative;
+  // A too fine surface the rule kept is re-meshed coarser after all when its
+  // first sorting stops the method (run_with_retries): the repair of so many
+  // triangles is slow, and it would run for every stretch.
+  const bool bodies = a.validation.shells > 1 && a.validation.cavities == 0;
+  const bool test_too_fine =
+      options.resize_enabled && !options.resize.force && !options.resize.too_fine_when_kept &&
+      options.resize.fine_triangles > 0 && !bodies && options.repair.enabled &&
+      !a.resize_info.resized && a.surface.triangles.size() > options.resize.fine_triangles &&
+      !decide_resize(a.resize_info.stats, options.resize).resize;
   const CpuSeconds cpu_start = cpu_seconds_now();
   const int attempts =
       1 + (options.affine && options.repair.enabled ? std::max(0, options.affine_retries) : 0);
@@ -173,10 +182,17 @@ Status run_stages(Analysis& a, SurfaceMesh surface, const PipelineOptions& optio
     const AffineMap phi =
         attempt == 0 ? a.phi : symmetry_breaking_map(a.surface, options.affine, attempt);
     const auto t0 = std::chrono::steady_clock::now();
-    Result<Repaired> r = sort_with_repairs(a.surface, a.input_surface, phi, repair,
+    RepairOptions this_repair = repair;
+    this_repair.stop_when_first_sorting_stops = test_too_fine && attempt == 0;
+    Result<Repaired> r = sort_with_repairs(a.surface, a.input_surface, phi, this_repair,
                                            options.delaunay, options.sorting);
     const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (r.ok() && r->info.stopped_after_first_sorting) {
+      a.too_fine_first_sorting = degeneracy_score(r->sorting).structural;
+      a.timings.total += seconds;
+      return Status::Ok();
+    }
     if (!r.ok()) {
       if (!kept) return r.status();
       // A retry that fails (TetGen past its limits, say) leaves the attempts
@@ -285,8 +301,54 @@ bool within_budget_of(const Analysis& a) {
 
 // run_stages, then PipelineOptions::finer_retries, which start again from the
 // validated input (validating it again changes nothing).
-Status run_with_finer_retry(Analysis& a, SurfaceMesh surface, const PipelineOptions& options) {
+// The parts of `a`, the first run's, that stay the analysis' when a later run
+// `b` (of a.input_surface) takes its place: the input as read and validated,
+// and the first run's time as `stage` (the reading apart, which stays a stage
+// of its own).
+void take_run(Analysis& a, Analysis& b, const std::string& stage) {
+  b.input_vertices = a.input_vertices;
+  b.input_triangles = a.input_triangles;
+  b.unused_vertices = a.unused_vertices;
+  b.validation = a.validation;
+  std::vector<std::pair<std::string, double>> stages;
+  double read = 0;
+  for (const auto& st : a.timings.stages)
+    if (st.first == "read") {
+      stages.push_back(st);
+      read += st.second;
+    }
+  stages.emplace_back(stage, a.timings.total - read);
+  for (const auto& st : b.timings.stages) stages.push_back(st);
+  b.timings.stages = std::move(stages);
+  b.timings.total += a.timings.total;
+  std::swap(a, b);
+}
+
+// run_stages; when the surface is a too fine one the rule kept and its first
+// sorting stops the method (Analysis::too_fine_first_sorting), again on it
+// re-meshed coarser (ResizeOptions::too_fine_when_kept).
+Status run_with_coarser_retry(Analysis& a, SurfaceMesh surface, const PipelineOptions& options) {
   Status s = run_stages(a, std::move(surface), options);
+  if (!s.ok() || a.too_fine_first_sorting == 0) return s;
+  if (options.note)
+    options.note(stopping_the_method(a.too_fine_first_sorting) + " in the first sorting of " +
+                 std::to_string(a.surface.triangles.size()) +
+                 " triangles: re-meshed coarser and analysed again");
+  PipelineOptions coarser = options;
+  coarser.resize.too_fine_when_kept = true;
+  Analysis b;
+  b.input_path = a.input_path;
+  s = run_stages(b, a.input_surface, coarser);
+  if (!s.ok()) return s;
+  b.too_fine_first_sorting = a.too_fine_first_sorting;
+  b.resize_info.reason +=
+      "; its first sorting as given left " + stopping_the_method(a.too_fine_first_sorting);
+  take_run(a, b, "too_fine_first_sorting");
+  return Status::Ok();
+}
+
+Status run_with_finer_retry(Analysis& a, SurfaceMesh surface, const PipelineOptions& options) {
+  Status s = run_with_coarser_retry(a, std::move(surface), options);
   if (!s.ok()) return s;
   const ResizeInfo z = a.resize_info;  // the first run's
   if (options.finer_retries <= 0 || !options.resize_enabled || options.resize.force ||

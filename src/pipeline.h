@@ -148,6 +148,10 @@ struct Analysis {
   Sorting sorting;
   double distance_budget = 0;  // options.resize.distance_budget_relative (0: none)
   FinerRetry finer_retry;
+  // A too fine surface the rule kept (ResizeOptions::too_fine_when_kept):
+  // the degeneracies that stop the method in its first sorting, which made
+  // the pipeline re-mesh it coarser; 0 when that did not happen.
+  int too_fine_first_sorting = 0;
   Timings timings;
 
   // Coordinates of tet-mesh vertex v in the part's own frame (Φ⁻¹): exact

@@ -1192,6 +1192,18 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
                    stopping_the_method(score.structural) + ", " + std::to_string(left) +
                    " repairable in all");
     info.shares_per_round.push_back(patch_area_shares(surface, sorting));
+    if (round == 0 && options.stop_when_first_sorting_stops && score.structural > 0) {
+      info.stopped_after_first_sorting = true;
+      info.stop_reason = "the first sorting stops the method";
+      // The distance beside reads `surface`: joined before it moves.
+      if (distance_to_input) distance_to_input->get();
+      Repaired first;
+      first.surface = std::move(surface);
+      first.tets = std::move(tets);
+      first.sorting = std::move(sorting);
+      first.info = std::move(info);
+      return first;
+    }
     // The next round's edits are planned while the distance is still being
     // measured: the plan does not read it. Only a stall, which needs the
     // distance, can still make this round the last, and its plan is then

@@ -72,6 +72,11 @@ struct PolishInfo {
 struct RepairOptions {
   bool enabled = true;
   int max_rounds = 12;
+  // End right after the first sorting when it has degeneracies that stop the
+  // method (RepairInfo::stopped_after_first_sorting): the pipeline's test of
+  // a too fine surface the rule keeps, re-meshed coarser when it fails
+  // (ResizeOptions::too_fine_when_kept).
+  bool stop_when_first_sorting_stops = false;
   int stall_rounds = 3;  // stop after this many rounds without a new best
   // A round that lowers the paired share of the area, or raises the largest
   // patch's share, by more than this (absolute) against the round kept before
@@ -169,6 +174,9 @@ struct RepairInfo {
   int self_intersection_replans = 0;              // plans redone: see max_replans
   int structure_retries = 0;  // rounds started again (RepairOptions::structure_retries)
   std::string stop_reason;                        // why the loop ended (for the report)
+  // RepairOptions::stop_when_first_sorting_stops ended the loop: the result
+  // is the first sorting, unrepaired.
+  bool stopped_after_first_sorting = false;
   // Collapses refused when repairing what the kept round left, by the check
   // that refused them (SurfaceEditor::collapse_refusals).
   std::map<std::string, int> collapse_refusals;

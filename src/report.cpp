@@ -47,6 +47,7 @@ nlohmann::json make_report(const Analysis& a) {
                   {"resized", z.resized},
                   {"resize_reason", z.reason},
                   {"too_fine", z.too_fine},
+                  {"too_fine_first_sorting", a.too_fine_first_sorting},
                   {"target_size", z.target_size},
                   {"body_sizes", z.body_sizes},
                   {"hausdorff_relative", z.hausdorff}};

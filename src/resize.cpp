@@ -165,7 +165,8 @@ ResizeDecision decide_resize(const SizingStats& s, const ResizeOptions& o) {
                "% of the edges between cocircular triangles)";
   } else {
     d.reason = "not needed";
-    return d;
+    if (!o.too_fine_when_kept || fine_size(s, o) <= 0) return d;
+    d.reason = "kept by the rule";  // and re-meshed below as too fine, when coarser
   }
   d.resize = true;
   if (o.target_size > 0) {
@@ -186,6 +187,10 @@ ResizeDecision decide_resize(const SizingStats& s, const ResizeOptions& o) {
     d.target_size = h;
     d.reason += "; too fine (" + std::to_string(s.triangles) + " triangles, above " +
                 std::to_string(o.fine_triangles) + ")";
+  } else if (d.reason == "kept by the rule") {
+    // No coarser than its own edges: nothing to re-mesh for.
+    d = ResizeDecision{};
+    d.reason = "not needed";
   }
   return d;
 }

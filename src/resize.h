@@ -37,6 +37,11 @@ struct ResizeOptions {
   // triangles), at the rule's own size. A surface the rule keeps is kept, however fine: re-meshing
   // one that sorts well costs it edge patches. 0: never.
   std::size_t fine_triangles = 100000;
+  // A surface the rule keeps that is too fine (above fine_triangles) is
+  // re-meshed coarser all the same, as one the rule re-meshes (kept as it is
+  // when that fails). The pipeline asks for it when such a surface's first
+  // sorting has degeneracies that stop the method: its repair would be slow.
+  bool too_fine_when_kept = false;
   bool check_self_intersections = true;  // part of the validation of the output
   // How far the output may be from the input (two-sided, share of the input's
   // bounding-box diagonal), shared with the repair loop, which spends the rest.

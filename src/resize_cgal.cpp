@@ -870,7 +870,10 @@ Result<SurfaceMesh> resize(const SurfaceMesh& in, const ResizeOptions& options, 
   Result<SurfaceMesh> out = resize_at(in, options, stats, own, given, &r);
   const std::string fine = decision.reason.substr(decision.reason.rfind("; too fine"));
   if (!out.ok()) return Status::Internal(out.status().message() + fine + failed);
-  r.reason += fine + ": re-meshed at the rule's own size instead" + failed;
+  // A surface the rule keeps (ResizeOptions::too_fine_when_kept) stays as it is.
+  r.reason += fine +
+              (own.resize ? ": re-meshed at the rule's own size instead" : ": kept as it is") +
+              failed;
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (info) *info = std::move(r);
   return out;

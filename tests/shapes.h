@@ -487,6 +487,50 @@ inline SurfaceMesh grid_torus(double R, double r, int around, int across) {
   return m;
 }
 
+// The unit icosphere: an icosahedron whose triangles are split in four
+// `levels` times, the new vertices pushed out onto the sphere (20 · 4^levels
+// triangles, all about one size: the automatic rule keeps it).
+inline SurfaceMesh icosphere(int levels) {
+  SurfaceMesh m;
+  const double t = (1 + std::sqrt(5.0)) / 2;
+  for (const Vec3& v : std::vector<Vec3>{{-1, t, 0},
+                                         {1, t, 0},
+                                         {-1, -t, 0},
+                                         {1, -t, 0},
+                                         {0, -1, t},
+                                         {0, 1, t},
+                                         {0, -1, -t},
+                                         {0, 1, -t},
+                                         {t, 0, -1},
+                                         {t, 0, 1},
+                                         {-t, 0, -1},
+                                         {-t, 0, 1}})
+    m.vertices.push_back(scale(v, 1 / std::sqrt(dot(v, v))));
+  m.triangles = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
+                 {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
+                 {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
+                 {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
+  for (int level = 0; level < levels; ++level) {
+    std::map<std::pair<int, int>, int> middle;
+    const auto mid = [&](int a, int b) {
+      const auto [it, added] =
+          middle.emplace(std::minmax(a, b), static_cast<int>(m.vertices.size()));
+      if (added) {
+        const Vec3 p = add(m.vertices[a], m.vertices[b]);
+        m.vertices.push_back(scale(p, 1 / std::sqrt(dot(p, p))));
+      }
+      return it->second;
+    };
+    std::vector<Tri> finer;
+    for (const Tri& f : m.triangles) {
+      const int ab = mid(f[0], f[1]), bc = mid(f[1], f[2]), ca = mid(f[2], f[0]);
+      finer.insert(finer.end(), {{f[0], ab, ca}, {f[1], bc, ab}, {f[2], ca, bc}, {ab, bc, ca}});
+    }
+    m.triangles = std::move(finer);
+  }
+  return m;
+}
+
 // Turned about its bounding-box centre by x, then y, then z degrees.
 inline SurfaceMesh turned(SurfaceMesh m, double x, double y, double z) {
   Vec3 lo = m.vertices.front(), hi = lo;

@@ -1031,6 +1031,91 @@ TEST(FinerRetry, ANeedleBoxWithOneEdgeAcrossIsAnalysedAgainAtHalfTheSize) {
 // A 3-box with a 1-box cavity, 12 triangles each: re-meshed at 3 (uneven), 6
 // degeneracies that stop the method are left; at 1.5, 2; at 0.75 it is clean.
 // Each run that does better is kept, and halved again while some are left.
+// Kept by the rule, a surface over the limit stays as it is unless the
+// pipeline asks (ResizeOptions::too_fine_when_kept), and then only when the
+// limit's size is coarser than its own edges.
+TEST(ResizeRule, ATooFineSurfaceTheRuleKeepsIsReMeshedCoarserOnlyWhenAsked) {
+  SizingStats s;
+  s.triangles = 2000;
+  s.area = 100;
+  s.edge_p10 = s.edge_p50 = s.edge_p90 = 0.3;
+  ResizeOptions o;
+  o.fine_triangles = 1000;
+  EXPECT_FALSE(decide_resize(s, o).resize);
+  EXPECT_EQ(decide_resize(s, o).reason, "not needed");
+  o.too_fine_when_kept = true;
+  const ResizeDecision d = decide_resize(s, o);
+  EXPECT_TRUE(d.resize);
+  EXPECT_TRUE(d.too_fine);
+  EXPECT_DOUBLE_EQ(d.target_size, std::sqrt(2 * 100 / (kUnitTriangleArea * 1000)));
+  EXPECT_EQ(d.reason, "kept by the rule; too fine (2000 triangles, above 1000)");
+  s.triangles = 900;  // under the limit
+  EXPECT_FALSE(decide_resize(s, o).resize);
+  s.triangles = 2000;
+  s.edge_p10 = s.edge_p50 = s.edge_p90 = 1.0;  // coarser already than the limit's 0.68
+  EXPECT_FALSE(decide_resize(s, o).resize);
+  EXPECT_EQ(decide_resize(s, o).reason, "not needed");
+}
+
+// An icosphere of 20,480 triangles is kept by the rule, and its first sorting
+// stops the method. Above a limit of 10,000 it is analysed again re-meshed
+// coarser, at the limit's size: the repair of so many triangles is slow
+// (a 327,680-triangle one took more than 8 minutes and six stretches).
+TEST(TooFine, AKeptSurfaceWhoseFirstSortingStopsTheMethodIsReMeshedCoarser) {
+  const SurfaceMesh sphere = testing::icosphere(5);
+  ASSERT_EQ(sphere.triangles.size(), 20480u);
+  // Its first sorting, as the pipeline's test of it ends: no round after it.
+  RepairOptions first;
+  first.stop_when_first_sorting_stops = true;
+  Result<Repaired> once =
+      sort_with_repairs(sphere, sphere, symmetry_breaking_map(sphere), first, {}, {});
+  ASSERT_TRUE(once.ok()) << once.status().message();
+  EXPECT_TRUE(once->info.stopped_after_first_sorting);
+  EXPECT_EQ(once->info.degeneracies_per_round.size(), 1u);
+  const int structural = degeneracy_score(once->sorting).structural;
+  ASSERT_GT(structural, 0);
+
+  PipelineOptions options;
+  options.resize.fine_triangles = 10000;
+  Result<Analysis> a = analyze_surface(sphere, options);
+  ASSERT_TRUE(a.ok()) << a.status().message();
+  EXPECT_EQ(a->too_fine_first_sorting, structural);
+  EXPECT_TRUE(a->resize_info.resized);
+  EXPECT_TRUE(a->resize_info.too_fine);
+  EXPECT_LT(a->surface.triangles.size(), 10000u);
+  EXPECT_EQ(a->input_triangles, 20480u);
+  EXPECT_EQ(a->resize_info.reason,
+            "kept by the rule; too fine (20480 triangles, above 10000); its first sorting as given "
+            "left " +
+                stopping_the_method(structural));
+  EXPECT_EQ(degeneracy_score(a->sorting).structural, 0);
+  const nlohmann::json r = make_report(*a);
+  EXPECT_EQ(r["clean"], true);
+  EXPECT_EQ(r["surface"]["too_fine_first_sorting"], structural);
+  EXPECT_TRUE(r["timings"].contains("too_fine_first_sorting"));
+  double stages = 0;
+  for (const auto& [stage, seconds] : a->timings.stages) stages += seconds;
+  EXPECT_NEAR(stages, a->timings.total, 1e-9 + 1e-9 * a->timings.total);
+}
+
+// A surface over the limit that the rule keeps and whose first sorting has
+// nothing that stops the method is analysed as it is, as without the limit.
+TEST(TooFine, AKeptSurfaceWhoseFirstSortingIsCleanStaysAsItIs) {
+  const SurfaceMesh box = testing::box_surface(100, 60, 40, 2.0);  // Repair.CleanPartsAreLeftAlone
+  PipelineOptions limited, unlimited;
+  limited.resize.fine_triangles = box.triangles.size() / 2;
+  unlimited.resize.fine_triangles = 0;
+  Result<Analysis> a = analyze_surface(box, limited), b = analyze_surface(box, unlimited);
+  ASSERT_TRUE(a.ok()) << a.status().message();
+  ASSERT_TRUE(b.ok()) << b.status().message();
+  EXPECT_FALSE(a->resize_info.resized);
+  EXPECT_EQ(a->too_fine_first_sorting, 0);
+  EXPECT_EQ(a->surface.triangles, b->surface.triangles);
+  EXPECT_EQ(a->sorting.histogram, b->sorting.histogram);
+  EXPECT_EQ(a->sorting.degeneracies, b->sorting.degeneracies);
+  EXPECT_EQ(degeneracy_score(a->sorting).structural, 0);
+}
+
 TEST(FinerRetry, ABoxWithACavityIsHalvedTwice) {
   const SurfaceMesh part =
       testing::merged(coarse_box(3, 3, 3), testing::shifted(coarse_box(1, 1, 1), {1, 1, 1}));
