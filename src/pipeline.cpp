@@ -301,15 +301,21 @@ bool within_budget_of(const Analysis& a) {
 
 // run_stages, then PipelineOptions::finer_retries, which start again from the
 // validated input (validating it again changes nothing).
+// What `b`, a later run of a.input_surface, keeps of `a`: the input as read
+// (before the weld and the unused vertices' removal) and its validation.
+void keep_input_as_read(const Analysis& a, Analysis& b) {
+  b.input_vertices = a.input_vertices;
+  b.input_triangles = a.input_triangles;
+  b.unused_vertices = a.unused_vertices;
+  b.validation = a.validation;
+}
+
 // The parts of `a`, the first run's, that stay the analysis' when a later run
 // `b` (of a.input_surface) takes its place: the input as read and validated,
 // and the first run's time as `stage` (the reading apart, which stays a stage
 // of its own).
 void take_run(Analysis& a, Analysis& b, const std::string& stage) {
-  b.input_vertices = a.input_vertices;
-  b.input_triangles = a.input_triangles;
-  b.unused_vertices = a.unused_vertices;
-  b.validation = a.validation;
+  keep_input_as_read(a, b);
   std::vector<std::pair<std::string, double>> stages;
   double read = 0;
   for (const auto& st : a.timings.stages)
@@ -423,10 +429,7 @@ Status run_with_finer_retry(Analysis& a, SurfaceMesh surface, const PipelineOpti
     retry.kept = true;
     retry.kept_size = to;
     retry.why.clear();
-    b.input_vertices = a.input_vertices;
-    b.input_triangles = a.input_triangles;
-    b.unused_vertices = a.unused_vertices;
-    b.validation = a.validation;
+    keep_input_as_read(a, b);
     other_runs += a.timings.total - read;
     b.timings.total += read;
     std::swap(a, b);
