@@ -111,7 +111,8 @@ void add_common_options(CLI::App* cmd, CommonOptions& o) {
       cmd->add_flag("--no-resize", o.no_resize, "never re-mesh the surface")->excludes(size);
   cmd->add_option("--fine-triangles", o.fine_triangles,
                   "re-mesh a surface of more triangles than this coarser, towards half as many "
-                  "(feature lines divided anew): the repair's time grows faster than the "
+                  "(feature lines divided anew), when the automatic rule re-meshes it or its "
+                  "first sorting stops the method: the repair's time grows faster than the "
                   "surface (default " +
                       std::to_string(ResizeOptions{}.fine_triangles) + "; 0: never)")
       ->check(CLI::Range(std::size_t{0}, std::size_t{1} << 31))
