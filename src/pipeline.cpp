@@ -310,6 +310,19 @@ void keep_input_as_read(const Analysis& a, Analysis& b) {
   b.validation = a.validation;
 }
 
+// The reading (analyze_file's), which stays a stage of its own when a later
+// run takes the first one's place: its stages appended to `out`, its seconds
+// returned.
+double reading_stages(const Timings& t, std::vector<std::pair<std::string, double>>& out) {
+  double read = 0;
+  for (const auto& stage : t.stages)
+    if (stage.first == "read") {
+      out.push_back(stage);
+      read += stage.second;
+    }
+  return read;
+}
+
 // The parts of `a`, the first run's, that stay the analysis' when a later run
 // `b` (of a.input_surface) takes its place: the input as read and validated,
 // and the first run's time as `stage` (the reading apart, which stays a stage
@@ -317,12 +330,7 @@ void keep_input_as_read(const Analysis& a, Analysis& b) {
 void take_run(Analysis& a, Analysis& b, const std::string& stage) {
   keep_input_as_read(a, b);
   std::vector<std::pair<std::string, double>> stages;
-  double read = 0;
-  for (const auto& st : a.timings.stages)
-    if (st.first == "read") {
-      stages.push_back(st);
-      read += st.second;
-    }
+  const double read = reading_stages(a.timings, stages);
   stages.emplace_back(stage, a.timings.total - read);
   for (const auto& st : b.timings.stages) stages.push_back(st);
   b.timings.stages = std::move(stages);
@@ -375,14 +383,8 @@ Status run_with_finer_retry(Analysis& a, SurfaceMesh surface, const PipelineOpti
                     : z.resized ? z.target_size
                                 : decide_resize(z.stats, own).target_size;
   retry.structural_before = structural_of(a);
-  // The reading (analyze_file's), which stays a stage of its own.
   std::vector<std::pair<std::string, double>> stages;
-  double read = 0;
-  for (const auto& stage : a.timings.stages)
-    if (stage.first == "read") {
-      stages.push_back(stage);
-      read += stage.second;
-    }
+  const double read = reading_stages(a.timings, stages);
   double other_runs = 0;  // the seconds of the runs not kept
   double size = retry.from_size;
   for (int run = 0; run < options.finer_retries; ++run) {
