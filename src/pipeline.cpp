@@ -145,13 +145,15 @@ Status run_stages(Analysis& a, SurfaceMesh surface, const PipelineOptions& optio
   repair.distance_budget_relative = options.resize.distance_budget_relative;
   a.distance_budget = options.resize.distance_budget_relative;
   // A too fine surface the rule kept is re-meshed coarser after all when its
-  // first sorting stops the method (run_with_retries): the repair of so many
-  // triangles is slow, and it would run for every stretch.
+  // first sorting stops the method (run_with_coarser_retry): the repair of so
+  // many triangles is slow, and it would run for every stretch. Only where the
+  // rule itself decided (its figures measured, no re-meshing failed).
   const bool bodies = a.validation.shells > 1 && a.validation.cavities == 0;
   const bool test_too_fine =
       options.resize_enabled && !options.resize.force && !options.resize.too_fine_when_kept &&
       options.resize.fine_triangles > 0 && !bodies && options.repair.enabled &&
-      !a.resize_info.resized && a.surface.triangles.size() > options.resize.fine_triangles &&
+      !a.resize_info.resized && a.resize_info.stats.triangles > 0 &&
+      a.surface.triangles.size() > options.resize.fine_triangles &&
       !decide_resize(a.resize_info.stats, options.resize).resize;
   const CpuSeconds cpu_start = cpu_seconds_now();
   const int attempts =
@@ -299,8 +301,6 @@ bool within_budget_of(const Analysis& a) {
   return a.distance_budget <= 0 || t.distance <= a.distance_budget;
 }
 
-// run_stages, then PipelineOptions::finer_retries, which start again from the
-// validated input (validating it again changes nothing).
 // What `b`, a later run of a.input_surface, keeps of `a`: the input as read
 // (before the weld and the unused vertices' removal) and its validation.
 void keep_input_as_read(const Analysis& a, Analysis& b) {
@@ -361,6 +361,8 @@ Status run_with_coarser_retry(Analysis& a, SurfaceMesh surface, const PipelineOp
   return Status::Ok();
 }
 
+// run_with_coarser_retry, then PipelineOptions::finer_retries, which start
+// again from the validated input (validating it again changes nothing).
 Status run_with_finer_retry(Analysis& a, SurfaceMesh surface, const PipelineOptions& options) {
   Status s = run_with_coarser_retry(a, std::move(surface), options);
   if (!s.ok()) return s;

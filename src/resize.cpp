@@ -148,6 +148,7 @@ SizingStats measure_sizing(const SurfaceMesh& mesh, double feature_angle_degrees
 
 ResizeDecision decide_resize(const SizingStats& s, const ResizeOptions& o) {
   ResizeDecision d;
+  bool kept_by_the_rule = false;  // re-meshed only as too fine (ResizeOptions::too_fine_when_kept)
   if (o.force) {
     d.reason = "forced";
   } else if (s.edge_p10 > 0 && s.edge_p90 > kMaxEdgeRatio * s.edge_p10) {
@@ -166,7 +167,8 @@ ResizeDecision decide_resize(const SizingStats& s, const ResizeOptions& o) {
   } else {
     d.reason = "not needed";
     if (!o.too_fine_when_kept || fine_size(s, o) <= 0) return d;
-    d.reason = "kept by the rule";  // and re-meshed below as too fine, when coarser
+    kept_by_the_rule = true;
+    d.reason = "kept by the rule";
   }
   d.resize = true;
   if (o.target_size > 0) {
@@ -187,8 +189,8 @@ ResizeDecision decide_resize(const SizingStats& s, const ResizeOptions& o) {
     d.target_size = h;
     d.reason += "; too fine (" + std::to_string(s.triangles) + " triangles, above " +
                 std::to_string(o.fine_triangles) + ")";
-  } else if (d.reason == "kept by the rule") {
-    // No coarser than its own edges: nothing to re-mesh for.
+  } else if (kept_by_the_rule) {
+    // The limit's size is no coarser than its own edges: nothing to re-mesh for.
     d = ResizeDecision{};
     d.reason = "not needed";
   }

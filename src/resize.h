@@ -35,7 +35,7 @@ struct ResizeOptions {
   // triangles, its feature lines divided anew; when that size and 1/sqrt(2)
   // of it fail (a fold, beyond the budget, neither below this nor half the
   // triangles), at the rule's own size. A surface the rule keeps is kept, however fine: re-meshing
-  // one that sorts well costs it edge patches. 0: never.
+  // one that sorts well costs it edge patches (but see too_fine_when_kept). 0: never.
   std::size_t fine_triangles = 100000;
   // A surface the rule keeps that is too fine (above fine_triangles) is
   // re-meshed coarser all the same, as one the rule re-meshes (kept as it is
