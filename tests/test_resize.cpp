@@ -1060,7 +1060,7 @@ TEST(ResizeRule, ATooFineSurfaceTheRuleKeepsIsReMeshedCoarserOnlyWhenAsked) {
 // An icosphere of 20,480 triangles is kept by the rule, and its first sorting
 // stops the method. Above a limit of 10,000 it is analysed again re-meshed
 // coarser, at the limit's size: the repair of so many triangles is slow
-// (a 327,680-triangle one took more than 8 minutes and six stretches).
+// (a 327,680-triangle one took 5.6 minutes and four stretches, and ended as one patch).
 TEST(TooFine, AKeptSurfaceWhoseFirstSortingStopsTheMethodIsReMeshedCoarser) {
   const SurfaceMesh sphere = testing::icosphere(5);
   ASSERT_EQ(sphere.triangles.size(), 20480u);
