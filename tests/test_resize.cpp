@@ -1028,9 +1028,6 @@ TEST(FinerRetry, ANeedleBoxWithOneEdgeAcrossIsAnalysedAgainAtHalfTheSize) {
   EXPECT_EQ(given->finer_retry.runs, 0);
 }
 
-// A 3-box with a 1-box cavity, 12 triangles each: re-meshed at 3 (uneven), 6
-// degeneracies that stop the method are left; at 1.5, 2; at 0.75 it is clean.
-// Each run that does better is kept, and halved again while some are left.
 // Kept by the rule, a surface over the limit stays as it is unless the
 // pipeline asks (ResizeOptions::too_fine_when_kept), and then only when the
 // limit's size is coarser than its own edges.
@@ -1116,6 +1113,9 @@ TEST(TooFine, AKeptSurfaceWhoseFirstSortingIsCleanStaysAsItIs) {
   EXPECT_EQ(degeneracy_score(a->sorting).structural, 0);
 }
 
+// A 3-box with a 1-box cavity, 12 triangles each: re-meshed at 3 (uneven), 6
+// degeneracies that stop the method are left; at 1.5, 2; at 0.75 it is clean.
+// Each run that does better is kept, and halved again while some are left.
 TEST(FinerRetry, ABoxWithACavityIsHalvedTwice) {
   const SurfaceMesh part =
       testing::merged(coarse_box(3, 3, 3), testing::shifted(coarse_box(1, 1, 1), {1, 1, 1}));
