@@ -148,13 +148,17 @@ Status run_stages(Analysis& a, SurfaceMesh surface, const PipelineOptions& optio
   // first sorting stops the method (run_with_coarser_retry): the repair of so
   // many triangles is slow, and it would run for every stretch. Only where the
   // rule itself decided (its figures measured, no re-meshing failed).
+  // Separate bodies are each decided by the rule (resize_bodies), and the
+  // retry re-meshes only those it kept too fine.
   const bool bodies = a.validation.shells > 1 && a.validation.cavities == 0;
+  const bool kept_too_fine = bodies
+                                 ? a.resize_info.kept_too_fine_bodies > 0
+                                 : !a.resize_info.resized && a.resize_info.stats.triangles > 0 &&
+                                       a.surface.triangles.size() > options.resize.fine_triangles &&
+                                       !decide_resize(a.resize_info.stats, options.resize).resize;
   const bool test_too_fine =
       options.resize_enabled && !options.resize.force && !options.resize.too_fine_when_kept &&
-      options.resize.fine_triangles > 0 && !bodies && options.repair.enabled &&
-      !a.resize_info.resized && a.resize_info.stats.triangles > 0 &&
-      a.surface.triangles.size() > options.resize.fine_triangles &&
-      !decide_resize(a.resize_info.stats, options.resize).resize;
+      options.resize.fine_triangles > 0 && options.repair.enabled && kept_too_fine;
   const CpuSeconds cpu_start = cpu_seconds_now();
   const int attempts =
       1 + (options.affine && options.repair.enabled ? std::max(0, options.affine_retries) : 0);

@@ -109,6 +109,9 @@ struct ResizeInfo {
   // its rule picks (as if forced, at size_scale 1), its area, and the size it
   // was re-meshed at (0: kept as it was). Empty for resize_surface.
   std::vector<double> body_rule_sizes, body_areas, body_sizes;
+  // resize_bodies only: the bodies the rule kept that are too fine, which
+  // ResizeOptions::too_fine_when_kept would re-mesh coarser.
+  int kept_too_fine_bodies = 0;
 };
 
 // Edge lengths, triangle shapes and dihedral angles of `mesh`, with feature

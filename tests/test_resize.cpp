@@ -1095,6 +1095,51 @@ TEST(TooFine, AKeptSurfaceWhoseFirstSortingStopsTheMethodIsReMeshedCoarser) {
   EXPECT_NEAR(stages, a->timings.total, 1e-9 + 1e-9 * a->timings.total);
 }
 
+// Separate bodies are decided one by one: a box beside a too fine icosphere
+// (20,480 triangles over a limit of 10,000) is kept as it is, and the sphere,
+// which the rule keeps, is re-meshed coarser once the first sorting of the
+// two stops the method. (The box sorts clean as it is; a 12-triangle one
+// would need the finer retry, which the limit does not allow the sphere.)
+TEST(TooFine, ABodyTheRuleKeepsTooFineIsReMeshedCoarserAndTheOthersStayAsTheyAre) {
+  const SurfaceMesh part = testing::merged(
+      testing::icosphere(5), testing::shifted(testing::box_surface(2, 1.2, 0.8, 0.1), {3, 0, 0}));
+  const std::size_t box_triangles = part.triangles.size() - 20480;
+  ResizeOptions ro;
+  ro.fine_triangles = 10000;
+  ResizeInfo kept;
+  Result<SurfaceMesh> as_given = resize_bodies(part, ro, &kept);
+  ASSERT_TRUE(as_given.ok()) << as_given.status().message();
+  EXPECT_FALSE(kept.resized);
+  EXPECT_EQ(kept.kept_too_fine_bodies, 1);
+  ro.fine_triangles = 30000;  // the sphere under the limit
+  ResizeInfo under;
+  ASSERT_TRUE(resize_bodies(part, ro, &under).ok());
+  EXPECT_EQ(under.kept_too_fine_bodies, 0);
+
+  PipelineOptions options;
+  options.resize.fine_triangles = 10000;
+  Result<Analysis> a = analyze_surface(part, options);
+  ASSERT_TRUE(a.ok()) << a.status().message();
+  EXPECT_EQ(a->validation.shells, 2);
+  EXPECT_GT(a->too_fine_first_sorting, 0);
+  const ResizeInfo& info = a->resize_info;
+  EXPECT_TRUE(info.resized);
+  EXPECT_TRUE(info.too_fine);
+  ASSERT_EQ(info.body_sizes.size(), 2u);
+  EXPECT_GT(info.body_sizes[0], 0);  // the sphere, re-meshed
+  EXPECT_EQ(info.body_sizes[1], 0);  // the box, kept
+  EXPECT_LT(a->surface.triangles.size(), 10000u + box_triangles);
+  EXPECT_NE(info.reason.find("body 0 (20480 triangles) at size "), std::string::npos)
+      << info.reason;
+  EXPECT_NE(info.reason.find("kept by the rule; too fine (20480 triangles, above 10000)"),
+            std::string::npos)
+      << info.reason;
+  EXPECT_NE(info.reason.find("body 1 (" + std::to_string(box_triangles) + " triangles) kept"),
+            std::string::npos)
+      << info.reason;
+  EXPECT_EQ(degeneracy_score(a->sorting).structural, 0);
+}
+
 // A surface over the limit that the rule keeps and whose first sorting has
 // nothing that stops the method is analysed as it is, as without the limit.
 TEST(TooFine, AKeptSurfaceWhoseFirstSortingIsCleanStaysAsItIs) {
