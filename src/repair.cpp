@@ -1485,14 +1485,42 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     info.repair_step_seconds["second_look"] += seconds;
     info.repair_seconds += seconds;
   }
+  // The folds opened: the vertices move, no tet changes. Kept within the
+  // budget, and below when the moves take the surface farther from the input.
+  std::vector<Vec3> folded_surface, folded_tets;  // the vertices before, to go back to
+  const double folded_distance = kept.distance;
+  if (options.enabled && options.unfold && oracle) {
+    const auto s0 = StepClock::now();
+    folded_surface = kept.state.surface.vertices;
+    folded_tets = kept.state.tets.vertices;
+    std::vector<char> on_features(kept.state.surface.vertices.size(), 0);
+    for (std::uint64_t key : kept.state.features)
+      for (int v : {edge_key_first(key), edge_key_second(key)})
+        if (static_cast<std::size_t>(v) < on_features.size()) on_features[v] = 1;
+    info.unfold = unfold_surface(kept.state.surface, kept.state.tets, phi, *oracle, on_features,
+                                 options.unfold_options);
+    if (info.unfold.moved_vertices > 0) {
+      const double distance = round_measure->relative_distance(kept.state.surface);
+      info.unfold_kept = distance <= std::max(budget, kept.distance);
+      if (info.unfold_kept) kept.distance = distance;
+    }
+    if (!info.unfold_kept) {
+      kept.state.surface.vertices = std::move(folded_surface);
+      kept.state.tets.vertices = std::move(folded_tets);
+    }
+    const double seconds = seconds_between(s0, StepClock::now());
+    info.repair_step_seconds["unfold"] += seconds;
+    info.repair_seconds += seconds;
+  }
   const bool edge_patches =
       std::any_of(kept.state.sorting.patches.begin(), kept.state.sorting.patches.end(),
                   [](const Patch& p) { return p.kind == PatchKind::kEdge; });
   if ((handed_on_options.tet_blocks &&
        kept.state.sorting.tet_block.size() != kept.state.tets.tets.size()) ||
-      (handed_on_options.split_edge_sheets && edge_patches)) {
+      (handed_on_options.split_edge_sheets && edge_patches) || info.unfold_kept) {
     // The same tets, surface and options give the same sorting, now with its
-    // tet blocks and the sheet split of edge patches.
+    // tet blocks and the sheet split of edge patches. The labels, prisms and
+    // patches do not see the vertices move; the facing does.
     const auto s0 = StepClock::now();
     SortingOptions handed_on =
         info.second_look_handed_on ? second_look_options(sorting_options) : sorting_options;
@@ -1500,6 +1528,16 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     handed_on.split_edge_sheets = handed_on_options.split_edge_sheets;
     kept.state.sorting =
         sort_tets(kept.state.tets, apply_forward(phi, kept.state.surface), handed_on);
+    if (info.unfold_kept &&
+        degeneracy_score(kept.state.sorting).structural > kept.score.structural) {
+      // The facing of the moved surface leaves more than before: back.
+      info.unfold_kept = false;
+      kept.distance = folded_distance;
+      kept.state.surface.vertices = std::move(folded_surface);
+      kept.state.tets.vertices = std::move(folded_tets);
+      kept.state.sorting =
+          sort_tets(kept.state.tets, apply_forward(phi, kept.state.surface), handed_on);
+    }
     const double seconds = seconds_between(s0, StepClock::now());
     info.repair_step_seconds["sort"] += seconds;
     info.repair_seconds += seconds;

@@ -15,6 +15,7 @@
 
 #include "affine.h"
 #include "delaunay.h"
+#include "repair_unfold.h"
 #include "resize.h"
 #include "sorting.h"
 #include "status.h"
@@ -153,6 +154,11 @@ struct RepairOptions {
   // sorted once more with second_look_options, and that sorting is handed on
   // when it scores lower (degeneracy_score).
   bool second_look_facing = true;
+  // Then the folds the repair left are opened (src/repair_unfold.h), within
+  // the distance budget and only when the sorting of the moved surface has
+  // no more degeneracies that stop the method.
+  bool unfold = true;
+  UnfoldOptions unfold_options;
   // A line of news for whoever waits (the command line's progress): each
   // round's counts, and the single edits as they start, go and end. Called
   // on one thread at a time: the loop's, or while it waits for single edits
@@ -223,6 +229,9 @@ struct RepairInfo {
   // (RepairOptions::second_look_facing), and whether its sorting was handed on.
   bool second_look_ran = false;
   bool second_look_handed_on = false;
+  // The folds opened (RepairOptions::unfold), and whether the moves were kept.
+  UnfoldInfo unfold;
+  bool unfold_kept = false;
   // Single edits started beside the last rounds (PolishOptions::early_rounds),
   // and whether those of the round handed on were among them. Not reported:
   // they change only the time.

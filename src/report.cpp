@@ -154,6 +154,12 @@ nlohmann::json make_report(const Analysis& a) {
                                  {"structured_handed_on", a.repair_info.structured_handed_on}};
   r["repair_second_look"] = {{"ran", a.repair_info.second_look_ran},
                              {"handed_on", a.repair_info.second_look_handed_on}};
+  const UnfoldInfo& u = a.repair_info.unfold;
+  r["repair_unfold"] = {
+      {"folded_before", u.folded_before},
+      {"folded_after", a.repair_info.unfold_kept ? u.folded_after : u.folded_before},
+      {"moved_vertices", a.repair_info.unfold_kept ? u.moved_vertices : 0},
+      {"kept", a.repair_info.unfold_kept}};
   json timings = json::object();
   for (const auto& [stage, seconds] : a.timings.stages) timings[stage] = seconds;
   timings["total"] = a.timings.total;

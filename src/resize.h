@@ -187,6 +187,11 @@ class SurfaceDistance {
 
   // Distance from p to the surface (0 for a surface without triangles).
   double operator()(const Vec3& p) const;
+  // The point of the surface closest to p, and in `triangle` (when given) the
+  // index of its triangle; p itself and -1 for a surface without triangles.
+  Vec3 closest_point(const Vec3& p, int* triangle = nullptr) const;
+  // The surface measured against.
+  const SurfaceMesh& surface() const;
   // The surface's bounding-box diagonal.
   double diagonal() const;
   // Largest distance from a vertex or a triangle centroid of `other` to this surface.

@@ -904,6 +904,19 @@ double SurfaceDistance::operator()(const Vec3& p) const {
   return std::sqrt(impl_->grid.closest(point(p)).first);
 }
 
+Vec3 SurfaceDistance::closest_point(const Vec3& p, int* triangle) const {
+  if (triangle) *triangle = -1;
+  if (impl_->grid.empty()) return p;
+  const int id = impl_->grid.closest(point(p)).second;
+  if (triangle) *triangle = id;
+  const Point q = Kernel::Construct_projected_point_3()(impl_->grid.triangle(id), point(p));
+  return {q.x(), q.y(), q.z()};
+}
+
+const SurfaceMesh& SurfaceDistance::surface() const {
+  return impl_->surface;
+}
+
 double SurfaceDistance::diagonal() const {
   return impl_->diag;
 }

@@ -778,12 +778,12 @@ TEST(Repair, FlatTetsFoldedRailsTinyPrismsAreRemoved) {
   const auto& steps = after->info.repair_step_seconds;
   double summed = 0;
   for (const char* step : {"surface_flips", "tetrahedralize", "peel", "tet_flips", "sort",
-                           "distance", "plan_and_edit"}) {
+                           "distance", "plan_and_edit", "unfold"}) {
     ASSERT_TRUE(steps.count(step)) << step;
     EXPECT_GE(steps.at(step), 0) << step;
     summed += steps.at(step);
   }
-  EXPECT_EQ(steps.size(), 7u);
+  EXPECT_EQ(steps.size(), 8u);
   EXPECT_GT(steps.at("tetrahedralize"), 0);
   EXPECT_NEAR(summed, after->info.repair_seconds, 1e-6 + 1e-6 * after->info.repair_seconds);
   // The distance to the input runs on another thread, timed apart.
