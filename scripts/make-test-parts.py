@@ -14,6 +14,11 @@ OpenCASCADE kernel, Debian's python3-gmsh):
   data/cup_knife_rim.stl      a 32 x 20 x 12 box less a 28 x 16 x 10 one, the same
                               wall and size: its rim grows knife prisms, so the
                               walls' two sides end as one edge patch
+  data/gusset_small.stl       an L of plate 60 x 40 x 5 and wall 5 x 40 x 50 with a rib
+                              5 thick and 30 x 30 in the corner between them: the
+                              wall's outer face faces its inner one inside the
+                              patch of the plate's top (the rib joins them), so
+                              its partner is carved out of that extrusion patch
 and, on request only (not carried in data/):
   rounded_box.stl             the 100 x 60 x 40 box with every edge filleted at
                               radius 3: the smallest part showing the doubly
@@ -57,6 +62,14 @@ def cup_knife_rim(occ):
     return 2.0
 
 
+def gusset(occ):
+    plate = occ.addBox(0, 0, 0, 60, 40, 5)
+    wall = occ.addBox(0, 0, 0, 5, 40, 50)
+    rib = occ.addWedge(5, 17.5, 5, 30, 5, 30)  # right angle at the plate-wall corner
+    occ.fuse([(3, plate)], [(3, wall), (3, rib)])
+    return 2.2
+
+
 def rounded_box(occ):
     box = occ.addBox(0, 0, 0, 100, 60, 40)
     occ.synchronize()
@@ -65,6 +78,7 @@ def rounded_box(occ):
 
 
 PARTS = {"plate_holes_small": plate_holes, "tee_small": tee, "fin_small": fin, "cup_small": cup,
+         "gusset_small": gusset,
          "cup_knife_rim": cup_knife_rim}
 ON_REQUEST = {"rounded_box": rounded_box}
 

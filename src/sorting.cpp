@@ -1038,8 +1038,7 @@ class Sorter {
     };
     if (options_.split_sheets) split_sheets(facing, PatchKind::kCaptive, forced);
     out_.sheet_splits = static_cast<int>(forced.size());
-    if (options_.carve_partners) carve_partners(facing, forced);
-    out_.carved_partners = static_cast<int>(forced.size()) - out_.sheet_splits;
+    if (options_.carve_partners) out_.carved_partners = carve_partners(facing, forced);
     reclassify(0);
     // Edge patches, as the pairs above left them, that are two sides of a
     // thin sheet (SortingOptions::split_edge_sheets).
@@ -1201,7 +1200,9 @@ class Sorter {
   // of X: the triangles C's 33-tets face and those whose 33-tets face C, made
   // whole (marked_region), kept when it is of C's size and takes in most of
   // C's facing.
-  void carve_partners(const Facing& facing, std::vector<std::pair<int, int>>& forced) {
+  // Returns how many partners it carved out.
+  int carve_partners(const Facing& facing, std::vector<std::pair<int, int>>& forced) {
+    int carvings = 0;
     const std::size_t np = out_.patches.size();
     std::vector<char> taken(np, 0);
     for (const auto& [a, b] : forced) taken[a] = taken[b] = 1;
@@ -1362,11 +1363,23 @@ class Sorter {
       if (std::min(area_c, area_s) < options_.min_pair_area_ratio * std::max(area_c, area_s) ||
           into_shadow < options_.min_sheet_agreement * facing_tets)
         continue;
+      // Carved out of an extrusion patch (carve_from_extrusion_patches), the
+      // rest of it stays its partner's: it may now have two rails of a prism
+      // (those the carving left between it and the part carved out, on a
+      // rib's foot) and would go edge patch, leaving the partner captive.
+      const int partner =
+          out_.patches[X].kind == PatchKind::kExtrusion ? out_.patches[X].partner : -1;
       const int q = new_patch_of(carved);
       taken.push_back(1);
       taken[c] = 1;
       forced.push_back({C, q});
+      ++carvings;
+      if (partner >= 0 && !taken[partner]) {
+        taken[X] = taken[partner] = 1;
+        forced.push_back({X, partner});
+      }
     }
+    return carvings;
   }
 
   // Sorts `v`, distinct indices below marks.size() (`marks` all 0, and left

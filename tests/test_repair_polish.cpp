@@ -520,6 +520,53 @@ TEST(RepairSecondLook, BracketsCaptivePatchPairedBySecondLook) {
   EXPECT_EQ(with->sorting.extrusion_pairs.size(), fresh.extrusion_pairs.size());
 }
 
+// The gusset's rib joins its plate's top to its wall's inner face, so the
+// wall's outer face is left captive, facing into the extrusion patch of the
+// plate's top. The second look carves the wall's inner face out of it, and
+// the rest of that patch stays paired with the plate's bottom: the carving
+// leaves it two rails of the corner's prism, which made it an edge patch and
+// left the bottom captive instead.
+TEST(RepairSecondLook, ThePatchAPartnerIsCarvedOutOfKeepsItsPair) {
+  const SurfaceMesh gusset = data_part("gusset_small.stl");
+  RepairOptions options;
+  options.second_look_facing = false;
+  const AffineMap phi = symmetry_breaking_map(gusset);
+  auto without = sort_with_repairs(gusset, gusset, phi, options, {}, {});
+  ASSERT_TRUE(without.ok()) << without.status().message();
+  EXPECT_EQ(without->sorting.degeneracies.at("captive_patches"), 1);
+  options.second_look_facing = true;
+  auto with = sort_with_repairs(gusset, gusset, phi, options, {}, {});
+  ASSERT_TRUE(with.ok()) << with.status().message();
+  EXPECT_TRUE(with->info.second_look_handed_on);
+  const Sorting& s = with->sorting;
+  EXPECT_EQ(degeneracy_score(s).structural, 0);
+  EXPECT_EQ(s.carved_partners, 1);
+  EXPECT_EQ(s.extrusion_pairs.size(), 2u);
+  // The patch at a point of the part's surface (Φ frame), by its closest triangle's centroid.
+  const SurfaceMesh mapped = apply_forward(phi, with->surface);
+  const auto patch_at = [&](const Vec3& p) {
+    const Vec3 q = phi.forward(p);
+    int best = -1;
+    double nearest = 1e300;
+    for (std::size_t f = 0; f < mapped.triangles.size(); ++f) {
+      Vec3 c{0, 0, 0};
+      for (int v : mapped.triangles[f]) c = add(c, scale(mapped.vertices[v], 1.0 / 3));
+      const double d = dot(sub(c, q), sub(c, q));
+      if (d < nearest) nearest = d, best = static_cast<int>(f);
+    }
+    return s.patches[s.triangle_patch[best]];
+  };
+  const Patch& plate_bottom = patch_at({40, 10, 0});
+  const Patch& plate_top = patch_at({40, 10, 5});
+  const Patch& wall_outer = patch_at({0, 10, 30});
+  const Patch& wall_inner = patch_at({5, 10, 30});
+  for (const Patch* p : {&plate_bottom, &plate_top, &wall_outer, &wall_inner})
+    EXPECT_EQ(p->kind, PatchKind::kExtrusion);
+  EXPECT_EQ(plate_bottom.pair, plate_top.pair);
+  EXPECT_EQ(wall_outer.pair, wall_inner.pair);
+  EXPECT_NE(plate_bottom.pair, wall_outer.pair);
+}
+
 // The heatsink's fin keeps its captive patch whichever way its facing is
 // read: the second look runs and its sorting is dropped.
 TEST(RepairSecondLook, DroppedWhenItPairsNothingMore) {
