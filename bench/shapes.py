@@ -6,7 +6,7 @@ what is left. None of them is in ../shared/models: they check the repair on
 shapes the corpus lacks.
 Needs Debian's python3-gmsh (apt-get install python3-gmsh).
 usage: bench/shapes.py [--hexsort build/hexsort] [-- extra analyze options]"""
-import json, os, subprocess, sys, tempfile
+import json, math, os, subprocess, sys, tempfile
 
 import bench_args
 import outcome
@@ -56,7 +56,8 @@ def l_with_fillet():
 
 
 def cut(outer, inner):
-    gmsh.model.occ.cut(outer, inner)
+    """outer less inner; the volumes left."""
+    return gmsh.model.occ.cut(outer, inner)[0]
 
 
 def capsule(r):
@@ -73,6 +74,65 @@ def pipe_tee():
     bore = occ.fuse([(3, occ.addCylinder(-2.1, 0, 0, 4.2, 0, 0, 0.45))],
                     [(3, occ.addCylinder(0, 0, 0, 0, 0, 1.6, 0.35))])[0]
     occ.cut(solid, bore)
+
+
+# Machined and cast parts (38th session): ribs, flanges, chamfers, slots, shafts.
+def flange():
+    occ = gmsh.model.occ
+    body = occ.fuse([(3, occ.addCylinder(0, 0, 0, 0, 0, 2, 1))], [(3, occ.addCylinder(0, 0, 0, 0, 0, 0.4, 3))])[0]
+    holes = [(3, occ.addCylinder(2.2 * math.cos(k * math.pi / 3), 2.2 * math.sin(k * math.pi / 3), -1, 0, 0, 3, 0.2))
+             for k in range(6)]
+    occ.cut(body, holes + [(3, occ.addCylinder(0, 0, -1, 0, 0, 4, 0.5))])
+
+
+def gusset(ribs):
+    """An L of plate 6 x 4 x 0.5 and wall 0.5 x 4 x 5 with triangular ribs 0.5 thick at `ribs` (y)."""
+    occ = gmsh.model.occ
+    occ.fuse([(3, occ.addBox(0, 0, 0, 6, 4, 0.5))],
+             [(3, occ.addBox(0, 0, 0, 0.5, 4, 5))] + [(3, occ.addWedge(0.5, y, 0.5, 3, 0.5, 3)) for y in ribs])
+
+
+def chamfered_box():
+    occ = gmsh.model.occ
+    box = occ.addBox(0, 0, 0, 4, 3, 2)
+    occ.synchronize()
+    edges = [tag for dim, tag in gmsh.model.getEntities(1)]
+    faces = [gmsh.model.getAdjacencies(1, e)[0][0] for e in edges]
+    occ.chamfer([box], edges, faces, [0.3])
+
+
+def wheel():
+    occ = gmsh.model.occ
+    rim = occ.cut([(3, occ.addCylinder(0, 0, 0, 0, 0, 0.6, 3))], [(3, occ.addCylinder(0, 0, -1, 0, 0, 3, 2.6))])[0]
+    spokes = [(3, occ.addBox(0.5, -0.15, 0.15, 2.2, 0.3, 0.3))]
+    for k in range(1, 4):
+        turned = occ.copy(spokes[:1])
+        occ.rotate(turned, 0, 0, 0, 0, 0, 1, k * math.pi / 2)
+        spokes += turned
+    occ.fuse(rim, [(3, occ.addCylinder(0, 0, 0, 0, 0, 0.6, 0.6))] + spokes)
+
+
+def filleted_pocket():
+    occ = gmsh.model.occ
+    occ.cut([(3, occ.addBox(0, 0, 0, 5, 4, 2))], [(3, occ.addBox(1, 1, 0.8, 3, 2, 2))])
+    occ.synchronize()
+    volume = gmsh.model.getEntities(3)[0][1]
+    # the pocket's four vertical edges
+    inner = lambda b: 0.9 < b[0] < 4.1 and 0.9 < b[1] < 3.1 and b[2] > 0.7 and b[5] - b[2] > 0.5
+    fillet_edges(volume, 0.3, keep=inner)
+
+
+def hex_nut():
+    occ = gmsh.model.occ
+    corners = [occ.addPoint(1.5 * math.cos(k * math.pi / 3), 1.5 * math.sin(k * math.pi / 3), 0) for k in range(6)]
+    lines = [occ.addLine(corners[k], corners[(k + 1) % 6]) for k in range(6)]
+    face = occ.addPlaneSurface([occ.addCurveLoop(lines)])
+    prism = [e for e in occ.extrude([(2, face)], 0, 0, 1.2) if e[0] == 3]
+    occ.cut(prism, [(3, occ.addCylinder(0, 0, -1, 0, 0, 3, 0.7))])
+
+
+def fused(*volumes):
+    gmsh.model.occ.fuse([volumes[0]], list(volumes[1:]))
 
 
 # name → (builder, mesh size)
@@ -96,6 +156,37 @@ SHAPES = {
     "cup, wall 0.1": (lambda: cut([(3, gmsh.model.occ.addBox(0, 0, 0, 3, 2, 1.5))],
                                   [(3, gmsh.model.occ.addBox(0.1, 0.1, 0.1, 2.8, 1.8, 2))]), 0.1),
     "pipe tee, wall 0.05": (pipe_tee, 0.05),
+    "flange, 6 bolt holes": (flange, 0.15),
+    "L with a rib": (lambda: gusset([1.75]), 0.2),
+    "L with two ribs": (lambda: gusset([0.75, 2.75]), 0.2),
+    "box, 12 edges chamfered": (chamfered_box, 0.15),
+    "shaft with a keyway": (lambda: cut([(3, gmsh.model.occ.addCylinder(0, 0, 0, 0, 0, 6, 1))],
+                                        [(3, gmsh.model.occ.addBox(-0.25, 0.7, 1, 0.5, 0.5, 4))]), 0.15),
+    "bowl, wall 0.2": (lambda: cut(cut([(3, gmsh.model.occ.addSphere(0, 0, 0, 2))],
+                                       [(3, gmsh.model.occ.addSphere(0, 0, 0, 1.8))]),
+                                   [(3, gmsh.model.occ.addBox(-3, -3, 0, 6, 6, 3))]), 0.1),
+    "wheel, 4 spokes": (wheel, 0.1),
+    "pocket, filleted": (filleted_pocket, 0.15),
+    "boss at 45°": (lambda: fused((3, gmsh.model.occ.addBox(-2, -2, 0, 4, 4, 1)),
+                                  (3, gmsh.model.occ.addCylinder(0, 0, 0, 0, 1.5, 1.5, 0.5))), 0.12),
+    "plate, 3 ribs": (lambda: fused((3, gmsh.model.occ.addBox(0, 0, 0, 10, 6, 0.5)),
+                                    *[(3, gmsh.model.occ.addBox(1 + 3 * k, 0, 0.5, 0.4, 6, 1.5)) for k in range(3)]), 0.15),
+    "plate, crossed ribs": (lambda: fused((3, gmsh.model.occ.addBox(0, 0, 0, 6, 6, 0.5)),
+                                          (3, gmsh.model.occ.addBox(0, 2.8, 0.5, 6, 0.4, 1.5)),
+                                          (3, gmsh.model.occ.addBox(2.8, 0, 0.5, 0.4, 6, 1.5))), 0.15),
+    "box, through slot": (lambda: cut([(3, gmsh.model.occ.addBox(0, 0, 0, 5, 3, 2))],
+                                      [(3, gmsh.model.occ.addBox(1, 1, -1, 3, 1, 4))]), 0.15),
+    "U channel": (lambda: cut([(3, gmsh.model.occ.addBox(0, 0, 0, 8, 3, 2))],
+                              [(3, gmsh.model.occ.addBox(-1, 0.4, 0.4, 10, 2.2, 3))]), 0.15),
+    "hex nut": (hex_nut, 0.1),
+    "stepped shaft": (lambda: fused((3, gmsh.model.occ.addCylinder(0, 0, 0, 0, 0, 2, 1)),
+                                    (3, gmsh.model.occ.addCylinder(0, 0, 2, 0, 0, 2, 0.7)),
+                                    (3, gmsh.model.occ.addCylinder(0, 0, 4, 0, 0, 2, 0.4))), 0.1),
+    "I beam": (lambda: fused((3, gmsh.model.occ.addBox(0, 0, 0, 10, 3, 0.4)),
+                             (3, gmsh.model.occ.addBox(0, 0, 2.6, 10, 3, 0.4)),
+                             (3, gmsh.model.occ.addBox(0, 1.3, 0.4, 10, 0.4, 2.2))), 0.15),
+    "shaft, cross hole": (lambda: cut([(3, gmsh.model.occ.addCylinder(0, 0, 0, 0, 0, 5, 1))],
+                                      [(3, gmsh.model.occ.addCylinder(-2, 0, 2.5, 4, 0, 0, 0.4))]), 0.12),
 }
 
 args, binary, extra = bench_args.parse(sys.argv[1:])
