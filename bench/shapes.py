@@ -132,7 +132,47 @@ def hex_nut():
 
 
 def fused(*volumes):
-    gmsh.model.occ.fuse([volumes[0]], list(volumes[1:]))
+    """The union of the volumes; the volumes left."""
+    return gmsh.model.occ.fuse([volumes[0]], list(volumes[1:]))[0]
+
+
+def only_volume():
+    gmsh.model.occ.synchronize()
+    return gmsh.model.getEntities(3)[0][1]
+
+
+def rib_filleted_root():
+    gusset([1.75])
+    # the plate-wall corner's concave edge, x = z = 0.5
+    fillet_edges(only_volume(), 0.2, keep=lambda b: all(abs(b[k] - 0.5) < 1e-6 for k in (0, 2, 3, 5)))
+
+
+def boss_filleted():
+    occ = gmsh.model.occ
+    fused((3, occ.addBox(-3, -3, 0, 6, 6, 0.6)), (3, occ.addCylinder(0, 0, 0.6, 0, 0, 1.2, 0.8)))
+    # the boss's foot, a circle on the plate's top
+    fillet_edges(only_volume(), 0.2, keep=lambda b: abs(b[2] - 0.6) < 1e-6 and abs(b[5] - 0.6) < 1e-6 and b[3] - b[0] < 2)
+
+
+def stadium_slot():
+    occ = gmsh.model.occ
+    slot = fused((3, occ.addBox(2, 1.2, -1, 2, 0.6, 3)), (3, occ.addCylinder(2, 1.5, -1, 0, 0, 3, 0.3)),
+                 (3, occ.addCylinder(4, 1.5, -1, 0, 0, 3, 0.3)))
+    cut([(3, occ.addBox(0, 0, 0, 6, 3, 0.6))], slot)
+
+
+def housing():
+    """A box of wall 0.2 open at the top, two ribs across its floor."""
+    occ = gmsh.model.occ
+    shell = cut([(3, occ.addBox(0, 0, 0, 6, 4, 2))], [(3, occ.addBox(0.2, 0.2, 0.2, 5.6, 3.6, 2))])
+    occ.fuse(shell, [(3, occ.addBox(x, 0.2, 0.2, 0.2, 3.6, 1.2)) for x in (2, 4)])
+
+
+def tube_flange():
+    occ = gmsh.model.occ
+    bore = lambda: [(3, occ.addCylinder(0, 0, -1, 0, 0, 6, 0.8))]
+    occ.fuse(cut([(3, occ.addCylinder(0, 0, 0, 0, 0, 4, 1))], bore()),
+             cut([(3, occ.addCylinder(0, 0, 0, 0, 0, 0.3, 2))], bore()))
 
 
 # name → (builder, mesh size)
@@ -187,6 +227,19 @@ SHAPES = {
                              (3, gmsh.model.occ.addBox(0, 1.3, 0.4, 10, 0.4, 2.2))), 0.15),
     "shaft, cross hole": (lambda: cut([(3, gmsh.model.occ.addCylinder(0, 0, 0, 0, 0, 5, 1))],
                                       [(3, gmsh.model.occ.addCylinder(-2, 0, 2.5, 4, 0, 0, 0.4))]), 0.12),
+    "L with a rib, root filleted": (rib_filleted_root, 0.15),
+    "boss, foot filleted": (boss_filleted, 0.12),
+    "countersunk hole": (lambda: cut([(3, gmsh.model.occ.addBox(-2, -2, 0, 4, 4, 1))],
+                                     [(3, gmsh.model.occ.addCylinder(0, 0, -1, 0, 0, 3, 0.3)),
+                                      (3, gmsh.model.occ.addCone(0, 0, 0.6, 0, 0, 0.41, 0.3, 0.7))]), 0.08),
+    "shaft, ring groove": (lambda: cut([(3, gmsh.model.occ.addCylinder(0, 0, 0, 0, 0, 5, 1))],
+                                       [(3, gmsh.model.occ.addTorus(0, 0, 2.5, 1, 0.15))]), 0.1),
+    "plate, stadium slot": (stadium_slot, 0.1),
+    "housing, wall 0.2, 2 ribs": (housing, 0.1),
+    "fork": (lambda: fused((3, gmsh.model.occ.addBox(0, 0, 0, 2, 3, 0.8)),
+                           (3, gmsh.model.occ.addBox(2, 0, 0, 4, 0.8, 0.8)),
+                           (3, gmsh.model.occ.addBox(2, 2.2, 0, 4, 0.8, 0.8))), 0.15),
+    "tube with a flange": (tube_flange, 0.08),
 }
 
 args, binary, extra = bench_args.parse(sys.argv[1:])
