@@ -1487,26 +1487,22 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
   }
   // The folds opened: the vertices move, no tet changes. Kept within the
   // budget, and below when the moves take the surface farther from the input.
-  std::vector<Vec3> folded_surface, folded_tets;  // the vertices before, to go back to
   const double folded_distance = kept.distance;
   if (options.enabled && options.unfold && oracle) {
     const auto s0 = StepClock::now();
-    folded_surface = kept.state.surface.vertices;
-    folded_tets = kept.state.tets.vertices;
     std::vector<char> on_features(kept.state.surface.vertices.size(), 0);
     for (std::uint64_t key : kept.state.features)
       for (int v : {edge_key_first(key), edge_key_second(key)})
         if (static_cast<std::size_t>(v) < on_features.size()) on_features[v] = 1;
     info.unfold = unfold_surface(kept.state.surface, kept.state.tets, phi, *oracle, on_features,
                                  options.unfold_options);
-    if (info.unfold.moved_vertices > 0) {
+    if (!info.unfold.moved.empty()) {
       const double distance = round_measure->relative_distance(kept.state.surface);
       info.unfold_kept = distance <= std::max(budget, kept.distance);
-      if (info.unfold_kept) kept.distance = distance;
-    }
-    if (!info.unfold_kept) {
-      kept.state.surface.vertices = std::move(folded_surface);
-      kept.state.tets.vertices = std::move(folded_tets);
+      if (info.unfold_kept)
+        kept.distance = distance;
+      else
+        undo_unfold(kept.state.surface, kept.state.tets, phi, info.unfold);
     }
     const double seconds = seconds_between(s0, StepClock::now());
     info.repair_step_seconds["unfold"] += seconds;
@@ -1533,8 +1529,7 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
       // The facing of the moved surface leaves more than before: back.
       info.unfold_kept = false;
       kept.distance = folded_distance;
-      kept.state.surface.vertices = std::move(folded_surface);
-      kept.state.tets.vertices = std::move(folded_tets);
+      undo_unfold(kept.state.surface, kept.state.tets, phi, info.unfold);
       kept.state.sorting =
           sort_tets(kept.state.tets, apply_forward(phi, kept.state.surface), handed_on);
     }

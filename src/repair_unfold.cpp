@@ -197,13 +197,24 @@ UnfoldInfo unfold_surface(SurfaceMesh& surface, TetMesh& tets, const AffineMap& 
       for (int v : tris[static_cast<std::size_t>(f)])
         if (moved.count(v)) put_back(v);
   }
-  info.moved_vertices = static_cast<int>(moved.size());
+  for (const auto& [v, p] : first_position)
+    if (moved.count(v)) info.moved.push_back({v, p});
+  std::sort(info.moved.begin(), info.moved.end(),
+            [](const auto& a, const auto& b) { return a.first < b.first; });
   // What is left: the triangles looked at, and those at a vertex moved.
   std::set<int> looked = at_turns;
   for (int v : moved)
     for (int f : vertex_triangles[static_cast<std::size_t>(v)]) looked.insert(f);
   for (int f : looked) info.folded_after += alignment(f) < folded_cos;
   return info;
+}
+
+void undo_unfold(SurfaceMesh& surface, TetMesh& tets, const AffineMap& phi,
+                 const UnfoldInfo& info) {
+  for (const auto& [v, p] : info.moved) {
+    surface.vertices[static_cast<std::size_t>(v)] = p;
+    tets.vertices[static_cast<std::size_t>(v)] = phi.forward(p);
+  }
 }
 
 }  // namespace hexsort

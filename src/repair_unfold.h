@@ -6,6 +6,7 @@
 // vertices, so the sorting's labels, prisms and patches stay as they are.
 #pragma once
 
+#include <utility>
 #include <vector>
 
 #include "affine.h"
@@ -30,7 +31,8 @@ struct UnfoldOptions {
 struct UnfoldInfo {
   int folded_before = 0;   // folded triangles found
   int folded_after = 0;    // folded triangles left
-  int moved_vertices = 0;  // distinct vertices moved
+  // Each vertex moved, in order, with where it was (part frame).
+  std::vector<std::pair<int, Vec3>> moved;
   int sweeps = 0;
   int self_intersections_undone = 0;  // intersections the moves made, undone
 };
@@ -49,5 +51,9 @@ struct UnfoldInfo {
 UnfoldInfo unfold_surface(SurfaceMesh& surface, TetMesh& tets, const AffineMap& phi,
                           const SurfaceDistance& input, const std::vector<char>& fixed,
                           const UnfoldOptions& options = {});
+
+// Puts the vertices unfold_surface moved (`info.moved`) back where they were,
+// in `surface` and, through `phi`, in `tets`.
+void undo_unfold(SurfaceMesh& surface, TetMesh& tets, const AffineMap& phi, const UnfoldInfo& info);
 
 }  // namespace hexsort

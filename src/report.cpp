@@ -158,7 +158,7 @@ nlohmann::json make_report(const Analysis& a) {
   r["repair_unfold"] = {
       {"folded_before", u.folded_before},
       {"folded_after", a.repair_info.unfold_kept ? u.folded_after : u.folded_before},
-      {"moved_vertices", a.repair_info.unfold_kept ? u.moved_vertices : 0},
+      {"moved_vertices", a.repair_info.unfold_kept ? u.moved.size() : 0},
       {"kept", a.repair_info.unfold_kept}};
   json timings = json::object();
   for (const auto& [stage, seconds] : a.timings.stages) timings[stage] = seconds;

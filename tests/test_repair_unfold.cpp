@@ -120,7 +120,7 @@ TEST(Unfold, APeelsFoldInAPieceOfRockerOpens) {
   const UnfoldInfo info = unfold_surface(piece.surface, piece.tets, AffineMap{}, input, piece.rim);
   EXPECT_GT(info.folded_before, 0);
   EXPECT_EQ(info.folded_after, 0);
-  EXPECT_GT(info.moved_vertices, 0);
+  EXPECT_FALSE(info.moved.empty());
   EXPECT_EQ(info.self_intersections_undone, 0);
   EXPECT_LT(largest_turn(piece.surface), 60);
   // Every tet keeps its orientation; nothing but the vertices changes.
@@ -140,7 +140,11 @@ TEST(Unfold, APeelsFoldInAPieceOfRockerOpens) {
     EXPECT_FALSE(piece.rim[v]) << v;
     EXPECT_LT(input(piece.surface.vertices[v]), 1e-12 * diagonal) << v;  // on the input
   }
-  EXPECT_EQ(moved, info.moved_vertices);
+  EXPECT_EQ(static_cast<std::size_t>(moved), info.moved.size());
+  // Undone, every vertex is where it was.
+  undo_unfold(piece.surface, piece.tets, AffineMap{}, info);
+  EXPECT_EQ(piece.surface.vertices, before.surface.vertices);
+  EXPECT_EQ(piece.tets.vertices, before.tets.vertices);
 }
 
 // With every vertex fixed nothing moves, and the folds are left.
@@ -152,7 +156,7 @@ TEST(Unfold, FixedVerticesStayPut) {
                                          std::vector<char>(piece.surface.vertices.size(), 1));
   EXPECT_GT(info.folded_before, 0);
   EXPECT_EQ(info.folded_after, info.folded_before);
-  EXPECT_EQ(info.moved_vertices, 0);
+  EXPECT_TRUE(info.moved.empty());
   EXPECT_EQ(piece.tets.vertices, before.tets.vertices);
 }
 
@@ -169,7 +173,7 @@ TEST(Unfold, TheTetsMoveThroughTheMap) {
   const SurfaceDistance input(plain.input);
   const UnfoldInfo a = unfold_surface(plain.surface, plain.tets, AffineMap{}, input, plain.rim);
   const UnfoldInfo b = unfold_surface(stretched.surface, stretched.tets, phi, input, stretched.rim);
-  EXPECT_EQ(a.moved_vertices, b.moved_vertices);
+  EXPECT_EQ(a.moved.size(), b.moved.size());
   EXPECT_EQ(b.folded_after, 0);
   EXPECT_GT(smallest_orientation(stretched.tets), 0);
   for (std::size_t v = 0; v < plain.surface.vertices.size(); ++v) {
@@ -189,7 +193,7 @@ TEST(Unfold, ASurfaceWithoutFoldsIsLeftAsItIs) {
   const UnfoldInfo info = unfold_surface(surface, moved, AffineMap{}, SurfaceDistance(box),
                                          std::vector<char>(box.vertices.size(), 0));
   EXPECT_EQ(info.folded_before, 0);
-  EXPECT_EQ(info.moved_vertices, 0);
+  EXPECT_TRUE(info.moved.empty());
   EXPECT_EQ(surface.vertices, box.vertices);
   EXPECT_EQ(moved.vertices, tets->vertices);
 }
