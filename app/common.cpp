@@ -153,6 +153,9 @@ void add_common_options(CLI::App* cmd, CommonOptions& o) {
   cmd->add_flag("--no-second-look", o.no_second_look,
                 "leave the captive patches the repair ends with as they are: no second "
                 "sorting that reads the 33-tets' facing more freely");
+  cmd->add_flag("--no-unfold", o.no_unfold,
+                "leave the folds the repair's peels make in the surface: no vertex moved "
+                "along the input after the repair to open them");
   cmd->add_option("--finer-retries", o.finer_retries,
                   "when the analysis ends with a degeneracy that stops the method at the "
                   "automatic size, analyse the surface re-meshed at half that size, and again "
@@ -271,6 +274,7 @@ PipelineOptions pipeline_options(const CommonOptions& o) {
   p.repair.min_structure_gain = o.min_structure_gain;
   p.repair.structure_retries = o.structure_retries;
   p.repair.second_look_facing = !o.no_second_look;
+  p.repair.unfold = !o.no_unfold;
   p.finer_retries = o.finer_retries;
   p.weld_tolerance = o.weld;
   p.sorting.split_sheets = p.sorting.carve_partners = !o.no_facing_pairs;

@@ -49,6 +49,8 @@ struct CommonOptions {
   int structure_retries = RepairOptions{}.structure_retries;
   // --no-second-look: no freer facing for the captive patches the repair leaves
   bool no_second_look = false;
+  // --no-unfold: the folds the peels leave stay in the surface handed on
+  bool no_unfold = false;
   // --finer-retries N: runs at half the size after an unclean one
   int finer_retries = PipelineOptions{}.finer_retries;
 };

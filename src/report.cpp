@@ -156,6 +156,7 @@ nlohmann::json make_report(const Analysis& a) {
                              {"handed_on", a.repair_info.second_look_handed_on}};
   const UnfoldInfo& u = a.repair_info.unfold;
   r["repair_unfold"] = {
+      {"ran", a.repair_info.repair_step_seconds.count("unfold") > 0},
       {"folded_before", u.folded_before},
       {"folded_after", a.repair_info.unfold_kept ? u.folded_after : u.folded_before},
       {"moved_vertices", a.repair_info.unfold_kept ? u.moved.size() : 0},

@@ -369,6 +369,28 @@ TEST_F(Cli, PolishTrialsOption) {
 
 // The bracket after its first round keeps a captive patch that only the
 // second look's freer facing pairs; --no-second-look leaves it.
+// The unfold runs (and is timed) unless --no-unfold; the bracket has no fold,
+// so it moves nothing either way.
+TEST_F(Cli, NoUnfoldOption) {
+  const std::string in = std::string(HEXSORT_DATA_DIR) + "/bracket.stl";
+  for (bool unfold : {true, false}) {
+    const std::string report = path(unfold ? "unfold.json" : "nounfold.json");
+    RunResult r = run("analyze " + in + " --affine-retries 0 --finer-retries 0 -q" +
+                      (unfold ? "" : " --no-unfold") + " --report " + report);
+    ASSERT_EQ(r.code, 0) << r.out;
+    std::ifstream f(report);
+    const nlohmann::json j = nlohmann::json::parse(f);
+    EXPECT_EQ(j["timings"]["repair_steps"].contains("unfold"), unfold);
+    EXPECT_EQ(j["repair_unfold"]["ran"], unfold);
+    EXPECT_EQ(j["repair_unfold"]["folded_before"], 0);
+    EXPECT_EQ(j["repair_unfold"]["moved_vertices"], 0);
+    EXPECT_EQ(j["repair_unfold"]["kept"], false);
+    EXPECT_EQ(j["clean"], true);
+  }
+  RunResult help = run("analyze --help");
+  EXPECT_NE(help.out.find("--no-unfold"), std::string::npos);
+}
+
 TEST_F(Cli, SecondLookOption) {
   const std::string in = std::string(HEXSORT_DATA_DIR) + "/bracket.stl";
   for (bool look : {true, false}) {
