@@ -68,6 +68,13 @@ std::string percent_text(double share) {
   return std::to_string(static_cast<int>(std::lround(100 * share))) + "%";
 }
 
+// Whether the surface is re-sized body by body (resize_bodies): several
+// shells, none enclosing another. A body with cavities is one surface, its
+// walls' thickness between them.
+bool separate_bodies(const Analysis& a) {
+  return a.validation.shells > 1 && a.validation.cavities == 0;
+}
+
 // Stage "prepare": re-size (automatic rule or forced), then the feature edges
 // of the surface the tets will be built on. An automatic re-sizing whose
 // output fails validation keeps the input (and says so); a forced one is an error.
@@ -79,11 +86,8 @@ Status prepare_surface(Analysis& a, const PipelineOptions& options) {
   if (options.resize_enabled) {
     ResizeOptions ro = options.resize;
     ro.check_self_intersections = ro.check_self_intersections && options.validate.check_self_intersections;
-    // Separate bodies are re-sized one by one; a body with cavities is one
-    // surface, its walls' thickness between them.
-    const bool bodies = a.validation.shells > 1 && a.validation.cavities == 0;
-    Result<SurfaceMesh> r =
-        bodies ? resize_bodies(a.surface, ro, &info) : resize_surface(a.surface, ro, &info);
+    Result<SurfaceMesh> r = separate_bodies(a) ? resize_bodies(a.surface, ro, &info)
+                                               : resize_surface(a.surface, ro, &info);
     if (r.ok()) {
       resized = info.resized;
       if (resized) a.surface = std::move(r.value());
@@ -150,8 +154,7 @@ Status run_stages(Analysis& a, SurfaceMesh surface, const PipelineOptions& optio
   // rule itself decided (its figures measured, no re-meshing failed).
   // Separate bodies are each decided by the rule (resize_bodies), and the
   // retry re-meshes only those it kept too fine.
-  const bool bodies = a.validation.shells > 1 && a.validation.cavities == 0;
-  const bool kept_too_fine = bodies
+  const bool kept_too_fine = separate_bodies(a)
                                  ? a.resize_info.kept_too_fine_bodies > 0
                                  : !a.resize_info.resized && a.resize_info.stats.triangles > 0 &&
                                        a.surface.triangles.size() > options.resize.fine_triangles &&
