@@ -152,7 +152,8 @@ void add_common_options(CLI::App* cmd, CommonOptions& o) {
       ->check(CLI::Range(0, 100));
   cmd->add_flag("--no-second-look", o.no_second_look,
                 "leave the captive patches the repair ends with as they are: no second "
-                "sorting that reads the 33-tets' facing more freely");
+                "sorting that reads the 33-tets' facing more freely, neither at the end "
+                "nor to judge the single edits");
   cmd->add_flag("--no-unfold", o.no_unfold,
                 "leave the folds the repair's peels make in the surface: no vertex moved "
                 "along the input after the repair to open them");

@@ -5,8 +5,9 @@ analyze` on each and prints a Markdown table: whether each ends clean and
 what is left. None of them is in ../shared/models: they check the repair on
 shapes the corpus lacks.
 Needs Debian's python3-gmsh (apt-get install python3-gmsh).
-usage: bench/shapes.py [--hexsort build/hexsort] [-- extra analyze options]"""
-import json, math, os, subprocess, sys, tempfile
+usage: bench/shapes.py [--write DIR] [--hexsort build/hexsort] [-- extra analyze options]
+--write DIR also keeps each part in DIR as NAME.stl (each run of other characters than letters and digits as _)."""
+import json, math, os, shutil, subprocess, sys, tempfile
 
 import bench_args
 import outcome
@@ -243,6 +244,9 @@ SHAPES = {
 }
 
 args, binary, extra = bench_args.parse(sys.argv[1:])
+keep_dir = bench_args.take(args, "--write", None, what="a directory")
+if keep_dir:
+    os.makedirs(keep_dir, exist_ok=True)
 gmsh.initialize()
 gmsh.option.setNumber("General.Terminal", 0)
 print(f"| shape | triangles | {outcome.HEADER} |")
@@ -259,6 +263,9 @@ with tempfile.TemporaryDirectory() as tmp:
         gmsh.model.mesh.generate(2)
         gmsh.write(spath)
         gmsh.model.remove()
+        if keep_dir:
+            stem = "_".join("".join(c if c.isalnum() else " " for c in name).split())
+            shutil.copyfile(spath, os.path.join(keep_dir, stem + ".stl"))
         r = subprocess.run([binary, "analyze", spath, "--report", rpath, "-q"] + extra,
                            capture_output=True, text=True)
         if r.returncode != 0:

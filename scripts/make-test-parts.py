@@ -19,6 +19,11 @@ OpenCASCADE kernel, Debian's python3-gmsh):
                               wall's outer face faces its inner one inside the
                               patch of the plate's top (the rib joins them), so
                               its partner is carved out of that extrusion patch
+  data/keyed_shaft_small.stl  a shaft of radius 10 and length 60 with a keyway 5 wide
+                              and 40 long, 3 deep: the middles of its end faces are
+                              captive, facing the keyway's ends inside a side of
+                              the sheet split of the rest, out of which the second
+                              look carves them
 and, on request only (not carried in data/):
   rounded_box.stl             the 100 x 60 x 40 box with every edge filleted at
                               radius 3: the smallest part showing the doubly
@@ -70,6 +75,13 @@ def gusset(occ):
     return 2.2
 
 
+def keyed_shaft(occ):
+    shaft = occ.addCylinder(0, 0, 0, 0, 0, 60, 10)
+    keyway = occ.addBox(-2.5, 7, 10, 5, 5, 40)
+    occ.cut([(3, shaft)], [(3, keyway)])
+    return 2.0
+
+
 def rounded_box(occ):
     box = occ.addBox(0, 0, 0, 100, 60, 40)
     occ.synchronize()
@@ -78,7 +90,7 @@ def rounded_box(occ):
 
 
 PARTS = {"plate_holes_small": plate_holes, "tee_small": tee, "fin_small": fin, "cup_small": cup,
-         "gusset_small": gusset,
+         "gusset_small": gusset, "keyed_shaft_small": keyed_shaft,
          "cup_knife_rim": cup_knife_rim}
 ON_REQUEST = {"rounded_box": rounded_box}
 

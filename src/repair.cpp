@@ -1045,10 +1045,33 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     double distance = -1;
     PolishInfo polish;
     bool ran = false;
+    // `state.sorting` is the second look's (second_look_of), which left
+    // `second_look_left` degeneracies that stop the method before the single
+    // edits (set also when the edits judged without it were kept, then with
+    // `discarded_trials` those judged by it).
+    bool second_look = false;
+    int second_look_left = -1;
+    int discarded_trials = 0;
     double seconds = 0;
   };
   const auto polishes = [&](const DegeneracyScore& score, bool within) {
     return options.enabled && options.polish.max_trials > 0 && within && score.structural > 0;
+  };
+  // The sorting of `state` with the second look's facing (below), when it
+  // leaves fewer degeneracies that stop the method: the single edits are then
+  // judged by it, not spent on captive patches whose partners the freer
+  // facing carves out anyway (a shaft's end faces, facing its keyway's ends
+  // across a sheet split).
+  const auto second_look_of = [&](const PolishState& state,
+                                  const DegeneracyScore& score) -> std::optional<Sorting> {
+    if (!options.enabled || !options.second_look_facing || !sorting_options.carve_partners)
+      return std::nullopt;
+    const auto captive = state.sorting.degeneracies.find("captive_patches");
+    if (captive == state.sorting.degeneracies.end() || captive->second == 0) return std::nullopt;
+    Sorting again = sort_tets(state.tets, apply_forward(phi, state.surface),
+                              second_look_options(sorting_options));
+    if (degeneracy_score(again).structural >= score.structural) return std::nullopt;
+    return again;
   };
   // What the notes call the single edits from round `from`.
   const auto polish_name = [&](const KeptRound& from) {
@@ -1067,21 +1090,55 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
                                double distance, const std::string& on,
                                const std::atomic<bool>* cancel, const std::atomic<bool>* heard) {
     Finished f{std::move(state), score, distance, {}};
-    if (polishes(score, within)) {
-      const auto p0 = StepClock::now();
-      f.ran = true;
-      PolishProgress progress;
-      if (options.note)
-        progress = [&options, on, heard](const PolishInfo& so_far, int left) {
-          if (!heard || heard->load()) options.note(polish_tally(on, so_far, left, false));
-        };
-      f.polish = polish_structural(f.state, phi, options, later_delaunay, sorting_options, oracle,
+    if (!polishes(score, within)) return f;
+    const auto p0 = StepClock::now();
+    f.ran = true;
+    PolishProgress progress;
+    if (options.note)
+      progress = [&options, on, heard](const PolishInfo& so_far, int left) {
+        if (!heard || heard->load()) options.note(polish_tally(on, so_far, left, false));
+      };
+    const auto edit = [&](Finished& g, const SortingOptions& judged_by, int max_trials) {
+      RepairOptions limited = options;
+      limited.polish.max_trials = max_trials;
+      g.polish = polish_structural(g.state, phi, limited, later_delaunay, judged_by, oracle,
                                    round_measure, budget, cancel, progress);
-      f.score = degeneracy_score(f.state.sorting);
-      if (f.polish.kept_total() > 0) f.distance = f.polish.distance;
+      g.score = degeneracy_score(g.state.sorting);
+      if (g.polish.kept_total() > 0) g.distance = g.polish.distance;
+    };
+    // Judged by the second look first, with a few trials
+    // (PolishOptions::second_look_trials_per_degeneracy); when that leaves
+    // something, judged as the rounds are, from the same state, with the
+    // trials left, and the better result is kept.
+    std::optional<Sorting> again;
+    if (options.polish.second_look_trials_per_degeneracy > 0)
+      again = second_look_of(f.state, score);
+    if (!again) {
+      edit(f, sorting_options, options.polish.max_trials);
       f.seconds = seconds_between(p0, StepClock::now());
+      return f;
     }
-    return f;
+    Finished looked{f.state, score, distance, {}};
+    looked.ran = looked.second_look = true;
+    looked.state.sorting = std::move(*again);
+    looked.score = degeneracy_score(looked.state.sorting);
+    looked.second_look_left = looked.score.structural;
+    if (polishes(looked.score, within))
+      edit(looked, second_look_options(sorting_options),
+           std::min((options.polish.max_trials + 1) / 2,
+                    options.polish.second_look_trials_per_degeneracy * looked.score.structural));
+    if (looked.score.structural > 0 && looked.polish.trials < options.polish.max_trials) {
+      edit(f, sorting_options, options.polish.max_trials - looked.polish.trials);
+      if (!(looked.score < f.score)) {
+        f.discarded_trials = looked.polish.trials;
+        f.second_look_left = looked.second_look_left;
+        f.seconds = seconds_between(p0, StepClock::now());
+        return f;
+      }
+      looked.discarded_trials = f.polish.trials;
+    }
+    looked.seconds = seconds_between(p0, StepClock::now());
+    return looked;
   };
   // Those of the guarded round, started on another thread while the last
   // rounds run (PolishOptions::early_rounds). Dropped ones are cancelled and
@@ -1406,6 +1463,24 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
                       nullptr);
       booked = f.seconds;
     }
+    if (f.second_look_left >= 0) {
+      ++info.second_look_before_polish;
+      info.discarded_polish_trials += f.discarded_trials;
+      if (options.note) {
+        // Trials judged each way, when both ran: the look's and the rounds'.
+        const int by_look = f.second_look ? f.polish.trials : f.discarded_trials;
+        const int without = f.second_look ? f.discarded_trials : f.polish.trials;
+        std::string how;
+        if (f.second_look && f.discarded_trials == 0)
+          how = f.second_look_left > 0 ? "; the edits judged by it" : "";
+        else
+          how = "; the edits judged by it: " + std::to_string(by_look) +
+                " trials, judged without: " + std::to_string(without) + " trials, " +
+                (f.second_look ? "the first kept" : "the second kept");
+        options.note(on + ": the second look's facing leaves " +
+                     stopping_the_method(f.second_look_left) + how);
+      }
+    }
     if (f.ran && options.note) options.note(polish_tally(on, f.polish, f.score.structural, true));
     if (f.ran) {
       for (const auto& [step, s] : f.polish.overlapped_step_seconds)
@@ -1467,10 +1542,13 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
   Finished kept = std::move(*chosen);
   finished.clear();
   // A second look at captive patches left after all that: a facing read more
-  // freely, only for the sorting handed on, kept when it scores lower.
+  // freely, only for the sorting handed on, kept when it scores lower. The
+  // single edits may have been judged by it already.
   const auto captive = kept.state.sorting.degeneracies.find("captive_patches");
-  if (options.enabled && options.second_look_facing && sorting_options.carve_partners &&
-      captive != kept.state.sorting.degeneracies.end() && captive->second > 0) {
+  if (kept.second_look) {
+    info.second_look_ran = info.second_look_handed_on = true;
+  } else if (options.enabled && options.second_look_facing && sorting_options.carve_partners &&
+             captive != kept.state.sorting.degeneracies.end() && captive->second > 0) {
     const auto s0 = StepClock::now();
     Sorting again = sort_tets(kept.state.tets, apply_forward(phi, kept.state.surface),
                               second_look_options(sorting_options));

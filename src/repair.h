@@ -46,6 +46,16 @@ struct PolishOptions {
   // edits read nothing the rounds change, and RoundDistance's value does not
   // depend on what it measured before). 0: always after the loop.
   int early_rounds = 2;
+  // When the second look's facing (RepairOptions::second_look_facing) leaves
+  // fewer degeneracies that stop the method, the edits are first judged by
+  // it, with at most this many trials per degeneracy it leaves (and half of
+  // max_trials); when that leaves any, the edits judged as the rounds are get
+  // the trials left, from the same state, and the better result is kept.
+  // Where that ends clean (rocker as given and in five placements, the keyed
+  // shafts) it took 1–2.4 trials a degeneracy; where it got stuck (three
+  // placements of rocker) 128 trials did not do, and the other judge ended
+  // clean in 68–108. 0: never judged by it.
+  int second_look_trials_per_degeneracy = 3;
   // RepairOptions::note hears how they go every this many trials.
   int progress_every = 32;
 };
@@ -152,7 +162,8 @@ struct RepairOptions {
   PolishOptions polish;
   // When captive patches are left after all that, the tets handed on are
   // sorted once more with second_look_options, and that sorting is handed on
-  // when it scores lower (degeneracy_score).
+  // when it scores lower (degeneracy_score). The same look is taken before the
+  // single edits, which then work on what it leaves.
   bool second_look_facing = true;
   // Then the folds the repair left are opened (src/repair_unfold.h), within
   // the distance budget and only when the sorting of the moved surface has
@@ -227,8 +238,12 @@ struct RepairInfo {
   bool structured_handed_on = false;
   // Whether the second look at the captive patches left ran
   // (RepairOptions::second_look_facing), and whether its sorting was handed on.
+  // It is looked at before the single edits too: where it leaves fewer
+  // degeneracies that stop the method, the edits start from its sorting and
+  // are judged by it (`second_look_before_polish`: on how many kept rounds).
   bool second_look_ran = false;
   bool second_look_handed_on = false;
+  int second_look_before_polish = 0;
   // The folds opened (RepairOptions::unfold), and whether the moves were kept.
   UnfoldInfo unfold;
   bool unfold_kept = false;

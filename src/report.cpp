@@ -153,7 +153,8 @@ nlohmann::json make_report(const Analysis& a) {
                                  {"structured_tried", a.repair_info.structured_tried},
                                  {"structured_handed_on", a.repair_info.structured_handed_on}};
   r["repair_second_look"] = {{"ran", a.repair_info.second_look_ran},
-                             {"handed_on", a.repair_info.second_look_handed_on}};
+                             {"handed_on", a.repair_info.second_look_handed_on},
+                             {"before_single_edits", a.repair_info.second_look_before_polish}};
   const UnfoldInfo& u = a.repair_info.unfold;
   r["repair_unfold"] = {
       {"ran", a.repair_info.repair_step_seconds.count("unfold") > 0},

@@ -1205,7 +1205,10 @@ class Sorter {
     int carvings = 0;
     const std::size_t np = out_.patches.size();
     std::vector<char> taken(np, 0);
-    for (const auto& [a, b] : forced) taken[a] = taken[b] = 1;
+    // The sides of the sheets split before (carve_from_extrusion_patches may
+    // carve out of them too, the rest staying paired as split).
+    std::vector<char> split_side(np, 0);
+    for (const auto& [a, b] : forced) taken[a] = taken[b] = split_side[a] = split_side[b] = 1;
     const std::vector<int>& vertex_patch = vertex_patch_;  // new_patch_of keeps it current
     // Per triangle, scratch for one C at a time: its facing weight, and its
     // index among the triangles of X looked at (-1: not looked at). `weighted`
@@ -1255,8 +1258,11 @@ class Sorter {
       int X = -1, best = 0;
       for (const auto& [patch, count] : reach)
         if (count > best) best = count, X = patch;
-      if (X < 0 || X == C || best < options_.min_sheet_self_facing * facing_tets || taken[X] ||
-          (out_.patches[X].kind == PatchKind::kExtrusion && !options_.carve_from_extrusion_patches))
+      if (X < 0 || X == C || best < options_.min_sheet_self_facing * facing_tets) continue;
+      const bool split = static_cast<std::size_t>(X) < np && split_side[X];
+      if (split && cs.size() < options_.min_split_side_carve_triangles) continue;
+      if ((taken[X] && !split) || ((split || out_.patches[X].kind == PatchKind::kExtrusion) &&
+                                   !options_.carve_from_extrusion_patches))
         continue;
       // The shadow of C in X, by facing weight both ways: C's 33-tets reaching
       // into X, and X's reaching into C.

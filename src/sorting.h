@@ -186,10 +186,15 @@ struct SortingOptions {
   // patch by its apex, counts for the patch of the triangle around the apex
   // it faces most squarely (when fewer than a quarter of the captive patch's
   // triangles have their apex inside a patch: else those say enough); and a
-  // partner may be carved out of an extrusion patch too, whose pair keeps
-  // the rest.
+  // partner may be carved out of an extrusion patch, or out of a side of a
+  // sheet just split, too, whose pair keeps the rest (a keyed shaft's end
+  // faces face the keyway's ends inside a side of the shaft's split).
   bool facing_through_rail_apexes = false;
   bool carve_from_extrusion_patches = false;
+  // A captive patch of fewer triangles is not given a partner out of a side
+  // of a split sheet: it is a tie the single edits mend (a torus's patch of 2
+  // triangles; a keyed shaft's end faces, which no edit mends, hold 17–20).
+  std::size_t min_split_side_carve_triangles = 8;
   // Meshes of this many tets or more are labelled on two threads (the labels
   // are the largest step, and a sorting runs some seventy times in a
   // repair); 0: always one. The sorting is the same either way.

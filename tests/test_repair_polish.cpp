@@ -217,10 +217,12 @@ TEST(RepairPolish, NotesFollowTheRoundsAndTrials) {
 // a guard every later round fails, the guarded one is the first round and the
 // count-only one the rounds' best; the second is handed on only when the
 // single edits from the first leave more than it does.
-Result<Repaired> repair_guarded(const SurfaceMesh& s, double max_round_share_change) {
+Result<Repaired> repair_guarded(const SurfaceMesh& s, double max_round_share_change,
+                                bool second_look_judge = true) {
   RepairOptions options;
   options.max_round_share_change = max_round_share_change;
   options.structure_retries = 0;  // the guard alone (retries: RepairStructure below)
+  if (!second_look_judge) options.polish.second_look_trials_per_degeneracy = 0;
   return sort_with_repairs(s, s, symmetry_breaking_map(s), options, {}, {});
 }
 
@@ -249,12 +251,14 @@ TEST(RepairGuard, FirstRoundWithItsSingleEditsBeatsALaterRound) {
 TEST(RepairGuard, LaterRoundHandedOnWhenTheFirstStaysDegenerate) {
   // The first round's structural degeneracy is no single edit's site: the
   // guarded candidate keeps it, and the count-only round, clean, goes on.
+  // (It is a captive patch the second look pairs: looked at before the single
+  // edits, it leaves the first round clean, RepairSecondLook below.)
   const SurfaceMesh bracket = data_part("bracket.stl");
-  auto loose = repair_guarded(bracket, 2.0);
+  auto loose = repair_guarded(bracket, 2.0, false);
   ASSERT_TRUE(loose.ok()) << loose.status().message();
   ASSERT_GT(loose->info.rounds, 0);
   ASSERT_EQ(degeneracy_score(loose->sorting).structural, 0);
-  auto strict = repair_guarded(bracket, -1.0);
+  auto strict = repair_guarded(bracket, -1.0, false);
   ASSERT_TRUE(strict.ok()) << strict.status().message();
   ASSERT_GT(strict->info.structural_per_round.at(0), 0);
   EXPECT_EQ(strict->info.degeneracies_per_round, loose->info.degeneracies_per_round);
@@ -278,10 +282,11 @@ SurfaceMesh turned_90_about_z(SurfaceMesh s) {
 }
 
 Result<Repaired> repair_structured(const SurfaceMesh& s, double min_structure_gain,
-                                   int trials_per_degeneracy = 16) {
+                                   int trials_per_degeneracy = 16, bool second_look_judge = true) {
   RepairOptions options;
   options.min_structure_gain = min_structure_gain;
   options.structured_trials_per_degeneracy = trials_per_degeneracy;
+  if (!second_look_judge) options.polish.second_look_trials_per_degeneracy = 0;
   return sort_with_repairs(s, s, symmetry_breaking_map(s), options, {}, {});
 }
 
@@ -338,9 +343,12 @@ TEST(RepairStructure, MostStructuredRoundNotTriedWithTooFewTrialsPerDegeneracy) 
 TEST(RepairStructure, MostStructuredRoundDroppedWhenItsEditsLoseTheGain) {
   // The fin mirrored in x: its first round has the most in pairs, but its
   // single edits end with less than the round handed on has, which stays.
+  // (Judged by the second look, the single edits of the round handed on keep
+  // more in pairs, and the first round is not tried: its edits are judged as
+  // the rounds are here.)
   const SurfaceMesh fin = mirrored_in_x(data_part("fin_small.stl"));
-  auto off = repair_structured(fin, -1);
-  auto on = repair_structured(fin, 0);
+  auto off = repair_structured(fin, -1, 16, false);
+  auto on = repair_structured(fin, 0, 16, false);
   ASSERT_TRUE(off.ok()) << off.status().message();
   ASSERT_TRUE(on.ok()) << on.status().message();
   ASSERT_NE(on->info.structured_round, on->info.rounds);
@@ -565,6 +573,92 @@ TEST(RepairSecondLook, ThePatchAPartnerIsCarvedOutOfKeepsItsPair) {
   EXPECT_EQ(plate_bottom.pair, plate_top.pair);
   EXPECT_EQ(wall_outer.pair, wall_inner.pair);
   EXPECT_NE(plate_bottom.pair, wall_outer.pair);
+}
+
+// A shaft with a keyway: its surface faces itself and is split in two sides,
+// and the middles of its end faces are left captive, facing the keyway's ends
+// inside one of those sides. The second look carves the keyway's ends out of
+// that side (which stays paired with the other), and it is looked at before
+// the single edits, which then work only on what it leaves: without that the
+// 256 edits went to the captive patches, which no single edit removes (8.3 s).
+TEST(RepairSecondLook, TheEndsOfAKeywayAreCarvedOutOfASideOfASheetBeforeTheSingleEdits) {
+  const SurfaceMesh shaft = data_part("keyed_shaft_small.stl");
+  const AffineMap phi = symmetry_breaking_map(shaft);
+  RepairOptions options;
+  options.second_look_facing = false;
+  options.polish.max_trials = 0;
+  auto without = sort_with_repairs(shaft, shaft, phi, options, {}, {});
+  ASSERT_TRUE(without.ok()) << without.status().message();
+  EXPECT_GE(without->sorting.degeneracies.at("captive_patches"), 1);
+  options = RepairOptions{};
+  auto with = sort_with_repairs(shaft, shaft, phi, options, {}, {});
+  ASSERT_TRUE(with.ok()) << with.status().message();
+  EXPECT_EQ(with->info.second_look_before_polish, 1);
+  EXPECT_TRUE(with->info.second_look_handed_on);
+  EXPECT_LE(with->info.polish.trials, 32);
+  const Sorting& s = with->sorting;
+  EXPECT_EQ(degeneracy_score(s).structural, 0);
+  EXPECT_GE(s.sheet_splits, 1);
+  EXPECT_GE(s.carved_partners, 2);
+  const SurfaceMesh mapped = apply_forward(phi, with->surface);
+  const auto patch_at = [&](const Vec3& p) {
+    const Vec3 q = phi.forward(p);
+    int best = -1;
+    double nearest = 1e300;
+    for (std::size_t f = 0; f < mapped.triangles.size(); ++f) {
+      Vec3 c{0, 0, 0};
+      for (int v : mapped.triangles[f]) c = add(c, scale(mapped.vertices[v], 1.0 / 3));
+      const double d = dot(sub(c, q), sub(c, q));
+      if (d < nearest) nearest = d, best = static_cast<int>(f);
+    }
+    return s.patches[s.triangle_patch[best]];
+  };
+  for (const double z : {0.0, 60.0}) {
+    const Patch& end_face = patch_at({0, 1.5, z});
+    const Patch& keyway_end = patch_at({0, 7.5, z == 0 ? 10.0 : 50.0});
+    EXPECT_EQ(end_face.kind, PatchKind::kExtrusion) << z;
+    EXPECT_EQ(keyway_end.kind, PatchKind::kExtrusion) << z;
+    EXPECT_GE(end_face.pair, 0) << z;
+    EXPECT_EQ(end_face.pair, keyway_end.pair) << z;
+  }
+  // The two sides of the sheet: the keyway's floor and the shaft's round side.
+  const Patch& floor = patch_at({0, 7, 30});
+  const Patch& round_side = patch_at({0, -10, 30});
+  EXPECT_EQ(floor.pair, round_side.pair);
+  EXPECT_NE(&floor, &round_side);
+}
+
+// The single edits judged by the second look get a few trials; when they
+// leave something, those judged as the rounds are start from the same state
+// with the trials left. Together they keep to the limit.
+TEST(RepairSecondLook, TheEditsJudgedEitherWayShareTheTrialLimit) {
+  const SurfaceMesh shaft = data_part("keyed_shaft_small.stl");
+  const AffineMap phi = symmetry_breaking_map(shaft);
+  for (const int limit : {4, 6}) {
+    RepairOptions options;
+    options.polish.max_trials = limit;
+    std::vector<std::string> notes;
+    options.note = [&notes](const std::string& line) { notes.push_back(line); };
+    auto r = sort_with_repairs(shaft, shaft, phi, options, {}, {});
+    ASSERT_TRUE(r.ok()) << r.status().message();
+    EXPECT_GE(r->info.second_look_before_polish, 1) << limit;
+    // Each polish that looked both ways: "... the edits judged by it: N
+    // trials, judged without: M trials, ...".
+    int looked = 0;
+    for (const std::string& note : notes) {
+      const std::size_t at = note.find("judged by it: ");
+      if (at == std::string::npos) continue;
+      ++looked;
+      const int by_look = std::stoi(note.substr(at + 14));
+      const std::size_t w = note.find("judged without: ");
+      ASSERT_NE(w, std::string::npos) << note;
+      const int without = std::stoi(note.substr(w + 16));
+      EXPECT_EQ(by_look, (limit + 1) / 2) << note;
+      EXPECT_EQ(by_look + without, limit) << note;
+    }
+    EXPECT_GE(looked, 1) << limit;
+    EXPECT_GT(degeneracy_score(r->sorting).structural, 0) << limit;
+  }
 }
 
 // The heatsink's fin keeps its captive patch whichever way its facing is
