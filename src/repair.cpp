@@ -1061,15 +1061,19 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
   // leaves fewer degeneracies that stop the method: the single edits are then
   // judged by it, not spent on captive patches whose partners the freer
   // facing carves out anyway (a shaft's end faces, facing its keyway's ends
-  // across a sheet split).
+  // across a sheet split). Captive patches of a few triangles keep their
+  // sites: those are ties the edits mend, and a partner carved for each
+  // would be a sheet of a few triangles.
+  SortingOptions judged_by_look = second_look_options(sorting_options);
+  judged_by_look.min_carved_captive_triangles =
+      static_cast<std::size_t>(std::max(0, options.polish.second_look_min_captive_triangles));
   const auto second_look_of = [&](const PolishState& state,
                                   const DegeneracyScore& score) -> std::optional<Sorting> {
     if (!options.enabled || !options.second_look_facing || !sorting_options.carve_partners)
       return std::nullopt;
     const auto captive = state.sorting.degeneracies.find("captive_patches");
     if (captive == state.sorting.degeneracies.end() || captive->second == 0) return std::nullopt;
-    Sorting again = sort_tets(state.tets, apply_forward(phi, state.surface),
-                              second_look_options(sorting_options));
+    Sorting again = sort_tets(state.tets, apply_forward(phi, state.surface), judged_by_look);
     if (degeneracy_score(again).structural >= score.structural) return std::nullopt;
     return again;
   };
@@ -1124,7 +1128,7 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     looked.score = degeneracy_score(looked.state.sorting);
     looked.second_look_left = looked.score.structural;
     if (polishes(looked.score, within))
-      edit(looked, second_look_options(sorting_options),
+      edit(looked, judged_by_look,
            std::min((options.polish.max_trials + 1) / 2,
                     options.polish.second_look_trials_per_degeneracy * looked.score.structural));
     if (looked.score.structural > 0 && looked.polish.trials < options.polish.max_trials) {
@@ -1543,12 +1547,12 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
   finished.clear();
   // A second look at captive patches left after all that: a facing read more
   // freely, only for the sorting handed on, kept when it scores lower. The
-  // single edits may have been judged by it already.
+  // single edits may have been judged by it already (then only small captive
+  // patches they left are new to it).
+  if (kept.second_look) info.second_look_ran = info.second_look_handed_on = true;
   const auto captive = kept.state.sorting.degeneracies.find("captive_patches");
-  if (kept.second_look) {
-    info.second_look_ran = info.second_look_handed_on = true;
-  } else if (options.enabled && options.second_look_facing && sorting_options.carve_partners &&
-             captive != kept.state.sorting.degeneracies.end() && captive->second > 0) {
+  if (options.enabled && options.second_look_facing && sorting_options.carve_partners &&
+      captive != kept.state.sorting.degeneracies.end() && captive->second > 0) {
     const auto s0 = StepClock::now();
     Sorting again = sort_tets(kept.state.tets, apply_forward(phi, kept.state.surface),
                               second_look_options(sorting_options));

@@ -56,6 +56,9 @@ struct PolishOptions {
   // placements of rocker) 128 trials did not do, and the other judge ended
   // clean in 68–108. 0: never judged by it.
   int second_look_trials_per_degeneracy = 3;
+  // Captive patches of fewer triangles stay sites of single edits in that
+  // judge's sorting (SortingOptions::min_carved_captive_triangles).
+  int second_look_min_captive_triangles = 8;
   // RepairOptions::note hears how they go every this many trials.
   int progress_every = 32;
 };

@@ -1227,6 +1227,7 @@ class Sorter {
       const int C = static_cast<int>(c);
       settle_patch_list(C);  // an earlier partner may have come out of it
       const std::vector<int>& cs = out_.patches[c].triangles;
+      if (cs.size() < options_.min_carved_captive_triangles) continue;
       // The patch each of C's 33-tets faces (by C's triangle): that of its
       // apex, or with facing_through_rail_apexes, for an apex on a rail, that
       // of the triangle around it faced most squarely (-1: none).
@@ -1260,7 +1261,6 @@ class Sorter {
         if (count > best) best = count, X = patch;
       if (X < 0 || X == C || best < options_.min_sheet_self_facing * facing_tets) continue;
       const bool split = static_cast<std::size_t>(X) < np && split_side[X];
-      if (split && cs.size() < options_.min_split_side_carve_triangles) continue;
       if ((taken[X] && !split) || ((split || out_.patches[X].kind == PatchKind::kExtrusion) &&
                                    !options_.carve_from_extrusion_patches))
         continue;

@@ -191,10 +191,12 @@ struct SortingOptions {
   // faces face the keyway's ends inside a side of the shaft's split).
   bool facing_through_rail_apexes = false;
   bool carve_from_extrusion_patches = false;
-  // A captive patch of fewer triangles is not given a partner out of a side
-  // of a split sheet: it is a tie the single edits mend (a torus's patch of 2
-  // triangles; a keyed shaft's end faces, which no edit mends, hold 17–20).
-  std::size_t min_split_side_carve_triangles = 8;
+  // A captive patch of fewer triangles gets no partner carved out: set where
+  // the sorting judges single edits (RepairOptions::second_look_facing), for
+  // which such a patch is a tie to mend (a torus's patch of 2 triangles, the
+  // few-triangle patches on rocker's blends), not a missing partner (a keyed
+  // shaft's end faces, which no edit mends, hold 17–20 triangles).
+  std::size_t min_carved_captive_triangles = 0;
   // Meshes of this many tets or more are labelled on two threads (the labels
   // are the largest step, and a sorting runs some seventy times in a
   // repair); 0: always one. The sorting is the same either way.
