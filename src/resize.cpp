@@ -197,4 +197,12 @@ ResizeDecision decide_resize(const SizingStats& s, const ResizeOptions& o) {
   return d;
 }
 
+bool kept_too_fine(const SizingStats& stats, const ResizeOptions& options) {
+  if (options.force || options.too_fine_when_kept || decide_resize(stats, options).resize)
+    return false;
+  ResizeOptions asked = options;
+  asked.too_fine_when_kept = true;
+  return decide_resize(stats, asked).resize;
+}
+
 }  // namespace hexsort

@@ -142,6 +142,12 @@ SizingStats measure_sizing(const SurfaceMesh& mesh, double feature_angle_degrees
 // see docs/resize.md.
 ResizeDecision decide_resize(const SizingStats& stats, const ResizeOptions& options);
 
+// Whether the rule keeps a surface of these figures as it is although it is
+// too fine: over options.fine_triangles triangles, with the limit's size
+// coarser than its own edges, so that ResizeOptions::too_fine_when_kept
+// would re-mesh it coarser. False when forced or when the rule re-meshes.
+bool kept_too_fine(const SizingStats& stats, const ResizeOptions& options);
+
 // Re-meshes `in` (a validated surface) when decide_resize says so or when
 // forced: CGAL's isotropic re-meshing at the target size, feature edges
 // (at options.protect_angle_degrees, by default the feature angle) constrained and protected —

@@ -99,11 +99,7 @@ Result<SurfaceMesh> resize_bodies(const SurfaceMesh& in, const ResizeOptions& op
       got = ResizeInfo{};
       got.reason = "re-meshing failed, kept: " + out.status().message();
     }
-    if (out.ok() && !got.resized && !options.force && !options.too_fine_when_kept) {
-      ResizeOptions asked = options;
-      asked.too_fine_when_kept = true;
-      if (decide_resize(stats, asked).resize) ++all.kept_too_fine_bodies;
-    }
+    if (out.ok() && !got.resized && kept_too_fine(stats, options)) ++all.kept_too_fine_bodies;
     const SurfaceMesh& kept = got.resized ? out.value() : body;
     append_surface(joined, kept);
     all.body_rule_sizes.push_back(rule_size);

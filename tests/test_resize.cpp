@@ -311,6 +311,34 @@ TEST(ResizeRule, FiresOnSkinnyTriangles) {
   EXPECT_GT(info.hausdorff, 0.0);
 }
 
+// A surface the rule keeps is too fine only over the limit and when the
+// limit's size is coarser than its own edges: else re-meshing it "coarser"
+// would give the surface again.
+TEST(ResizeRule, KeptTooFineOnlyWhenTheLimitIsCoarserThanItsEdges) {
+  SizingStats s;
+  s.triangles = 1000;
+  s.edges = 1500;
+  s.diagonal = 20;
+  s.area = 100;
+  s.edge_p10 = s.edge_p50 = s.edge_p90 = 0.5;
+  ResizeOptions o;
+  o.fine_triangles = 500;  // its size: sqrt(2 · 100 / (500 · √3/4)) ≈ 0.96
+  EXPECT_FALSE(decide_resize(s, o).resize);
+  EXPECT_TRUE(kept_too_fine(s, o));
+  s.edge_p10 = s.edge_p50 = s.edge_p90 = 1.2;  // its edges coarser than that
+  EXPECT_FALSE(kept_too_fine(s, o));
+  s.edge_p10 = s.edge_p50 = s.edge_p90 = 0.5;
+  o.fine_triangles = 1000;  // not over the limit
+  EXPECT_FALSE(kept_too_fine(s, o));
+  o.fine_triangles = 500;
+  s.skinny_share = 0.5;  // the rule re-meshes it anyway
+  EXPECT_TRUE(decide_resize(s, o).resize);
+  EXPECT_FALSE(kept_too_fine(s, o));
+  s.skinny_share = 0;
+  o.force = true;
+  EXPECT_FALSE(kept_too_fine(s, o));
+}
+
 TEST(ResizeRule, EachCriterionAndTheTarget) {
   SizingStats s;
   s.triangles = 12;
