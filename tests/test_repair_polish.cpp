@@ -528,6 +528,24 @@ TEST(RepairSecondLook, BracketsCaptivePatchPairedBySecondLook) {
   EXPECT_EQ(with->sorting.extrusion_pairs.size(), fresh.extrusion_pairs.size());
 }
 
+// The patch of `s` at a point of the part's surface (given in the part's
+// frame; `surface` is the one sorted, mapped by `phi`), by the closest
+// triangle's centroid.
+const Patch& patch_nearest(const Sorting& s, const SurfaceMesh& surface, const AffineMap& phi,
+                           const Vec3& p) {
+  const SurfaceMesh mapped = apply_forward(phi, surface);
+  const Vec3 q = phi.forward(p);
+  int best = -1;
+  double nearest = 1e300;
+  for (std::size_t f = 0; f < mapped.triangles.size(); ++f) {
+    Vec3 c{0, 0, 0};
+    for (int v : mapped.triangles[f]) c = add(c, scale(mapped.vertices[v], 1.0 / 3));
+    const double d = dot(sub(c, q), sub(c, q));
+    if (d < nearest) nearest = d, best = static_cast<int>(f);
+  }
+  return s.patches[s.triangle_patch[best]];
+}
+
 // The gusset's rib joins its plate's top to its wall's inner face, so the
 // wall's outer face is left captive, facing into the extrusion patch of the
 // plate's top. The second look carves the wall's inner face out of it, and
@@ -550,19 +568,8 @@ TEST(RepairSecondLook, ThePatchAPartnerIsCarvedOutOfKeepsItsPair) {
   EXPECT_EQ(degeneracy_score(s).structural, 0);
   EXPECT_EQ(s.carved_partners, 1);
   EXPECT_EQ(s.extrusion_pairs.size(), 2u);
-  // The patch at a point of the part's surface (Φ frame), by its closest triangle's centroid.
-  const SurfaceMesh mapped = apply_forward(phi, with->surface);
-  const auto patch_at = [&](const Vec3& p) {
-    const Vec3 q = phi.forward(p);
-    int best = -1;
-    double nearest = 1e300;
-    for (std::size_t f = 0; f < mapped.triangles.size(); ++f) {
-      Vec3 c{0, 0, 0};
-      for (int v : mapped.triangles[f]) c = add(c, scale(mapped.vertices[v], 1.0 / 3));
-      const double d = dot(sub(c, q), sub(c, q));
-      if (d < nearest) nearest = d, best = static_cast<int>(f);
-    }
-    return s.patches[s.triangle_patch[best]];
+  const auto patch_at = [&](const Vec3& p) -> const Patch& {
+    return patch_nearest(s, with->surface, phi, p);
   };
   const Patch& plate_bottom = patch_at({40, 10, 0});
   const Patch& plate_top = patch_at({40, 10, 5});
@@ -600,18 +607,8 @@ TEST(RepairSecondLook, TheEndsOfAKeywayAreCarvedOutOfASideOfASheetBeforeTheSingl
   EXPECT_EQ(degeneracy_score(s).structural, 0);
   EXPECT_GE(s.sheet_splits, 1);
   EXPECT_GE(s.carved_partners, 2);
-  const SurfaceMesh mapped = apply_forward(phi, with->surface);
-  const auto patch_at = [&](const Vec3& p) {
-    const Vec3 q = phi.forward(p);
-    int best = -1;
-    double nearest = 1e300;
-    for (std::size_t f = 0; f < mapped.triangles.size(); ++f) {
-      Vec3 c{0, 0, 0};
-      for (int v : mapped.triangles[f]) c = add(c, scale(mapped.vertices[v], 1.0 / 3));
-      const double d = dot(sub(c, q), sub(c, q));
-      if (d < nearest) nearest = d, best = static_cast<int>(f);
-    }
-    return s.patches[s.triangle_patch[best]];
+  const auto patch_at = [&](const Vec3& p) -> const Patch& {
+    return patch_nearest(s, with->surface, phi, p);
   };
   for (const double z : {0.0, 60.0}) {
     const Patch& end_face = patch_at({0, 1.5, z});

@@ -311,16 +311,23 @@ TEST(ResizeRule, FiresOnSkinnyTriangles) {
   EXPECT_GT(info.hausdorff, 0.0);
 }
 
+// The figures of a closed surface of `triangles` triangles whose edges are
+// all `edge` long, with nothing else for the rule to object to.
+SizingStats even_sizing(std::size_t triangles, double diagonal, double area, double edge) {
+  SizingStats s;
+  s.triangles = triangles;
+  s.edges = triangles * 3 / 2;
+  s.diagonal = diagonal;
+  s.area = area;
+  s.edge_p10 = s.edge_p50 = s.edge_p90 = edge;
+  return s;
+}
+
 // A surface the rule keeps is too fine only over the limit and when the
 // limit's size is coarser than its own edges: else re-meshing it "coarser"
 // would give the surface again.
 TEST(ResizeRule, KeptTooFineOnlyWhenTheLimitIsCoarserThanItsEdges) {
-  SizingStats s;
-  s.triangles = 1000;
-  s.edges = 1500;
-  s.diagonal = 20;
-  s.area = 100;
-  s.edge_p10 = s.edge_p50 = s.edge_p90 = 0.5;
+  SizingStats s = even_sizing(1000, 20, 100, 0.5);
   ResizeOptions o;
   o.fine_triangles = 500;  // its size: sqrt(2 · 100 / (500 · √3/4)) ≈ 0.96
   EXPECT_FALSE(decide_resize(s, o).resize);
@@ -340,12 +347,7 @@ TEST(ResizeRule, KeptTooFineOnlyWhenTheLimitIsCoarserThanItsEdges) {
 }
 
 TEST(ResizeRule, EachCriterionAndTheTarget) {
-  SizingStats s;
-  s.triangles = 12;
-  s.edges = 18;
-  s.diagonal = 10;
-  s.area = 100;
-  s.edge_p10 = s.edge_p50 = s.edge_p90 = 5;  // coarse (half the diagonal) but even
+  SizingStats s = even_sizing(12, 10, 100, 5);  // coarse (half the diagonal) but even
   EXPECT_FALSE(decide_resize(s, {}).resize);
   s.edge_p10 = s.edge_p50 = s.edge_p90 = 1;
   EXPECT_FALSE(decide_resize(s, {}).resize);
