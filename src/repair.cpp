@@ -1133,13 +1133,22 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
                     options.polish.second_look_trials_per_degeneracy * looked.score.structural));
     if (looked.score.structural > 0 && looked.polish.trials < options.polish.max_trials) {
       edit(f, sorting_options, options.polish.max_trials - looked.polish.trials);
+      // The one kept books the other's trials as discarded, and its time.
+      const auto drop = [](Finished& into, const Finished& other) {
+        into.discarded_trials = other.polish.trials;
+        into.polish.tetgen_time_outs += other.polish.tetgen_time_outs;
+        for (const auto& [step, sec] : other.polish.step_seconds)
+          into.polish.step_seconds[step] += sec;
+        for (const auto& [step, sec] : other.polish.overlapped_step_seconds)
+          into.polish.overlapped_step_seconds[step] += sec;
+      };
       if (!(looked.score < f.score)) {
-        f.discarded_trials = looked.polish.trials;
+        drop(f, looked);
         f.second_look_left = looked.second_look_left;
         f.seconds = seconds_between(p0, StepClock::now());
         return f;
       }
-      looked.discarded_trials = f.polish.trials;
+      drop(looked, f);
     }
     looked.seconds = seconds_between(p0, StepClock::now());
     return looked;
@@ -1550,17 +1559,20 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
   // single edits may have been judged by it already (then only small captive
   // patches they left are new to it).
   if (kept.second_look) info.second_look_ran = info.second_look_handed_on = true;
+  const SortingOptions second_look = second_look_options(sorting_options);
+  // The options the kept sorting was made with, for the sorting handed on.
+  const SortingOptions* kept_by = kept.second_look ? &judged_by_look : &sorting_options;
   const auto captive = kept.state.sorting.degeneracies.find("captive_patches");
   if (options.enabled && options.second_look_facing && sorting_options.carve_partners &&
       captive != kept.state.sorting.degeneracies.end() && captive->second > 0) {
     const auto s0 = StepClock::now();
-    Sorting again = sort_tets(kept.state.tets, apply_forward(phi, kept.state.surface),
-                              second_look_options(sorting_options));
+    Sorting again = sort_tets(kept.state.tets, apply_forward(phi, kept.state.surface), second_look);
     const DegeneracyScore score = degeneracy_score(again);
     info.second_look_ran = true;
     if (score < kept.score) {
       kept.state.sorting = std::move(again);
       kept.score = score;
+      kept_by = &second_look;
       info.second_look_handed_on = true;
     }
     const double seconds = seconds_between(s0, StepClock::now());
@@ -1600,8 +1612,7 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     // tet blocks and the sheet split of edge patches. The labels, prisms and
     // patches do not see the vertices move; the facing does.
     const auto s0 = StepClock::now();
-    SortingOptions handed_on =
-        info.second_look_handed_on ? second_look_options(sorting_options) : sorting_options;
+    SortingOptions handed_on = *kept_by;
     handed_on.tet_blocks = handed_on_options.tet_blocks;
     handed_on.split_edge_sheets = handed_on_options.split_edge_sheets;
     kept.state.sorting =
