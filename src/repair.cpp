@@ -1097,12 +1097,14 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
     if (!polishes(score, within)) return f;
     const auto p0 = StepClock::now();
     f.ran = true;
-    PolishProgress progress;
-    if (options.note)
-      progress = [&options, on, heard](const PolishInfo& so_far, int left) {
-        if (!heard || heard->load()) options.note(polish_tally(on, so_far, left, false));
-      };
     const auto edit = [&](Finished& g, const SortingOptions& judged_by, int max_trials) {
+      PolishProgress progress;
+      if (options.note)
+        progress = [&options, heard,
+                    name = g.second_look ? on + " (judged by the second look)" : on](
+                       const PolishInfo& so_far, int left) {
+          if (!heard || heard->load()) options.note(polish_tally(name, so_far, left, false));
+        };
       RepairOptions limited = options;
       limited.polish.max_trials = max_trials;
       g.polish = polish_structural(g.state, phi, limited, later_delaunay, judged_by, oracle,
