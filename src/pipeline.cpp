@@ -151,16 +151,13 @@ Status run_stages(Analysis& a, SurfaceMesh surface, const PipelineOptions& optio
   // A too fine surface the rule kept is re-meshed coarser after all when its
   // first sorting stops the method (run_with_coarser_retry): the repair of so
   // many triangles is slow, and it would run for every stretch. Only where the
-  // rule itself decided (its figures measured, no re-meshing failed).
+  // rule itself decided (kept_too_fine: not forced, not re-meshed, a limit).
   // Separate bodies are each decided by the rule (resize_bodies), and the
   // retry re-meshes only those it kept too fine.
   const bool too_fine_kept = separate_bodies(a)
                                  ? a.resize_info.kept_too_fine_bodies > 0
-                                 : !a.resize_info.resized && a.resize_info.stats.triangles > 0 &&
-                                       kept_too_fine(a.resize_info.stats, options.resize);
-  const bool test_too_fine =
-      options.resize_enabled && !options.resize.force && !options.resize.too_fine_when_kept &&
-      options.resize.fine_triangles > 0 && options.repair.enabled && too_fine_kept;
+                                 : kept_too_fine(a.resize_info.stats, options.resize);
+  const bool test_too_fine = options.resize_enabled && options.repair.enabled && too_fine_kept;
   const CpuSeconds cpu_start = cpu_seconds_now();
   const int attempts =
       1 + (options.affine && options.repair.enabled ? std::max(0, options.affine_retries) : 0);

@@ -1067,12 +1067,16 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
   SortingOptions judged_by_look = second_look_options(sorting_options);
   judged_by_look.min_carved_captive_triangles =
       static_cast<std::size_t>(std::max(0, options.polish.second_look_min_captive_triangles));
+  // Whether a sorting has captive patches for the second look to look at.
+  const auto looks_again = [&](const Sorting& sorting) {
+    if (!options.enabled || !options.second_look_facing || !sorting_options.carve_partners)
+      return false;
+    const auto captive = sorting.degeneracies.find("captive_patches");
+    return captive != sorting.degeneracies.end() && captive->second > 0;
+  };
   const auto second_look_of = [&](const PolishState& state,
                                   const DegeneracyScore& score) -> std::optional<Sorting> {
-    if (!options.enabled || !options.second_look_facing || !sorting_options.carve_partners)
-      return std::nullopt;
-    const auto captive = state.sorting.degeneracies.find("captive_patches");
-    if (captive == state.sorting.degeneracies.end() || captive->second == 0) return std::nullopt;
+    if (!looks_again(state.sorting)) return std::nullopt;
     Sorting again = sort_tets(state.tets, apply_forward(phi, state.surface), judged_by_look);
     if (degeneracy_score(again).structural >= score.structural) return std::nullopt;
     return again;
@@ -1564,9 +1568,7 @@ Result<Repaired> sort_with_repairs(SurfaceMesh surface, const SurfaceMesh& input
   const SortingOptions second_look = second_look_options(sorting_options);
   // The options the kept sorting was made with, for the sorting handed on.
   const SortingOptions* kept_by = kept.second_look ? &judged_by_look : &sorting_options;
-  const auto captive = kept.state.sorting.degeneracies.find("captive_patches");
-  if (options.enabled && options.second_look_facing && sorting_options.carve_partners &&
-      captive != kept.state.sorting.degeneracies.end() && captive->second > 0) {
+  if (looks_again(kept.state.sorting)) {
     const auto s0 = StepClock::now();
     Sorting again = sort_tets(kept.state.tets, apply_forward(phi, kept.state.surface), second_look);
     const DegeneracyScore score = degeneracy_score(again);

@@ -51,10 +51,13 @@ struct PolishOptions {
   // it, with at most this many trials per degeneracy it leaves (and half of
   // max_trials); when that leaves any, the edits judged as the rounds are get
   // the trials left, from the same state, and the better result is kept.
-  // Where that ends clean (rocker as given and in five placements, the keyed
-  // shafts) it took 1–2.4 trials a degeneracy; where it got stuck (three
-  // placements of rocker) 128 trials did not do, and the other judge ended
-  // clean in 68–108. 0: never judged by it.
+  // Measured without second_look_min_captive_triangles (thirty-ninth
+  // session): where that ended clean (rocker as given and in five
+  // placements, the keyed shafts) it took 1–2.4 trials a degeneracy; where it
+  // got stuck (three placements of rocker) 128 trials did not do, and the
+  // other judge ended clean in 68–108. With the limit, of the corpus and its
+  // placements only rocker at z 90° takes the other judge. 0: never judged
+  // by it.
   int second_look_trials_per_degeneracy = 3;
   // Captive patches of fewer triangles stay sites of single edits in that
   // judge's sorting (SortingOptions::min_carved_captive_triangles).
