@@ -24,6 +24,13 @@ OpenCASCADE kernel, Debian's python3-gmsh):
                               captive, facing the keyway's ends inside a side of
                               the sheet split of the rest, out of which the second
                               look carves them
+  data/hub_arms_small.stl     a ring of mean radius 10, wall 1.6 with round rims and
+                              height 12, with two round arms of radius 4.5 and length
+                              20 with round ends across it and a 3-box on one arm: one
+                              edge patch (the box's corners grow prisms with both rails
+                              in it) in which the bore faces the ring's outer wall and
+                              the arms face nothing squarely, so its split is
+                              unbalanced and the ring is carved out of it as a sheet
 and, on request only (not carried in data/):
   rounded_box.stl             the 100 x 60 x 40 box with every edge filleted at
                               radius 3: the smallest part showing the doubly
@@ -82,6 +89,24 @@ def keyed_shaft(occ):
     return 2.0
 
 
+def hub_arms(occ):
+    # The ring: a tube between the rims' centre circles, and a torus on each rim.
+    rc, wall, height, arm, length, bump = 10, 1.6, 12, 4.5, 20, 3
+    a = wall / 2
+    outer = occ.addCylinder(0, 0, -height / 2 + a, 0, 0, height - 2 * a, rc + a)
+    inner = occ.addCylinder(0, 0, -height / 2 + a - 1, 0, 0, height - 2 * a + 2, rc - a)
+    tube, _ = occ.cut([(3, outer)], [(3, inner)])
+    rims = [(3, occ.addTorus(0, 0, z, rc, a)) for z in (height / 2 - a, -height / 2 + a)]
+    ring, _ = occ.fuse(tube, rims)
+    arms = []
+    for sign in (1, -1):
+        arms.append((3, occ.addCylinder(sign * rc, 0, 0, sign * length, 0, 0, arm)))
+        arms.append((3, occ.addSphere(sign * (rc + length), 0, 0, arm)))
+    arms.append((3, occ.addBox(rc + length / 2 - bump / 2, -bump / 2, arm - 0.5, bump, bump, bump)))
+    occ.fuse(ring, arms)
+    return 1.5
+
+
 def rounded_box(occ):
     box = occ.addBox(0, 0, 0, 100, 60, 40)
     occ.synchronize()
@@ -90,7 +115,7 @@ def rounded_box(occ):
 
 
 PARTS = {"plate_holes_small": plate_holes, "tee_small": tee, "fin_small": fin, "cup_small": cup,
-         "gusset_small": gusset, "keyed_shaft_small": keyed_shaft,
+         "gusset_small": gusset, "keyed_shaft_small": keyed_shaft, "hub_arms_small": hub_arms,
          "cup_knife_rim": cup_knife_rim}
 ON_REQUEST = {"rounded_box": rounded_box}
 

@@ -233,7 +233,9 @@ Status run_stages(Analysis& a, SurfaceMesh surface, const PipelineOptions& optio
       kept_phi = phi;
       a.kept_affine_attempt = attempt;
     }
-    const bool poor = tried.settled && tried.shares.largest > options.poor_structure_share;
+    // Judged as the rails and the plain splits left it: a patch the carving
+    // of an edge sheet cut (SortingOptions::carve_edge_sheets) counts whole.
+    const bool poor = tried.settled && tried.shares.largest_uncarved > options.poor_structure_share;
     if ((tried.settled && !poor) || attempt + 1 == attempts) break;
     // Once a settled attempt is kept, the attempts after it are for structure.
     have_settled = have_settled || tried.settled;
@@ -245,7 +247,11 @@ Status run_stages(Analysis& a, SurfaceMesh surface, const PipelineOptions& optio
       if (poor)
         options.note(std::string(tried.clean ? "clean" : "no degeneracy that stops the method") +
                      " with " + diag_text(phi.scale) + ", but one patch holds " +
-                     percent_text(tried.shares.largest) + " of the area" + again);
+                     percent_text(tried.shares.largest_uncarved) + " of the area" +
+                     (tried.shares.largest_uncarved > tried.shares.largest
+                          ? " before an edge sheet was carved out of it"
+                          : "") +
+                     again);
       else
         options.note("not clean with " + diag_text(phi.scale) + " (" +
                      (tried.structural > 0 ? stopping_the_method(tried.structural)

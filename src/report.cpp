@@ -104,6 +104,7 @@ nlohmann::json make_report(const Analysis& a) {
       s.patches.begin(), s.patches.end(), [](const Patch& p) { return p.between_bonded_prisms; });
   patches["sheet_splits"] = s.sheet_splits;
   patches["carved_partners"] = s.carved_partners;
+  patches["carved_edge_sheets"] = static_cast<int>(s.carved_edge_sheets.size());
   const PatchAreaShares shares = patch_area_shares(a.surface, s);
   patches["largest_area_share"] = six_digits(shares.largest);
   patches["paired_area_share"] = six_digits(shares.paired);

@@ -1115,15 +1115,122 @@ class Sorter {
         side_area[static_cast<int>(split.side[i])] += facing.area[tris[i]];
         if (split.side[i]) other_side.push_back(tris[i]);
       }
-      if (split.agreement < options_.min_sheet_agreement ||
+      if (split.agreement < options_.min_sheet_agreement) continue;
+      const bool unbalanced_edge_sheet =
+          kind == PatchKind::kEdge &&
           std::min(side_area[0], side_area[1]) <
-              options_.min_pair_area_ratio * std::max(side_area[0], side_area[1]))
+              options_.min_edge_sheet_area_ratio * std::max(side_area[0], side_area[1]);
+      if (unbalanced_edge_sheet && options_.carve_edge_sheets) {
+        carve_edge_sheet(static_cast<int>(p), tris, local, neighbours, links, split, side_area,
+                         vertex_patch, forced);
+        continue;
+      }
+      if (std::min(side_area[0], side_area[1]) <
+          options_.min_pair_area_ratio * std::max(side_area[0], side_area[1]))
         continue;
       if (kind == PatchKind::kEdge &&
-          !edge_sheet(static_cast<int>(p), tris, local, links, split, side_area, vertex_patch))
+          !edge_sheet(static_cast<int>(p), tris, local, links,
+                      std::vector<signed char>(split.side.begin(), split.side.end()), split.moved,
+                      side_area, vertex_patch))
         continue;
       forced.push_back({static_cast<int>(p), new_patch_of(other_side)});
     }
+  }
+
+  // An edge patch whose split agrees with its facing but leaves one side
+  // small holds a sheet beside parts that face nothing squarely (rocker's
+  // hub in some placements: the bore facing the boss's outer wall, one patch
+  // with the arms, whose sections are about square). The small side and the
+  // part of the large side it faces (made whole, as a carved partner is) are
+  // cut out as a pair when they pass the edge sheet's tests; the rest stays
+  // an edge patch, each piece of it a patch of its own that keeps two rails
+  // of some prism (else nothing is cut). Returns whether it cut.
+  bool carve_edge_sheet(int p, const std::vector<int>& tris,
+                        const std::unordered_map<int, int>& local,
+                        const std::vector<std::vector<int>>& neighbours,
+                        const std::vector<std::vector<std::pair<int, double>>>& links,
+                        const TwoSidedSplit& split, const double (&side_area)[2],
+                        const std::vector<int>& vertex_patch,
+                        std::vector<std::pair<int, int>>& forced) {
+    const char small = side_area[1] < side_area[0] ? 1 : 0;
+    const std::size_t n = tris.size();
+    // The large side as a graph, each node weighted by the small side's
+    // facing into it.
+    std::vector<int> large_index(n, -1), large;
+    for (std::size_t i = 0; i < n; ++i)
+      if (split.side[i] != small)
+        large_index[i] = static_cast<int>(large.size()), large.push_back(static_cast<int>(i));
+    std::vector<std::vector<int>> large_neighbours(large.size());
+    for (std::size_t k = 0; k < large.size(); ++k)
+      for (int j : neighbours[large[k]])
+        if (large_index[j] >= 0) large_neighbours[k].push_back(large_index[j]);
+    std::vector<double> weight(large.size(), 0.0);
+    double small_weight = 0;
+    for (std::size_t i = 0; i < n; ++i)
+      if (split.side[i] == small)
+        for (const auto& [j, w] : links[i]) {
+          if (split.side[j] == small) continue;
+          weight[large_index[j]] += w;
+          small_weight += w;
+        }
+    const std::vector<char> region = marked_region(large_neighbours, weight);
+    if (region.empty() || small_weight <= 0) return false;
+    double into_region = 0;
+    for (std::size_t k = 0; k < large.size(); ++k)
+      if (region[k]) into_region += weight[k];
+    if (into_region < options_.min_sheet_agreement * small_weight) return false;
+    // The pair: the small side (1) and the region (0); the rest (-1).
+    std::vector<signed char> side(n, -1);
+    double pair_area[2] = {0, 0};
+    for (std::size_t i = 0; i < n; ++i) {
+      if (split.side[i] == small)
+        side[i] = 1;
+      else if (region[large_index[i]])
+        side[i] = 0;
+      if (side[i] >= 0) pair_area[side[i]] += triangle_area_[tris[i]];
+    }
+    if (!edge_sheet(p, tris, local, links, side, split.moved, pair_area, vertex_patch))
+      return false;
+    // The rest in connected pieces, each with two rails of some prism.
+    std::vector<int> piece(n, -1);
+    std::vector<std::vector<int>> pieces;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (side[i] >= 0 || piece[i] >= 0) continue;
+      const int id = static_cast<int>(pieces.size());
+      pieces.emplace_back(1, static_cast<int>(i));
+      piece[i] = id;
+      for (std::size_t k = 0; k < pieces[id].size(); ++k)
+        for (int j : neighbours[pieces[id][k]])
+          if (side[j] < 0 && piece[j] < 0) piece[j] = id, pieces[id].push_back(j);
+    }
+    for (const std::vector<int>& nodes : pieces) {
+      std::map<int, std::set<int>> rails_per_prism;
+      for (int i : nodes)
+        for (int k = 0; k < 3; ++k)
+          for (int r : rail_edges_[triangle_edge_slot_[3 * tris[i] + k]])
+            rails_per_prism[out_.rails[r].prism].insert(r);
+      if (std::none_of(rails_per_prism.begin(), rails_per_prism.end(),
+                       [](const auto& pr) { return pr.second.size() >= 2; }))
+        return false;
+    }
+    std::vector<int> sides[2];
+    for (std::size_t i = 0; i < n; ++i)
+      if (side[i] >= 0) sides[side[i]].push_back(tris[i]);
+    const int a = new_patch_of(sides[1]), b = new_patch_of(sides[0]);
+    forced.push_back({a, b});
+    out_.carved_edge_sheets.push_back({p, a, b});
+    // The largest piece stays p.
+    std::size_t largest = 0;
+    for (std::size_t k = 1; k < pieces.size(); ++k)
+      if (pieces[k].size() > pieces[largest].size()) largest = k;
+    for (std::size_t k = 0; k < pieces.size(); ++k) {
+      if (k == largest) continue;
+      std::vector<int> moved_out;
+      for (int i : pieces[k]) moved_out.push_back(tris[i]);
+      std::sort(moved_out.begin(), moved_out.end());
+      out_.carved_edge_sheets.back().push_back(new_patch_of(moved_out));
+    }
+    return true;
   }
 
   // Whether the two-sided split of edge patch p (triangles `tris`, facing
@@ -1132,39 +1239,46 @@ class Sorter {
   // squarely across a thin gap, and some prism with a rail on each. Across a
   // convex edge that grew no prism the faces meet at about 90° and face each
   // other too, but not squarely: those are no sheet.
+  // `side`: per triangle of `tris`, 0 or 1, or -1 for one in neither side
+  // (carve_edge_sheet's rest); `moved` as TwoSidedSplit's.
   bool edge_sheet(int p, const std::vector<int>& tris, const std::unordered_map<int, int>& local,
                   const std::vector<std::vector<std::pair<int, double>>>& links,
-                  const TwoSidedSplit& split, const double (&side_area)[2],
-                  const std::vector<int>& vertex_patch) const {
+                  const std::vector<signed char>& side, const std::vector<char>& moved,
+                  const double (&side_area)[2], const std::vector<int>& vertex_patch) const {
     if (std::min(side_area[0], side_area[1]) <
         options_.min_edge_sheet_area_ratio * std::max(side_area[0], side_area[1]))
       return false;
     // The facing weight across the split, and its mean cosine, without the
     // small pieces moved over (as the agreement).
-    const auto moved = [&](std::size_t i) { return !split.moved.empty() && split.moved[i]; };
+    const auto counted = [&](std::size_t i) {
+      return side[i] >= 0 && (moved.empty() || !moved[i]);
+    };
     double weight = 0, cosine = 0;
     for (std::size_t i = 0; i < tris.size(); ++i)
       for (const auto& [j, w] : links[i])
-        if (split.side[i] != split.side[j] && !moved(i) && !moved(j)) {
+        if (side[i] != side[j] && counted(i) && counted(j)) {
           weight += w;
           cosine += w * dot(triangle_normal_[tris[i]], triangle_normal_[tris[j]]);
         }
     const double most_cosine =
         std::cos(options_.min_edge_sheet_facing_degrees * std::numbers::pi / 180);
     if (weight <= 0 || cosine > most_cosine * weight) return false;
-    if (facing_thickness(p, vertex_patch) >
+    if (facing_thickness(p, tris, side, vertex_patch) >
         options_.max_edge_sheet_thickness * std::sqrt(side_area[0] + side_area[1]))
       return false;
-    return split_crosses_a_prism(p, local, split.side);
+    return split_crosses_a_prism(p, local, side);
   }
 
-  // The mean distance of patch p's 33-tets' apexes inside p from their
-  // faces' planes: how thick the sheet is that p's two sides bound.
-  double facing_thickness(int p, const std::vector<int>& vertex_patch) const {
+  // The mean distance of the 33-tets' apexes inside patch p from their
+  // faces' planes, over p's triangles `tris` on a side (`side` >= 0): how
+  // thick the sheet is that the two sides bound.
+  double facing_thickness(int p, const std::vector<int>& tris, const std::vector<signed char>& side,
+                          const std::vector<int>& vertex_patch) const {
     double sum = 0;
     int n = 0;
-    for (int f : out_.patches[p].triangles) {
-      const int v = apex_[f];
+    for (std::size_t i = 0; i < tris.size(); ++i) {
+      const int f = tris[i], v = apex_[f];
+      if (side[i] < 0) continue;
       if (v < 0 || vertex_patch[v] != p) continue;
       const Vec3& a = surface_.vertices[surface_.triangles[f][0]];
       sum += std::abs(dot(sub(surface_.vertices[v], a), triangle_normal_[f]));
@@ -1178,13 +1292,14 @@ class Sorter {
   // two sides were joined (a cup's walls across a rim one triangle wide,
   // whose knife prisms have a rail on the inner and one on the outer wall).
   bool split_crosses_a_prism(int p, const std::unordered_map<int, int>& local,
-                             const std::vector<char>& side) const {
+                             const std::vector<signed char>& side) const {
     // Per rail on p: its edges beside p's triangles on side 0 and on side 1.
     std::map<int, std::array<int, 2>> rail_sides;
     for (int e : patch_rail_slots_[p])
       for (int f : edge_faces_[e]) {
         if (f < 0 || out_.triangle_patch[f] != p) continue;
-        const int s = side[local.at(f)] ? 1 : 0;
+        const int s = side[local.at(f)];
+        if (s < 0) continue;
         for (int r : rail_edges_[e]) ++rail_sides[r][s];
       }
     std::map<int, std::array<int, 2>> prism_sides;  // rails mostly on each side, per prism
@@ -1693,6 +1808,12 @@ PatchAreaShares patch_area_shares(const SurfaceMesh& m, const Sorting& s) {
   if (total > 0) {
     out.largest = *std::max_element(area.begin(), area.end()) / total;
     out.paired = paired / total;
+    out.largest_uncarved = out.largest;
+    for (const std::vector<int>& pieces : s.carved_edge_sheets) {
+      double whole = 0;
+      for (int p : pieces) whole += area[p];
+      out.largest_uncarved = std::max(out.largest_uncarved, whole / total);
+    }
   }
   return out;
 }

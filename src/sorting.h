@@ -114,6 +114,9 @@ struct Sorting {
   // (SortingOptions::carve_partners).
   int sheet_splits = 0;
   int carved_partners = 0;
+  // Per edge patch cut by SortingOptions::carve_edge_sheets: the patches it
+  // became (its own id first, then the pair and any other pieces).
+  std::vector<std::vector<int>> carved_edge_sheets;
   // Blocks of paper §4: every tet is in one block (or -1 where the sorting is unclear).
   std::vector<int> tet_block;
   std::vector<BlockKind> block_kinds;
@@ -171,6 +174,12 @@ struct SortingOptions {
   // to the side around them and out of the agreement (a bit of another
   // sheet in the patch). Off: each side connected, as for captive patches.
   bool edge_sheet_sides_in_pieces = true;
+  // An edge patch whose split agrees with the facing (min_sheet_agreement)
+  // but has one side under min_edge_sheet_area_ratio of the other holds a
+  // sheet and more: the small side and the part of the large side it faces
+  // are cut out and paired when they pass the edge sheet's tests, the rest
+  // left an edge patch (or pieces of one, each with two rails of a prism).
+  bool carve_edge_sheets = true;
   double min_edge_sheet_area_ratio = 0.5;
   double min_edge_sheet_facing_degrees = 150;
   double max_edge_sheet_thickness = 0.1;
@@ -246,6 +255,10 @@ std::vector<int> vertex_patches(const SurfaceMesh& surface, const Sorting& sorti
 struct PatchAreaShares {
   double largest = 0;
   double paired = 0;
+  // The largest share with each edge patch that carve_edge_sheets cut taken
+  // whole: what the rails and the plain splits found (the pipeline's test of
+  // a poor structure, so that the carving does not change which attempts run).
+  double largest_uncarved = 0;
 };
 PatchAreaShares patch_area_shares(const SurfaceMesh& surface, const Sorting& sorting);
 

@@ -838,6 +838,81 @@ TEST(SortingSheets, AnEdgeSheetsSidesAreOfASizeAcrossAThinGap) {
   EXPECT_EQ(edge_patches(square), 0);
 }
 
+// data/hub_arms_small.stl sorted from its first tetrahedralization (the
+// surface re-sized by the rule, no repair): one edge patch holds the ring and
+// the arms. Its split agrees with the facing, the bore facing the ring's outer
+// wall, but leaves the bore's side under half the other, which has the arms
+// too (their round sections face nothing squarely). The ring's two walls are
+// carved out of it as a pair, and the arms stay out of it.
+TEST(SortingSheets, ASheetBesideArmsIsCarvedOutOfAnUnbalancedEdgePatch) {
+  const auto sorted = [](bool carve) {
+    PipelineOptions options;
+    options.repair.enabled = false;
+    options.sorting.carve_edge_sheets = carve;
+    auto a = analyze_surface(data_part("hub_arms_small.stl"), options);
+    EXPECT_TRUE(a.ok()) << a.status().message();
+    return a.ok() ? std::move(a.value()) : Analysis{};
+  };
+  const Analysis with = sorted(true), without = sorted(false);
+  ASSERT_EQ(with.surface.triangles.size(), without.surface.triangles.size());
+  // Triangles by their centroids: the bore and the ring's outer wall between
+  // the rims and away from the arms (radius 4.5 along x), and the arms more
+  // than their radius beyond the ring (mean radius 10, wall 1.6). The bore
+  // faces the arms' roots too, which may go with the outer wall.
+  enum Where { kBore, kOuter, kArm, kElsewhere };
+  const auto where = [&](int f) {
+    Vec3 c{0, 0, 0};
+    for (int v : with.surface.triangles[f]) c = add(c, scale(with.surface.vertices[v], 1.0 / 3));
+    const double r = std::hypot(c[0], c[1]);
+    if (std::abs(c[0]) > 16) return kArm;
+    if (std::abs(c[0]) > 11) return kElsewhere;
+    if (std::abs(c[2]) > 4.5) return kElsewhere;
+    if (r < 9.5) return kBore;
+    if (r > 10.5 && std::abs(c[1]) > 6) return kOuter;
+    return kElsewhere;
+  };
+  const auto main_patch = [&](const Sorting& s, Where w) {
+    std::map<int, int> count;
+    for (std::size_t f = 0; f < s.triangle_patch.size(); ++f)
+      if (where(static_cast<int>(f)) == w) ++count[s.triangle_patch[f]];
+    EXPECT_FALSE(count.empty());
+    return std::max_element(count.begin(), count.end(),
+                            [](const auto& x, const auto& y) { return x.second < y.second; })
+        ->first;
+  };
+  // Without the carving the bore is in the edge patch with the arms.
+  const Sorting& b = without.sorting;
+  EXPECT_TRUE(b.carved_edge_sheets.empty());
+  const int bore_before = main_patch(b, kBore);
+  EXPECT_EQ(b.patches[bore_before].kind, PatchKind::kEdge);
+  EXPECT_EQ(main_patch(b, kOuter), bore_before);
+  EXPECT_EQ(main_patch(b, kArm), bore_before);
+
+  const Sorting& s = with.sorting;
+  ASSERT_EQ(s.carved_edge_sheets.size(), 1u);
+  EXPECT_EQ(s.carved_edge_sheets[0][0], bore_before);
+  const int bore = main_patch(s, kBore), outer = main_patch(s, kOuter);
+  EXPECT_NE(bore, outer);
+  EXPECT_EQ(s.patches[bore].kind, PatchKind::kExtrusion);
+  EXPECT_EQ(s.patches[bore].partner, outer);
+  int walls = 0, walls_in_pair = 0, arms_in_pair = 0, arms = 0;
+  for (std::size_t f = 0; f < s.triangle_patch.size(); ++f) {
+    const Where w = where(static_cast<int>(f));
+    const bool in_pair = s.triangle_patch[f] == bore || s.triangle_patch[f] == outer;
+    if (w == kBore || w == kOuter) ++walls, walls_in_pair += in_pair;
+    if (w == kArm) ++arms, arms_in_pair += in_pair;
+  }
+  EXPECT_GT(arms, 100);
+  EXPECT_EQ(arms_in_pair, 0);
+  EXPECT_GE(walls_in_pair, 0.95 * walls);
+  // The poor-structure test sees the patch whole: its pieces' share is the
+  // uncarved sorting's largest.
+  const PatchAreaShares shares = patch_area_shares(with.surface, s);
+  EXPECT_LT(shares.largest, 0.5);
+  EXPECT_NEAR(shares.largest_uncarved, patch_area_shares(without.surface, b).largest, 1e-9);
+  EXPECT_GT(shares.largest_uncarved, 0.8);
+}
+
 int captive(const Sorting& s) {
   return s.degeneracies.at("captive_patches");
 }
