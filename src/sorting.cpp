@@ -1203,12 +1203,18 @@ class Sorter {
         for (int j : neighbours[pieces[id][k]])
           if (side[j] < 0 && piece[j] < 0) piece[j] = id, pieces[id].push_back(j);
     }
-    for (const std::vector<int>& nodes : pieces) {
+    // (As collect_patch_rails counts them: rails on its outline, not inside.)
+    for (std::size_t id = 0; id < pieces.size(); ++id) {
       std::map<int, std::set<int>> rails_per_prism;
-      for (int i : nodes)
-        for (int k = 0; k < 3; ++k)
+      for (int i : pieces[id])
+        for (int k = 0; k < 3; ++k) {
+          const int other = triangle_across_[3 * tris[i] + k];
+          if (other < 0) continue;
+          const auto it = out_.triangle_patch[other] == p ? local.find(other) : local.end();
+          if (it != local.end() && piece[it->second] == static_cast<int>(id)) continue;
           for (int r : rail_edges_[triangle_edge_slot_[3 * tris[i] + k]])
             rails_per_prism[out_.rails[r].prism].insert(r);
+        }
       if (std::none_of(rails_per_prism.begin(), rails_per_prism.end(),
                        [](const auto& pr) { return pr.second.size() >= 2; }))
         return false;
