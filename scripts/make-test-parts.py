@@ -31,6 +31,11 @@ OpenCASCADE kernel, Debian's python3-gmsh):
                               in it) in which the bore faces the ring's outer wall and
                               the arms face nothing squarely, so its split is
                               unbalanced and the ring is carved out of it as a sheet
+and, written by bench/placements.py (not by this script):
+  data/hub_arms_small_y45.stl data/hub_arms_small.stl in its y 45° placement, as
+                              `python3 bench/placements.py data/hub_arms_small.stl`
+                              writes it (float coordinates): repaired, a cut of its
+                              ring would leave the arm without the box captive
 and, on request only (not carried in data/):
   rounded_box.stl             the 100 x 60 x 40 box with every edge filleted at
                               radius 3: the smallest part showing the doubly

@@ -717,13 +717,10 @@ TEST(SortingSheets, AnEdgePatchThatIsBothSidesOfAWallIsSplit) {
 // to face each other: their facing normals are opposite (a mean cosine of
 // -1.000), where a convex edge that grew no prism gives about 95° (the
 // corpus turned: docs/repair.md).
-// data/cup_small.stl as `bench/placements.py --random 12 --seed 35` turns
-// it, by (24.03°, 89.06°, 91.76°) about its centre, in floats as its STL has
-// it. Its rim is one triangle wide and all on the outer walls' side, so the
-// inner walls are two pieces joined to each other only at vertices.
-SurfaceMesh cup_turned_as_the_bench_does() {
-  SurfaceMesh m = data_part("cup_small.stl");
-  const double degrees[3] = {24.02641044744888, 89.06007490509234, 91.76339380895706};
+// m turned as bench/placements.py turns a part: about x, then y, then z (in
+// degrees) about its bounding box's centre, in floats as its STL has it.
+SurfaceMesh turned_as_the_bench_does(SurfaceMesh m, double x, double y, double z) {
+  const double degrees[3] = {x, y, z};
   std::array<std::array<double, 3>, 3> r{{{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}};
   for (int axis = 0; axis < 3; ++axis) {  // r = turn(axis) · r, x first
     const double a = degrees[axis] * (std::numbers::pi / 180), c = std::cos(a), s = std::sin(a);
@@ -748,6 +745,15 @@ SurfaceMesh cup_turned_as_the_bench_does() {
     v = q;
   }
   return m;
+}
+
+// data/cup_small.stl as `bench/placements.py --random 12 --seed 35` turns
+// it, by (24.03°, 89.06°, 91.76°). Its rim is one triangle wide and all on
+// the outer walls' side, so the inner walls are two pieces joined to each
+// other only at vertices.
+SurfaceMesh cup_turned_as_the_bench_does() {
+  return turned_as_the_bench_does(data_part("cup_small.stl"), 24.02641044744888, 89.06007490509234,
+                                  91.76339380895706);
 }
 
 // Kept connected, the split of that cup's walls sends one inner piece over
@@ -911,6 +917,27 @@ TEST(SortingSheets, ASheetBesideArmsIsCarvedOutOfAnUnbalancedEdgePatch) {
   EXPECT_LT(shares.largest, 0.5);
   EXPECT_NEAR(shares.largest_uncarved, patch_area_shares(without.surface, b).largest, 1e-9);
   EXPECT_GT(shares.largest_uncarved, 0.8);
+}
+
+// data/hub_arms_small_y45.stl (data/hub_arms_small.stl as bench/placements.py
+// writes its y 45° placement), repaired: its edge patch's split is unbalanced
+// again, but cutting the ring out would leave the arm without the box as a
+// piece whose rails all run inside it. A patch's rails are those on its
+// outline, so that piece would be captive: nothing is cut, and the sorting
+// stays clean (counting every rail on the piece's triangles, the cut was
+// made and left a captive patch).
+TEST(SortingSheets, NoSheetIsCarvedWhereAPieceOfTheRestWouldBeCaptive) {
+  PipelineOptions options;
+  options.affine_retries = 0;
+  auto a = analyze_surface(data_part("hub_arms_small_y45.stl"), options);
+  ASSERT_TRUE(a.ok()) << a.status().message();
+  const Sorting& s = a->sorting;
+  EXPECT_TRUE(s.carved_edge_sheets.empty());
+  EXPECT_EQ(s.degeneracies.at("captive_patches"), 0);
+  EXPECT_TRUE(std::none_of(s.patches.begin(), s.patches.end(),
+                           [](const Patch& p) { return p.kind == PatchKind::kCaptive; }));
+  EXPECT_TRUE(std::any_of(s.patches.begin(), s.patches.end(),
+                          [](const Patch& p) { return p.kind == PatchKind::kEdge; }));
 }
 
 int captive(const Sorting& s) {
