@@ -1144,8 +1144,8 @@ class Sorter {
   // part of the large side it faces (made whole, as a carved partner is) are
   // cut out as a pair when they pass the edge sheet's tests; the rest stays
   // an edge patch, each piece of it a patch of its own that keeps two rails
-  // of some prism (else nothing is cut). Returns whether it cut.
-  bool carve_edge_sheet(int p, const std::vector<int>& tris,
+  // of some prism (else nothing is cut).
+  void carve_edge_sheet(int p, const std::vector<int>& tris,
                         const std::unordered_map<int, int>& local,
                         const std::vector<std::vector<int>>& neighbours,
                         const std::vector<std::vector<std::pair<int, double>>>& links,
@@ -1174,11 +1174,11 @@ class Sorter {
           small_weight += w;
         }
     const std::vector<char> region = marked_region(large_neighbours, weight);
-    if (region.empty() || small_weight <= 0) return false;
+    if (region.empty() || small_weight <= 0) return;
     double into_region = 0;
     for (std::size_t k = 0; k < large.size(); ++k)
       if (region[k]) into_region += weight[k];
-    if (into_region < options_.min_sheet_agreement * small_weight) return false;
+    if (into_region < options_.min_sheet_agreement * small_weight) return;
     // The pair: the small side (1) and the region (0); the rest (-1).
     std::vector<signed char> side(n, -1);
     double pair_area[2] = {0, 0};
@@ -1189,8 +1189,7 @@ class Sorter {
         side[i] = 0;
       if (side[i] >= 0) pair_area[side[i]] += triangle_area_[tris[i]];
     }
-    if (!edge_sheet(p, tris, local, links, side, split.moved, pair_area, vertex_patch))
-      return false;
+    if (!edge_sheet(p, tris, local, links, side, split.moved, pair_area, vertex_patch)) return;
     // The rest in connected pieces, each with two rails of some prism.
     std::vector<int> piece(n, -1);
     std::vector<std::vector<int>> pieces;
@@ -1217,7 +1216,7 @@ class Sorter {
         }
       if (std::none_of(rails_per_prism.begin(), rails_per_prism.end(),
                        [](const auto& pr) { return pr.second.size() >= 2; }))
-        return false;
+        return;
     }
     std::vector<int> sides[2];
     for (std::size_t i = 0; i < n; ++i)
@@ -1236,7 +1235,6 @@ class Sorter {
       std::sort(moved_out.begin(), moved_out.end());
       out_.carved_edge_sheets.back().push_back(new_patch_of(moved_out));
     }
-    return true;
   }
 
   // Whether the two-sided split of edge patch p (triangles `tris`, facing
