@@ -31,6 +31,11 @@ OpenCASCADE kernel, Debian's python3-gmsh):
                               in it) in which the bore faces the ring's outer wall and
                               the arms face nothing squarely, so its split is
                               unbalanced and the ring is carved out of it as a sheet
+  data/cup_drafted.stl        a 120 x 90 x 12 box less a cavity 2 above its floor whose
+                              walls slope in by 37 degrees from a rim 2 wide, meshed at
+                              3.5: the long walls' two sides, joined across the rim's
+                              knife prisms, are an edge patch whose sides face each
+                              other at about 145 degrees on average
 and, written by bench/placements.py (not by this script):
   data/hub_arms_small_y45.stl data/hub_arms_small.stl in its y 45° placement, as
                               `python3 bench/placements.py data/hub_arms_small.stl`
@@ -112,6 +117,26 @@ def hub_arms(occ):
     return 1.5
 
 
+def cup_drafted(occ):
+    import math
+    length, width, height, floor, rim, draft = 120, 90, 12, 2, 2, 37
+    outer = occ.addBox(0, 0, 0, length, width, height)
+    slope = math.tan(math.radians(draft))
+
+    def rectangle(z, inset):
+        corners = ((inset, inset), (length - inset, inset), (length - inset, width - inset),
+                   (inset, width - inset))
+        points = [occ.addPoint(x, y, z) for x, y in corners]
+        return occ.addCurveLoop([occ.addLine(points[i], points[(i + 1) % 4]) for i in range(4)])
+
+    # The cavity's sides run on 1 above the rim, so that the cut opens it.
+    bottom = rectangle(floor, rim + (height - floor) * slope)
+    top = rectangle(height + 1, rim - slope)
+    cavity = occ.addThruSections([bottom, top], makeSolid=True, makeRuled=True)
+    occ.cut([(3, outer)], cavity)
+    return 3.5
+
+
 def rounded_box(occ):
     box = occ.addBox(0, 0, 0, 100, 60, 40)
     occ.synchronize()
@@ -121,6 +146,7 @@ def rounded_box(occ):
 
 PARTS = {"plate_holes_small": plate_holes, "tee_small": tee, "fin_small": fin, "cup_small": cup,
          "gusset_small": gusset, "keyed_shaft_small": keyed_shaft, "hub_arms_small": hub_arms,
+         "cup_drafted": cup_drafted,
          "cup_knife_rim": cup_knife_rim}
 ON_REQUEST = {"rounded_box": rounded_box}
 

@@ -160,13 +160,13 @@ struct SortingOptions {
   // sides of a thin sheet: of a size (min_edge_sheet_area_ratio), facing each
   // other squarely (the facing's mean angle between their normals at least
   // min_edge_sheet_facing_degrees: across a convex edge that grew no prism
-  // it is about 90°), across a gap of at most max_edge_sheet_thickness of the
-  // square root of its area on average (a boss's side wall faces itself
-  // across its diameter), and with a rail of some prism on each side. A cup
-  // whose rim is one triangle wide has its walls' two sides in one patch,
-  // which carries two rails of each of the rim's knife prisms. The repair
-  // loop judges its rounds without it (so its path is as before); the
-  // sorting handed on has it.
+  // it is 95–113°; between a cup's walls 180°, drafted by 37° 145°, and
+  // on rocker mirrored 140°), across a gap of at most
+  // max_edge_sheet_thickness of the square root of its area on average (a boss's side wall faces
+  // itself across its diameter), and with a rail of some prism on each side. A cup whose rim is one
+  // triangle wide has its walls' two sides in one patch, which carries two rails of each of the
+  // rim's knife prisms. The repair loop judges its rounds without it (so its path is as before);
+  // the sorting handed on has it.
   bool split_edge_sheets = true;
   // The sides of an edge sheet may be in pieces (the cup's inner walls when
   // its rim, one triangle wide, is all the outer side's): pieces of at least
@@ -181,7 +181,7 @@ struct SortingOptions {
   // left an edge patch (or pieces of one, each with two rails of a prism).
   bool carve_edge_sheets = true;
   double min_edge_sheet_area_ratio = 0.5;
-  double min_edge_sheet_facing_degrees = 150;
+  double min_edge_sheet_facing_degrees = 135;
   double max_edge_sheet_thickness = 0.1;
   double min_sheet_self_facing = 0.5;
   double min_sheet_agreement = 0.8;

@@ -940,6 +940,60 @@ TEST(SortingSheets, NoSheetIsCarvedWhereAPieceOfTheRestWouldBeCaptive) {
                           [](const Patch& p) { return p.kind == PatchKind::kEdge; }));
 }
 
+// data/cup_drafted.stl: a cup whose walls slope in by 37° from a rim one
+// triangle wide. Each long wall's two sides are an edge patch (the rim's
+// knife prisms have a rail on each), and they face each other at 145° on
+// average: split and paired at the default squareness (135°), not at 150°.
+TEST(SortingSheets, ADraftedWallsTwoSidesArePaired) {
+  const auto sorted = [](double degrees) {  // 0: the default
+    PipelineOptions options;
+    if (degrees > 0) options.sorting.min_edge_sheet_facing_degrees = degrees;
+    auto a = analyze_surface(data_part("cup_drafted.stl"), options);
+    EXPECT_TRUE(a.ok()) << a.status().message();
+    return a.ok() ? std::move(a.value()) : Analysis{};
+  };
+  // The patches holding the most of the outer face of the wall at y = y0 and
+  // of the inner face facing it, between the floor (z = 2) and the rim.
+  const auto wall_patches = [](const Analysis& an, double y0) {
+    std::map<int, int> outer, inner;
+    for (std::size_t f = 0; f < an.surface.triangles.size(); ++f) {
+      const Tri& t = an.surface.triangles[f];
+      Vec3 c{0, 0, 0};
+      for (int v : t) c = add(c, scale(an.surface.vertices[v], 1.0 / 3));
+      if (c[2] < 2 + 1e-6 || c[2] > 12 - 1e-6) continue;
+      const Vec3 area = doubled_area_vector(an.surface.vertices, t);
+      const Vec3 n = scale(area, 1 / std::sqrt(dot(area, area)));
+      const int p = an.sorting.triangle_patch[f];
+      if (std::abs(c[1] - y0) < 1e-6)
+        ++outer[p];
+      else if (std::abs(c[1] - 45) < 45 - 1e-6 && std::abs(c[0] - 60) < 40 &&
+               n[1] * (y0 < 45 ? 1 : -1) > 0.5)
+        ++inner[p];
+    }
+    const auto most = [](const std::map<int, int>& m) {
+      return m.empty() ? -1
+                       : std::max_element(m.begin(), m.end(), [](const auto& x, const auto& y) {
+                           return x.second < y.second;
+                         })->first;
+    };
+    return std::make_pair(most(outer), most(inner));
+  };
+  const Analysis square = sorted(0), squarer = sorted(150);
+  for (double y0 : {0.0, 90.0}) {
+    const auto [outer, inner] = wall_patches(square, y0);
+    ASSERT_GE(outer, 0);
+    ASSERT_GE(inner, 0);
+    EXPECT_EQ(square.sorting.patches[outer].kind, PatchKind::kExtrusion) << y0;
+    EXPECT_EQ(square.sorting.patches[outer].partner, inner) << y0;
+    const auto [outer_150, inner_150] = wall_patches(squarer, y0);
+    ASSERT_GE(outer_150, 0);
+    EXPECT_EQ(squarer.sorting.patches[outer_150].kind, PatchKind::kEdge) << y0;
+    EXPECT_EQ(outer_150, inner_150) << y0;
+  }
+  EXPECT_GT(patch_area_shares(square.surface, square.sorting).paired,
+            patch_area_shares(squarer.surface, squarer.sorting).paired + 0.1);
+}
+
 int captive(const Sorting& s) {
   return s.degeneracies.at("captive_patches");
 }
