@@ -765,6 +765,18 @@ class Sorter {
     }
   }
 
+  // Per prism, how many of `rails` (distinct rail ids) are its.
+  std::map<int, int> count_rails_per_prism(const std::vector<int>& rails) const {
+    std::map<int, int> per_prism;
+    for (int r : rails) ++per_prism[out_.rails[r].prism];
+    return per_prism;
+  }
+  // An edge patch's mark: two of its rails are one prism's.
+  static bool two_rails_of_a_prism(const std::map<int, int>& rails_per_prism) {
+    return std::any_of(rails_per_prism.begin(), rails_per_prism.end(),
+                       [](const auto& prism_count) { return prism_count.second >= 2; });
+  }
+
   // The patch of the surface edge in slot e when it is on no rail, else -1.
   int slot_patch(int e) const {
     if (e < 0 || on_rail_[e] || edge_faces_[e][0] < 0) return -1;
@@ -846,10 +858,7 @@ class Sorter {
       patch.pair = patch.partner = -1;
       patch.between_bonded_prisms = false;
       if (is_forced[p]) continue;
-      std::map<int, int> rails_per_prism;
-      for (int r : patch.rails) ++rails_per_prism[out_.rails[r].prism];
-      bool edge = false;
-      for (const auto& [prism, count] : rails_per_prism) edge |= count >= 2;
+      const bool edge = two_rails_of_a_prism(count_rails_per_prism(patch.rails));
       // A patch with no rail is a whole shell (the two sides of a closed
       // vessel: a hollow sphere, a capsule, a hollow torus); it pairs only
       // with another such.
@@ -913,9 +922,8 @@ class Sorter {
         // Unpaired: a strip between two bonded prisms is their edge patch;
         // anything else is captive.
         Patch& patch = out_.patches[p];
-        std::map<int, int> rails_per_prism;
-        for (int r : patch.rails) ++rails_per_prism[out_.rails[r].prism];
-        patch.between_bonded_prisms = bonded_strip(static_cast<int>(p), rails_per_prism);
+        patch.between_bonded_prisms =
+            bonded_strip(static_cast<int>(p), count_rails_per_prism(patch.rails));
         patch.kind = patch.between_bonded_prisms ? PatchKind::kEdge : PatchKind::kCaptive;
       }
   }
@@ -1204,19 +1212,16 @@ class Sorter {
     }
     // (As collect_patch_rails counts them: rails on its outline, not inside.)
     for (std::size_t id = 0; id < pieces.size(); ++id) {
-      std::map<int, std::set<int>> rails_per_prism;
+      std::set<int> outline;
       for (int i : pieces[id])
         for (int k = 0; k < 3; ++k) {
           const int other = triangle_across_[3 * tris[i] + k];
           if (other < 0) continue;
           const auto it = out_.triangle_patch[other] == p ? local.find(other) : local.end();
           if (it != local.end() && piece[it->second] == static_cast<int>(id)) continue;
-          for (int r : rail_edges_[triangle_edge_slot_[3 * tris[i] + k]])
-            rails_per_prism[out_.rails[r].prism].insert(r);
+          for (int r : rail_edges_[triangle_edge_slot_[3 * tris[i] + k]]) outline.insert(r);
         }
-      if (std::none_of(rails_per_prism.begin(), rails_per_prism.end(),
-                       [](const auto& pr) { return pr.second.size() >= 2; }))
-        return;
+      if (!two_rails_of_a_prism(count_rails_per_prism({outline.begin(), outline.end()}))) return;
     }
     std::vector<int> sides[2];
     for (std::size_t i = 0; i < n; ++i)
@@ -1534,8 +1539,7 @@ class Sorter {
     for (std::size_t p = 0; p < out_.patches.size(); ++p) {
       Patch& patch = out_.patches[p];
       if (patch.kind != PatchKind::kEdge) continue;
-      std::map<int, int> rails_per_prism;
-      for (int r : patch.rails) ++rails_per_prism[out_.rails[r].prism];
+      const std::map<int, int> rails_per_prism = count_rails_per_prism(patch.rails);
       SecondaryPrism secondary{static_cast<int>(p), {}};
       for (const auto& [prism, count] : rails_per_prism)
         if (count >= 2) secondary.prisms.push_back(prism);
